@@ -1,0 +1,1 @@
+"""Door-opening application: mobile manipulator + door plant, planner, controllers."""
