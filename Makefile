@@ -1,0 +1,29 @@
+# Two commands on a fresh clone:  make demo   |   make test
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test fmus bench clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e ".[dev]"
+	touch $(STAMP)
+
+fmus: $(STAMP)
+	$(BIN)/cosim build-fmus
+
+demo: fmus
+	$(BIN)/cosim run scenarios/paper_numerical.yaml
+
+test: fmus
+	$(BIN)/python -m pytest -q
+
+bench: fmus
+	$(BIN)/python benchmarks/overhead.py
+	$(BIN)/python benchmarks/plant.py
+
+clean:
+	rm -rf $(VENV) results build

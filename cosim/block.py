@@ -1,0 +1,170 @@
+"""The protocol for Python components: declare ports and parameters, implement ``step``.
+
+A block is a plain class::
+
+    from cosim.block import Block, Input, Output, Parameter
+
+    class Gain(Block):
+        \"\"\"y = k u\"\"\"
+        u = Input(unit="V")
+        y = Output(unit="V")
+        k = Parameter(2.0, unit="1", description="gain")
+        direct_feedthrough = True          # y depends on u within the same step
+
+        def setup(self, t0):                # optional: initial outputs from initial inputs
+            self.y = self.k * self.u
+
+        def step(self, t, dt):              # advance from t to t + dt
+            self.y = self.k * self.u
+
+Reading an input or writing an output goes straight to the orchestrator's buffers, so no
+per-step allocation or name lookup happens. Scalar ports read as ``float`` (or ``int`` /
+``bool``); array ports (``Input(size=5)``) read as a numpy view of the live buffer --
+copy it if you keep it past the step. Parameters are plain attributes, set from the
+scenario's ``parameters:`` before ``setup`` and changeable by scenario events.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .ports import BOOLEAN, INTEGER, REAL, canonical_type
+
+
+class _PortDecl:
+    """A class-level declaration of an input or output port (a data descriptor)."""
+
+    causality = ""
+
+    def __init__(self, size: int = 1, unit: str = "", description: str = "",
+                 type: str = REAL, start=0.0):
+        if int(size) < 1:
+            raise ValueError(f"port size must be >= 1, got {size}")
+        self.size = int(size)
+        self.unit = unit
+        self.description = description
+        self.dtype = canonical_type(type)
+        self.start = start
+        self.name = ""
+        self.is_array = self.size > 1
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    # Filled in by ``Block._bind``: which buffer, which slice.
+    def _slot(self, obj):
+        return obj._cosim_slots[self.name]
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        buf, a, b = self._slot(obj)
+        if self.is_array:
+            return buf[a:b]
+        value = buf[a]
+        if self.dtype == REAL:
+            return float(value)
+        if self.dtype == BOOLEAN:
+            return bool(value)
+        return int(value)
+
+    def __set__(self, obj, value):
+        buf, a, b = self._slot(obj)
+        if self.is_array:
+            buf[a:b] = value
+        else:
+            buf[a] = value
+
+
+class Input(_PortDecl):
+    """An input port: read it in ``step``; the orchestrator fills it from a connection."""
+
+    causality = "input"
+
+
+class Output(_PortDecl):
+    """An output port: assign it in ``setup`` / ``step``; others read it after the step."""
+
+    causality = "output"
+
+
+class Parameter:
+    """A named constant with a default, set from the scenario's ``parameters:`` mapping."""
+
+    def __init__(self, default, unit: str = "", description: str = "", tunable: bool = True):
+        self.default = default
+        self.unit = unit
+        self.description = description
+        self.tunable = tunable
+        self.name = ""
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+
+class Block:
+    """Base class for Python components (see the module docstring for the protocol).
+
+    ``direct_feedthrough``: ``True`` when some output depends on the inputs of the same
+    step (a gain, a sum); the orchestrator then orders the block after its sources in
+    Gauss-Seidel, and reports a loop made only of such blocks.
+    """
+
+    direct_feedthrough: bool = False
+
+    def __init__(self, **parameters):
+        declared = self.parameter_declarations()
+        unknown = sorted(set(parameters) - set(declared))
+        if unknown:
+            raise KeyError(", ".join(unknown))
+        for name, decl in declared.items():
+            value = parameters.get(name, decl.default)
+            if isinstance(value, (list, tuple)):
+                value = np.asarray(value, dtype=float)
+            setattr(self, name, value)
+        # Until the orchestrator binds the block, ports live in private buffers so the
+        # block can also be used stand-alone (in unit tests, say).
+        self._bind_private()
+
+    # -- declarations -------------------------------------------------------------------
+    @classmethod
+    def port_declarations(cls) -> dict[str, _PortDecl]:
+        """Inputs and outputs in declaration order (base classes first)."""
+        ports: dict[str, _PortDecl] = {}
+        for klass in reversed(cls.__mro__):
+            for name, value in vars(klass).items():
+                if isinstance(value, _PortDecl):
+                    ports[name] = value
+        return ports
+
+    @classmethod
+    def parameter_declarations(cls) -> dict[str, Parameter]:
+        params: dict[str, Parameter] = {}
+        for klass in reversed(cls.__mro__):
+            for name, value in vars(klass).items():
+                if isinstance(value, Parameter):
+                    params[name] = value
+        return params
+
+    # -- protocol -------------------------------------------------------------------------
+    def setup(self, t0: float) -> None:
+        """Called once before the first step, after parameters and initial inputs are set."""
+
+    def step(self, t: float, dt: float) -> None:
+        """Advance from ``t`` to ``t + dt``; outputs written here are read after the step."""
+        raise NotImplementedError(f"{type(self).__name__} must implement step(t, dt)")
+
+    def finish(self) -> None:
+        """Called once after the last step (also after a failed run)."""
+
+    # -- binding to buffers -----------------------------------------------------------------
+    def _bind_private(self):
+        slots = {}
+        for name, decl in self.port_declarations().items():
+            buf = np.zeros(decl.size, dtype=float)
+            buf[:] = decl.start
+            slots[name] = (buf, 0, decl.size)
+        self._cosim_slots = slots
+
+    def _bind(self, slots: dict[str, tuple[np.ndarray, int, int]]):
+        """Point every port at a slice of the orchestrator's buffers (done once at build)."""
+        self._cosim_slots = slots
