@@ -1,0 +1,6 @@
+# expect: FMU file not found
+# expect: components.m1
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1: {fmu: fmus/DoesNotExist.fmu}
