@@ -126,6 +126,8 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     runs = []
     for v in names:
         runs.append(run_variant(loaded, v, out, progress=progress))
+        if runs[-1].outcome.status == "interrupted":
+            break
     if report:
         write_report_safely(out)
     return runs

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import zipfile
 from pathlib import Path
 
@@ -15,7 +16,20 @@ SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Floa
 
 
 def read_description(path: Path, where: str):
-    """Model description of a co-simulation FMU; clear errors for everything else."""
+    """Model description of a co-simulation FMU; clear errors for everything else.
+
+    Parsed once per file version: validating and then running a scenario, or running
+    several variants, reuse the same parsed description.
+    """
+    if not path.exists():
+        raise ScenarioError(f"FMU file not found: {path}", where=where)
+    stat = path.stat()
+    return _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+
+
+@functools.lru_cache(maxsize=64)
+def _read_description(filename: str, mtime_ns: int, size: int, where: str):
+    path = Path(filename)
     if not path.exists():
         raise ScenarioError(f"FMU file not found: {path}", where=where)
     if not zipfile.is_zipfile(path):
