@@ -68,7 +68,7 @@ class FmuComponent(Component):
 
     def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str):
         super().__init__(name, every)
-        self.path = Path(path)
+        self.path = Path(path).resolve()
         self.where = where
         self.md = read_description(self.path, where)
         self.fmi3 = self.md.fmiVersion.startswith("3")
