@@ -62,9 +62,13 @@ def _cmd_inspect(args) -> int:
 
 
 def _cmd_build_fmus(args) -> int:
+    """The door-and-robot plant (FMI 2.0 and 3.0) and the examples' mass-spring-damper FMUs."""
     from .door.build import build_door_fmus
-    for path in build_door_fmus(args.out, force=args.force):
-        print(f"built {path}")
+    from .testing import build_msd_fmu
+    paths = build_door_fmus(args.out, force=args.force)
+    paths += [build_msd_fmu(2, args.out), build_msd_fmu(3, args.out)]
+    for path in paths:
+        print(f"ready: {path}")
     return 0
 
 
@@ -110,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("fmu")
     i.set_defaults(func=_cmd_inspect)
 
-    b = sub.add_parser("build-fmus", help="build the door-and-robot plant FMUs (FMI 2.0 and 3.0)")
+    b = sub.add_parser("build-fmus", help="build the project's FMUs into fmus/ (only those missing or older than their sources)")
     b.add_argument("--out", default="fmus", help="output folder (default: fmus/)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     b.set_defaults(func=_cmd_build_fmus)
