@@ -16,7 +16,7 @@ fmus: $(STAMP)
 	$(BIN)/cosim build-fmus
 
 demo: fmus
-	$(BIN)/cosim run scenarios/paper_numerical.yaml
+	$(BIN)/cosim run examples/two_masses.yaml
 
 test: fmus
 	$(BIN)/python -m pytest -q
