@@ -12,12 +12,13 @@ from pathlib import Path
 from .errors import CosimError
 
 EPILOG = """examples:
-  cosim run scenarios/example_vdp.yaml                 run every variant, write results + report
+  cosim run examples/two_masses.yaml                   run every variant, write results + report
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
   cosim inspect fmus/DoorRobot.fmu                     list an FMU's ports and parameters
   cosim build-fmus                                     (re)build the project's own FMUs into fmus/
   cosim report results/door_opening                    regenerate the HTML report of a results folder
+  cosim sweep examples/sweeps/NAME.yaml --workers 2     a parameter sweep / Monte Carlo study
 """
 
 
@@ -130,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     s.add_argument("--out", help="output folder (default: results/sweeps/<sweep name>/)")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--no-report", action="store_true", help="do not write report.html")
+    s.add_argument("--retry-failed", action="store_true",
+                   help="also rerun runs recorded as failed (finished runs are skipped otherwise)")
     s.set_defaults(func=_cmd_sweep)
     return p
 
