@@ -208,6 +208,28 @@ class LoadedScenario:
         p = Path(relative).expanduser()
         return p if p.is_absolute() else (self.folder / p)
 
+    def with_overrides(self, overrides: dict) -> "LoadedScenario":
+        """A copy with ``overrides`` (a partial scenario) merged onto the base and on top of
+        every variant, validated like the file itself (used by parameter sweeps)."""
+        if not overrides:
+            return self
+        if "name" in overrides or "variants" in overrides:
+            raise ScenarioError("overrides cannot change 'name' or 'variants'", where=str(self.path))
+        data = {k: v for k, v in self.source.data.items() if k != "variants"}
+        merged = {"base": deep_merge(self.source.data, overrides)}
+        merged |= {n: deep_merge(deep_merge(data, o), overrides) for n, o in self.base.variants.items()}
+        models = {}
+        for name, scenario in merged.items():
+            try:
+                models[name] = Scenario.model_validate(scenario)
+            except ValidationError as exc:
+                raise ScenarioError(f"with overrides {json.dumps(overrides, sort_keys=True)} "
+                                    f"({name}):\n" + _format_errors(exc, self.source)) from None
+        new = copy.copy(self)
+        new.base = models.pop("base")
+        new.variants = models
+        return new
+
 
 def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ()) -> str:
     lines = []
