@@ -16,7 +16,7 @@ fmus: $(STAMP)
 	$(BIN)/cosim build-fmus
 
 demo: fmus
-	$(BIN)/cosim run examples/two_masses.yaml
+	$(BIN)/cosim run scenarios/paper_numerical.yaml
 
 test: fmus
 	$(BIN)/python -m pytest -q

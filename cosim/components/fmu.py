@@ -278,13 +278,22 @@ class FmuComponent(Component):
             except Exception as exc:   # a failed FMU may refuse; free it regardless
                 self.log.debug("terminate failed: %s", exc)
             try:
-                self.fmu.freeInstance()
+                free = self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance
+                free(self.fmu.component)
+                if self._may_unload():
+                    self.fmu.freeLibrary()
             except Exception as exc:
                 self.log.debug("freeInstance failed: %s", exc)
             self.fmu = None
         if self._unzipdir:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
+
+    def _may_unload(self) -> bool:
+        """FMUs that embed a Python interpreter (pythonfmu, pythonfmu3) stay loaded: unloading
+        their library leaves Python objects pointing into freed code, which can crash the host
+        at exit. The cost is one loaded library per instance for the life of the process."""
+        return "pythonfmu" not in (self.md.generationTool or "").lower()
 
     def metadata(self) -> dict:
         return {"name": self.name, "kind": "fmu", "source": str(self.path),

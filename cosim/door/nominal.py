@@ -1,0 +1,160 @@
+"""The controllers' nominal model: the mobile manipulator from the same URDF, with a model error.
+
+``NominalModel(model_error=0.1)`` loads ``robot.load_mobile_model(mass_scale = 1 - model_error)``:
+every link's mass and rotational inertia (vehicle included) is off by ``model_error`` (default:
+the controller believes the robot 10 % lighter than it is; a negative value overestimates).
+
+Coordinates (the paper's zeta after the non-holonomic reduction q_b' = N(q_b) eta'):
+``zeta' = [v, omega, qd1..qd5]`` -- forward speed and yaw rate of the vehicle, then the arm joint
+rates. Pinocchio's planar root joint has local-frame velocities ``(v_x, v_y, omega)``; no lateral
+slip means ``v_y = 0``, so N is the constant selection of velocity columns ``ZETA_V`` and the
+reduced matrices are plain sub-blocks: M1 = N^T M N, C1 = N^T C N, G1 = N^T G (N' = 0 in these
+coordinates).
+
+``update(...)`` makes one Pinocchio call per quantity (crba, Coriolis matrix, gravity, joint
+Jacobians) into preallocated arrays; nothing is rebuilt per step.
+
+Door geometry for the holonomic constraints (``DoorGeometry``): the gripper point welded to the
+handle can move only as the handle (rotation about its spindle, along the door normal) and the
+door (rotation about the vertical hinge) let it. The constraint normals are
+
+* ``lever``: in the door plane, perpendicular to the handle's arc, pointing from the gripper
+  towards the spindle (a rigid direction whenever the gripper holds the handle);
+* ``door``: the door normal, pointing away from the robot (the closing direction) -- a
+  constraint while the latch holds, or while the controller pushes the door onto its stop.
+
+Reduced dynamics helpers (the paper's eq. 5): ``null_space_basis(J)`` gives an orthonormal L with
+J L = 0, ``reduced_dynamics(M, C, G, L)`` returns M_L = L^T M L, C_L = L^T C L, G_L = L^T G, and
+``weighted_inverse(M, J)`` returns Z = (J M^-1 J^T)^-1 J M^-1.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from . import robot as R
+
+ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])   # Pinocchio velocity indices of zeta' (drop v_lateral)
+NZ = 7
+
+
+class NominalModel:
+    """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
+
+    def __init__(self, model_error: float = 0.1, urdf=R.ROBOT_URDF):
+        self.model_error = float(model_error)
+        self.mass_scale = 1.0 - self.model_error
+        if not self.mass_scale > 0:
+            raise ValueError(f"model_error must be < 1, got {model_error}")
+        self.model = R.load_mobile_model(self.mass_scale, urdf)
+        self.data = self.model.createData()
+        self.f_grip = self.model.getFrameId(R.GRIPPER_FRAME)
+        self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
+        self.qp = np.zeros(self.model.nq)
+        self.vp = np.zeros(self.model.nv)
+        self._ix = np.ix_(ZETA_V, ZETA_V)
+        self.M = np.zeros((NZ, NZ))
+        self.C = np.zeros((NZ, NZ))
+        self.G = np.zeros(NZ)
+        self.Jp = np.zeros((3, NZ))
+        self.p = np.zeros(3)
+
+    def load(self, base_pose, q, base_vel, qd):
+        qp, vp = self.qp, self.vp
+        qp[0], qp[1] = base_pose[0], base_pose[1]
+        qp[2], qp[3] = math.cos(base_pose[2]), math.sin(base_pose[2])
+        qp[4:9] = q
+        vp[0], vp[1], vp[2] = base_vel[0], 0.0, base_vel[1]
+        vp[3:8] = qd
+
+    def update(self, base_pose, q, base_vel, qd):
+        """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
+        self.load(base_pose, q, base_vel, qd)
+        model, data, qp, vp = self.model, self.data, self.qp, self.vp
+        Mf = pin.crba(model, data, qp)
+        M = Mf[self._ix]
+        self.M[:] = np.triu(M) + np.triu(M, 1).T
+        self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
+        self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
+        pin.computeJointJacobians(model, data, qp)
+        self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
+        J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
+        self.Jp[:] = J[:3, ZETA_V]
+        return self
+
+    def gripper_in_M(self) -> np.ndarray:
+        """Gripper position in {M} (after ``update``)."""
+        oMM = pin.updateFramePlacement(self.model, self.data, self.f_M)
+        return oMM.actInv(self.p)
+
+
+class DoorGeometry:
+    """Where the door and its handle are (world frame of the plant: base origin at the start)."""
+
+    def __init__(self, hinge_xy=None, spindle_height=None, handle_distance=None, base_pose0=(0.0, 0.0, 0.0)):
+        # {M} at the initial base pose; the door constants of robot.py are given in that frame
+        x0, y0, h0 = (float(v) for v in base_pose0)
+        c, s = math.cos(h0), math.sin(h0)
+        off = R.ARM_BASE_IN_BASE
+        Mo = np.array([x0 + c * off[0] - s * off[1], y0 + s * off[0] + c * off[1], off[2]])
+        hx, hy = R.HINGE_IN_M
+        self.hinge = (np.array(hinge_xy, float) if hinge_xy is not None
+                      else Mo[:2] + np.array([c * hx - s * hy, s * hx + c * hy]))
+        self.z_spindle = float(spindle_height if spindle_height is not None else Mo[2] + R.HANDLE_PIVOT_IN_M[2])
+        self.handle_distance = float(handle_distance if handle_distance is not None
+                                     else R.HINGE_IN_M[1] - R.HANDLE_PIVOT_IN_M[1])
+        self.yaw0 = h0      # door normal along the initial heading
+
+    def door_normal(self, phi: float) -> np.ndarray:
+        """Door normal (closing direction, away from the robot) at door angle phi."""
+        a = self.yaw0 - phi
+        return np.array([math.cos(a), math.sin(a), 0.0])
+
+    def spindle(self, phi: float) -> np.ndarray:
+        """Handle spindle point at door angle phi (hinge -> handle is the normal turned by -90 deg)."""
+        n = self.door_normal(phi)
+        u = np.array([n[1], -n[0], 0.0])
+        return np.array([self.hinge[0] + self.handle_distance * u[0],
+                         self.hinge[1] + self.handle_distance * u[1], self.z_spindle])
+
+    def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
+        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""
+        nd = self.door_normal(phi)
+        r = self.spindle(phi) - p
+        r -= (r @ nd) * nd
+        nr = math.sqrt(r @ r)
+        out[0] = r / nr if nr > 1e-9 else np.array([0.0, 0.0, 1.0])
+        out[1] = nd
+        return out
+
+    def force_world(self, cf, p: np.ndarray) -> np.ndarray:
+        """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
+        d = p[:2] - self.hinge
+        nd = math.hypot(d[0], d[1])
+        er = np.array([d[0] / nd, d[1] / nd, 0.0])
+        et = np.array([er[1], -er[0], 0.0])
+        return cf[0] * er + cf[1] * et + np.array([0.0, 0.0, cf[2]])
+
+
+# --- reduced dynamics (paper eqs 5-8), used by tests and documentation -------------------------
+def null_space_basis(J: np.ndarray) -> np.ndarray:
+    """Orthonormal L (n x (n - rank J)) with J L = 0 (identity when J has no rows)."""
+    n = J.shape[1]
+    if J.shape[0] == 0:
+        return np.eye(n)
+    _, sv, Vt = np.linalg.svd(J)
+    rank = int(np.sum(sv > 1e-10 * max(1.0, sv[0])))
+    return Vt[rank:].T.copy()
+
+
+def weighted_inverse(M: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """Z = (J M^-1 J^T)^-1 J M^-1 (the paper's weighted inverse of J)."""
+    MiJT = np.linalg.solve(M, J.T)
+    return np.linalg.solve(J @ MiJT, MiJT.T)
+
+
+def reduced_dynamics(M, C, G, L):
+    """M_L = L^T M L, C_L = L^T C L, G_L = L^T G for a constant (frozen) L."""
+    return L.T @ M @ L, L.T @ C @ L, L.T @ G
