@@ -74,6 +74,34 @@ class System:
         return self._slot_names[slot]
 
 
+class PortNotFound(ScenarioError):
+    """A connection names a port its component does not have."""
+
+    def __init__(self, message, where, component, kind, port):
+        super().__init__(message, where)
+        self.component, self.kind, self.port = component, kind, port
+
+
+def _missing_ports_message(missing: list[PortNotFound]) -> str:
+    """One paragraph per component: which connected ports it lacks, and which it has."""
+    by_comp: dict[str, list[PortNotFound]] = {}
+    for exc in missing:
+        by_comp.setdefault(exc.component.name, []).append(exc)
+    lines = []
+    for name, excs in by_comp.items():
+        comp = excs[0].component
+        if len(excs) == 1:
+            lines.append(str(excs[0]))
+            continue
+        lacks = {k: sorted({e.port for e in excs if e.kind == k}) for k in ("input", "output")}
+        wanted = "; ".join(f"{k}s {', '.join(v)}" for k, v in lacks.items() if v)
+        lines.append(f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
+                     f"  {name} has inputs: {', '.join(comp.inputs) or '(none)'}\n"
+                     f"  {name} has outputs: {', '.join(comp.outputs) or '(none)'}\n"
+                     f"  first use: {excs[0].where}")
+    return "\n".join(lines)
+
+
 def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: str) -> Endpoint:
     comp_name, dot, port_text = text.partition(".")
     if not dot or not port_text:
@@ -99,8 +127,9 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         raise ScenarioError(msg, where=where)
     port = wanted.get(base)
     if port is None:
-        raise ScenarioError(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
-                            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where)
+        raise PortNotFound(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
+                           f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where,
+                           component=comp, kind=kind, port=port_text)
     if index is not None and not (1 <= index <= port.size):
         raise ScenarioError(f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range",
                             where=where)
@@ -110,14 +139,25 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
 def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection]:
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
+    problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
+    parsed = []
     for i, text in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         m = CONNECTION.match(text)
         if not m:
             raise ScenarioError(f"connection {text!r} must look like 'comp.output -> comp.input'",
                                 where=where)
-        src = _parse_endpoint(m["src"], comps, "source", where)
-        dst = _parse_endpoint(m["dst"], comps, "target", where)
+        ends = []
+        for side, role in (("src", "source"), ("dst", "target")):
+            try:
+                ends.append(_parse_endpoint(m[side], comps, role, where))
+            except PortNotFound as exc:
+                problems.append(exc)
+        if len(ends) == 2:
+            parsed.append((where, *ends))
+    if problems:
+        raise ScenarioError(_missing_ports_message(problems))
+    for where, src, dst in parsed:
         if src.port.dtype != dst.port.dtype:
             raise ScenarioError(f"type mismatch: {src.text} is {src.port.dtype} but {dst.text} is "
                                 f"{dst.port.dtype}", where=where)

@@ -83,7 +83,7 @@ class FmuComponent(Component):
     # -- build time ---------------------------------------------------------------------
     def _check_parameters(self, parameters: dict) -> list[tuple[object, object]]:
         """Resolve ``parameters:`` to (variable, value) pairs; arrays expand element-wise."""
-        resolved = []
+        resolved, unknown = [], []
         for key, value in parameters.items():
             port = self.parameters.get(key) or self.inputs.get(key)
             if port is not None and port.is_array:
@@ -96,10 +96,14 @@ class FmuComponent(Component):
             elif key in self._settable:
                 resolved.append((self._settable[key], value))
             else:
-                valid = sorted(set(self.parameters) | set(self.inputs))
-                raise ScenarioError(
-                    f"{self.md.modelName} has no parameter or input {key!r}{closest(key, valid)}; "
-                    f"valid: {', '.join(valid) or '(none)'}", where=f"{self.where}.parameters")
+                unknown.append(key)
+        if unknown:
+            valid = sorted(set(self.parameters) | set(self.inputs))
+            names = ", ".join(repr(k) for k in unknown)
+            hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
+            raise ScenarioError(
+                f"{self.md.modelName} has no parameter or input {names}{hint}; "
+                f"valid: {', '.join(valid) or '(none)'}", where=f"{self.where}.parameters")
         return resolved
 
     def output_layout(self) -> list[Port]:

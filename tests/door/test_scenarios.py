@@ -143,5 +143,8 @@ def test_plant_with_mismatched_ports_is_rejected(door_fmus, msd2_fmu, tmp_path):
     with pytest.raises(ScenarioError) as exc:
         run_scenario(p, "model_based", out=tmp_path / "msd", progress=False, report=False)
     msg = str(exc.value)
-    assert "plant" in msg and "grasp" in msg          # the missing port ...
-    assert "inputs of plant: F" in msg                # ... and the ports the plant does have
+    # every port the scenario connects and the plant lacks ...
+    assert "inputs grasp, tau, tau_wheel" in msg
+    assert "outputs base_pose, base_vel, contact_force, door_angle, grasped, q, qd" in msg
+    # ... and the ports the plant does have
+    assert "plant has inputs: F" in msg and "plant has outputs: x, v, a, steps, moving" in msg
