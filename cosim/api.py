@@ -84,7 +84,8 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
     metrics_meta.setdefault("wall_time_s", {"unit": "s", "better": "lower", "label": "wall time"})
     sim_time = outcome.stopped_at - sc.time.start
     run_meta = {
-        "scenario": {"name": loaded.name, "description": sc.description, "file": str(loaded.path),
+        "scenario": {"name": loaded.name, "description": loaded.base.description,
+                     "variant_description": sc.description, "file": str(loaded.path),
                      "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
         "variant": name,
         "overrides": loaded.overrides(variant),

@@ -98,7 +98,8 @@ def _fig6(results, colours) -> list[FigureBlock]:
         if fig:
             out.append(FigureBlock("Fig. 6a — waist joint", fig, anchor="fig6a", caption=(
                 "The unconstrained waist joint against its reference.")))
-    lam = _cols(results, "plant.constraint_force", "plant.lambda", "plant.constraint_force*")
+    lam = _cols(results, "plant.constraint_force", "plant.lambda", "plant.constraint_force*",
+                "controller.lambda_a")
     lam_d = _cols(results, "planner.lambda_d", "planner.lambda_ad")
     caption = ("Paper: the constraint force fluctuates strongly under model-based control and "
                "stays gentle under robust adaptive control (reference λ_ad = 0.5 N).")
@@ -128,7 +129,7 @@ def _fig7(results, colours) -> list[FigureBlock]:
     if not fig:
         return []
     return [FigureBlock("Fig. 7 — Euler angles", fig, anchor="fig7", caption=(
-        "ZYZ Euler angles of the gripper; γ follows the 90° wrist roll between 9 and 11 s."))]
+        "ZYZ Euler angles of the gripper against the planner's orientation law."))]
 
 
 def _fig8(results, colours) -> list[FigureBlock]:
