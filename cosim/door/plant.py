@@ -43,6 +43,15 @@ Integration: fixed-step RK4 with ``substep`` (default 1 ms, each communication s
 ceil(h / substep) equal sub-steps), or ``integrator = "solve_ivp"`` (scipy; ``ivp_method``,
 ``ivp_rtol``, ``ivp_atol``). Discrete events (latch, door stop, grasp) are handled at sub-step
 (RK4) or communication-step (solve_ivp) boundaries.
+
+Numerics (the hot path, four times per sub-step): Pinocchio ``crba`` + ``nonLinearEffects`` (free)
+or ``computeAllTerms`` (grasped: also the Jacobians and zero-acceleration kinematics for J, gamma,
+err), then one ``forwardDynamics(model, data, tau, C, drift)``: the KKT system with the frozen
+coordinates (lateral base speed; door while latched) as unit rows of C and, when grasped, the three
+grasp rows, solved in C++ (sparse Cholesky of M, Schur complement). This is the reduction by N
+exactly; the frozen accelerations are set to 0. The terms of the state reached at the end of a
+sub-step serve the next sub-step's first stage. Outputs are computed once per step, on first use
+(``refresh`` / ``output_values``).
 """
 from __future__ import annotations
 
@@ -55,11 +64,7 @@ import pinocchio as pin
 
 from . import robot as _robot  # a sibling module both in cosim.door and in the FMU's copy
 
-from scipy.linalg import lapack as _lapack
-
-_dposv = _lapack.dposv
-_dpotrf = _lapack.dpotrf
-_dpotrs = _lapack.dpotrs
+_LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -285,27 +290,38 @@ class DoorRobotPlant:
         if self.latched:
             y[IDOOR] = 0.0
             y[IDOORD] = 0.0
-        self._set_active()
         # buffers
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        self.zero_v = np.zeros(self.model.nv)
         self.Q = np.zeros(self.model.nv)
         self.afull = np.zeros(self.model.nv)
         self.dy = np.zeros(NPOS + NVEL)
         self.lam = np.zeros(3)
-        self._fa = np.zeros(5)
-        self._fa_list = [0.0] * 5
         self._tau_list = self.tau.tolist()
         self._tw = self.tau_wheel.tolist()
         self._zero5 = np.zeros(5)
-        self._B = np.zeros((self.model.nv, 4))
         self._k = [np.zeros(NPOS + NVEL) for _ in range(5)]
+        # constraint rows for pinocchio's KKT solve: the frozen coordinates (unit rows), then the
+        # 3 grasp rows; one set per (grasped, latched) combination, preallocated
+        nv = self.model.nv
+        self._cons = {}
+        for grasped in (False, True):
+            for latched in (False, True):
+                frozen = [1, 8] if latched else [1]
+                C = np.zeros((len(frozen) + (3 if grasped else 0), nv))
+                for r, c in enumerate(frozen):
+                    C[r, c] = 1.0
+                self._cons[grasped, latched] = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]),
+                                                len(frozen), C[len(frozen):])
+        self.err = [0.0, 0.0, 0.0]
+        self.edot = [0.0, 0.0, 0.0]
+        self._outs_real = None
+        self._outs_bool = None
         self.grasped = False
         self.grasp_refused = False
         self._grasp_prev = False
         self.anchor_local = np.zeros(3)
-        self._cache_valid = False
+        self._set_active()
         self.initialized = True
         if P["grasp0"]:
             self.grasp = True
@@ -315,133 +331,124 @@ class DoorRobotPlant:
     def _set_active(self):
         """Frozen velocity coordinates: the lateral base speed (always) and the door (latched).
 
-        The dynamics are solved in all 10 Pinocchio coordinates with the frozen rows and columns
-        of M replaced by the identity and their right-hand sides and Jacobian columns zeroed,
-        which is the reduction by the selection N without gathering and scattering."""
-        nv = 10
-        frozen = [1, 8] if self.latched else [1]
-        keep = np.ones(nv)
-        keep[frozen] = 0.0
-        self.vmask = keep
-        self.Mmask = np.outer(keep, keep)
-        self.Mdiag = np.diag(1.0 - keep)
-        self.act = np.flatnonzero(keep)
+        The dynamics are solved in all 10 Pinocchio coordinates with each frozen coordinate held
+        by a unit constraint row (zero acceleration) in the same KKT system as the grasp; this is
+        the reduction by the selection N (the frozen rows' multipliers are the discarded reactions).
+        """
+        self._select_constraints()
+
+    def _select_constraints(self):
+        """Constraint rows for the current (grasped, latched) combination."""
+        self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
+            self._cons[bool(self.grasped), bool(self.latched)]
         self._cache_valid = False
 
-    def _load(self, y):
-        qp, vp = self.qp, self.vp
-        qp[0] = y[IX]
-        qp[1] = y[IY]
-        th = y[ITH]
-        qp[2] = math.cos(th)
-        qp[3] = math.sin(th)
-        qp[4:11] = y[IQ:IQ + 7]
-        vp[0] = y[IV]
-        vp[2] = y[IW]
-        vp[3:10] = y[IQD:IQD + 7]
+    def _load(self, yl):
+        """Pinocchio configuration and velocity from the state (as a list)."""
+        th = yl[ITH]
+        self.qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        self.vp[:] = [yl[IV], 0.0, *yl[IW:]]
 
-    def _terms(self, y):
-        """State-dependent terms: Cholesky factor of the reduced M, masked h and, when grasped,
-        the constraint Jacobian J, the bias acceleration gamma and the residual err."""
+    def _terms(self, yl):
+        """State-dependent terms in ``self.data``: M and h and, when grasped, the constraint
+        Jacobian J (in the constraint rows), the residual err and its rate edot (lists) and the
+        drift gamma + 2 w edot + w^2 err."""
         model, data = self.model, self.data
-        self._load(y)
         qp, vp = self.qp, self.vp
-        M = pin.crba(model, data, qp)
-        Mr = M * self.Mmask
-        Mr += self.Mdiag
-        c, info = _dpotrf(Mr, lower=0, clean=0, overwrite_a=1)
-        if info:
-            raise FloatingPointError(f"mass matrix not positive definite at t={self.time}")
-        self.chol = c
-        self.hm = pin.nonLinearEffects(model, data, qp, vp) * self.vmask
-        if self.grasped:
-            pin.forwardKinematics(model, data, qp, vp, self.zero_v)
-            pin.computeJointJacobians(model, data, qp)
-            LWA = pin.LOCAL_WORLD_ALIGNED
-            J = pin.getFrameJacobian(model, data, self.f_grip, LWA)[:3]
-            J -= pin.getFrameJacobian(model, data, self.f_anchor, LWA)[:3]
-            J *= self.vmask
-            self.J = J
-            self.JT = np.ascontiguousarray(J.T)
-            self.gam = (pin.getFrameClassicalAcceleration(model, data, self.f_grip, LWA).linear
-                        - pin.getFrameClassicalAcceleration(model, data, self.f_anchor, LWA).linear)
-            self.err = (pin.updateFramePlacement(model, data, self.f_grip).translation
-                        - pin.updateFramePlacement(model, data, self.f_anchor).translation)
-            self.edot = J @ vp
+        th = yl[ITH]
+        qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        vp[:] = [yl[IV], 0.0, *yl[IW:]]
+        if not self.grasped:
+            pin.crba(model, data, qp)
+            pin.nonLinearEffects(model, data, qp, vp)
+            return
+        pin.computeAllTerms(model, data, qp, vp)     # M, h, kinematics with zero acceleration, J
+        fg, fa = self.f_grip, self.f_anchor
+        Jv = self._Jv
+        np.subtract(pin.getFrameJacobian(model, data, fg, _LWA)[:3],
+                    pin.getFrameJacobian(model, data, fa, _LWA)[:3], out=Jv)
+        if self.latched:
+            Jv[:, 8] = 0.0                # the door does not move while latched
+        g0, g1, g2 = (pin.getFrameClassicalAcceleration(model, data, fg, _LWA).linear
+                      - pin.getFrameClassicalAcceleration(model, data, fa, _LWA).linear).tolist()
+        e0, e1, e2 = self.err = (pin.updateFramePlacement(model, data, fg).translation
+                                 - pin.updateFramePlacement(model, data, fa).translation).tolist()
+        d0, d1, d2 = self.edot = (Jv @ vp).tolist()
+        kp, kd = self.bg_kp, self.bg_kd
+        # J a = -(gamma + kd edot + kp err): pinocchio's drift convention is J a + drift = 0
+        self._drift[self._nfrozen:] = [g0 + kd * d0 + kp * e0, g1 + kd * d1 + kp * e1,
+                                       g2 + kd * d2 + kp * e2]
 
-    def _forces(self, t, y):
-        """Generalised forces (10 Pinocchio coordinates) from the inputs, friction, disturbance,
-        soft limits, hinge and handle. Scalar Python on purpose: for 5 joints it is faster than
-        a chain of small numpy operations."""
-        Q = self.Q
-        tl, tr = self._tw
-        rw = self.rw
-        Q[0] = (tl + tr) / rw - self.cbase * y[IV]
-        Q[2] = (tr - tl) * 0.5 * self.track / rw - self.cyaw * y[IW]
-        qd = y[IQD:IQD + 5].tolist()
+    def _forces(self, t, yl):
+        """Generalised forces (10 Pinocchio coordinates, into self.Q) from the inputs, friction,
+        disturbance, soft limits, hinge and handle. Scalar Python on purpose: for 5 joints it is
+        faster than a chain of small numpy operations."""
         cv, cc, fz = self.cv, self.cc, self.fzero
         dist = self.dA * math.sin(self.dw * t) if self.dA != 0.0 else 0.0
-        fa = self._fa_list
-        for i, (ti, w) in enumerate(zip(self._tau_list, qd)):
-            f = ti - cv * w - dist
-            if cc != 0.0:
-                if self.fsmooth:
-                    f -= cc * math.tanh(w / self.fvs)
-                elif w > fz:
-                    f -= cc
-                elif w < -fz:
-                    f += cc
-            fa[i] = f
+        qd = yl[IQD:IQD + 5]
+        fa = [ti - cv * w - dist for ti, w in zip(self._tau_list, qd)]
+        if cc != 0.0:
+            if self.fsmooth:
+                vs = self.fvs
+                fa = [f - cc * math.tanh(w / vs) for f, w in zip(fa, qd)]
+            else:
+                fa = [f - cc if w > fz else (f + cc if w < -fz else f) for f, w in zip(fa, qd)]
         if self.klim != 0.0:
-            q = y[IQ:IQ + 5]
+            q = yl[IQ:IQ + 5]
             for i in range(5):
                 pen = min(q[i] - self.q_lower[i], 0.0) + max(q[i] - self.q_upper[i], 0.0)
                 if pen != 0.0:
                     fa[i] -= self.klim * pen + self.clim * qd[i]
-        Q[3:8] = fa
-        Q[8] = 0.0 if self.latched else -self.cdoor * y[IDOORD] - self.kdoor * y[IDOOR]
-        Q[9] = -self.kh * y[IHANDLE] - self.ch * y[IHANDLED]
+        tl, tr = self._tw
+        rw = self.rw
+        Q = self.Q
+        Q[:] = [(tl + tr) / rw - self.cbase * yl[IV], 0.0,
+                (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW], *fa,
+                0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
+                -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED]]
         return Q
 
-    def _accel(self, t, y):
-        """Accelerations in the 10 Pinocchio velocity coordinates; sets self.lam when grasped."""
-        rhs = self._forces(t, y) - self.hm
-        if not self.grasped:
-            a, info = _dpotrs(self.chol, rhs, lower=0)
-            return a
-        B = self._B
-        B[:, 0] = rhs
-        B[:, 1:] = self.JT
-        X, info = _dpotrs(self.chol, B, lower=0)
-        J = self.J
-        S = J @ X[:, 1:]
-        b = -self.gam - self.bg_kd * self.edot - self.bg_kp * self.err - J @ X[:, 0]
-        _, lam, info = _dposv(S, b, lower=0, overwrite_a=1, overwrite_b=1)
-        if info:
-            raise FloatingPointError(f"constraint Jacobian lost rank at t={self.time}")
-        self.lam = lam
-        return X[:, 0] + X[:, 1:] @ lam
+    def _accel(self, t, yl):
+        """Accelerations in the 10 Pinocchio velocity coordinates (a list; the frozen ones are 0)
+        from the terms in ``self.data``; sets self.lam when grasped. One KKT solve in Pinocchio
+        (sparse Cholesky of M, Schur complement of the constraint rows)."""
+        a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
+        if self.grasped:
+            self.lam = self.data.lambda_c[self._nfrozen:].copy()
+        a[1] = 0.0
+        if self.latched:
+            a[8] = 0.0
+        return a
 
     def _deriv(self, t, y, out=None):
+        """dy/dt at (t, y) into ``out``: the free-motion terms, forces and KKT solve inlined
+        (this is the hot path: four calls per RK4 sub-step)."""
+        yl = y.tolist()
+        model, data = self.model, self.data
         if not self._cache_valid:
-            self._terms(y)
+            if self.grasped:
+                self._terms(yl)
+            else:
+                qp, vp = self.qp, self.vp
+                th = yl[ITH]
+                qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+                vp[:] = [yl[IV], 0.0, *yl[IW:]]
+                pin.crba(model, data, qp)
+                pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
-        a = self._accel(t, y)
+        a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
+        if self.grasped:
+            self.lam = data.lambda_c[self._nfrozen:].copy()
+        v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
-        th = y[ITH]
-        v = y[IV]
-        dy[IX] = v * math.cos(th)
-        dy[IY] = v * math.sin(th)
-        dy[ITH] = y[IW]
-        dy[IQ:IQ + 7] = y[IQD:IQD + 7]
-        dy[IV] = a[0]
-        dy[IW] = a[2]
-        dy[IQD:IQD + 7] = a[3:10]
+        if self.latched:
+            a[8] = 0.0
+        dy[:] = [v * math.cos(th), v * math.sin(th), yl[IW], *yl[IQD:], a[0], a[2], *a[3:]]
         return dy
 
     def _ensure_terms(self):
         if not self._cache_valid:
-            self._terms(self.y)
+            self._terms(self.y.tolist())
             self._cache_valid = True
 
     # ------------------------------------------------------------ stepping
@@ -520,16 +527,25 @@ class DoorRobotPlant:
         self._cache_valid = False
         self._ensure_terms()
         if self.grasped and self.project:
-            if abs(self.err).max() > 1e-10 or abs(self.edot).max() > 1e-9:
+            e0, e1, e2 = self.err
+            d0, d1, d2 = self.edot
+            if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
+                    or max(abs(d0), abs(d1), abs(d2)) > 1e-9):
                 self._project()
                 self._ensure_terms()
 
     def _constraint_correction(self, r):
-        """-M^-1 J^T (J M^-1 J^T)^-1 r in the 10 velocity coordinates (terms must be current)."""
-        X, info = _dpotrs(self.chol, self.JT, lower=0)
-        S = self.J @ X
-        _, z, info = _dposv(S, np.array(r, dtype=float), lower=0, overwrite_a=1)
-        return -(X @ z)
+        """-M^-1 J^T (J M^-1 J^T)^-1 r along the admissible motions (frozen coordinates held),
+        in the 10 velocity coordinates (terms must be current): the KKT solve with a zero
+        right-hand side (tau = h) and the drift r on the grasp rows."""
+        rd = self._rdrift
+        rd[self._nfrozen:] = r
+        data = self.data
+        dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, rd).tolist()
+        dv[1] = 0.0
+        if self.latched:
+            dv[8] = 0.0
+        return dv
 
     def _apply_increment(self, dq=None, dv=None):
         y = self.y
@@ -557,7 +573,7 @@ class DoorRobotPlant:
         if not cmd:
             if self.grasped:
                 self.grasped = False
-                self._cache_valid = False
+                self._select_constraints()
                 self.log(f"t={self.time:.4f}: grasp released")
             self.grasp_refused = False
             self.lam[:] = 0.0
@@ -567,7 +583,7 @@ class DoorRobotPlant:
             return
         # commanded and not grasped: try to close
         model, data = self.model, self.data
-        self._load(self.y)
+        self._load(self.y.tolist())
         pin.framesForwardKinematics(model, data, self.qp)
         oMg = data.oMf[self.f_grip]
         oMt = data.oMf[self.f_tip]
@@ -579,9 +595,9 @@ class DoorRobotPlant:
             self.anchor_local = local.copy()
             self.grasped = True
             self.grasp_refused = False
-            self._cache_valid = False
+            self._select_constraints()
             # plastic impact: remove the relative velocity at the grasp point
-            self._terms(self.y)
+            self._terms(self.y.tolist())
             self._apply_increment(dv=self._constraint_correction(self.edot))
             self.log(f"t={self.time:.4f}: grasp closed ({dist * 1000:.2f} mm from the handle tip)")
         else:
@@ -596,6 +612,9 @@ class DoorRobotPlant:
         """End-of-step outputs. The constraint force (which depends on the inputs held during the
         step) is computed now; the state-only outputs lazily, on the first ``refresh()``."""
         y = self.y
+        if not math.isfinite(y @ y):
+            raise FloatingPointError(f"non-finite state at t={self.time} (singular mass matrix or "
+                                     "constraint Jacobian?)")
         self._ensure_terms()      # also kept for the next step's first stage
         self.q = y[IQ:IQ + 5]
         self.qd = y[IQD:IQD + 5]
@@ -607,11 +626,12 @@ class DoorRobotPlant:
         if self.grasped:
             self._tau_list = self.tau.tolist()
             self._tw = self.tau_wheel.tolist()
-            self._accel(self.time, y)
+            self._accel(self.time, y.tolist())
             lam = self.lam
             self.contact_force_norm = float(math.sqrt(lam @ lam))
-            self.constraint_residual = float(math.sqrt(self.err @ self.err))
-            self.tau_contact = self.JT[3:8] @ lam
+            e0, e1, e2 = self.err
+            self.constraint_residual = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            self.tau_contact = lam @ self._Jv[:, 3:8]
         else:
             self.contact_force_norm = 0.0
             self.constraint_residual = 0.0
@@ -619,48 +639,75 @@ class DoorRobotPlant:
         self._out_dirty = True
 
     def refresh(self):
-        """Compute the state-only outputs (kinematics, energy, contact-force components)."""
+        """Compute the state-only outputs (kinematics, energy, contact-force components) and the
+        flat output lists of ``output_values``. Once per step, on first use."""
         if not self._out_dirty:
             return self
         self._out_dirty = False
-        y = self.y
+        yl = self.y.tolist()
+        # the kinematics below overwrite placements and velocities in self.data but not M and h,
+        # which are all that the cached terms of this state (the next stage 1) need
         model, data = self.model, self.data
         qp, vp = self.qp, self.vp
-        self._load(y)
+        self._load(yl)
         pin.forwardKinematics(model, data, qp, vp)
-        oMM = pin.updateFramePlacement(model, data, self.f_M)
-        oMg = pin.updateFramePlacement(model, data, self.f_grip)
-        RM = oMM.rotation
-        self.ee_pos = RM.T @ (oMg.translation - oMM.translation)
-        self.ee_euler = _robot.zyz_euler(RM.T @ oMg.rotation)
-        self.base_lateral_velocity = float(
-            pin.getFrameVelocity(model, data, self.f_base, pin.LOCAL).linear[1])
-        ke = 0.5 * float(vp @ data.M @ vp)   # data.M is M(q) of this state (from _terms)
-        pe = pin.computePotentialEnergy(model, data, qp)
-        self.energy = ke + pe + 0.5 * self.kh * y[IHANDLE] ** 2 + 0.5 * self.kdoor * y[IDOOR] ** 2
-        if self.grasped:
-            f = -self.lam  # force of the gripper on the handle, world axes
-            pa = pin.updateFramePlacement(model, data, self.f_anchor).translation
-            r = pa[:2] - self.hinge_xy
-            nr = math.hypot(r[0], r[1])
-            er = np.array([r[0] / nr, r[1] / nr, 0.0])
-            et = np.array([er[1], -er[0], 0.0])      # (-z) x er: the opening direction
-            self.contact_force = np.array([f @ er, f @ et, f[2]])
+        Mg = pin.updateFramePlacement(model, data, self.f_M).actInv(
+            pin.updateFramePlacement(model, data, self.f_grip))      # gripper in {M}
+        ee_pos = Mg.translation.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Mg.rotation.tolist()
+        # ZYZ Euler angles, as robot.zyz_euler
+        c = min(1.0, max(-1.0, r22))
+        sb = math.hypot(r02, r12)
+        if sb > 1e-12:
+            ee_euler = [math.atan2(r12, r02), math.atan2(sb, c), math.atan2(r21, -r20)]
         else:
-            self.contact_force = np.zeros(3)
+            ee_euler = [0.0, math.atan2(sb, c),
+                        math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
+        lat = pin.getFrameVelocity(model, data, self.f_base, pin.LOCAL).linear[1]
+        ke = pin.computeKineticEnergy(model, data)                # from the kinematics above
+        if self.grasped:
+            l0, l1, l2 = self.lam.tolist()   # -lam: the force of the gripper on the handle, world axes
+            pa0, pa1, _ = pin.updateFramePlacement(model, data, self.f_anchor).translation.tolist()
+            r0, r1 = pa0 - self.hinge_xy[0], pa1 - self.hinge_xy[1]
+            nr = math.hypot(r0, r1)
+            er0, er1 = r0 / nr, r1 / nr
+            # radial er, tangential et = (-z) x er (the opening direction), vertical
+            cf = [-l0 * er0 - l1 * er1, -l0 * er1 + l1 * er0, -l2]
+        else:
+            cf = [0.0, 0.0, 0.0]
+        pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
+        energy = ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
+        self.ee_pos = np.array(ee_pos)
+        self.ee_euler = np.array(ee_euler)
+        self.base_lateral_velocity = float(lat)
+        self.contact_force = np.array(cf)
+        self.energy = energy
+        self._outs_real = [
+            *yl[IQ:IQ + 5], *yl[IQD:IQD + 5], *yl[IX:ITH + 1], yl[IV], yl[IW], self.base_lateral_velocity,
+            *ee_pos, *ee_euler, *cf, self.contact_force_norm, self.constraint_residual,
+            self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist()]
+        self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused)]
         return self
+
+    def output_values(self):
+        """All outputs as two flat lists, (reals, booleans), in the order of ``REAL_OUTPUTS`` /
+        ``BOOL_OUTPUTS`` (the FMU wrappers serve their getters from these); built once per step.
+        The lists are the plant's own: do not modify them."""
+        if self._out_dirty:
+            self.refresh()
+        return self._outs_real, self._outs_bool
 
     # convenience for tests and tools
     def gripper_to_handle_distance(self):
         model, data = self.model, self.data
-        self._load(self.y)
+        self._load(self.y.tolist())
         pin.framesForwardKinematics(model, data, self.qp)
         return float(np.linalg.norm(data.oMf[self.f_grip].translation - data.oMf[self.f_tip].translation))
 
     def handle_tip_in_M(self):
         """Handle tip position in {M} at the current state."""
         model, data = self.model, self.data
-        self._load(self.y)
+        self._load(self.y.tolist())
         pin.framesForwardKinematics(model, data, self.qp)
         oMM = data.oMf[self.f_M]
         return oMM.actInv(data.oMf[self.f_tip].translation).copy()
@@ -691,6 +738,11 @@ OUTPUT_PORTS = (
     ("energy", 0, "real", "J", "total mechanical energy (kinetic + gravity + springs)"),
     ("tau_contact", 5, "real", "N.m", "joint-space contact torque J^T lambda on the arm joints"),
 )
+
+# scalar output names (arrays flattened as name[1..n]) in OUTPUT_PORTS order, per type
+REAL_OUTPUTS = tuple(nm if n == 0 else f"{nm}[{i + 1}]" for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "real"
+                     for i in range(max(n, 1)))
+BOOL_OUTPUTS = tuple(nm for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "bool")
 
 OUTPUTS = ("q", "qd", "base_pose", "base_vel", "base_lateral_velocity", "ee_pos", "ee_euler",
            "contact_force", "contact_force_norm", "constraint_residual", "handle_angle", "door_angle",

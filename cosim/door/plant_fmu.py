@@ -10,6 +10,7 @@ Ports: inputs tau[1..5], tau_wheel[1..2], grasp; outputs and parameters as liste
 """
 from __future__ import annotations
 
+import operator
 import pathlib
 import sys
 
@@ -17,7 +18,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from doorrobot_model.plant import (INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, DoorRobotPlant)
+from doorrobot_model.plant import (BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUTPUTS,
+                                   DoorRobotPlant)
 
 _LEVEL = {"info": Fmi2Status.ok, "warning": Fmi2Status.warning, "error": Fmi2Status.error}
 _CLS = {"real": Real, "bool": Boolean, "int": Integer, "str": String}
@@ -94,17 +96,59 @@ class DoorRobot(Fmi2Slave):
                 getter=lambda n=p.name: P.params[n],
                 setter=lambda v, n=p.name: P.set_param(n, v)))
 
-        self._real_getters = {vr: v.getter for vr, v in self.vars.items() if isinstance(v, Real)}
+        # fast paths for the per-step traffic: outputs are served from the lists the plant builds
+        # once per step (plant.output_values()), array inputs are written straight into the
+        # plant's input arrays; everything else goes through the registered getters/setters
+        by_name = {v.name: vr for vr, v in self.vars.items()}
+        self._real_out = {by_name[n]: k for k, n in enumerate(REAL_OUTPUTS)}
+        self._bool_out = {by_name[n]: k for k, n in enumerate(BOOL_OUTPUTS)}
+        self._real_in = {by_name[f"{name}[{i + 1}]"]: (name, i)
+                         for name, n, typ, _, _ in INPUT_PORTS if typ == "real" for i in range(n)}
+        self._real_index_cache = {}
+
+    def _values(self):
+        if not self.plant.initialized:   # outputs asked for during initialisation
+            self._out()
+        return self.plant.output_values()
 
     def get_real(self, vrs):
-        """Fast path of pythonfmu's get_real (one dict lookup per reference, outputs refreshed once)."""
-        g = self._real_getters
-        try:
-            if self.plant.initialized:
-                self.plant.refresh()
-            return [float(g[vr]()) for vr in vrs]
-        except KeyError:
-            return super().get_real(vrs)
+        """Every requested output from the plant's per-step list (one index per reference)."""
+        key = tuple(vrs)
+        pick = self._real_index_cache.get(key)
+        if pick is None:
+            out = self._real_out
+            if not all(vr in out for vr in key):
+                return super().get_real(vrs)      # other variables among them: the registered getters
+            idx = [out[vr] for vr in key]
+            if idx == list(range(len(self._real_out))):
+                pick = list.copy                        # all outputs in declaration order
+            elif len(idx) < 2:
+                pick = (lambda vals, idx=idx: [vals[k] for k in idx])
+            else:
+                getter = operator.itemgetter(*idx)
+                pick = (lambda vals: list(getter(vals)))
+            if len(self._real_index_cache) > 256:
+                self._real_index_cache.clear()
+            self._real_index_cache[key] = pick
+        return pick(self._values()[0])
+
+    def get_boolean(self, vrs):
+        out = self._bool_out
+        if not all(vr in out for vr in vrs):
+            return super().get_boolean(vrs)
+        vals = self._values()[1]
+        return [vals[out[vr]] for vr in vrs]
+
+    def set_real(self, vrs, values):
+        """Array inputs written directly; anything else (parameters) through the setters."""
+        inp = self._real_in
+        P = self.plant
+        for vr, value in zip(vrs, values):
+            target = inp.get(vr)
+            if target is None:
+                super().set_real([vr], [value])
+            else:
+                getattr(P, target[0])[target[1]] = value
 
     # --------------------------------------------------------------- helpers
     def _plant_log(self, msg, level="info"):

@@ -6,6 +6,7 @@ are declared as FMI 3 unit definitions. Built by ``cosim.door.build.build_door_f
 """
 from __future__ import annotations
 
+import operator
 import pathlib
 import sys
 
@@ -13,7 +14,8 @@ from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3Variability
 from pythonfmu3.variables import Boolean, Float64, Int32, String
 from pythonfmu3.unit import Unit
 
-from doorrobot_model.plant import (INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, DoorRobotPlant)
+from doorrobot_model.plant import (BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUTPUTS,
+                                   DoorRobotPlant)
 
 _LEVEL = {"info": Fmi3Status.ok, "warning": Fmi3Status.warning, "error": Fmi3Status.error}
 _CLS = {"bool": Boolean, "int": Int32, "str": String}
@@ -115,6 +117,59 @@ class DoorRobot3(Fmi3Slave):
                     description=p.description, getter=getter, setter=setter))
 
         self.register_units([Unit(u, **_UNIT_DEFS[u]) for u in sorted(used)])
+
+        # fast paths for the per-step traffic (see plant_fmu.py): outputs from the plant's
+        # per-step lists, array inputs written straight into the plant's input arrays
+        by_name = {v.name: vr for vr, v in self.vars.items()}
+        self._real_out = {by_name[n]: k for k, n in enumerate(REAL_OUTPUTS)}
+        self._bool_out = {by_name[n]: k for k, n in enumerate(BOOL_OUTPUTS)}
+        self._real_in = {by_name[f"{name}[{i + 1}]"]: (name, i)
+                         for name, n, typ, _, _ in INPUT_PORTS if typ == "real" for i in range(n)}
+        self._real_index_cache = {}
+
+    def _values(self):
+        if not self.plant.initialized:   # outputs asked for during initialisation
+            self._out()
+        return self.plant.output_values()
+
+    def get_float64(self, vrs):
+        """Every requested output from the plant's per-step list (one index per reference)."""
+        key = tuple(vrs)
+        pick = self._real_index_cache.get(key)
+        if pick is None:
+            out = self._real_out
+            if not all(vr in out for vr in key):
+                return super().get_float64(vrs)      # other variables among them: the registered getters
+            idx = [out[vr] for vr in key]
+            if idx == list(range(len(self._real_out))):
+                pick = list.copy                        # all outputs in declaration order
+            elif len(idx) < 2:
+                pick = (lambda vals, idx=idx: [vals[k] for k in idx])
+            else:
+                getter = operator.itemgetter(*idx)
+                pick = (lambda vals: list(getter(vals)))
+            if len(self._real_index_cache) > 256:
+                self._real_index_cache.clear()
+            self._real_index_cache[key] = pick
+        return pick(self._values()[0])
+
+    def get_boolean(self, vrs):
+        out = self._bool_out
+        if not all(vr in out for vr in vrs):
+            return super().get_boolean(vrs)
+        vals = self._values()[1]
+        return [vals[out[vr]] for vr in vrs]
+
+    def set_float64(self, vrs, values):
+        """Array inputs written directly; anything else (parameters) through the setters."""
+        inp = self._real_in
+        P = self.plant
+        for vr, value in zip(vrs, values):
+            target = inp.get(vr)
+            if target is None:
+                super().set_float64([vr], [value])
+            else:
+                getattr(P, target[0])[target[1]] = value
 
     def _plant_log(self, msg, level="info"):
         self.log(msg, _LEVEL.get(level, Fmi3Status.ok))
