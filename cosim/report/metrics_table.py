@@ -25,7 +25,8 @@ def better_direction(name: str, meta: dict) -> str | None:
     return "lower" if any(hint in lowered for hint in LOWER_HINTS) else None
 
 
-def _number(value) -> float | None:
+def finite_number(value) -> float | None:
+    """A metric value as a finite float, or None (booleans, missing, NaN, text)."""
     if isinstance(value, bool) or value is None:
         return None
     try:
@@ -55,7 +56,7 @@ def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
         better = better_direction(name, info)
         best: set[str] = set()
         numbers = {v: n for v, val in values.items()
-                   if v not in partial and (n := _number(val)) is not None}
+                   if v not in partial and (n := finite_number(val)) is not None}
         if better and len(numbers) > 1 and len(set(numbers.values())) > 1:
             target = min(numbers.values()) if better == "lower" else max(numbers.values())
             best = {v for v, n in numbers.items() if n == target}
@@ -69,7 +70,7 @@ def format_value(value) -> str:
         return "—"
     if isinstance(value, bool):
         return "yes" if value else "no"
-    number = _number(value)
+    number = finite_number(value)
     if number is None:
         return "NaN" if isinstance(value, float) else str(value)
     if number != 0 and (abs(number) >= 1e5 or abs(number) < 1e-3):
@@ -81,7 +82,7 @@ def relative_to_best(row: MetricRow, variant: str) -> str:
     """'+23 %' for a value worse than the best one ('' when it is the best or not comparable)."""
     if not row.best or variant in row.best:
         return ""
-    value, best = _number(row.values.get(variant)), _number(row.values[next(iter(row.best))])
+    value, best = finite_number(row.values.get(variant)), finite_number(row.values[next(iter(row.best))])
     if value is None or best is None or best == 0:
         return ""
     return f"{(value - best) / abs(best) * 100:+.0f} %"

@@ -12,37 +12,25 @@ from __future__ import annotations
 
 import html
 import json
-import math
 import time
 from collections import Counter
 from itertools import combinations
 from pathlib import Path
 
 from .journal import FIXED, STATUS
+from ..report.metrics_table import better_direction as _better_direction, finite_number
 
-LOWER_HINTS = ("err", "rms", "max")
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"]
 
 
+
 def better_direction(name: str, meta: dict) -> str | None:
-    info = meta.get(name) or {}
-    if "better" in info:
-        return info["better"] if info["better"] in ("lower", "higher") else None
-    return "lower" if any(h in name.lower() for h in LOWER_HINTS) else None
-
-
-def _num(v):
-    if isinstance(v, bool) or v is None:
-        return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
+    """``meta`` maps metric names to their metadata (metrics_meta.json)."""
+    return _better_direction(name, meta.get(name) or {})
 
 
 def _fmt(v) -> str:
-    x = _num(v)
+    x = finite_number(v)
     if x is None:
         return "—" if v is None else html.escape(str(v))
     return f"{x:.4g}"
@@ -58,7 +46,7 @@ def metric_columns(rows: list[dict], param_columns: set[str], meta: dict) -> lis
         for k in r:
             seen.setdefault(k, None)
     return [c for c in seen if c not in skip and not c.startswith("scale(")
-            and any(_num(r.get(c)) is not None for r in rows)]
+            and any(finite_number(r.get(c)) is not None for r in rows)]
 
 
 def paired_summaries(rows: list[dict], variants: list[str], metrics: list[str], meta: dict,
@@ -78,7 +66,7 @@ def paired_summaries(rows: list[dict], variants: list[str], metrics: list[str], 
             for (point, sample, v), ra in by.items():
                 if v != a or (point, sample, b) not in by:
                     continue
-                xa, xb = _num(ra.get(m)), _num(by[(point, sample, b)].get(m))
+                xa, xb = finite_number(ra.get(m)), finite_number(by[(point, sample, b)].get(m))
                 if xa is not None and xb is not None:
                     diffs.append(xa - xb)
             if not diffs:
@@ -135,11 +123,11 @@ def _box_figure(rows, variants, metric, meta, points, point_label):
     many = len(points) > 1
     for i, v in enumerate(variants):
         sel = [r for r in rows if r["variant"] == v and r["status"] == "completed"
-               and _num(r.get(metric)) is not None]
+               and finite_number(r.get(metric)) is not None]
         if not sel:
             continue
         fig.add_trace(go.Box(
-            name=v, y=[_num(r[metric]) for r in sel], legendgroup=v,
+            name=v, y=[finite_number(r[metric]) for r in sel], legendgroup=v,
             x=[point_label[r["point"]] for r in sel] if many else None,
             marker_color=COLOURS[i % len(COLOURS)], boxmean=True,
             boxpoints="all" if len(sel) <= 400 else "outliers", jitter=0.4, pointpos=0,
@@ -159,9 +147,9 @@ def _scatter_figure(rows, variants, metric, param, meta):
     fig = go.Figure()
     for i, v in enumerate(variants):
         sel = [r for r in rows if r["variant"] == v and r["status"] == "completed"
-               and _num(r.get(metric)) is not None and _num(r.get(param)) is not None]
+               and finite_number(r.get(metric)) is not None and finite_number(r.get(param)) is not None]
         if sel:
-            fig.add_trace(go.Scattergl(x=[_num(r[param]) for r in sel], y=[_num(r[metric]) for r in sel],
+            fig.add_trace(go.Scattergl(x=[finite_number(r[param]) for r in sel], y=[finite_number(r[metric]) for r in sel],
                                        mode="markers", name=v, marker=dict(color=COLOURS[i % len(COLOURS)],
                                                                            size=6, opacity=0.7),
                                        text=[r["key"] for r in sel]))
@@ -177,8 +165,8 @@ def worst_runs(rows: list[dict], rank_by: str | None, meta: dict, limit: int) ->
     good = [r for r in rows if r["status"] == "completed"]
     if rank_by is not None:
         lower = better_direction(rank_by, meta) != "higher"
-        good = [r for r in good if _num(r.get(rank_by)) is not None]
-        good.sort(key=lambda r: _num(r[rank_by]), reverse=lower)
+        good = [r for r in good if finite_number(r.get(rank_by)) is not None]
+        good.sort(key=lambda r: finite_number(r[rank_by]), reverse=lower)
     else:
         good = []
     return (bad + good)[:limit]
@@ -232,7 +220,7 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
     figures = [_box_figure(rows, variants, m, meta, points, point_label) for m in metrics]
     if rank_by and plan.sampled_paths:
         figures += [_scatter_figure(rows, variants, rank_by, p, meta) for p in plan.sampled_paths[:8]
-                    if any(_num(r.get(p)) is not None for r in rows)]
+                    if any(finite_number(r.get(p)) is not None for r in rows)]
     if any(r.get("run_time_s") is not None for r in rows):
         meta_rt = {"run_time_s": {"unit": "s", "label": "time per run (load, simulate, write)"}}
         figures.append(_box_figure(rows, variants, "run_time_s", meta_rt, [0], {0: "all"}))
