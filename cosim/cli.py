@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -159,5 +160,28 @@ def main(argv=None) -> int:
         return 130
 
 
+def _exit_fast_if_embedded_python(code: int) -> None:
+    """End the process without interpreter finalization after pythonfmu FMUs were loaded.
+
+    Their libraries keep Python objects that point into native code; tearing the interpreter
+    down afterwards has been seen (rarely) to abort with heap corruption *after* all results
+    were written, turning a good run into a crash. Results, logs and reports are complete and
+    flushed at this point, so skipping finalization loses nothing.
+    """
+    from .components import fmu
+    if fmu.embedded_python_loaded:
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def entry_point() -> None:
+    """Console-script entry: run ``main`` and exit with its code."""
+    code = main()
+    _exit_fast_if_embedded_python(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

@@ -30,3 +30,27 @@ def msd3_fmu(fmu_dir):
 def vdp_fmu(fmu_dir):
     """Path to VanDerPol.fmu (pythonfmu, FMI 2.0 Co-Simulation)."""
     return build_vdp_fmu(fmu_dir)
+
+
+# -- process exit -------------------------------------------------------------------------
+# pythonfmu FMUs run Python inside native libraries that fmpy / libcosim load and unload in
+# this process; tearing the interpreter down afterwards has been seen (about once in 20 full
+# runs, never reproduced on demand) to abort with "corrupted double-linked list" *after* every
+# test passed and pytest had printed its summary. The same workaround as the CLI's: once the
+# session is reported, end the process with pytest's own exit status, skipping finalization.
+# Test outcomes are unaffected: a crash during a test still fails it.
+_exit_status = None
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _exit_status
+    _exit_status = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    import os
+    import sys
+    if _exit_status is not None and not hasattr(config, "workerinput"):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_exit_status)

@@ -27,6 +27,10 @@ from .fmu_description import closest, fmu_ports, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+#: Set once an FMU that embeds Python (pythonfmu) has been loaded into this process; the CLI
+#: then ends the process without interpreter finalization (see ``cosim.cli.main``).
+embedded_python_loaded = False
+
 # FMI type -> (ctypes type, numpy dtype, getter suffix)
 FMI2_TYPES = {
     "Real": (ctypes.c_double, np.float64, "Real"),
@@ -163,7 +167,10 @@ class FmuComponent(Component):
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
+        global embedded_python_loaded
         self._unzipdir = extract(str(self.path))
+        if not self._may_unload():
+            embedded_python_loaded = True
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
         if self.fmi3:
