@@ -213,6 +213,11 @@ def load_sweep(path: str | Path) -> LoadedSweep:
     if not isinstance(source.data, dict):
         raise ScenarioError("a sweep file must be a YAML mapping (name:, scenario:, grid:, ...)",
                             where=str(source.path))
+    if "components" in source.data and "scenario" not in source.data:
+        raise ScenarioError("this is a scenario file, not a sweep file; a sweep file names its "
+                            "scenario ('scenario: path/to/scenario.yaml') and what varies "
+                            "('grid:' and/or 'monte_carlo:'); see examples/sweeps/",
+                            where=str(source.path))
     try:
         spec = SweepSpec.model_validate(source.data)
     except ValidationError as exc:

@@ -78,3 +78,12 @@ def test_cli_bad_sweep_exit_code_2_without_traceback(tmp_path, capsys):
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"name": "x", "scenario": "nope.yaml"}))
     assert main(["sweep", str(tmp_path / "bad.yaml"), "--no-progress"]) == 2
     assert "file not found" in capsys.readouterr().err
+
+
+def test_a_scenario_file_given_as_sweep_says_so(tmp_path):
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(tracking_scenario()))
+    with pytest.raises(ScenarioError) as info:
+        load_sweep(path)
+    assert "this is a scenario file, not a sweep file" in str(info.value)
+    assert "scenario: path/to/scenario.yaml" in str(info.value)
