@@ -1,9 +1,10 @@
 """Build the door-and-robot plant FMUs: ``DoorRobot.fmu`` (FMI 2.0) and ``DoorRobot3.fmu`` (FMI 3.0).
 
 ``build_door_fmus(out_dir="fmus", force=False)`` rebuilds an FMU only when it is missing or older
-than any of its sources (the wrappers, ``plant.py``, ``robot.py``, the URDFs, this file). The
-model travels inside each FMU as the package ``doorrobot_model`` in ``resources/`` so the FMU
-never imports ``cosim``; the host Python needs numpy, scipy and pinocchio (``pin``).
+than any of its sources (the wrappers, ``MODEL_FILES``, the URDFs, this file). The model and the
+wrappers' shared part (``fmu_common.py``) travel inside each FMU as the package ``doorrobot_model``
+in ``resources/`` so the FMU never imports ``cosim``; the host Python needs numpy, scipy and
+pinocchio (``pin``).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import sys
 import tempfile
 
 HERE = pathlib.Path(__file__).resolve().parent
-MODEL_FILES = ("plant.py", "robot.py")
+MODEL_FILES = ("plant.py", "robot.py", "fmu_common.py")   # copied into doorrobot_model/
 FMUS = (("DoorRobot.fmu", "plant_fmu.py", "pythonfmu"), ("DoorRobot3.fmu", "plant_fmu3.py", "pythonfmu3"))
 
 
@@ -72,15 +73,6 @@ def _build_one(fmu: pathlib.Path, script: str, tool: str) -> pathlib.Path:
     return fmu
 
 
-# SI decomposition (exponents) of the units the plant declares in its descriptions
-_UNIT_DEFS = {
-    "m": dict(m=1), "rad": dict(rad=1), "s": dict(s=1), "kg": dict(kg=1), "J": dict(kg=1, m=2, s=-2),
-    "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2), "m/s": dict(m=1, s=-1),
-    "rad/s": dict(rad=1, s=-1), "1/s": dict(s=-1), "N.s/m": dict(kg=1, s=-1),
-    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1), "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1), "1": dict(),
-}
-
-
 def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     """pythonfmu 0.7 writes no ModelStructure/InitialUnknowns and no units: add both.
 
@@ -90,6 +82,8 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     import zipfile
     import xml.etree.ElementTree as ET
 
+    from .fmu_common import UNIT_DEFS   # the table the FMI 3 wrapper declares its units from
+
     with zipfile.ZipFile(fmu) as z:
         items = {n: z.read(n) for n in z.namelist()}
     root = ET.fromstring(items["modelDescription.xml"])
@@ -97,7 +91,7 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     for sv in root.find("ModelVariables"):
         m = re.match(r"\[([^\]]+)\] ", sv.get("description", ""))
         real = sv.find("Real")
-        if m and real is not None and m.group(1) in _UNIT_DEFS:
+        if m and real is not None and m.group(1) in UNIT_DEFS:
             real.set("unit", m.group(1))
             if m.group(1) not in used:
                 used.append(m.group(1))
@@ -105,7 +99,7 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
         ud = ET.Element("UnitDefinitions")
         for u in used:
             ue = ET.SubElement(ud, "Unit", name=u)
-            ET.SubElement(ue, "BaseUnit", {k: str(v) for k, v in _UNIT_DEFS[u].items()})
+            ET.SubElement(ue, "BaseUnit", {k: str(v) for k, v in UNIT_DEFS[u].items()})
         pos = list(root).index(root.find("CoSimulation")) + 1
         root.insert(pos, ud)
     ms = root.find("ModelStructure")
