@@ -7,7 +7,6 @@ import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from .errors import ScenarioError
 from .master import Master, Outcome

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ports import BOOLEAN, INTEGER, REAL, canonical_type
+from .ports import BOOLEAN, REAL, canonical_type
 
 
 class _PortDecl:

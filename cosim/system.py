@@ -65,13 +65,14 @@ class System:
     record_units: dict[str, str]
     events: list[Event]
     n_steps: int
+    slot_names: list[str] = field(default_factory=list)   # bus slot -> signal, for messages
 
     def component(self, name: str) -> Component:
         return next(c for c in self.components if c.name == name)
 
     def slot_name(self, slot: int) -> str:
         """The signal (component.port[i]) living in a bus slot, for error messages."""
-        return self._slot_names[slot]
+        return self.slot_names[slot]
 
 
 class PortNotFound(ScenarioError):
@@ -380,6 +381,5 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
     system = System(scenario=sc, components=components, order=_order(components, connections, loaded),
                     connections=connections, bus=bus, gathers=gathers, record_names=record_names,
                     record_index=record_index, record_units={n: units.get(n, "") for n in record_names},
-                    events=events, n_steps=sc.time.n_steps)
-    system._slot_names = slot_names
+                    events=events, n_steps=sc.time.n_steps, slot_names=slot_names)
     return system

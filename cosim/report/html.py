@@ -172,8 +172,8 @@ def _banner(results: Results) -> str:
                 f'<ul>{"".join(items)}{extra}</ul>'
                 f'<div class="small">The report shows everything that was recorded up to the '
                 f'stop; metrics of a partial variant cover only the recorded span.</div></div>')
-    ok = (f'<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop '
-          f'time</h2>')
+    ok = ('<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop '
+          'time</h2>')
     if notes:
         ok += "</div>" + (f'<div class="banner warn"><b>Notes</b><ul>'
                           f'{"".join(f"<li>{esc(n)}</li>" for n in notes)}</ul>')

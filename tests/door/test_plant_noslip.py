@@ -1,5 +1,4 @@
 """Validation 2: the differential-drive base never slips sideways while driving and turning."""
-import math
 
 import numpy as np
 

@@ -67,7 +67,7 @@ def cluster(tmp_path_factory):
 def test_dask_cluster_gives_the_local_rows(cluster, tmp_path):
     address, _, _ = cluster
     path = write(tmp_path / "study", tracking_scenario(), small_sweep(samples=3))
-    local = run_sweep(path, out=tmp_path / "local", workers=2, progress=False, report=False)
+    run_sweep(path, out=tmp_path / "local", workers=2, progress=False, report=False)
     dask = run_sweep(path, out=tmp_path / "dask", scheduler=address, progress=False)
     assert "Dask" in dask.backend and dask.executed == 12
     assert len(dask.rows) == 12 and {r["status"] for r in dask.rows} == {"completed"}
