@@ -118,6 +118,10 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         b, i = split_element(port_text)
         if i is not None and (b in wanted or b in other):
             base, index = b, i
+    if port_text in comp.parameters and port_text not in wanted and port_text not in other:
+        raise ScenarioError(f"{comp_name}.{port_text} is a parameter, not a port; set it under "
+                            f"components.{comp_name}.parameters (or change it with an event)",
+                            where=where)
     if base in other and base not in wanted:
         if role == "source":
             msg = (f"{comp_name}.{base} is an input; a connection's source must be an output "
