@@ -127,23 +127,23 @@ class Block:
 
     # -- declarations -------------------------------------------------------------------
     @classmethod
-    def port_declarations(cls) -> dict[str, _PortDecl]:
-        """Inputs and outputs in declaration order (base classes first)."""
-        ports: dict[str, _PortDecl] = {}
+    def _declared(cls, kind: type) -> dict:
+        """Class attributes of ``kind`` in declaration order, base classes first."""
+        found: dict = {}
         for klass in reversed(cls.__mro__):
             for name, value in vars(klass).items():
-                if isinstance(value, _PortDecl):
-                    ports[name] = value
-        return ports
+                if isinstance(value, kind):
+                    found[name] = value
+        return found
+
+    @classmethod
+    def port_declarations(cls) -> dict[str, _PortDecl]:
+        """Inputs and outputs in declaration order (base classes first)."""
+        return cls._declared(_PortDecl)
 
     @classmethod
     def parameter_declarations(cls) -> dict[str, Parameter]:
-        params: dict[str, Parameter] = {}
-        for klass in reversed(cls.__mro__):
-            for name, value in vars(klass).items():
-                if isinstance(value, Parameter):
-                    params[name] = value
-        return params
+        return cls._declared(Parameter)
 
     # -- protocol -------------------------------------------------------------------------
     def setup(self, t0: float) -> None:
