@@ -284,6 +284,18 @@ def time_figure(results: Results, colours: dict[str, str], title: str,
 
 # -- x-y paths ------------------------------------------------------------------------------
 
+def _comparable_extents(paths, max_ratio: float = 20.0) -> bool:
+    """True when the x and y extents of all paths are within ``max_ratio`` of each other."""
+    def extent(arrays):
+        finite = [a[np.isfinite(a)] for a in arrays if a.size]
+        finite = [a for a in finite if a.size]
+        return float(max(a.max() for a in finite) - min(a.min() for a in finite)) if finite else 0.0
+    dx = extent([xv for _, xv, _ in paths])
+    dy = extent([yv for _, _, yv in paths])
+    small, large = sorted((dx, dy))
+    return large == 0.0 or small * max_ratio >= large
+
+
 def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y: Curve,
               unit: str | None = None, error: bool = True) -> dict | None:
     """A path in the plane (equal axes), variants overlaid on the reference path, phase starts
@@ -302,9 +314,12 @@ def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y
     split = 1.0 - xy_px / area
     layout["xaxis"] = _axis(anchor="y", title={"text": with_unit(x.name, unit)},
                             hoverformat=".4~f", constrain="domain")
+    # Equal axes show the true shape of a path, unless one extent dwarfs the other (a 3 cm
+    # straight excursion with um of sideways drift): then equal axes squash it to a line.
+    equal = {"scaleanchor": "x", "scaleratio": 1} if _comparable_extents(paths) else {}
     layout["yaxis"] = _axis(anchor="x", domain=[split if show_error else 0.0, 1.0],
                             title={"text": with_unit(y.name, unit)}, hoverformat=".4~f",
-                            scaleanchor="x", scaleratio=1, constrain="domain")
+                            constrain="domain", **equal)
     data: list[dict] = []
     hover = "x %{x:.4f}<br>y %{y:.4f}"
     for v, xv, yv in paths:

@@ -292,3 +292,13 @@ def test_single_variant_partial(tmp_path):
     write_variant(root, "base", stop=10.0, step=0.01, fail_at=4.0)
     html = write_report(root).read_text(encoding="utf-8")
     assert "Run failed" in html and "4 s of 10 s" in html
+
+
+def test_xy_paths_keep_equal_axes_unless_one_extent_dwarfs_the_other():
+    import numpy as np
+    from cosim.report.figures import _comparable_extents
+    t = np.linspace(0, 1, 50)
+    circle = [(None, np.cos(t), np.sin(t))]
+    sliver = [(None, 0.03 * t, 2e-6 * np.sin(t))]          # 3 cm long, um wide
+    assert _comparable_extents(circle)
+    assert not _comparable_extents(sliver)
