@@ -40,8 +40,9 @@ class _Progress:
         if enabled:
             try:
                 from tqdm import tqdm
+                # disable=None: no bar when stderr is not a terminal (CI logs, pipes)
                 self.bar = tqdm(total=total, desc=label, unit="step", delay=1.0, leave=False,
-                                dynamic_ncols=True)
+                                dynamic_ncols=True, disable=None)
             except ImportError:  # pragma: no cover - tqdm is a dependency
                 self.bar = None
 
