@@ -155,3 +155,12 @@ def test_long_run_ends_exactly_at_stop(tmp_path, fmus):
     [r] = run(tmp_path, data, fmus)
     assert r.results.time[-1] == 40.0 and len(r.results.time) == 40001
     assert r.results["c.n"][-1] == 40000
+
+
+def test_package_level_api_runs_a_scenario(tmp_path, fmus):
+    import cosim
+    path = write_scenario(tmp_path, msd_only(), fmus)
+    [r] = cosim.run_scenario(path, out=tmp_path / "out", progress=False, report=False)
+    again = cosim.load_run(tmp_path / "out" / "base")
+    np.testing.assert_array_equal(again["m1.x"], r.results["m1.x"])
+    assert again.meta["status"] == "completed"
