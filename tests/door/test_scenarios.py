@@ -28,7 +28,7 @@ SCEN = REPO / "scenarios"
 
 def run(path, variant, out):
     runs = run_scenario(path, variant, out=out, progress=False, report=False)
-    assert runs[-1].outcome.status == "completed", runs[-1].outcome.reason
+    assert runs[-1].outcome.status == "completed", runs[-1].outcome.stop_reason
     return json.loads((pathlib.Path(out) / "metrics.json").read_text())[variant]
 
 
