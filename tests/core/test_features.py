@@ -164,3 +164,15 @@ def test_package_level_api_runs_a_scenario(tmp_path, fmus):
     again = cosim.load_run(tmp_path / "out" / "base")
     np.testing.assert_array_equal(again["m1.x"], r.results["m1.x"])
     assert again.meta["status"] == "completed"
+
+
+def test_fmi3_error_and_log_message_are_forwarded(tmp_path, fmus):
+    data = msd_only(stop=1.0)
+    data["components"]["m1"]["fmu"] = "fmus/MassSpringDamper3.fmu"
+    data["components"]["m1"]["parameters"]["fail_at"] = 0.25
+    [r] = run(tmp_path, data, fmus)
+    assert r.outcome.status == "failed"
+    assert "fmi3DoStep returned Error at t=0.24" in r.outcome.stop_reason
+    assert "fail_at" in r.outcome.stop_reason            # the FMU's own message, via the callback
+    assert "fail_at" in (tmp_path / "out" / "base" / "run.log").read_text()
+    assert len(r.results.time) == 25                    # t = 0 .. 0.24
