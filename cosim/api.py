@@ -113,13 +113,18 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
 
 
 def run_scenario(path: str | Path, variant: str | None = None, out: str | Path | None = None,
-                 progress: bool = True, report: bool = True) -> list[RunResult]:
+                 progress: bool = True, report: bool = True,
+                 overrides: dict | None = None) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
     is written to ``out/report.html`` afterwards, even when a run failed part-way.
+    ``overrides`` (a partial scenario) applies on top of every variant and is recorded in
+    each run.json.
     """
     loaded = load_scenario(path)
+    if overrides:
+        loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
     check_scenario(loaded, names)   # fail on bad input before anything runs

@@ -25,8 +25,13 @@ EPILOG = """examples:
 
 def _cmd_run(args) -> int:
     from .api import run_scenario
+    from .scenario import deep_merge, parse_assignment
+    overrides: dict = {}
+    for assignment in args.set or []:
+        overrides = deep_merge(overrides, parse_assignment(assignment))
     runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
-                        progress=not args.no_progress, report=not args.no_report)
+                        progress=not args.no_progress, report=not args.no_report,
+                        overrides=overrides or None)
     code = 0
     for r in runs:
         o = r.outcome
@@ -103,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario YAML file")
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
+    r.add_argument("--set", action="append", metavar="PATH=VALUE",
+                   help="override a scenario value for every variant, e.g. "
+                        "--set components.controller.parameters.model_error=0.0 "
+                        "or --set time.stop=5 (repeatable)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
     r.set_defaults(func=_cmd_run)

@@ -182,6 +182,7 @@ class LoadedScenario:
         self.base = base
         self.variants = variants
         self.hash = hashlib.sha256(source.text.encode()).hexdigest()
+        self.extra_overrides: dict = {}   # applied on top of every variant (sweeps, --set)
 
     @property
     def name(self) -> str:
@@ -201,7 +202,9 @@ class LoadedScenario:
         return self.variants[variant]
 
     def overrides(self, variant: str | None) -> dict:
-        return {} if variant in (None, "base") else self.base.variants[variant]
+        """What this variant changes relative to the file's base (plus any extra overrides)."""
+        own = {} if variant in (None, "base") else self.base.variants[variant]
+        return deep_merge(own, self.extra_overrides)
 
     def resolve(self, relative: str) -> Path:
         """Resolve a path written in the scenario against the scenario's folder."""
@@ -228,6 +231,7 @@ class LoadedScenario:
         new = copy.copy(self)
         new.base = models.pop("base")
         new.variants = models
+        new.extra_overrides = deep_merge(self.extra_overrides, overrides)
         return new
 
 
@@ -292,6 +296,30 @@ def load_scenario(path: str | Path) -> LoadedScenario:
             raise ScenarioError(f"in variant {name!r}:\n"
                                 + _format_errors(exc, source, ("variants", name))) from None
     return LoadedScenario(source, base, variants)
+
+
+def parse_assignment(text: str) -> dict:
+    """``'components.ctrl.parameters.kp=50'`` -> ``{'components': {'ctrl': {'parameters': {'kp': 50}}}}``.
+
+    The value is read as YAML (numbers, booleans, lists); after ``components.<name>.parameters.``
+    the rest is one parameter name, so FMU names with dots or brackets work.
+    """
+    import yaml
+    path, eq, raw = text.partition("=")
+    if not eq or not path.strip():
+        raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. "
+                            "components.controller.parameters.model_error=0.0")
+    keys = path.strip().split(".")
+    if len(keys) > 4 and keys[0] == "components" and keys[2] == "parameters":
+        keys = keys[:3] + [".".join(keys[3:])]
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    out: dict = value
+    for key in reversed(keys):
+        out = {key: out}
+    return out
 
 
 def scenario_fingerprint(scenario: Scenario) -> str:

@@ -176,3 +176,43 @@ def test_fmi3_error_and_log_message_are_forwarded(tmp_path, fmus):
     assert "fail_at" in r.outcome.stop_reason            # the FMU's own message, via the callback
     assert "fail_at" in (tmp_path / "out" / "base" / "run.log").read_text()
     assert len(r.results.time) == 25                    # t = 0 .. 0.24
+
+
+def test_parse_assignment_reads_yaml_values_and_keeps_parameter_names_whole():
+    from cosim.scenario import parse_assignment
+    assert parse_assignment("time.stop=5") == {"time": {"stop": 5}}
+    assert parse_assignment("components.plant.parameters.q0[1]=0.5") == \
+        {"components": {"plant": {"parameters": {"q0[1]": 0.5}}}}
+    assert parse_assignment("components.m.parameters.body.mass=2") == \
+        {"components": {"m": {"parameters": {"body.mass": 2}}}}
+    assert parse_assignment("algorithm=gauss-seidel") == {"algorithm": "gauss-seidel"}
+
+
+def test_cli_set_overrides_every_variant_and_is_recorded(tmp_path, fmus, capsys):
+    data = msd_only(variants={"a": {}, "b": {"components": {"m1": {"parameters": {"c": 0.5}}}}})
+    path = write_scenario(tmp_path, data, fmus)
+    code = main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress", "--no-report",
+                 "--set", "components.m1.parameters.k=16", "--set", "time.stop=0.5"])
+    assert code == 0
+    for variant in ("a", "b"):
+        meta = json.loads((tmp_path / "out" / variant / "run.json").read_text())
+        assert meta["time"]["stop"] == 0.5
+        assert meta["overrides"]["components"]["m1"]["parameters"]["k"] == 16
+    meta_b = json.loads((tmp_path / "out" / "b" / "run.json").read_text())
+    assert meta_b["overrides"]["components"]["m1"]["parameters"]["c"] == 0.5   # the variant's own
+    res = cosim_load(tmp_path / "out" / "a")
+    exact = msd_exact(res.time, m=1.0, k=16.0, c=0.0, x0=1.0, v0=0.0, F=0.0)
+    np.testing.assert_allclose(res["m1.x"], exact[:, 0], atol=1e-10)
+
+
+def cosim_load(folder):
+    from cosim.results import load_run
+    return load_run(folder)
+
+
+def test_cli_set_with_a_bad_path_is_reported(tmp_path, fmus, capsys):
+    path = write_scenario(tmp_path, msd_only(), fmus)
+    assert main(["run", str(path), "--set", "time.stopp=2"]) == 2
+    assert "unknown key 'stopp'" in capsys.readouterr().err
+    assert main(["run", str(path), "--set", "nothing"]) == 2
+    assert "expected PATH=VALUE" in capsys.readouterr().err
