@@ -46,7 +46,7 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
 
 
 def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True, overrides_label: dict | None = None) -> RunResult:
+                progress: bool = True) -> RunResult:
     """Build, run and write one variant into ``out/<variant>/``; never loses recorded data."""
     name = variant or "base"
     sc = loaded.get(variant)

@@ -239,7 +239,7 @@ def _glob_escape(name: str) -> str:
     return re.sub(r"([\[\]])", r"[\1]", name)
 
 
-def _select_records(sc: Scenario, components, loaded, outputs: list[tuple[str, str, int]],
+def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
                     inputs: list[tuple[str, str, int]]) -> list[int]:
     """Indices into ``outputs + inputs`` (element name, port name, slot) for the record list."""
     if sc.record is None:
@@ -376,7 +376,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
                 units[el] = port.unit
                 if not slot_names[slot]:
                     slot_names[slot] = el
-    chosen = _select_records(sc, components, loaded, outputs, inputs)
+    chosen = _select_records(sc, loaded, outputs, inputs)
     both = outputs + inputs
     record_names = [both[k][0] for k in chosen]
     record_index = np.asarray([both[k][2] for k in chosen], dtype=np.intp)
