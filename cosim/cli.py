@@ -17,6 +17,7 @@ EPILOG = """examples:
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
   cosim inspect fmus/DoorRobot.fmu                     list an FMU's ports and parameters
+  cosim inspect cosim.door.controllers:ModelBased      the same for a Python block
   cosim build-fmus                                     (re)build the project's own FMUs into fmus/
   cosim report results/door_opening                    regenerate the HTML report of a results folder
   cosim sweep examples/sweeps/NAME.yaml --workers 2     a parameter sweep / Monte Carlo study
@@ -64,7 +65,12 @@ def _cmd_validate(args) -> int:
 
 def _cmd_inspect(args) -> int:
     from .components.fmu_description import describe_fmu
-    print(describe_fmu(Path(args.fmu)))
+    from .components.python import describe_block
+    target = args.fmu
+    if ":" in target and not Path(target).exists():     # a Python block: module:Class
+        print(describe_block(target, Path.cwd()))
+    else:
+        print(describe_fmu(Path(target)))
     return 0
 
 
@@ -121,8 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--variant", help="check only this variant")
     v.set_defaults(func=_cmd_validate)
 
-    i = sub.add_parser("inspect", help="show an FMU's model info, ports, parameters")
-    i.add_argument("fmu")
+    i = sub.add_parser("inspect", help="show the ports and parameters of an FMU or a Python block")
+    i.add_argument("fmu", metavar="FMU_OR_BLOCK",
+                   help="an .fmu file, or a Python block as module:Class (e.g. cosim.blocks:Gain)")
     i.set_defaults(func=_cmd_inspect)
 
     b = sub.add_parser("build-fmus", help="build the project's FMUs into fmus/ (only those missing or older than their sources)")

@@ -61,6 +61,30 @@ def _user_frame(exc: BaseException) -> str:
     return f" (at {Path(f.filename).name}:{f.lineno} in {f.name})"
 
 
+def describe_block(spec: str, folder: Path) -> str:
+    """A human-readable summary of a Python block class for ``cosim inspect module:Class``."""
+    cls = load_class(spec, folder, where=spec)
+    doc = (cls.__doc__ or "").strip().split("\n")[0]
+    lines = [spec, f"  class:        {cls.__name__}", f"  description:  {doc or '-'}",
+             f"  direct feedthrough: {bool(getattr(cls, 'direct_feedthrough', False))}"]
+    ports = cls.port_declarations()
+    for title, causality in (("inputs", "input"), ("outputs", "output")):
+        group = [d for d in ports.values() if d.causality == causality]
+        lines.append(f"  {title} ({len(group)}):")
+        for d in group:
+            size = f"[{d.size}]" if d.is_array else ""
+            unit = f" [{d.unit}]" if d.unit else ""
+            desc = f"  -- {d.description}" if d.description else ""
+            lines.append(f"    {d.name}{size}: {d.dtype}{unit}{desc}")
+    params = cls.parameter_declarations()
+    lines.append(f"  parameters ({len(params)}):")
+    for name, p in params.items():
+        unit = f" [{p.unit}]" if p.unit else ""
+        desc = f"  -- {p.description}" if p.description else ""
+        lines.append(f"    {name} = {p.default!r}{unit}{desc}")
+    return "\n".join(lines)
+
+
 class PythonComponent(Component):
     """Adapter that binds a Block's ports to the shared buffers and calls its methods."""
 

@@ -216,3 +216,12 @@ def test_cli_set_with_a_bad_path_is_reported(tmp_path, fmus, capsys):
     assert "unknown key 'stopp'" in capsys.readouterr().err
     assert main(["run", str(path), "--set", "nothing"]) == 2
     assert "expected PATH=VALUE" in capsys.readouterr().err
+
+
+def test_inspect_describes_fmus_and_python_blocks(msd3_fmu, capsys):
+    assert main(["inspect", str(msd3_fmu)]) == 0
+    out = capsys.readouterr().out
+    assert "FMI version:  3.0" in out and "F: Float64 [N]" in out and "steps: Int32" in out
+    assert main(["inspect", "cosim.blocks:Spring"]) == 0
+    out = capsys.readouterr().out
+    assert "direct feedthrough: True" in out and "x1: Real [m]" in out and "k = 1.0 [N/m]" in out
