@@ -12,7 +12,7 @@ from .errors import ScenarioError
 from .master import Master, Outcome
 from .results import Results, update_metrics, write_json, write_signals
 from .scenario import LoadedScenario, load_scenario, scenario_fingerprint
-from .system import build_system
+from .system import System, build_system
 
 log = logging.getLogger("cosim")
 
@@ -46,12 +46,17 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
 
 
 def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True) -> RunResult:
-    """Build, run and write one variant into ``out/<variant>/``; never loses recorded data."""
+                progress: bool = True, system: System | None = None) -> RunResult:
+    """Run and write one variant into ``out/<variant>/``; never loses recorded data.
+
+    ``system`` is the variant's built (not yet run) system, when the caller has already built
+    it to check the scenario; otherwise it is built here.
+    """
     name = variant or "base"
     sc = loaded.get(variant)
     metrics_fn = _load_metrics_function(sc.metrics, loaded) if sc.metrics else None
-    system = build_system(loaded, variant)
+    if system is None:
+        system = build_system(loaded, variant)
     folder = Path(out) / name
     folder.mkdir(parents=True, exist_ok=True)
     handler = logging.FileHandler(folder / "run.log", mode="w", encoding="utf-8")
@@ -127,10 +132,10 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
-    check_scenario(loaded, names)   # fail on bad input before anything runs
+    systems = build_systems(loaded, names)   # fail on bad input before anything runs
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress))
+        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v]))
         if runs[-1].outcome.status == "interrupted":
             break
     if report:
@@ -138,13 +143,23 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     return runs
 
 
+def build_systems(loaded: LoadedScenario, variants: list) -> dict:
+    """Build (without running) each variant's system -- wiring, types, ports, events, records --
+    and load its metrics hook, so every input error shows before anything runs."""
+    systems = {}
+    for v in variants:
+        sc = loaded.get(v)
+        if sc.metrics:
+            _load_metrics_function(sc.metrics, loaded)
+        systems[v] = build_system(loaded, v)
+    return systems
+
+
 def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list[str]:
-    """Build (without running) every variant's system: wiring, types, ports, events, records."""
+    """One summary line per variant, after building every variant's system."""
     names = variants if variants is not None else (list(loaded.variants) or [None])
     summaries = []
-    for v in names:
-        loaded.get(v)
-        system = build_system(loaded, v)
+    for v, system in build_systems(loaded, names).items():
         summaries.append(f"{v or 'base'}: {len(system.components)} components, "
                          f"{len(system.connections)} connections, {len(system.record_names)} recorded "
                          f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
