@@ -3,15 +3,16 @@ from __future__ import annotations
 
 import importlib
 import logging
-import time as _time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
 from .errors import ScenarioError
 from .master import Master, Outcome
-from .results import Results, update_metrics, write_json, write_signals
-from .scenario import LoadedScenario, load_scenario, scenario_fingerprint
+from .observers import Observer
+from .results import Results, update_metrics
+from .run_files import RunFiles
+from .scenario import LoadedScenario, load_scenario
 from .system import System, build_system
 
 log = logging.getLogger("cosim")
@@ -46,34 +47,32 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
 
 
 def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True, system: System | None = None) -> RunResult:
+                progress: bool = True, system: System | None = None,
+                observers: Iterable[Observer] = ()) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
-    it to check the scenario; otherwise it is built here.
+    it to check the scenario; otherwise it is built here. ``observers`` are called by the
+    master besides the recorder, the progress bar and the run's files (see ``cosim.observers``).
     """
     name = variant or "base"
     sc = loaded.get(variant)
     metrics_fn = _load_metrics_function(sc.metrics, loaded) if sc.metrics else None
     if system is None:
         system = build_system(loaded, variant)
-    folder = Path(out) / name
-    folder.mkdir(parents=True, exist_ok=True)
-    handler = logging.FileHandler(folder / "run.log", mode="w", encoding="utf-8")
-    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
-    logging.getLogger("cosim").addHandler(handler)
-    try:
-        master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
-        outcome = master.run()
-    finally:
-        logging.getLogger("cosim").removeHandler(handler)
-        handler.close()
-    ticks, data = master.recorder.filled()
-    times = sc.time.start + ticks * sc.time.step
-    if len(times) and ticks[-1] == system.n_steps:
-        times[-1] = sc.time.stop
-    write_signals(folder / "signals.csv", times, system.record_names, data)
-    results = Results(times, system.record_names, data)
+    master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
+    files = RunFiles(Path(out) / name, loaded, variant, master.recorder)
+    master.observers[1:1] = [files, *observers]   # files right after the recorder
+    outcome = master.run()
+    results = files.results
+    assert results is not None
+    metrics, metrics_meta = _metrics(metrics_fn, results, sc, outcome, name)
+    update_metrics(Path(out), name, metrics, metrics_meta)
+    return RunResult(name, outcome, files.folder, results, metrics)
+
+
+def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> tuple[dict, dict]:
+    """The scenario's metrics (a hook that raises is recorded as ``metrics_error``)."""
     metrics: dict = {}
     metrics_meta: dict = {}
     if metrics_fn is not None and outcome.status == "completed":
@@ -86,46 +85,19 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
     metrics["completed"] = outcome.status == "completed"
     metrics["wall_time_s"] = outcome.wall_time_s
     metrics_meta.setdefault("wall_time_s", {"unit": "s", "better": "lower", "label": "wall time"})
-    sim_time = outcome.stopped_at - sc.time.start
-    run_meta = {
-        "scenario": {"name": loaded.name, "description": loaded.base.description,
-                     "variant_description": sc.description, "file": str(loaded.path),
-                     "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
-        "variant": name,
-        "overrides": loaded.overrides(variant),
-        "algorithm": sc.algorithm,
-        "time": sc.time.model_dump(),
-        "components": [c.metadata() | {"every": c.every} for c in system.components],
-        "order": [c.name for c in system.order],
-        "connections": list(sc.connections),
-        "signals": {n: {"unit": system.record_units.get(n, "")} for n in system.record_names},
-        "phases": [p.model_dump() for p in sc.phases],
-        "events": [e.model_dump() for e in sc.events],
-        "report": sc.report.model_dump(),
-        "status": outcome.status,
-        "stop_reason": outcome.stop_reason,
-        "error_where": outcome.error_where,
-        "stopped_at": outcome.stopped_at,
-        "steps": outcome.steps,
-        "wall_time_s": outcome.wall_time_s,
-        "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
-        "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
-    write_json(folder / "run.json", run_meta)
-    results.meta = run_meta
-    update_metrics(Path(out), name, metrics, metrics_meta)
-    return RunResult(name, outcome, folder, results, metrics)
+    return metrics, metrics_meta
 
 
 def run_scenario(path: str | Path, variant: str | None = None, out: str | Path | None = None,
                  progress: bool = True, report: bool = True,
-                 overrides: dict | None = None) -> list[RunResult]:
+                 overrides: dict | None = None,
+                 observers: Iterable[Observer] = ()) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
     is written to ``out/report.html`` afterwards, even when a run failed part-way.
     ``overrides`` (a partial scenario) applies on top of every variant and is recorded in
-    each run.json.
+    each run.json. ``observers`` watch every variant's run (see ``cosim.observers``).
     """
     loaded = load_scenario(path)
     if overrides:
@@ -135,7 +107,8 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     systems = build_systems(loaded, names)   # fail on bad input before anything runs
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v]))
+        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v],
+                                observers=observers))
         if runs[-1].outcome.status == "interrupted":
             break
     if report:

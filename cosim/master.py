@@ -1,152 +1,166 @@
-"""The fixed-step master: initialization, Jacobi or Gauss-Seidel stepping, events, recording.
+"""The fixed-step master: owns time, events and observers; the stepping rule is an object.
 
 Time is an integer tick count; the communication point of tick k is ``start + k * step``
-and the last one is exactly ``stop``. Per step the master only moves numbers between
-preallocated buffers (``np.take`` into each component's input buffer) and calls the
-components; every name was resolved by ``system.build_system``.
+and the last one is exactly ``stop``. Per step (compare libcosim's ``execution::step``):
+apply the tick's events, let the algorithm step the components, tell the observers, check
+the bus for NaN/inf. Every name was resolved by ``system.build_system``.
 """
+
 from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from .algorithms import Algorithm, make_algorithm
 from .errors import ComponentError
+from .observers import Observer, Progress
 from .recorder import Recorder
-from .system import System
+from .system import Event, System
 
 
 @dataclass
 class Outcome:
     """How a run ended."""
 
-    status: str              # "completed" | "failed" | "interrupted"
+    status: str  # "completed" | "failed" | "interrupted"
     stop_reason: str
-    steps: int               # communication steps completed
-    stopped_at: float        # simulated time reached
+    steps: int  # communication steps completed
+    stopped_at: float  # simulated time reached
     wall_time_s: float
     error_where: str | None = None
 
 
-class _Progress:
-    """A tqdm bar that appears only for runs longer than about a second."""
-
-    def __init__(self, total: int, label: str, enabled: bool):
-        self.bar = None
-        self.done = 0
-        self.every = max(1, total // 200)
-        if enabled:
-            try:
-                from tqdm import tqdm
-                # disable=None: no bar when stderr is not a terminal (CI logs, pipes)
-                self.bar = tqdm(total=total, desc=label, unit="step", delay=1.0, leave=False,
-                                dynamic_ncols=True, disable=None)
-            except ImportError:  # pragma: no cover - tqdm is a dependency
-                self.bar = None
-
-    def update(self, k: int):
-        if self.bar is not None and k % self.every == 0:
-            self.bar.update(k - self.done)   # tqdm honours ``delay`` and its refresh rate
-            self.done = k
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-
-
 class Master:
-    """Runs a built System to its stop time (or to the first failure)."""
+    """Runs a built System to its stop time (or to the first failure).
 
-    def __init__(self, system: System, progress: bool = True, label: str = ""):
+    ``recorder`` (always present) and ``progress`` are observers like any in ``observers``.
+    """
+
+    def __init__(self, system: System, progress: bool = True, label: str = "",
+                 observers: Iterable[Observer] = (), algorithm: Algorithm | None = None):
         self.system = system
-        self.recorder = Recorder(system.record_names, system.record_index, system.n_steps + 1)
-        self.progress = progress
-        self.label = label
+        self.recorder = Recorder.for_system(system)
+        self.algorithm = algorithm or make_algorithm(system)
+        self.observers: list[Observer] = [self.recorder, *observers]
+        if progress:
+            self.observers.append(Progress(label or system.scenario.name))
+        self.k = 0
 
-    # -- helpers ------------------------------------------------------------------------
-    def _apply(self, event):
+    # -- one run -------------------------------------------------------------------------
+    def run(self) -> Outcome:
+        sysm, t0_wall = self.system, _time.perf_counter()
+        status, reason, where = "completed", "reached stop time", None
+        try:
+            self._notify("start", sysm)
+            self._initialize()
+            self._loop()
+        except ComponentError as exc:
+            status, reason, where = "failed", str(exc), exc.where
+            self._notify_failure(exc)
+        except KeyboardInterrupt:
+            status, reason = "interrupted", f"interrupted by the user at t={self.time(self.k):g}"
+        finally:
+            for c in sysm.components:
+                c.terminate()
+        outcome = Outcome(status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall, where)
+        self._notify_finish(outcome)
+        return outcome
+
+    def time(self, k: int) -> float:
+        """Communication point of tick ``k``; the last one is exactly ``stop``."""
+        tm = self.system.scenario.time
+        return tm.stop if k == self.system.n_steps else tm.start + k * tm.step
+
+    def _initialize(self) -> None:
+        """Instantiate and initialize in dependency order, apply t0 events, exchange initial values."""
+        sysm = self.system
+        tm = sysm.scenario.time
+        gather = {c.name: idx for c, idx in sysm.gathers}
+        for c in sysm.order:
+            c.initialize(tm.start, tm.stop)
+        for ev in sysm.events:
+            if ev.tick == 0:
+                self._apply(ev)
+        for c in sysm.order:  # initial outputs, sources before their targets
+            np.take(sysm.bus, gather[c.name], out=c.in_buf)
+            c.start(tm.start)
+        self._after_step(0, tm.start)
+
+    def _loop(self) -> None:
+        """Step from tick ``self.k`` to the stop time."""
+        tm, n = self.system.scenario.time, self.system.n_steps
+        events = {e.tick: e for e in self.system.events if e.tick > 0}
+        step = self.algorithm.step
+        while self.k < n:
+            k = self.k
+            if k in events:
+                self._apply(events[k])
+            step(k, tm.start + k * tm.step)
+            self.k = k + 1
+            self._after_step(self.k, self.time(self.k))
+
+    def _after_step(self, k: int, t: float) -> None:
+        """Observers see the values at tick ``k`` (a NaN row is recorded before the check)."""
+        bus, last = self.system.bus, k == self.system.n_steps
+        for ob in self.observers:
+            if ob.step_every == 1 or k % ob.step_every == 0 or last:
+                try:
+                    ob.step_complete(k, t, bus)
+                except Exception as exc:
+                    raise self._observer_error(ob, "step_complete", exc, t) from None
+        self._check_finite(t)
+
+    # -- helpers ---------------------------------------------------------------------------
+    def _apply(self, event: Event) -> None:
         for kind, comp, name, value, slots in event.actions:
             if kind == "input":
                 self.system.bus[slots] = value
             else:
                 comp.set_value(name, value)
 
-    def _check_finite(self, t: float):
+    def _check_finite(self, t: float) -> None:
         bus = self.system.bus
         if math.isfinite(bus.sum()):
             return
         bad = np.flatnonzero(~np.isfinite(bus))
-        if not len(bad):   # the sum overflowed but every value is finite
+        if not len(bad):  # the sum overflowed but every value is finite
             return
         slot = int(bad[0])
         name = self.system.slot_name(slot)
         comp = name.partition(".")[0]
-        raise ComponentError(f"output {name} is {bus[slot]} at t={t:g}",
-                             where=f"component {comp!r}", time=t)
+        raise ComponentError(f"output {name} is {bus[slot]} at t={t:g}", where=f"component {comp!r}", time=t)
 
-    # -- the run ---------------------------------------------------------------------------
-    def run(self) -> Outcome:
-        sysm = self.system
-        sc = sysm.scenario
-        start, step, stop, n = sc.time.start, sc.time.step, sc.time.stop, sysm.n_steps
-        bus = sysm.bus
-        gather = {c.name: idx for c, idx in sysm.gathers}
-        events = {e.tick: e for e in sysm.events}
-        order = sysm.order if sc.algorithm == "gauss-seidel" else sysm.components
-        plan = [(c, gather[c.name], c.in_buf, c.every) for c in order]
-        rec = self.recorder
-        progress = _Progress(n, self.label or sc.name, self.progress)
-        t0_wall = _time.perf_counter()
-        k = 0
-        t = start
-        status, reason, where = "completed", "reached stop time", None
+    @staticmethod
+    def _observer_error(ob: Observer, hook: str, exc: Exception, t: float) -> ComponentError:
+        return ComponentError(f"{hook} raised {type(exc).__name__}: {exc}",
+                              where=f"observer {type(ob).__name__}", time=t)
+
+    def _notify(self, hook: str, *args) -> None:
+        for ob in self.observers:
+            try:
+                getattr(ob, hook)(*args)
+            except Exception as exc:
+                raise self._observer_error(ob, hook, exc, self.time(self.k)) from None
+
+    def _notify_failure(self, error: ComponentError) -> None:
         try:
-            for c in sysm.order:
-                c.initialize(start, stop)
-            if 0 in events:
-                self._apply(events[0])
-            for c in sysm.order:   # initial outputs, sources before their targets
-                np.take(bus, gather[c.name], out=c.in_buf)
-                c.start(start)
-            rec.record(0, bus)          # recorded before the check, so a NaN row is kept
-            self._check_finite(start)
-            jacobi = sc.algorithm == "jacobi"
-            while k < n:
-                t = start + k * step
-                if k and k in events:
-                    self._apply(events[k])
-                if jacobi:
-                    active = []
-                    for c, idx, buf, every in plan:
-                        if every == 1 or k % every == 0:
-                            np.take(bus, idx, out=buf)
-                            c.push_inputs()
-                            active.append((c, every))
-                    for c, every in active:
-                        c.do_step(t, step if every == 1 else min(every, n - k) * step)
-                        c.pull_outputs()
-                else:
-                    for c, idx, buf, every in plan:
-                        if every == 1 or k % every == 0:
-                            np.take(bus, idx, out=buf)
-                            c.push_inputs()
-                            c.do_step(t, step if every == 1 else min(every, n - k) * step)
-                            c.pull_outputs()
-                k += 1
-                t = stop if k == n else start + k * step
-                rec.record(k, bus)
-                self._check_finite(t)
-                progress.update(k)
-        except ComponentError as exc:
-            status, reason, where = "failed", str(exc), exc.where
-        except KeyboardInterrupt:
-            status, reason = "interrupted", f"interrupted by the user at t={t:g}"
-        finally:
-            for c in sysm.components:
-                c.terminate()
-            progress.close()
-        wall = _time.perf_counter() - t0_wall
-        reached = stop if k == n else start + k * step
-        return Outcome(status, reason, k, reached, wall, where)
+            self._notify("failure", error)
+        except ComponentError as exc:  # already failing: log, do not mask the first error
+            import logging
+
+            logging.getLogger("cosim").error("%s", exc)
+
+    def _notify_finish(self, outcome: Outcome) -> None:
+        """Every observer's ``finish`` runs, even if one raises (the run's files must be written)."""
+        for ob in self.observers:
+            try:
+                ob.finish(outcome)
+            except Exception as exc:
+                import logging
+
+                logging.getLogger("cosim").error("observer %s finish failed: %s: %s",
+                                                 type(ob).__name__, type(exc).__name__, exc)

@@ -74,6 +74,13 @@ class System:
         """The signal (component.port[i]) living in a bus slot, for error messages."""
         return self.slot_names[slot]
 
+    def signal_slot(self, name: str) -> int:
+        """The bus slot of a signal (``component.port`` or ``component.port[i]``), for observers."""
+        try:
+            return self.slot_names.index(name)
+        except ValueError:
+            raise KeyError(f"no signal {name!r} on the bus") from None
+
 
 class PortNotFound(ScenarioError):
     """A connection names a port its component does not have."""

@@ -1,0 +1,108 @@
+"""Stepping rules: how one communication step moves values between components.
+
+An algorithm is chosen by the scenario's ``algorithm:`` key. The master owns time, events
+and observers; an algorithm only knows, for the step ``t -> t + h`` of tick ``k``, which
+component reads its inputs when, and when each one steps. Every name was resolved by
+``system.build_system``; per step an algorithm only moves numbers.
+
+A new rule subclasses :class:`Algorithm` and registers itself with :func:`register`::
+
+    @register("my-rule")
+    class MyRule(Algorithm):
+        def step(self, k, t): ...
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .components.base import Component
+    from .system import System
+
+#: algorithm name (as written in scenarios) -> class
+ALGORITHMS: dict[str, type[Algorithm]] = {}
+
+
+def register(name: str) -> Callable[[type[Algorithm]], type[Algorithm]]:
+    """Class decorator: make an algorithm selectable as ``algorithm: <name>``."""
+
+    def add(cls: type[Algorithm]) -> type[Algorithm]:
+        cls.name = name
+        ALGORITHMS[name] = cls
+        return cls
+
+    return add
+
+
+class Algorithm:
+    """One communication step of a built System. Call order: ``setup`` once, then ``step``."""
+
+    name = ""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.n = system.n_steps
+        self.h = system.scenario.time.step
+        gather = {c.name: idx for c, idx in system.gathers}
+        self.plan: list[tuple[Component, np.ndarray, np.ndarray, int]] = [
+            (c, gather[c.name], c.in_buf, c.every) for c in self.stepping_order()
+        ]
+
+    def stepping_order(self) -> list[Component]:
+        """The order in which components are visited within a step."""
+        return self.system.components
+
+    def dt(self, k: int, every: int) -> float:
+        """Step size of a component stepped every ``every`` ticks, clipped to the stop time."""
+        return self.h if every == 1 else min(every, self.n - k) * self.h
+
+    def step(self, k: int, t: float) -> None:
+        """Advance every due component from ``t`` (tick ``k``) to the next communication point."""
+        raise NotImplementedError
+
+
+@register("jacobi")
+class Jacobi(Algorithm):
+    """Every due component reads the outputs at t, then every due component steps."""
+
+    def step(self, k: int, t: float) -> None:
+        bus = self.system.bus
+        active = []
+        for c, idx, buf, every in self.plan:
+            if every == 1 or k % every == 0:
+                np.take(bus, idx, out=buf)
+                c.push_inputs()
+                active.append((c, every))
+        for c, every in active:
+            c.do_step(t, self.dt(k, every))
+            c.pull_outputs()
+
+
+@register("gauss-seidel")
+class GaussSeidel(Algorithm):
+    """Components step in dependency order; later ones see this step's outputs of earlier ones."""
+
+    def stepping_order(self) -> list[Component]:
+        return self.system.order
+
+    def step(self, k: int, t: float) -> None:
+        bus = self.system.bus
+        for c, idx, buf, every in self.plan:
+            if every == 1 or k % every == 0:
+                np.take(bus, idx, out=buf)
+                c.push_inputs()
+                c.do_step(t, self.dt(k, every))
+                c.pull_outputs()
+
+
+def make_algorithm(system: System) -> Algorithm:
+    """The stepping rule the system's scenario asks for."""
+    name = system.scenario.algorithm
+    try:
+        cls = ALGORITHMS[name]
+    except KeyError:
+        raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(ALGORITHMS)}") from None
+    return cls(system)
