@@ -17,6 +17,8 @@ _LAZY = {
     "run_variant": ("cosim.api", "run_variant"),
     "load_scenario": ("cosim.scenario", "load_scenario"),
     "load_run": ("cosim.results", "load_run"),
+    "open_system": ("cosim.interactive", "open_system"),
+    "Observer": ("cosim.observers", "Observer"),
     "Block": ("cosim.block", "Block"),
     "Input": ("cosim.block", "Input"),
     "Output": ("cosim.block", "Output"),

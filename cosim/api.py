@@ -32,6 +32,24 @@ class RunResult:
     def ok(self) -> bool:
         return self.outcome.status == "completed"
 
+    def _repr_html_(self) -> str:
+        """A compact summary when a run is displayed in Jupyter."""
+        from html import escape
+
+        o = self.outcome
+        colour = "#1a7f37" if self.ok else "#cf222e"
+        rows = "".join(f"<tr><td>{escape(str(k))}</td><td>{escape(_fmt(v))}</td></tr>"
+                       for k, v in self.metrics.items() if k not in ("completed", "wall_time_s"))
+        return (f"<div><b>{escape(self.variant)}</b>: <span style='color:{colour}'>{escape(o.status)}</span>"
+                f" &mdash; {o.steps} steps to t={o.stopped_at:g} s in {o.wall_time_s:.2f} s"
+                f" ({len(self.results.names)} signals, {escape(str(self.folder))})<br>"
+                f"<small>{escape(o.stop_reason)}</small>"
+                + (f"<table>{rows}</table>" if rows else "") + "</div>")
+
+
+def _fmt(value) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
 
 def default_out(loaded: LoadedScenario) -> Path:
     return Path("results") / loaded.name

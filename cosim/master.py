@@ -49,26 +49,52 @@ class Master:
         if progress:
             self.observers.append(Progress(label or system.scenario.name))
         self.k = 0
+        self.outcome: Outcome | None = None
+        self._ending: tuple[str, str, str | None] = ("completed", "reached stop time", None)
+        self._events = {e.tick: e for e in system.events if e.tick > 0}
+        self._t0_wall = _time.perf_counter()
 
-    # -- one run -------------------------------------------------------------------------
+    # -- one run ---------------------------------------------------------------------------
     def run(self) -> Outcome:
-        sysm, t0_wall = self.system, _time.perf_counter()
-        status, reason, where = "completed", "reached stop time", None
+        """Initialize, step to the stop time (or the first failure), terminate, report."""
         try:
-            self._notify("start", sysm)
-            self._initialize()
-            self._loop()
+            self.begin()
+            self.advance(self.system.n_steps - self.k)
         except ComponentError as exc:
-            status, reason, where = "failed", str(exc), exc.where
-            self._notify_failure(exc)
+            self.fail(exc)
         except KeyboardInterrupt:
-            status, reason = "interrupted", f"interrupted by the user at t={self.time(self.k):g}"
-        finally:
-            for c in sysm.components:
-                c.terminate()
-        outcome = Outcome(status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall, where)
-        self._notify_finish(outcome)
-        return outcome
+            self.interrupt()
+        return self.end()
+
+    def begin(self) -> None:
+        """Tell observers the run starts, then initialize every component (tick 0)."""
+        self._t0_wall = _time.perf_counter()
+        self._notify("start", self.system)
+        self._initialize()
+
+    def advance(self, steps: int = 1) -> None:
+        """Step ``steps`` communication steps (fewer at the stop time); raises ComponentError."""
+        self._loop(min(self.system.n_steps, self.k + steps))
+
+    def fail(self, error: ComponentError) -> None:
+        """Record that the run stops on ``error`` and tell the observers."""
+        self._ending = ("failed", str(error), error.where)
+        self._notify_failure(error)
+
+    def interrupt(self) -> None:
+        self._ending = ("interrupted", f"interrupted by the user at t={self.time(self.k):g}", None)
+
+    def end(self) -> Outcome:
+        """Terminate every component (also after a failure), then observers' ``finish``."""
+        if self.outcome is not None:
+            return self.outcome
+        for c in self.system.components:
+            c.terminate()
+        status, reason, where = self._ending
+        wall = _time.perf_counter() - self._t0_wall
+        self.outcome = Outcome(status, reason, self.k, self.time(self.k), wall, where)
+        self._notify_finish(self.outcome)
+        return self.outcome
 
     def time(self, k: int) -> float:
         """Communication point of tick ``k``; the last one is exactly ``stop``."""
@@ -90,12 +116,11 @@ class Master:
             c.start(tm.start)
         self._after_step(0, tm.start)
 
-    def _loop(self) -> None:
-        """Step from tick ``self.k`` to the stop time."""
-        tm, n = self.system.scenario.time, self.system.n_steps
-        events = {e.tick: e for e in self.system.events if e.tick > 0}
-        step = self.algorithm.step
-        while self.k < n:
+    def _loop(self, until: int) -> None:
+        """Step from tick ``self.k`` to tick ``until``."""
+        tm = self.system.scenario.time
+        events, step = self._events, self.algorithm.step
+        while self.k < until:
             k = self.k
             if k in events:
                 self._apply(events[k])

@@ -43,6 +43,16 @@ class Results:
     def as_dict(self) -> dict[str, np.ndarray]:
         return {n: self.data[:, i] for i, n in enumerate(self.names)}
 
+    def to_pandas(self):
+        """A ``pandas.DataFrame`` indexed by time, one column per recorded signal."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Results.to_pandas needs pandas: pip install pandas") from None
+        frame = pd.DataFrame(self.as_dict(), index=pd.Index(self.time, name="time"))
+        frame.attrs["meta"] = self.meta
+        return frame
+
 
 def write_signals(path: Path, time: np.ndarray, names: list[str], data: np.ndarray) -> None:
     """CSV with a ``time`` column; written by pyarrow (fast for 40 000 x 60 values)."""
