@@ -5,6 +5,7 @@ A port is a named, typed, fixed-size vector of scalars. FMU scalars named ``q[1]
 """
 from __future__ import annotations
 
+import fnmatch
 import re
 from dataclasses import dataclass, field
 
@@ -62,3 +63,33 @@ def split_element(name: str) -> tuple[str, int | None]:
     if not m:
         return name, None
     return m.group("base"), int(m.group("index"))
+
+
+def escape_brackets(pattern: str) -> str:
+    """A glob whose ``[``/``]`` match themselves (``plant.q[*]`` is not a character class)."""
+    return re.sub(r"([\[\]])", r"[\1]", pattern)
+
+
+def match_signals(pattern: str, names: list[str]) -> list[str]:
+    """Column names a signal pattern stands for, in column order.
+
+    Tries, in turn: the exact name; fnmatch with ``[``/``]`` taken literally; and a port name
+    standing for its elements (``plant.q`` -> ``plant.q[i]``, sorted by index).
+    """
+    if pattern in names:
+        return [pattern]
+    escaped = escape_brackets(pattern)
+    found = [n for n in names if fnmatch.fnmatchcase(n, escaped)]
+    if found:
+        return found
+    elements = [(index, n) for n in names
+                for base, index in [split_element(n)] if index is not None and base == pattern]
+    return [n for _, n in sorted(elements)]
+
+
+def group_ports(names: list[str]) -> dict[str, list[str]]:
+    """``comp.port[i]`` columns grouped under ``comp.port``; scalar ports alone. Column order kept."""
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(split_element(name)[0], []).append(name)
+    return groups

@@ -115,6 +115,7 @@ class PlotSpec(BaseModel):
 class ReportSpec(BaseModel):
     model_config = _STRICT
     plots: list[PlotSpec] = Field(default_factory=list)
+    figures: str | None = Field(None, description="'module:function' adding figures to the report")
 
 
 class Scenario(BaseModel):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import fnmatch
 import math
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -233,10 +232,6 @@ def _check_algebraic_loops(components, ft_edges, loaded):
     for c in components:
         if state.get(c.name) is None:
             visit(c.name)
-
-
-def _glob_escape(name: str) -> str:
-    return re.sub(r"([\[\]])", r"[\1]", name)
 
 
 def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],

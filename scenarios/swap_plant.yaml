@@ -60,6 +60,7 @@ phases:
   - {name: pull, start: 12.0, stop: 24.0}
 metrics: cosim.door.metrics:compute
 report:
+  figures: cosim.door.figures:paper_figures   # the paper's Figs 4-8 (a report hook, like metrics:)
   plots:
     - title: "Fig. 4 - vehicle path (x-y)"
       kind: xy

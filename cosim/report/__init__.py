@@ -2,18 +2,27 @@
 
 ``write_report(results_dir)`` writes ``<results_dir>/report.html``: one self-contained page (no
 network) with what ran, a metrics table comparing the variants, interactive plots of every signal
-group (plotly.js embedded once) and, for door-opening runs, the paper's Figures 4-8.
+group (plotly.js embedded once) and the figures of the scenario's ``report: figures:`` hook.
+
+The hook is ``'module:function'`` (like ``metrics:``), called as ``function(results, colours)``
+with the :class:`~cosim.results.ResultsFolder` and the variant colours; it returns a list of
+:class:`~cosim.report.figures.FigureBlock`. Its optional ``title`` attribute heads the section.
+A hook that cannot be loaded or fails is named in the report's notes; the rest is written.
 ``write_index(reports_root)`` writes ``<reports_root>/index.html`` linking every report below it.
 """
 
 from __future__ import annotations
 
+import importlib
+import logging
 from pathlib import Path
 
 from cosim.report.index import write_index
-from cosim.report.load import Results, load_results
+from cosim.results import ResultsFolder, load_results
 
-__all__ = ["write_report", "write_index", "build_report", "load_results"]
+__all__ = ["write_report", "write_index", "build_report", "load_results", "hook_figures"]
+
+log = logging.getLogger("cosim.report")
 
 #: Display budget: total points over every trace of a report, and the bounds per trace.
 POINT_BUDGET = 300_000
@@ -21,7 +30,7 @@ MAX_POINTS_PER_TRACE = 2000
 MIN_POINTS_PER_TRACE = 300
 
 
-def _summary(results: Results, rows, generated: str) -> dict:
+def _summary(results: ResultsFolder, rows, generated: str) -> dict:
     run = results.first_run
     return {
         "format": "cosim-report/1",
@@ -29,14 +38,32 @@ def _summary(results: Results, rows, generated: str) -> dict:
         "scenario": {k: (run.get("scenario") or {}).get(k) for k in ("name", "description")},
         "status": "partial" if any(v.partial for v in results.variants) else "completed",
         "variants": [{"name": v.name, "status": v.status, "partial": v.partial,
-                      "stop_reason": v.run.get("stop_reason"), "stopped_at": v.stopped_at,
+                      "stop_reason": v.meta.get("stop_reason"), "stopped_at": v.stopped_at,
                       "stop": v.stop_time} for v in results.variants],
         "metrics": [{"name": r.name, "label": r.label, "unit": r.unit, "better": r.better,
                      "values": r.values, "best": sorted(r.best)} for r in rows],
     }
 
 
-def build_report(results: Results) -> str:
+def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, list]:
+    """(section title, figure blocks) of the scenario's ``report: figures:`` hook, if any.
+
+    A hook that fails adds a line to ``results.problems`` (shown in the report's notes)."""
+    spec = (results.first_run.get("report") or {}).get("figures")
+    if not spec:
+        return "", []
+    try:
+        module_name, _, func_name = str(spec).partition(":")
+        hook = getattr(importlib.import_module(module_name), func_name)
+        blocks = list(hook(results, colours))
+    except Exception as exc:  # the rest of the report is still worth writing
+        log.error("report figures %s failed: %s: %s", spec, type(exc).__name__, exc)
+        results.problems.append(f"report figures {spec} failed: {type(exc).__name__}: {exc}")
+        return "", []
+    return str(getattr(hook, "title", "") or "Figures"), blocks
+
+
+def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
     from plotly.offline import get_plotlyjs
 
@@ -44,12 +71,11 @@ def build_report(results: Results) -> str:
     from cosim.report.figures import plot_specs, spec_figure, variant_colours
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
-    from cosim.report.paper_figures import paper_figures
 
     colours = variant_colours(results)
-    paper = paper_figures(results, colours)
+    figures_title, extra = hook_figures(results, colours)
     plots = [b for spec in plot_specs(results) if (b := spec_figure(results, colours, spec))]
-    blocks = paper + plots
+    blocks = extra + plots
     traces = sum(len(b.figure.get("data", [])) for b in blocks) or 1
     per_trace = max(MIN_POINTS_PER_TRACE, min(MAX_POINTS_PER_TRACE, POINT_BUDGET // traces))
     for block in blocks:
@@ -58,8 +84,8 @@ def build_report(results: Results) -> str:
     rows = metric_rows(results.metrics, results.metrics_meta, [v.name for v in results.variants],
                        {v.name for v in results.variants if v.partial})
     generated = now_text()
-    return render_page(results, colours, paper, plots, rows, _summary(results, rows, generated),
-                       get_plotlyjs(), generated)
+    return render_page(results, colours, extra, plots, rows, _summary(results, rows, generated),
+                       get_plotlyjs(), generated, figures_title)
 
 
 def write_report(results_dir: str | Path) -> Path:

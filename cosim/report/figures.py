@@ -13,14 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.report.load import Results, VariantResult, group_ports, match_signals
+from cosim.ports import group_ports, match_signals
+from cosim.report.style import FONT, colour
+from cosim.results import Results, ResultsFolder
 
-PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
-           "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"]
 DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"]
 PHASE_FILLS = ["#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2", "#eeca3b"]
 REFERENCE_COLOUR = "#111111"
-FONT = "system-ui, -apple-system, 'Segoe UI', Roboto, 'Helvetica Neue', Arial, sans-serif"
 
 VALUE_ROW_PX, ERROR_ROW_PX, GAP_PX, TOP_PX, BOTTOM_PX = 230, 120, 34, 64, 48
 MAX_SIGNALS_PER_PANEL = 3
@@ -63,8 +62,8 @@ class FigureBlock:
     notes: list[str] = field(default_factory=list)
 
 
-def variant_colours(results: Results) -> dict[str, str]:
-    return {v.name: PALETTE[i % len(PALETTE)] for i, v in enumerate(results.variants)}
+def variant_colours(results: ResultsFolder) -> dict[str, str]:
+    return {v.name: colour(i) for i, v in enumerate(results.variants)}
 
 
 def with_unit(text: str, unit: str | None) -> str:
@@ -73,7 +72,7 @@ def with_unit(text: str, unit: str | None) -> str:
 
 # -- values ---------------------------------------------------------------------------------
 
-def _value(variant: VariantResult, names: tuple[str, ...]) -> np.ndarray | None:
+def _value(variant: Results, names: tuple[str, ...]) -> np.ndarray | None:
     if not names or any(n not in variant.columns for n in names):
         return None
     if len(names) == 1:
@@ -88,7 +87,7 @@ def _error(value: np.ndarray, reference: np.ndarray, angle: bool) -> np.ndarray:
     return err
 
 
-def _shared_reference(results: Results, names: tuple[str, ...]):
+def _shared_reference(results: ResultsFolder, names: tuple[str, ...]):
     """[(variant or None, time, array)]: one entry (the longest) when every variant has the
     same reference over their common span, else one per variant."""
     refs = [(v, v.time, r) for v in results.variants if (r := _value(v, names)) is not None]
@@ -127,7 +126,7 @@ def _axis(**extra) -> dict:
     return axis
 
 
-def _time_span(results: Results) -> tuple[float, float]:
+def _time_span(results: ResultsFolder) -> tuple[float, float]:
     run = results.first_run.get("time") or {}
     starts = [float(v.time[0]) for v in results.variants if v.time.size]
     ends = [float(v.time[-1]) for v in results.variants if v.time.size]
@@ -142,7 +141,7 @@ def _event_text(event: dict) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _decorate_time_axis(layout: dict, results: Results, colours: dict[str, str],
+def _decorate_time_axis(layout: dict, results: ResultsFolder, colours: dict[str, str],
                         rows: list[tuple[str, str]]) -> None:
     """Shade phases, mark events and where each partial variant stopped, in every row.
 
@@ -201,7 +200,7 @@ def _line(x, y, name, colour, dash="solid", width=1.8, group=None, legend=True, 
 
 # -- time figures ---------------------------------------------------------------------------
 
-def time_figure(results: Results, colours: dict[str, str], title: str,
+def time_figure(results: ResultsFolder, colours: dict[str, str], title: str,
                 panels: list[Panel]) -> dict | None:
     """Stacked value rows (variants overlaid, reference dashed in black), each with an error row
     beneath when it has references; one zoom for all rows. None when nothing is recorded."""
@@ -296,7 +295,7 @@ def _comparable_extents(paths, max_ratio: float = 20.0) -> bool:
     return large == 0.0 or small * max_ratio >= large
 
 
-def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y: Curve,
+def xy_figure(results: ResultsFolder, colours: dict[str, str], title: str, x: Curve, y: Curve,
               unit: str | None = None, error: bool = True) -> dict | None:
     """A path in the plane (equal axes), variants overlaid on the reference path, phase starts
     marked on it; beneath, the distance to the reference over time."""
@@ -361,7 +360,7 @@ def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y
     return {"data": data, "layout": layout}
 
 
-def _phase_marks(results: Results, t: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> dict | None:
+def _phase_marks(results: ResultsFolder, t: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> dict | None:
     phases = results.first_run.get("phases") or []
     px, py, text = [], [], []
     for phase in phases:
@@ -415,7 +414,7 @@ def _pair(signals: list[str], references: list[str], names: list[str], notes: li
     return [(s, None) for s in flat]
 
 
-def spec_figure(results: Results, colours: dict[str, str], spec: dict) -> FigureBlock | None:
+def spec_figure(results: ResultsFolder, colours: dict[str, str], spec: dict) -> FigureBlock | None:
     """A figure for one PlotSpec (``title``, ``signals``, ``reference``, ``kind``, ``unit``, ``error``)."""
     names = results.names
     title = str(spec.get("title") or ", ".join(spec.get("signals") or []) or "plot")
@@ -463,12 +462,12 @@ def _short_labels(names: list[str]) -> tuple[str, list[str]]:
     return prefix.rstrip(".[") or "value", labels
 
 
-def default_specs(results: Results) -> list[dict]:
+def default_specs(results: ResultsFolder) -> list[dict]:
     """One time plot per recorded port (``comp.port[i]`` grouped under ``comp.port``)."""
     return [{"title": port, "signals": cols, "reference": [], "kind": "time"}
             for port, cols in group_ports(results.names).items()]
 
 
-def plot_specs(results: Results) -> list[dict]:
+def plot_specs(results: ResultsFolder) -> list[dict]:
     specs = (results.first_run.get("report") or {}).get("plots") or []
     return list(specs) if specs else default_specs(results)

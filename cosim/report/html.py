@@ -12,18 +12,12 @@ import math
 from datetime import datetime, timezone
 
 from cosim.report.figures import FigureBlock
-from cosim.report.load import Results, VariantResult
+from cosim.report.style import BASE_CSS
+from cosim.results import Results, ResultsFolder
 from cosim.report.metrics_table import MetricRow, format_value, relative_to_best
 
-CSS = """
-:root { --fg:#1d2430; --muted:#5d6673; --line:#d5dae1; --bg:#f5f7fa; --ok:#1e7d32;
-  --okbg:#e7f5e9; --bad:#b3261e; --badbg:#fdecea; --warn:#8a5a00; --warnbg:#fff4dc; }
-* { box-sizing: border-box; }
-body { margin:0; font-family: system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue",
-  Arial, sans-serif; color:var(--fg); background:var(--bg); font-size:14px; line-height:1.45; }
-header { background:#1d2430; color:#fff; padding:18px 28px 14px; }
+CSS = BASE_CSS + """
 header .kicker { text-transform:uppercase; letter-spacing:.08em; font-size:11px; color:#9fb0c8; }
-header h1 { margin:2px 0 4px; font-size:24px; font-weight:650; }
 header p { margin:0 0 6px; color:#d8e0ea; max-width:1100px; }
 header .meta { font-size:12px; color:#9fb0c8; }
 header .meta span { margin-right:18px; white-space:nowrap; }
@@ -40,25 +34,13 @@ section > h2 { margin:0 0 10px; font-size:17px; }
 .banner.ok { background:var(--okbg); border-color:#9ccfa3; color:var(--ok); }
 .banner.bad { background:var(--badbg); border-color:#efa9a3; color:var(--bad); }
 .banner.warn { background:var(--warnbg); border-color:#e8c983; color:var(--warn); }
-table { border-collapse:collapse; width:auto; max-width:100%; font-size:13px; }
-th, td { border:1px solid var(--line); padding:5px 10px; text-align:left; vertical-align:top; }
-th { background:#eef1f5; font-weight:600; }
 td.variant { white-space:nowrap; }
 code.ovr { word-break:break-word; }
-td.num { text-align:right; font-variant-numeric:tabular-nums; white-space:nowrap; }
-td.best { background:#e3f4e5; font-weight:650; color:#145a22; }
 td.best::before { content:"★ "; color:#1e7d32; }
 .rel { color:var(--muted); font-weight:400; font-size:11px; margin-left:6px; }
 .swatch { display:inline-block; width:12px; height:12px; border-radius:3px; margin-right:6px;
   vertical-align:-1px; }
-.status { display:inline-block; padding:1px 8px; border-radius:10px; font-size:12px;
-  font-weight:600; }
-.status.completed { background:var(--okbg); color:var(--ok); }
-.status.failed, .status.partial, .status.unknown { background:var(--badbg); color:var(--bad); }
-code, pre { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-size:12px; }
 pre { margin:0; white-space:pre-wrap; word-break:break-word; max-width:520px; }
-.muted { color:var(--muted); }
-.small { font-size:12px; }
 .grid2 { display:grid; grid-template-columns: minmax(0,1fr); gap:0; }
 .figure { margin:8px 0 22px; }
 .figure h3 { margin:6px 0 2px; font-size:15px; }
@@ -66,7 +48,6 @@ pre { margin:0; white-space:pre-wrap; word-break:break-word; max-width:520px; }
 .plot { width:100%; border:1px solid var(--line); border-radius:6px; background:#fff; }
 .plot .plot-error { color:var(--bad); padding:12px; }
 .note { color:var(--warn); font-size:12px; }
-footer { color:var(--muted); font-size:12px; padding:8px 28px 30px; text-align:center; }
 """
 
 SCRIPT = """
@@ -124,7 +105,7 @@ def _fmt(value, spec: str = "g", suffix: str = "") -> str:
         return esc(value)
 
 
-def variant_status(v: VariantResult) -> str:
+def variant_status(v: Results) -> str:
     if v.status == "completed" and v.partial:
         return "partial"
     return v.status
@@ -132,7 +113,7 @@ def variant_status(v: VariantResult) -> str:
 
 # -- sections -------------------------------------------------------------------------------
 
-def _header(results: Results, generated: str) -> str:
+def _header(results: ResultsFolder, generated: str) -> str:
     run = results.first_run
     sc = run.get("scenario") or {}
     t = run.get("time") or {}
@@ -151,7 +132,7 @@ def _header(results: Results, generated: str) -> str:
             f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>')
 
 
-def _banner(results: Results) -> str:
+def _banner(results: ResultsFolder) -> str:
     bad = [v for v in results.variants if v.partial]
     notes = list(results.problems)
     for v in results.variants:
@@ -164,7 +145,7 @@ def _banner(results: Results) -> str:
             where = (f"stopped at t = {_fmt(at)} s of {_fmt(stop)} s" if at is not None
                      else "stopped before recording anything")
             items.append(f"<li><b>{esc(v.name)}</b> ({esc(variant_status(v))}): {esc(where)} — "
-                         f"{esc(v.run.get('stop_reason') or 'no reason recorded')}</li>")
+                         f"{esc(v.meta.get('stop_reason') or 'no reason recorded')}</li>")
         head = ("Run failed" if any(v.status == "failed" for v in bad) else "Partial run")
         extra = "".join(f"<li>{esc(n)}</li>" for n in notes)
         return (f'<div class="banner bad" id="status"><h2>⚠ {head}: {len(bad)} of '
@@ -202,10 +183,10 @@ def _overrides(overrides) -> str:
 
 
 
-def _variants_table(results: Results, colours: dict[str, str]) -> str:
+def _variants_table(results: ResultsFolder, colours: dict[str, str]) -> str:
     rows = []
     for v in results.variants:
-        r = v.run
+        r = v.meta
         rtf = r.get("real_time_factor")
         stopped = v.stopped_at
         rows.append(
@@ -226,10 +207,10 @@ def _variants_table(results: Results, colours: dict[str, str]) -> str:
             '</section>')
 
 
-def _components_table(results: Results) -> str:
+def _components_table(results: ResultsFolder) -> str:
     seen: dict[tuple, list[str]] = {}
     for v in results.variants:
-        for c in v.run.get("components") or []:
+        for c in v.meta.get("components") or []:
             key = tuple(str(c.get(k) or "") for k in
                         ("name", "kind", "source", "model_name", "guid", "fmi_version"))
             seen.setdefault(key, []).append(v.name)
@@ -290,9 +271,11 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
     return f'<div class="figure"{anchor}>{heading}{caption}{notes}{plot}</div>'
 
 
-def render_page(results: Results, colours: dict[str, str], paper: list[FigureBlock],
+def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[FigureBlock],
                 plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
-                plotly_js: str, generated: str) -> str:
+                plotly_js: str, generated: str, extra_title: str = "Figures") -> str:
+    """The page: header, status, variants, components, metrics, the scenario hook's figures
+    (``extra``, under ``extra_title``), then the signal plots."""
     figures: list[dict] = []
 
     def blocks_html(blocks: list[FigureBlock], prefix: str) -> str:
@@ -309,10 +292,10 @@ def render_page(results: Results, colours: dict[str, str], paper: list[FigureBlo
     toc = ['<a href="#status">status</a>', '<a href="#variants">variants</a>',
            '<a href="#components">components</a>', '<a href="#metrics">metrics</a>']
     sections = []
-    if paper:
-        sections.append('<section id="paper"><h2>Paper figures (door opening, Figs 4–8)</h2>'
-                        f'{blocks_html(paper, "paper")}</section>')
-        toc.append('<a href="#paper">paper figures</a>')
+    if extra:
+        sections.append(f'<section id="figures"><h2>{esc(extra_title)}</h2>'
+                        f'{blocks_html(extra, "figures")}</section>')
+        toc.append(f'<a href="#figures">{esc(extra_title.split(" (")[0].lower())}</a>')
     if plots:
         sections.append(f'<section id="signals"><h2>Signals</h2>{blocks_html(plots, "plot")}'
                         '</section>')

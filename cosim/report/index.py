@@ -13,6 +13,8 @@ import re
 from datetime import datetime
 from pathlib import Path
 
+from cosim.report.style import BASE_CSS
+
 HEADLINE_METRICS = 4
 _SUMMARY = re.compile(r'<script type="application/json" id="cosim-summary">(.*?)</script>', re.S)
 
@@ -82,24 +84,12 @@ def _entry(root: Path, report: Path, summary: dict | None) -> str:
             f'<td class="small">{vtext}</td><td>{mtable}</td></tr>')
 
 
-CSS = """
-body { margin:0; font-family: system-ui, -apple-system, "Segoe UI", Roboto, Arial, sans-serif;
-  color:#1d2430; background:#f5f7fa; font-size:14px; }
-header { background:#1d2430; color:#fff; padding:18px 28px; }
+CSS = BASE_CSS + """
 header h1 { margin:0; font-size:22px; }
 main { padding:16px 28px 40px; }
-table { border-collapse:collapse; background:#fff; }
-th, td { border:1px solid #d5dae1; padding:6px 10px; text-align:left; vertical-align:top; }
-th { background:#eef1f5; }
+table { background:#fff; }
 table.mini { font-size:12px; }
 table.mini th, table.mini td { padding:2px 6px; }
-td.num { text-align:right; font-variant-numeric:tabular-nums; }
-td.best { background:#e3f4e5; font-weight:650; color:#145a22; }
-a { color:#2457a6; }
-.muted { color:#5d6673; } .small { font-size:12px; }
-.status { display:inline-block; padding:1px 8px; border-radius:10px; font-size:12px; font-weight:600;
-  background:#fdecea; color:#b3261e; }
-.status.completed { background:#e7f5e9; color:#1e7d32; }
 """
 
 

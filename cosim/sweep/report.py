@@ -17,12 +17,22 @@ from collections import Counter
 from itertools import combinations
 from pathlib import Path
 
+from ..report.metrics_table import better_direction as _better_direction
+from ..report.metrics_table import finite_number
+from ..report.style import BASE_CSS, colour
 from .journal import FIXED, STATUS
-from ..report.metrics_table import better_direction as _better_direction, finite_number
 
-COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"]
-
-
+CSS = BASE_CSS + """
+body { margin: 1.5em 2em; max-width: 1400px; }
+.figs { display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr)); gap: 0 1em; }
+table { margin: 0.5em 0 1.5em; }
+td.links { white-space: nowrap; }
+.reason { color: var(--bad); font-size: 0.85em; max-width: 40em; }
+.summary li { margin: 0.3em 0; }
+.fig { margin-bottom: 1em; }
+code { background: #eef1f5; }
+footer { text-align: left; padding: 0; margin-top: 2em; }
+"""
 
 def better_direction(name: str, meta: dict) -> str | None:
     """``meta`` maps metric names to their metadata (metrics_meta.json)."""
@@ -129,7 +139,7 @@ def _box_figure(rows, variants, metric, meta, points, point_label):
         fig.add_trace(go.Box(
             name=v, y=[finite_number(r[metric]) for r in sel], legendgroup=v,
             x=[point_label[r["point"]] for r in sel] if many else None,
-            marker_color=COLOURS[i % len(COLOURS)], boxmean=True,
+            marker_color=colour(i), boxmean=True,
             boxpoints="all" if len(sel) <= 400 else "outliers", jitter=0.4, pointpos=0,
             text=[f"{r['key']} sample {r['sample']}" for r in sel], hoverinfo="y+text+name"))
     unit = f" [{info['unit']}]" if info.get("unit") else ""
@@ -150,7 +160,7 @@ def _scatter_figure(rows, variants, metric, param, meta):
                and finite_number(r.get(metric)) is not None and finite_number(r.get(param)) is not None]
         if sel:
             fig.add_trace(go.Scattergl(x=[finite_number(r[param]) for r in sel], y=[finite_number(r[metric]) for r in sel],
-                                       mode="markers", name=v, marker=dict(color=COLOURS[i % len(COLOURS)],
+                                       mode="markers", name=v, marker=dict(color=colour(i),
                                                                            size=6, opacity=0.7),
                                        text=[r["key"] for r in sel]))
     info = meta.get(metric) or {}
@@ -287,15 +297,7 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
         for i, f in enumerate(figures))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Sweep {esc(spec.name)}</title>
-<style>
-body {{ font-family: system-ui, sans-serif; margin: 1.5em 2em; color: #222; max-width: 1400px; }}
-.figs {{ display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr)); gap: 0 1em; }}
-table {{ border-collapse: collapse; font-size: 0.9em; margin: 0.5em 0 1.5em; }}
-td, th {{ border: 1px solid #ddd; padding: 3px 8px; text-align: left; vertical-align: top; }}
-th {{ background: #f4f4f4; }} td.links {{ white-space: nowrap; }} .reason {{ color: #a00; font-size: 0.85em; max-width: 40em; }}
-.summary li {{ margin: 0.3em 0; }} .fig {{ margin-bottom: 1em; }} code {{ background: #f4f4f4; }}
-footer {{ color: #777; font-size: 0.8em; margin-top: 2em; }}
-</style>
+<style>{CSS}</style>
 <script>{get_plotlyjs()}</script></head><body>
 {''.join(parts)}
 <footer>generated {esc(time.strftime('%Y-%m-%d %H:%M:%S'))} by cosim sweep</footer>

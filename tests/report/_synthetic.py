@@ -129,7 +129,8 @@ def write_variant(root: Path, name: str, *, stop: float = 40.0, step: float = 1e
             {"name": "ctrl", "kind": "python", "source": f"cosim.door.controllers:{name}"},
         ],
         "signals": units, "phases": PHASES, "events": EVENTS,
-        "report": {"plots": PLOTS if plots is None else plots},
+        "report": {"plots": PLOTS if plots is None else plots,
+                   "figures": "cosim.door.figures:paper_figures"},
         "status": "failed" if failed else "completed",
         "stop_reason": (f"ctrl.tau[2]: NaN output at t = {fail_at} s" if failed
                         else "reached stop time"),

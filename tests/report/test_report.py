@@ -13,11 +13,12 @@ import pytest
 from cosim.errors import CosimError
 from cosim.report import build_report, load_results, write_index, write_report
 from cosim.report.decimate import keep_indices, pack_figure
-from cosim.report.figures import PALETTE, plot_specs, spec_figure, variant_colours
+from cosim.report.figures import plot_specs, spec_figure, variant_colours
+from cosim.report.style import PALETTE
 from cosim.report.index import read_summary
-from cosim.report.load import group_ports, match_signals
 from cosim.report.metrics_table import metric_rows
-from cosim.report.paper_figures import paper_figures
+from cosim.door.figures import paper_figures
+from cosim.ports import group_ports, match_signals
 
 from _synthetic import write_results, write_variant
 
@@ -213,7 +214,7 @@ def test_non_door_run_has_no_paper_figures(tmp_path):
     results = load_results(tmp_path / "r")
     assert paper_figures(results, variant_colours(results)) == []
     html = write_report(tmp_path / "r").read_text(encoding="utf-8")
-    assert 'id="paper"' not in html and len(_figures(html)) == 2
+    assert 'id="figures"' not in html and len(_figures(html)) == 2
 
 
 def test_match_signals():

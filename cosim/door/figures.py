@@ -1,5 +1,8 @@
 """Figures matching the door-opening paper's Figures 4 to 8, for door-robot recordings.
 
+A report hook: the door scenarios name it under ``report: {figures: cosim.door.figures:paper_figures}``
+and the generic report calls it (see :mod:`cosim.report`).
+
 Used when the plant records ``plant.base_pose``, ``plant.ee_pos``, ``plant.q``, ``plant.ee_euler``
 or ``plant.contact_force*``; each figure is drawn only if its signals exist, and a reference only if
 the planner's column for it (``planner.base_d``, ``planner.x_d``, ``planner.q_d``,
@@ -8,13 +11,14 @@ the planner's column for it (``planner.base_d``, ``planner.x_d``, ``planner.q_d`
 
 from __future__ import annotations
 
-from cosim.report.figures import Curve, FigureBlock, Panel, time_figure, xy_figure, with_unit
-from cosim.report.load import Results, match_signals
+from cosim.ports import match_signals
+from cosim.report.figures import Curve, FigureBlock, Panel, time_figure, with_unit, xy_figure
+from cosim.results import ResultsFolder
 
 PAPER_FORCE_N = 16.5  # contact force the paper's co-simulation settles at (Fig. 8c)
 
 
-def _cols(results: Results, *patterns: str) -> list[str]:
+def _cols(results: ResultsFolder, *patterns: str) -> list[str]:
     """Columns of the first pattern that matches anything (a port name stands for its elements)."""
     names = results.names
     for pattern in patterns:
@@ -32,11 +36,11 @@ def _curves(signals: list[str], refs: list[str], labels: list[str], angle=False)
     return out
 
 
-def _unit(results: Results, column: str | None, default: str) -> str:
+def _unit(results: ResultsFolder, column: str | None, default: str) -> str:
     return (results.unit(column) if column else None) or default
 
 
-def is_door_run(results: Results) -> bool:
+def is_door_run(results: ResultsFolder) -> bool:
     return bool(_cols(results, "plant.ee_pos", "plant.base_pose", "plant.ee_euler")
                 or _cols(results, "plant.contact_force", "plant.contact_force*"))
 
@@ -158,7 +162,7 @@ def _fig8(results, colours) -> list[FigureBlock]:
         + (" The magnitude of the recorded force vector is shown." if len(contact) > 1 else "")))]
 
 
-def paper_figures(results: Results, colours: dict[str, str]) -> list[FigureBlock]:
+def paper_figures(results: ResultsFolder, colours: dict[str, str]) -> list[FigureBlock]:
     """The paper's Figures 4-8 that this recording can draw (empty for non-door runs)."""
     if not is_door_run(results):
         return []
@@ -166,3 +170,6 @@ def paper_figures(results: Results, colours: dict[str, str]) -> list[FigureBlock
     for build in (_fig4, _fig5, _fig6, _fig7, _fig8):
         blocks.extend(build(results, colours))
     return blocks
+
+
+paper_figures.title = "Paper figures (door opening, Figs 4–8)"  # type: ignore[attr-defined]
