@@ -1,10 +1,10 @@
-# Two commands on a fresh clone:  make demo   |   make test
+# Two commands on a fresh clone:  make demo   |   make test      (and make lint)
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fmus bench clean
+.PHONY: demo test lint fmus bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -20,6 +20,12 @@ demo: fmus
 
 test: fmus
 	$(BIN)/python -m pytest -q
+
+# ruff (lint rules and the format check) on the code, mypy on the core (pyproject.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check cosim tests benchmarks
+	$(BIN)/ruff format --check cosim tests benchmarks
+	$(BIN)/mypy
 
 bench: fmus
 	$(BIN)/python benchmarks/overhead.py

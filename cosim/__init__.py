@@ -7,7 +7,8 @@ The common job is one call::
     run.results["m1.x"]          # a recorded signal as a numpy array, by name
 
 ``run_scenario``, ``load_scenario`` and ``Block`` are imported on first use, so importing a
-submodule (``cosim.door.robot``, say) stays light.
+submodule (``cosim.ports``, say) stays light. The door-opening application in ``cosim.door``
+is built on top of the core; the core never imports it.
 """
 
 __version__ = "0.1.0"

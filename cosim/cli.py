@@ -16,9 +16,10 @@ EPILOG = """examples:
   cosim run examples/two_masses.yaml                   run every variant, write results + report
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
-  cosim inspect fmus/DoorRobot.fmu                     list an FMU's ports and parameters
-  cosim inspect cosim.door.controllers:ModelBased      the same for a Python block
-  cosim build-fmus                                     (re)build the project's own FMUs into fmus/
+  cosim inspect fmus/MassSpringDamper.fmu              list an FMU's ports and parameters
+  cosim inspect cosim.blocks:Gain                      the same for a Python block
+  cosim build-fmus                                     (re)build the registered FMUs into fmus/
+  cosim build-fmus --list                              which builders there are, what each writes
   cosim report results/door_opening                    regenerate the HTML report of a results folder
   cosim sweep examples/sweeps/NAME.yaml --workers 2     a parameter sweep / Monte Carlo study
 """
@@ -74,14 +75,17 @@ def _cmd_inspect(args) -> int:
     return 0
 
 
-def _cmd_build_fmus(args) -> int:
-    """The door-and-robot plant (FMI 2.0 and 3.0) and the examples' mass-spring-damper FMUs."""
-    from .door.build import build_door_fmus
-    from .testing import build_msd_fmu
-    paths = build_door_fmus(args.out, force=args.force)
-    paths += [build_msd_fmu(2, args.out), build_msd_fmu(3, args.out)]
-    for path in paths:
-        print(f"ready: {path}")
+def _cmd_build_fmus(args: argparse.Namespace) -> int:
+    """Run the registered FMU builders (entry points ``cosim.fmu_builders``; see cosim.builders)."""
+    from .builders import build_fmus, builders
+    if args.list:
+        for name, b in sorted(builders().items()):
+            made = ", ".join(b.produces) or "(cannot be loaded: missing optional dependencies?)"
+            print(f"{name:<10} {b.target:<40} {made}")
+        return 0
+    for name, paths in build_fmus(args.out, args.only, force=args.force).items():
+        for path in paths:
+            print(f"ready ({name}): {path}")
     return 0
 
 
@@ -132,9 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="an .fmu file, or a Python block as module:Class (e.g. cosim.blocks:Gain)")
     i.set_defaults(func=_cmd_inspect)
 
-    b = sub.add_parser("build-fmus", help="build the project's FMUs into fmus/ (only those missing or older than their sources)")
+    b = sub.add_parser("build-fmus", help="build the registered FMUs into fmus/ (only those missing "
+                                          "or older than their sources)")
     b.add_argument("--out", default="fmus", help="output folder (default: fmus/)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    b.add_argument("--only", action="append", metavar="BUILDER",
+                   help="run only this builder (repeatable; see --list)")
+    b.add_argument("--list", action="store_true", help="list the builders and the FMUs each writes")
     b.set_defaults(func=_cmd_build_fmus)
 
     rp = sub.add_parser("report", help="(re)write report.html for a results folder")

@@ -5,27 +5,26 @@ import difflib
 import functools
 import zipfile
 from pathlib import Path
+from typing import Any
 
 from fmpy import read_model_description
 
 from ..errors import ScenarioError
 from ..ports import Port, canonical_type, split_element
 
-#: FMUs that ``cosim build-fmus`` writes into fmus/
-BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
-
 SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
                    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
 
 
-def read_description(path: Path, where: str):
+def read_description(path: Path, where: str) -> Any:
     """Model description of a co-simulation FMU; clear errors for everything else.
 
     Parsed once per file version: validating and then running a scenario, or running
     several variants, reuse the same parsed description.
     """
     if not path.exists():
-        hint = " (build it with 'cosim build-fmus')" if path.name in BUILT_BY_COSIM else ""
+        from ..builders import built_file_names   # only on this error path: loads the builders
+        hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
     return _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)

@@ -15,6 +15,8 @@ import shutil
 import sys
 import tempfile
 
+from cosim.builders import produces
+
 HERE = pathlib.Path(__file__).resolve().parent
 MODEL_FILES = ("plant.py", "robot.py", "fmu_common.py")   # copied into doorrobot_model/
 FMUS = (("DoorRobot.fmu", "plant_fmu.py", "pythonfmu"), ("DoorRobot3.fmu", "plant_fmu3.py", "pythonfmu3"))
@@ -116,9 +118,12 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     os.replace(tmp, fmu)
 
 
-def build_door_fmus(out_dir="fmus", force: bool = False) -> list[pathlib.Path]:
+@produces(*(name for name, _, _ in FMUS))
+def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -> list[pathlib.Path]:
     """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale.
 
+    The door application's one FMU builder (entry point ``door`` in the group
+    ``cosim.fmu_builders``; ``produces`` lists the files it writes).
     Returns the paths of both FMUs (built or already up to date)."""
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

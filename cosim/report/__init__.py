@@ -56,6 +56,10 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
         module_name, _, func_name = str(spec).partition(":")
         hook = getattr(importlib.import_module(module_name), func_name)
         blocks = list(hook(results, colours))
+        from cosim.report.figures import FigureBlock
+        wrong = [type(b).__name__ for b in blocks if not isinstance(b, FigureBlock)]
+        if wrong:
+            raise TypeError(f"returned {', '.join(sorted(set(wrong)))} items, not FigureBlocks")
     except Exception as exc:  # the rest of the report is still worth writing
         log.error("report figures %s failed: %s: %s", spec, type(exc).__name__, exc)
         results.problems.append(f"report figures {spec} failed: {type(exc).__name__}: {exc}")

@@ -152,8 +152,11 @@ class DaskBackend:
         return f"Dask cluster {self.address}{n}"
 
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
-        from distributed import Client, as_completed
         from ..errors import CosimError
+        try:
+            from distributed import Client, as_completed
+        except ImportError:
+            raise CosimError("--scheduler needs Dask: pip install 'cosim[sweep]'") from None
         try:
             client = Client(self.address, timeout=self.timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:

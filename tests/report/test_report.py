@@ -303,3 +303,24 @@ def test_xy_paths_keep_equal_axes_unless_one_extent_dwarfs_the_other():
     sliver = [(None, 0.03 * t, 2e-6 * np.sin(t))]          # 3 cm long, um wide
     assert _comparable_extents(circle)
     assert not _comparable_extents(sliver)
+
+
+@pytest.mark.parametrize("hook, why", [
+    ("no_such_module.figures:draw", "ModuleNotFoundError"),
+    ("cosim.report.figures:with_unit", "TypeError"),   # loads, but fails when called
+])
+def test_a_failing_figures_hook_is_a_note_not_a_crash(tmp_path, hook, why):
+    root = tmp_path / "r"
+    write_variant(root, "base", stop=2.0, step=0.02, plots=[])
+    run = json.loads((root / "base" / "run.json").read_text())
+    run["report"]["figures"] = hook
+    (root / "base" / "run.json").write_text(json.dumps(run))
+    html = write_report(root).read_text(encoding="utf-8")
+    assert f"report figures {hook} failed: {why}" in html
+    assert 'id="figures"' not in html and len(_figures(html)) > 0   # the signals still drawn
+
+
+def test_the_figures_hook_heads_its_section(full_report):
+    html = full_report.read_text(encoding="utf-8")
+    assert '<section id="figures"><h2>Paper figures (door opening, Figs 4–8)</h2>' in html
+    assert '<a href="#figures">paper figures</a>' in html
