@@ -14,9 +14,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "report"))
 
-from _synthetic import write_results  # noqa: E402
-
 from cosim.report import build_report, load_results, write_report  # noqa: E402
+
+from _synthetic import write_results  # noqa: E402
 
 
 def main() -> None:

@@ -250,7 +250,8 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
             problems.append("run.json is missing")
         meta = {}
     signals = path / "signals.csv"
-    time, names, data = np.empty(0), [], np.zeros((0, 0))
+    time, data = np.empty(0), np.zeros((0, 0))
+    names: list[str] = []
     if signals.is_file():
         try:
             time, names, data = read_signals(signals)

@@ -144,7 +144,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
     problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
-    parsed = []
+    parsed: list[tuple[str, Endpoint, Endpoint]] = []
     for i, text in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         m = CONNECTION.match(text)
@@ -158,7 +158,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
             except PortNotFound as exc:
                 problems.append(exc)
         if len(ends) == 2:
-            parsed.append((where, *ends))
+            parsed.append((where, ends[0], ends[1]))
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
     for where, src, dst in parsed:
@@ -183,7 +183,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
 
 def _order(components: list[Component], connections: list[Connection], loaded) -> list[Component]:
     """Dependency order: sources before their targets; loops broken at non-feedthrough blocks."""
-    preds = {c.name: set() for c in components}
+    preds: dict[str, set[str]] = {c.name: set() for c in components}
     ft_edges: dict[str, list[Connection]] = {c.name: [] for c in components}
     for conn in connections:
         s, d = conn.src.component, conn.dst.component
@@ -336,8 +336,8 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         for port in c.input_layout():
             slots = []
             for e in range(1, port.size + 1):
-                slot = src_of.get((c.name, port.name, e))
-                if slot is None:
+                slot = src_of.get((c.name, port.name, e), -1)
+                if slot < 0:   # unconnected: a constant slot holding the start value
                     slot = offset
                     start = port.start[e - 1] if port.start and port.start[e - 1] is not None else 0.0
                     constants.append((slot, float(start)))

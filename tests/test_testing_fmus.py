@@ -149,9 +149,9 @@ def test_msd_rejects_illegal_sets_after_init(msd_fmu, tmp_path):
         set_real([VR["k"]], [9.0])  # tunable: fine
         assert get_real([VR["k"]]) == [9.0]
         for name, value in [("x0", 2.0), ("fail_at", 1.0), ("x", 0.0), ("m", 0.0)]:
-            with pytest.raises(Exception):
+            with pytest.raises(Exception):  # noqa: B017 -- fmpy raises a bare Exception
                 set_real([VR[name]], [value])
-        with pytest.raises(Exception):
+        with pytest.raises(Exception):  # noqa: B017
             get_real([999])
         assert sum(s == 3 for s, _ in messages) == 5
     finally:

@@ -11,4 +11,5 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
     where = f"{loaded.path}: components.{name}"
     if spec.fmu is not None:
         return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
+    assert spec.python is not None   # the schema demands exactly one of fmu / python
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -23,7 +23,7 @@ def read_description(path: Path, where: str) -> Any:
     several variants, reuse the same parsed description.
     """
     if not path.exists():
-        from ..builders import built_file_names   # only on this error path: loads the builders
+        from ..builders import built_file_names  # only on this error path: loads the builders
         hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
@@ -66,9 +66,9 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
 
     Also returns a map from every settable scalar name to (variable) for parameters/events.
     """
-    groups: dict[str, dict[int, object]] = {}
-    scalars: dict[str, object] = {}
-    settable: dict[str, object] = {}
+    groups: dict[str, dict[int, Any]] = {}   # fmpy ScalarVariables
+    scalars: dict[str, Any] = {}
+    settable: dict[str, Any] = {}
     for var in md.modelVariables:
         if var.type not in SUPPORTED_TYPES or getattr(var, "dimensions", None):
             continue

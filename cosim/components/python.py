@@ -17,7 +17,7 @@ from .base import Component
 from .fmu_description import closest
 
 
-def load_class(spec: str, folder: Path, where: str) -> type:
+def load_class(spec: str, folder: Path, where: str) -> type[Block]:
     """Import ``package.module:Class`` or ``path/to/file.py:Class`` (relative to the scenario)."""
     module_name, _, class_name = spec.rpartition(":")
     try:
@@ -27,6 +27,8 @@ def load_class(spec: str, folder: Path, where: str) -> type:
             if not path.exists():
                 raise ScenarioError(f"Python file not found: {path}", where=where)
             mod_spec = importlib.util.spec_from_file_location(f"cosim_user_{path.stem}", path)
+            if mod_spec is None or mod_spec.loader is None:
+                raise ScenarioError(f"cannot import {path} as a Python module", where=where)
             module = importlib.util.module_from_spec(mod_spec)
             mod_spec.loader.exec_module(module)
         else:
@@ -115,9 +117,9 @@ class PythonComponent(Component):
                         unit=decl.unit, description=decl.description, is_array=decl.is_array,
                         start=list(np.broadcast_to(decl.start, decl.size)))
             (self.inputs if decl.causality == "input" else self.outputs)[pname] = port
-        for pname, decl in declared.items():
+        for pname, pdecl in declared.items():
             self.parameters[pname] = Port(name=pname, dtype="Real", causality="parameter",
-                                          unit=decl.unit, description=decl.description)
+                                          unit=pdecl.unit, description=pdecl.description)
         self._t = 0.0
 
     def bind(self, bus, out_start, in_buf):

@@ -81,10 +81,10 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     Every output is calculated during initialisation (from the parameters), so all of them are
     initial unknowns; units come from the ``[unit]`` prefix of each description."""
     import re
-    import zipfile
     import xml.etree.ElementTree as ET
+    import zipfile
 
-    from .fmu_common import UNIT_DEFS   # the table the FMI 3 wrapper declares its units from
+    from .fmu_common import UNIT_DEFS  # the table the FMI 3 wrapper declares its units from
 
     with zipfile.ZipFile(fmu) as z:
         items = {n: z.read(n) for n in z.namelist()}

@@ -63,9 +63,9 @@ import math
 import numpy as np
 
 from ..block import Block, Input, Output, Parameter
-from .nominal import NZ, DoorGeometry, NominalModel
-from .planner import PHASE_PULL, PHASE_APPROACH
 from . import robot as R
+from .nominal import NZ, DoorGeometry, NominalModel
+from .planner import PHASE_APPROACH, PHASE_PULL
 
 
 def _wrap(a: float) -> float:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import operator
 import pathlib
 import sys
-from typing import Any, Callable, NamedTuple, Optional
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 from .plant import BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUTPUTS, DoorRobotPlant
 
@@ -48,9 +49,9 @@ class PlantVariable(NamedTuple):
     kind: str               # "real" | "bool" | "int" | "str"
     unit: str
     description: str        # without the unit
-    start: Optional[Any]    # None: no start value
+    start: Any | None    # None: no start value
     getter: Callable
-    setter: Optional[Callable]
+    setter: Callable | None
 
 
 class PlantSlaveMixin:

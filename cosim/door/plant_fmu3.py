@@ -8,8 +8,8 @@ are declared as FMI 3 unit definitions. All that does not depend on the FMI vers
 from __future__ import annotations
 
 from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3Variability
-from pythonfmu3.variables import Boolean, Float64, Int32, String
 from pythonfmu3.unit import Unit
+from pythonfmu3.variables import Boolean, Float64, Int32, String
 
 from doorrobot_model.fmu_common import UNIT_DEFS, PlantSlaveMixin
 

@@ -61,7 +61,7 @@ def typed_array(values: np.ndarray) -> dict | list:
     if a.size == 0:
         return []
     finite = a[np.isfinite(a)]
-    dtype = np.float32
+    dtype: type[np.floating] = np.float32
     if finite.size:
         scale = float(np.max(np.abs(finite)))
         spread = float(np.max(finite) - np.min(finite))

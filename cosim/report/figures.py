@@ -398,7 +398,7 @@ def _pair(signals: list[str], references: list[str], names: list[str], notes: li
     if len(flat_refs) == len(flat):
         return list(zip(flat, flat_refs))
     if len(ref_groups) == len(sig_groups):
-        pairs = []
+        pairs: list[tuple[str, str | None]] = []
         for pattern, sg, rg in zip(signals, sig_groups, ref_groups):
             if len(rg) == len(sg):
                 pairs.extend(zip(sg, rg))

@@ -12,9 +12,9 @@ import math
 from datetime import datetime, timezone
 
 from cosim.report.figures import FigureBlock
+from cosim.report.metrics_table import MetricRow, format_value, relative_to_best
 from cosim.report.style import BASE_CSS
 from cosim.results import Results, ResultsFolder
-from cosim.report.metrics_table import MetricRow, format_value, relative_to_best
 
 CSS = BASE_CSS + """
 header .kicker { text-transform:uppercase; letter-spacing:.08em; font-size:11px; color:#9fb0c8; }

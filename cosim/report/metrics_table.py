@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 LOWER_HINTS = ("err", "rms", "max")
@@ -37,7 +38,7 @@ def finite_number(value) -> float | None:
 
 
 def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
-                partial: set[str] = frozenset()) -> list[MetricRow]:
+                partial: AbstractSet[str] = frozenset()) -> list[MetricRow]:
     """Rows in metadata order, then any other metric in first-seen order. Variants in
     ``partial`` (failed or stopped early) are shown but never marked better."""
     if not metrics:

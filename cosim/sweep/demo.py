@@ -116,7 +116,7 @@ def tracking_metrics(results, scenario) -> dict:
             "rms_force": float(np.sqrt(np.mean(f**2))), "final_error": float(abs(e[-1]))}
 
 
-tracking_metrics.meta = {
+tracking_metrics.meta = {  # type: ignore[attr-defined]
     "rms_error": {"unit": "m", "better": "lower", "label": "RMS tracking error"},
     "max_error": {"unit": "m", "better": "lower", "label": "peak tracking error"},
     "rms_force": {"unit": "N", "better": "lower", "label": "RMS control force"},

@@ -23,9 +23,9 @@ import signal
 import sys
 import uuid
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Callable
 
 from .worker import run_one
 
@@ -77,7 +77,7 @@ class LocalBackend:
         pool.shutdown(wait=not kill, cancel_futures=True)
 
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
-        queue, suspects = deque(tasks), deque()
+        queue, suspects = deque(tasks), deque[dict]()
         lost: dict[str, int] = {}
         pool = None
         empty_breaks = 0
@@ -88,7 +88,7 @@ class LocalBackend:
                 source = suspects if isolated else queue
                 window = 1 if isolated else 2 * self.workers
                 inflight: dict = {}
-                broken: list[dict] = []
+                broken: list[dict | None] = []
                 while (source or inflight) and not broken:
                     while source and len(inflight) < window:
                         task = source.popleft()
@@ -145,7 +145,7 @@ class DaskBackend:
         self.address = address
         self.retries = retries
         self.timeout = timeout
-        self.n_workers = None
+        self.n_workers: int | None = None
 
     def describe(self) -> str:
         n = f", {self.n_workers} workers" if self.n_workers is not None else ""

@@ -11,6 +11,7 @@ import json
 import math
 import time
 from pathlib import Path
+from typing import TextIO
 
 FINAL = ("completed", "failed")
 #: columns that differ between two executions of the same runs (timing, placement)
@@ -36,7 +37,7 @@ class Journal:
     def __init__(self, out: Path):
         self.path = Path(out) / "journal.jsonl"
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = None
+        self._file: TextIO | None = None
 
     def read(self) -> dict[str, dict]:
         """The latest row of every key (a torn last line, from a kill, is skipped)."""

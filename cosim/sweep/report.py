@@ -176,7 +176,7 @@ def worst_runs(rows: list[dict], rank_by: str | None, meta: dict, limit: int) ->
     if rank_by is not None:
         lower = better_direction(rank_by, meta) != "higher"
         good = [r for r in good if finite_number(r.get(rank_by)) is not None]
-        good.sort(key=lambda r: finite_number(r[rank_by]), reverse=lower)
+        good.sort(key=lambda r: finite_number(r[rank_by]) or 0.0, reverse=lower)  # all finite
     else:
         good = []
     return (bad + good)[:limit]
@@ -195,8 +195,8 @@ def _link(out: Path, rel: str, text: str) -> str:
 
 
 def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
-    from plotly.offline import get_plotlyjs
     import plotly.io as pio
+    from plotly.offline import get_plotlyjs
 
     out = Path(out)
     spec = plan.sweep.spec

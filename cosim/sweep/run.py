@@ -143,8 +143,9 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
 def finish(out: Path, plan: Plan, journal_rows: dict, meta: dict, report: bool = True) -> SweepResult:
     """Tables (and report) of the runs of ``plan`` found in the journal rows."""
     param_paths = plan.grid_paths + plan.sampled_paths
+    mc = plan.sweep.spec.monte_carlo
     scale_paths = [p for p in plan.sampled_paths
-                   if plan.sweep.spec.monte_carlo.parameters[p].kind.startswith("scale_")]
+                   if mc is not None and mc.parameters[p].kind.startswith("scale_")]
     rows = [flatten(journal_rows[r.key], param_paths, scale_paths)
             for r in plan.runs if r.key in journal_rows]
     write_tables(out, rows)

@@ -70,7 +70,7 @@ class VanDerPol(Fmi2Slave):
         self.x0, self.x1 = x0, x1
         return True
 
-    def to_xml(self, model_options=dict()):
+    def to_xml(self, model_options=dict()):  # noqa: B006 -- pythonfmu's own signature
         """pythonfmu omits InitialUnknowns and output dependencies; add them.
 
         Without ``dependencies=""`` an importer must assume every output

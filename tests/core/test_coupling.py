@@ -10,6 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from cosim.api import run_scenario
+
 from helpers import write_scenario
 
 M1 = dict(m=1.0, k=1.0, c=0.1, x0=1.0, v0=0.0)

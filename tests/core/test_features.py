@@ -8,6 +8,7 @@ import pytest
 from cosim.api import run_scenario
 from cosim.cli import main
 from cosim.testing import msd_exact
+
 from helpers import write_scenario
 
 HERE = __import__("pathlib").Path(__file__).parent

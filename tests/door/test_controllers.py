@@ -8,7 +8,13 @@ import pytest
 
 from cosim.door import robot as R
 from cosim.door.controllers import ModelBased, RobustAdaptive
-from cosim.door.nominal import DoorGeometry, NominalModel, null_space_basis, reduced_dynamics, weighted_inverse
+from cosim.door.nominal import (
+    DoorGeometry,
+    NominalModel,
+    null_space_basis,
+    reduced_dynamics,
+    weighted_inverse,
+)
 from cosim.door.planner import DoorPlanner
 
 APPROACH = dict(t_approach=[0.0, 4.0], t_rotate=[5.0, 11.0], t_pull=[12.0, 22.0],

@@ -17,8 +17,8 @@ import yaml
 from cosim.api import run_scenario
 from cosim.door import robot as R
 from cosim.door.controllers import ModelBased
-from cosim.door.nominal import NominalModel
 from cosim.door.metrics import compute
+from cosim.door.nominal import NominalModel
 from cosim.errors import ScenarioError
 from cosim.results import read_signals
 

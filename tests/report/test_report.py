@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cosim.door.figures import paper_figures
 from cosim.errors import CosimError
+from cosim.ports import group_ports, match_signals
 from cosim.report import build_report, load_results, write_index, write_report
 from cosim.report.decimate import keep_indices, pack_figure
 from cosim.report.figures import plot_specs, spec_figure, variant_colours
-from cosim.report.style import PALETTE
 from cosim.report.index import read_summary
 from cosim.report.metrics_table import metric_rows
-from cosim.door.figures import paper_figures
-from cosim.ports import group_ports, match_signals
+from cosim.report.style import PALETTE
 
 from _synthetic import write_results, write_variant
 
@@ -297,6 +297,7 @@ def test_single_variant_partial(tmp_path):
 
 def test_xy_paths_keep_equal_axes_unless_one_extent_dwarfs_the_other():
     import numpy as np
+
     from cosim.report.figures import _comparable_extents
     t = np.linspace(0, 1, 50)
     circle = [(None, np.cos(t), np.sin(t))]

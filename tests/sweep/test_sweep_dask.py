@@ -9,6 +9,7 @@ import time
 import pytest
 
 from cosim.sweep import run_sweep
+
 from sweep_helpers import journal_lines, small_sweep, stable, table, tracking_scenario, write
 
 distributed = pytest.importorskip("distributed")

@@ -3,6 +3,7 @@ import copy
 
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_sweep
+
 from sweep_helpers import small_sweep, tracking_scenario, write
 
 

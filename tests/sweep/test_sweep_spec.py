@@ -6,6 +6,7 @@ from cosim.cli import main
 from cosim.errors import ScenarioError
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_sweep
+
 from sweep_helpers import small_sweep, tracking_scenario, write
 
 
