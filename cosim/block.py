@@ -25,6 +25,8 @@ scenario's ``parameters:`` before ``setup`` and changeable by scenario events.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .ports import BOOLEAN, REAL, canonical_type
@@ -54,7 +56,7 @@ class _PortDecl:
     def _slot(self, obj):
         return obj._cosim_slots[self.name]
 
-    def __get__(self, obj, objtype=None):
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
         if obj is None:
             return self
         buf, a, b = self._slot(obj)
@@ -67,7 +69,7 @@ class _PortDecl:
             return bool(value)
         return int(value)
 
-    def __set__(self, obj, value):
+    def __set__(self, obj: Any, value: Any) -> None:
         buf, a, b = self._slot(obj)
         if self.is_array:
             buf[a:b] = value
@@ -99,6 +101,13 @@ class Parameter:
 
     def __set_name__(self, owner, name):
         self.name = name
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        """The declaration on the class; the block's value (its default until set) on an instance.
+        A non-data descriptor: the value a block holds in its ``__dict__`` is read directly."""
+        if obj is None:
+            return self
+        return obj.__dict__.get(self.name, self.default)
 
 
 class Block:

@@ -12,10 +12,10 @@ class Constant(Block):
     y = Output()
     value = Parameter(0.0)
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self.y = self.value
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self.y = self.value
 
 
@@ -31,10 +31,10 @@ class Sine(Block):
     def _at(self, t):
         return self.offset + self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase)
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self.y = self._at(t0)
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self.y = self._at(t + dt)
 
 
@@ -46,10 +46,10 @@ class Gain(Block):
     k = Parameter(1.0)
     direct_feedthrough = True
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self.y = self.k * self.u
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self.y = self.k * self.u
 
 
@@ -74,8 +74,8 @@ class Spring(Block):
         self.f1 = f
         self.f2 = -f
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self._update()
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self._update()

@@ -14,6 +14,8 @@ Call order, once per run (owned by the master):
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..ports import BOOLEAN, INTEGER, REAL, Port
@@ -97,7 +99,7 @@ class Component:
     def pull_outputs(self) -> None:
         raise NotImplementedError
 
-    def set_value(self, name: str, value) -> None:
+    def set_value(self, name: str, value: Any) -> None:
         """Change a tunable parameter during the run (scenario events)."""
         raise NotImplementedError
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import difflib
 import functools
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +62,7 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
                 fmi_type=var.type, is_array=is_array)
 
 
-def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
+def fmu_ports(md: Any) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
     """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``.
 
     Also returns a map from every settable scalar name to (variable) for parameters/events.
@@ -104,7 +105,7 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     return inputs, outputs, params, settable
 
 
-def closest(name: str, candidates) -> str:
+def closest(name: str, candidates: Iterable[str]) -> str:
     """'; did you mean X?' for the nearest candidate, or ''."""
     match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.5)
     return f"; did you mean {match[0]!r}?" if match else ""

@@ -7,6 +7,7 @@ import logging
 import sys
 import traceback
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -122,7 +123,7 @@ class PythonComponent(Component):
                                           unit=pdecl.unit, description=pdecl.description)
         self._t = 0.0
 
-    def bind(self, bus, out_start, in_buf):
+    def bind(self, bus: np.ndarray, out_start: int, in_buf: np.ndarray) -> None:
         super().bind(bus, out_start, in_buf)
         slots = {}
         for pname, port in self.outputs.items():
@@ -143,16 +144,16 @@ class PythonComponent(Component):
             raise ComponentError(f"{what} raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
                                  where=f"component {self.name!r} ({self.spec})", time=self._t) from exc
 
-    def initialize(self, t0, t_stop):
+    def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
 
-    def start(self, t0):
+    def start(self, t0: float) -> None:
         self._call("setup", self.block.setup, t0)
 
-    def push_inputs(self):
+    def push_inputs(self) -> None:
         pass  # inputs are read straight from the input buffer
 
-    def do_step(self, t, dt):
+    def do_step(self, t: float, dt: float) -> None:
         self._t = t
         try:
             self.block.step(t, dt)
@@ -160,24 +161,25 @@ class PythonComponent(Component):
             raise ComponentError(f"step raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
                                  where=f"component {self.name!r} ({self.spec})", time=t) from exc
 
-    def pull_outputs(self):
+    def pull_outputs(self) -> None:
         pass  # outputs are written straight into the bus
 
-    def set_value(self, name, value):
+    def set_value(self, name: str, value: Any) -> None:
         if name in self.parameters:
             setattr(self.block, name, np.asarray(value, float) if isinstance(value, list) else value)
         else:
             port = self.inputs[name]
             a = self.in_offsets[name]
+            assert self.in_buf is not None, "set_value before bind"
             self.in_buf[a:a + port.size] = value
 
-    def terminate(self):
+    def terminate(self) -> None:
         try:
             self.block.finish()
         except Exception as exc:
             self.log.warning("finish raised %s: %s", type(exc).__name__, exc)
 
-    def metadata(self):
+    def metadata(self) -> dict:
         return {"name": self.name, "kind": "python", "source": self.spec,
                 "class": type(self.block).__name__,
                 "description": (type(self.block).__doc__ or "").strip().split("\n")[0]}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
+from typing import Any
 
 LOWER_HINTS = ("err", "rms", "max")
 
@@ -26,7 +27,7 @@ def better_direction(name: str, meta: dict) -> str | None:
     return "lower" if any(hint in lowered for hint in LOWER_HINTS) else None
 
 
-def finite_number(value) -> float | None:
+def finite_number(value: Any) -> float | None:
     """A metric value as a finite float, or None (booleans, missing, NaN, text)."""
     if isinstance(value, bool) or value is None:
         return None
@@ -66,7 +67,7 @@ def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
     return rows
 
 
-def format_value(value) -> str:
+def format_value(value: Any) -> str:
     if value is None:
         return "—"
     if isinstance(value, bool):

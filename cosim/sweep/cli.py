@@ -1,12 +1,13 @@
 """``cosim sweep sweep.yaml [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]``."""
 from __future__ import annotations
 
+import argparse
 import sys
 
 from ..errors import CosimError
 
 
-def run_sweep_command(args) -> int:
+def run_sweep_command(args: argparse.Namespace) -> int:
     """0: every run completed; 1: some run failed; 2: bad input (raised); 130: interrupted."""
     from .run import run_sweep
     if args.workers is not None and args.workers < 1:

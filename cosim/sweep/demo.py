@@ -9,10 +9,12 @@ A mass on a spring with viscous and Coulomb friction and a sinusoidal disturbanc
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from ..block import Block, Input, Output, Parameter
+from ..results import Results
 
 
 class Reference(Block):
@@ -33,10 +35,10 @@ class Reference(Block):
         self.rd = self.target * (30 * s**2 - 60 * s**3 + 30 * s**4) / T if inside else 0.0
         self.rdd = self.target * (60 * s - 180 * s**2 + 120 * s**3) / T**2 if inside else 0.0
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self._at(t0)
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self._at(t + dt)
 
 
@@ -54,13 +56,13 @@ class Plant(Block):
     frequency = Parameter(1.5, unit="Hz")
     substeps = Parameter(4)
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         if self.m <= 0:
             raise ValueError(f"mass must be positive, got {self.m}")
         self._x, self._v = 0.0, 0.0
         self.x, self.v = 0.0, 0.0
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         n = int(self.substeps)
         h = dt / n
         x, v, m = self._x, self._v, self.m
@@ -99,16 +101,16 @@ class Controller(Block):
              + self.kp * e + self.kd * ed + self.ki * self._integral)
         self.F = max(-self.f_max, min(self.f_max, f))
 
-    def setup(self, t0):
+    def setup(self, t0: float) -> None:
         self._integral = 0.0
         self._law()
 
-    def step(self, t, dt):
+    def step(self, t: float, dt: float) -> None:
         self._integral += (self.r - self.x) * dt
         self._law()
 
 
-def tracking_metrics(results, scenario) -> dict:
+def tracking_metrics(results: Results, scenario: Any) -> dict:
     """RMS and peak tracking error, RMS force, final error."""
     e = results["ref.r"] - results["plant.x"]
     f = results["ctrl.F"]

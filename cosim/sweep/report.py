@@ -16,11 +16,15 @@ import time
 from collections import Counter
 from itertools import combinations
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..report.metrics_table import better_direction as _better_direction
 from ..report.metrics_table import finite_number
 from ..report.style import BASE_CSS, colour
 from .journal import FIXED, STATUS
+
+if TYPE_CHECKING:
+    from .plan import Plan
 
 CSS = BASE_CSS + """
 body { margin: 1.5em 2em; max-width: 1400px; }
@@ -194,7 +198,7 @@ def _link(out: Path, rel: str, text: str) -> str:
     return f'<a href="{html.escape(rel)}">{html.escape(text)}</a>' if (out / rel).exists() else ""
 
 
-def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
+def write_sweep_report(out: Path, plan: Plan, rows: list[dict], meta: dict) -> Path:
     import plotly.io as pio
     from plotly.offline import get_plotlyjs
 
@@ -210,10 +214,10 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
     n_points = max((r.point for r in plan.runs), default=0) + 1
     points = list(range(n_points))
     point_label = {}
-    for r in plan.runs:
-        if r.point not in point_label:
-            point_label[r.point] = ", ".join(f"{p.split('.')[-1]}={r.params[p]}" for p in plan.grid_paths) \
-                or "all"
+    for run in plan.runs:
+        if run.point not in point_label:
+            point_label[run.point] = ", ".join(f"{p.split('.')[-1]}={run.params[p]}"
+                                               for p in plan.grid_paths) or "all"
     mc = spec.monte_carlo
     unit_word = ("samples" if n_points == 1 else "paired runs (samples x grid points)") if mc else \
         ("grid points" if n_points > 1 else "runs")
@@ -255,7 +259,8 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
     if plan.grid_paths or plan.sampled_paths:
         items = [f"<li><code>{esc(p)}</code>: {esc(json.dumps(spec.grid[p]))}</li>" for p in plan.grid_paths]
         items += [f"<li><code>{esc(p)}</code>: {esc(mc.parameters[p].kind)} "
-                  f"{esc(json.dumps(mc.parameters[p].args))}</li>" for p in plan.sampled_paths]
+                  f"{esc(json.dumps(mc.parameters[p].args))}</li>" for p in plan.sampled_paths
+                  if mc is not None]
         parts.append("<h2>What varies</h2><ul>" + "".join(items) + "</ul>")
     if summary:
         parts.append("<h2>Summary</h2><ul class='summary'>"

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..results import write_json
 from .execute import DaskBackend, LocalBackend
 from .journal import FINAL, Journal, flatten, write_tables
-from .plan import Plan, make_plan
+from .plan import Plan, Run, make_plan
 from .spec import load_sweep
 
 log = logging.getLogger("cosim.sweep")
@@ -38,7 +38,7 @@ def default_out(name: str) -> Path:
     return Path("results") / "sweeps" / name
 
 
-def make_task(run, plan: Plan, out: Path) -> dict:
+def make_task(run: Run, plan: Plan, out: Path) -> dict:
     return {"key": run.key, "variant": run.variant, "point": run.point, "sample": run.sample,
             "params": run.params, "overrides": run.overrides,
             "scenario": str(plan.scenario.path), "scenario_hash": plan.scenario.hash,
@@ -59,7 +59,7 @@ class _Progress:
         self.bar.set_postfix_str(f"done {self.done}, failed {self.failed}, "
                                  f"remaining {self.total - self.done - self.failed}", refresh=False)
 
-    def update(self, row: dict):
+    def update(self, row: dict) -> None:
         if row["status"] == "completed":
             self.done += 1
         else:
@@ -68,7 +68,7 @@ class _Progress:
             self._postfix()
             self.bar.update(1)
 
-    def close(self):
+    def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
 

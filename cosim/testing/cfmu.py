@@ -195,7 +195,7 @@ def _is_fresh(target: Path, sources) -> bool:
     return target.exists() and target.stat().st_mtime > max(Path(s).stat().st_mtime for s in sources)
 
 
-def build_msd_fmu(fmi_version: int, out_dir) -> Path:
+def build_msd_fmu(fmi_version: int, out_dir: str | Path) -> Path:
     """Compile and pack the mass-spring-damper FMU; return the ``.fmu`` path.
 
     ``fmi_version`` is 2 (``MassSpringDamper.fmu``) or 3 (``MassSpringDamper3.fmu``).
@@ -233,7 +233,8 @@ def build_msd_fmu(fmi_version: int, out_dir) -> Path:
     return fmu
 
 
-def msd_exact(t, *, m=1.0, k=1.0, c=0.1, x0=1.0, v0=0.0, F=0.0) -> np.ndarray:
+def msd_exact(t: np.ndarray, *, m: float = 1.0, k: float = 1.0, c: float = 0.1, x0: float = 1.0,
+              v0: float = 0.0, F: float = 0.0) -> np.ndarray:
     """Exact ``[x, v]`` at times ``t`` (array, shape (len(t), 2)) for constant ``F``.
 
     Independent of the C code (uses scipy's Pade ``expm``), for checking the

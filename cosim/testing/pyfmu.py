@@ -18,7 +18,7 @@ VDP_SCRIPT = Path(__file__).with_name("vdp_fmu.py")
 _OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 
-def build_vdp_fmu(out_dir) -> Path:
+def build_vdp_fmu(out_dir: str | Path) -> Path:
     """Build ``VanDerPol.fmu`` in ``out_dir`` and return its path.
 
     Cached: nothing is rebuilt if the .fmu is newer than ``vdp_fmu.py`` and
