@@ -21,11 +21,11 @@ demo: fmus
 test: fmus
 	$(BIN)/python -m pytest -q
 
-# ruff (lint rules and the format check) on the code, mypy on the core (pyproject.toml)
+# ruff (lint rules, then the format check) on the code, mypy on the core; see pyproject.toml
 lint: $(STAMP)
 	$(BIN)/ruff check cosim tests benchmarks
-	$(BIN)/ruff format --check cosim tests benchmarks
 	$(BIN)/mypy
+	$(BIN)/ruff format --check cosim tests benchmarks
 
 bench: fmus
 	$(BIN)/python benchmarks/overhead.py
