@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cosim import builders
@@ -107,3 +108,32 @@ def _toy_builder(out_dir, force: bool = False) -> list[Path]:
     path = Path(out_dir) / "Toy.fmu"
     path.write_text("toy")
     return [path]
+
+
+def test_one_results_type_for_a_run_and_one_for_a_folder(tmp_path):
+    from cosim.errors import CosimError
+    from cosim.results import Results, ResultsFolder, load_results, load_run, write_signals
+
+    folder = tmp_path / "out" / "base"
+    folder.mkdir(parents=True)
+    t = np.linspace(0.0, 1.0, 11)
+    write_signals(folder / "signals.csv", t, ["a.x", "a.q[1]", "a.q[2]"],
+                  np.column_stack([t, 2 * t, 3 * t]))
+    (folder / "run.json").write_text(json.dumps({
+        "status": "completed", "time": {"start": 0, "stop": 1.0, "step": 0.1},
+        "signals": {"a.q": {"unit": "rad"}}}))
+    run = load_run(folder)
+    assert isinstance(run, Results) and run.name == "base" and not run.partial
+    assert run.port("a.q").shape == (11, 2) and run.unit("a.q[2]") == "rad"
+    assert run.columns["a.q[2]"].flags["C_CONTIGUOUS"]   # column views, no copies
+    np.testing.assert_array_equal(run["a.x"], t)
+    folder_results = load_results(tmp_path / "out")
+    assert isinstance(folder_results, ResultsFolder)
+    assert [type(v) for v in folder_results.variants] == [Results]
+    assert folder_results.names == ["a.x", "a.q[1]", "a.q[2]"]
+
+    (folder / "signals.csv").write_text("time,a.x\n0.0,not-a-number\n")
+    with pytest.raises(CosimError, match="signals.csv could not be read"):
+        load_run(folder)
+    lenient = load_results(tmp_path / "out").variants[0]   # the report keeps going
+    assert lenient.partial and "signals.csv could not be read" in lenient.problems[0]
