@@ -117,6 +117,13 @@ class ReportSpec(BaseModel):
     plots: list[PlotSpec] = Field(default_factory=list)
     figures: str | None = Field(None, description="'module:function' adding figures to the report")
 
+    @field_validator("figures")
+    @classmethod
+    def _hook(cls, v):
+        if v is not None and not re.fullmatch(r"[\w.]+:[\w.]+", v):
+            raise ValueError(f"{v!r} must look like 'package.module:function'")
+        return v
+
 
 class Scenario(BaseModel):
     """A fully merged scenario (the base, or the base with one variant applied)."""
