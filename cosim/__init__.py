@@ -7,7 +7,8 @@ The common job is one call::
     run.results["m1.x"]          # a recorded signal as a numpy array, by name
 
 ``run_scenario``, ``load_scenario`` and ``Block`` are imported on first use, so importing a
-submodule (``cosim.door.robot``, say) stays light.
+submodule (``cosim.ports``, say) stays light. The door-opening application in ``cosim.door``
+is built on top of the core; the core never imports it.
 """
 
 __version__ = "0.1.0"
@@ -19,6 +20,9 @@ _LAZY = {
     "load_run": ("cosim.results", "load_run"),
     "open_system": ("cosim.interactive", "open_system"),
     "Observer": ("cosim.observers", "Observer"),
+    "load_results": ("cosim.results", "load_results"),
+    "Results": ("cosim.results", "Results"),
+    "ResultsFolder": ("cosim.results", "ResultsFolder"),
     "Block": ("cosim.block", "Block"),
     "Input": ("cosim.block", "Input"),
     "Output": ("cosim.block", "Output"),

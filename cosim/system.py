@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import fnmatch
 import math
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -152,7 +151,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
     problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
-    parsed = []
+    parsed: list[tuple[str, Endpoint, Endpoint]] = []
     for i, text in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         m = CONNECTION.match(text)
@@ -166,7 +165,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
             except PortNotFound as exc:
                 problems.append(exc)
         if len(ends) == 2:
-            parsed.append((where, *ends))
+            parsed.append((where, ends[0], ends[1]))
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
     for where, src, dst in parsed:
@@ -191,7 +190,7 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
 
 def _order(components: list[Component], connections: list[Connection], loaded) -> list[Component]:
     """Dependency order: sources before their targets; loops broken at non-feedthrough blocks."""
-    preds = {c.name: set() for c in components}
+    preds: dict[str, set[str]] = {c.name: set() for c in components}
     ft_edges: dict[str, list[Connection]] = {c.name: [] for c in components}
     for conn in connections:
         s, d = conn.src.component, conn.dst.component
@@ -240,10 +239,6 @@ def _check_algebraic_loops(components, ft_edges, loaded):
     for c in components:
         if state.get(c.name) is None:
             visit(c.name)
-
-
-def _glob_escape(name: str) -> str:
-    return re.sub(r"([\[\]])", r"[\1]", name)
 
 
 def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
@@ -348,8 +343,8 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         for port in c.input_layout():
             slots = []
             for e in range(1, port.size + 1):
-                slot = src_of.get((c.name, port.name, e))
-                if slot is None:
+                slot = src_of.get((c.name, port.name, e), -1)
+                if slot < 0:   # unconnected: a constant slot holding the start value
                     slot = offset
                     start = port.start[e - 1] if port.start and port.start[e - 1] is not None else 0.0
                     constants.append((slot, float(start)))

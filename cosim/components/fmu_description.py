@@ -4,28 +4,28 @@ from __future__ import annotations
 import difflib
 import functools
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from fmpy import read_model_description
 
 from ..errors import ScenarioError
 from ..ports import Port, canonical_type, split_element
 
-#: FMUs that ``cosim build-fmus`` writes into fmus/
-BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
-
 SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
                    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
 
 
-def read_description(path: Path, where: str):
+def read_description(path: Path, where: str) -> Any:
     """Model description of a co-simulation FMU; clear errors for everything else.
 
     Parsed once per file version: validating and then running a scenario, or running
     several variants, reuse the same parsed description.
     """
     if not path.exists():
-        hint = " (build it with 'cosim build-fmus')" if path.name in BUILT_BY_COSIM else ""
+        from ..builders import built_file_names  # only on this error path: loads the builders
+        hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
     return _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
@@ -62,14 +62,14 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
                 fmi_type=var.type, is_array=is_array)
 
 
-def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
+def fmu_ports(md: Any) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
     """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``.
 
     Also returns a map from every settable scalar name to (variable) for parameters/events.
     """
-    groups: dict[str, dict[int, object]] = {}
-    scalars: dict[str, object] = {}
-    settable: dict[str, object] = {}
+    groups: dict[str, dict[int, Any]] = {}   # fmpy ScalarVariables
+    scalars: dict[str, Any] = {}
+    settable: dict[str, Any] = {}
     for var in md.modelVariables:
         if var.type not in SUPPORTED_TYPES or getattr(var, "dimensions", None):
             continue
@@ -105,7 +105,7 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     return inputs, outputs, params, settable
 
 
-def closest(name: str, candidates) -> str:
+def closest(name: str, candidates: Iterable[str]) -> str:
     """'; did you mean X?' for the nearest candidate, or ''."""
     match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.5)
     return f"; did you mean {match[0]!r}?" if match else ""

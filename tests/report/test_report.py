@@ -10,14 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cosim.door.figures import paper_figures
 from cosim.errors import CosimError
+from cosim.ports import group_ports, match_signals
 from cosim.report import build_report, load_results, write_index, write_report
 from cosim.report.decimate import keep_indices, pack_figure
-from cosim.report.figures import PALETTE, plot_specs, spec_figure, variant_colours
+from cosim.report.figures import plot_specs, spec_figure, variant_colours
 from cosim.report.index import read_summary
-from cosim.report.load import group_ports, match_signals
 from cosim.report.metrics_table import metric_rows
-from cosim.report.paper_figures import paper_figures
+from cosim.report.style import PALETTE
 
 from _synthetic import write_results, write_variant
 
@@ -213,7 +214,7 @@ def test_non_door_run_has_no_paper_figures(tmp_path):
     results = load_results(tmp_path / "r")
     assert paper_figures(results, variant_colours(results)) == []
     html = write_report(tmp_path / "r").read_text(encoding="utf-8")
-    assert 'id="paper"' not in html and len(_figures(html)) == 2
+    assert 'id="figures"' not in html and len(_figures(html)) == 2
 
 
 def test_match_signals():
@@ -296,9 +297,31 @@ def test_single_variant_partial(tmp_path):
 
 def test_xy_paths_keep_equal_axes_unless_one_extent_dwarfs_the_other():
     import numpy as np
+
     from cosim.report.figures import _comparable_extents
     t = np.linspace(0, 1, 50)
     circle = [(None, np.cos(t), np.sin(t))]
     sliver = [(None, 0.03 * t, 2e-6 * np.sin(t))]          # 3 cm long, um wide
     assert _comparable_extents(circle)
     assert not _comparable_extents(sliver)
+
+
+@pytest.mark.parametrize("hook, why", [
+    ("no_such_module.figures:draw", "ModuleNotFoundError"),
+    ("cosim.report.figures:with_unit", "TypeError"),   # loads, but fails when called
+])
+def test_a_failing_figures_hook_is_a_note_not_a_crash(tmp_path, hook, why):
+    root = tmp_path / "r"
+    write_variant(root, "base", stop=2.0, step=0.02, plots=[])
+    run = json.loads((root / "base" / "run.json").read_text())
+    run["report"]["figures"] = hook
+    (root / "base" / "run.json").write_text(json.dumps(run))
+    html = write_report(root).read_text(encoding="utf-8")
+    assert f"report figures {hook} failed: {why}" in html
+    assert 'id="figures"' not in html and len(_figures(html)) > 0   # the signals still drawn
+
+
+def test_the_figures_hook_heads_its_section(full_report):
+    html = full_report.read_text(encoding="utf-8")
+    assert '<section id="figures"><h2>Paper figures (door opening, Figs 4–8)</h2>' in html
+    assert '<a href="#figures">paper figures</a>' in html
