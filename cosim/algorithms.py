@@ -14,7 +14,8 @@ A new rule subclasses :class:`Algorithm` and registers itself with :func:`regist
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -47,7 +48,7 @@ class Algorithm:
         self.n = system.n_steps
         self.h = system.scenario.time.step
         gather = {c.name: idx for c, idx in system.gathers}
-        self.plan: list[tuple[Component, np.ndarray, np.ndarray, int]] = [
+        self.plan: list[tuple[Component, np.ndarray, np.ndarray | None, int]] = [
             (c, gather[c.name], c.in_buf, c.every) for c in self.stepping_order()
         ]
 

@@ -5,6 +5,7 @@ import pytest
 import cosim
 from cosim.api import run_scenario
 from cosim.errors import CosimError, ScenarioError
+
 from helpers import write_scenario
 
 BLOCKS = str(__import__("pathlib").Path(__file__).parent / "blocks_for_tests.py")

@@ -10,6 +10,7 @@ from cosim.master import Master
 from cosim.observers import Observer
 from cosim.scenario import load_scenario
 from cosim.system import build_system
+
 from helpers import write_scenario
 
 
