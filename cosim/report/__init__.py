@@ -37,11 +37,28 @@ def _summary(results: ResultsFolder, rows, generated: str) -> dict:
         "generated": generated,
         "scenario": {k: (run.get("scenario") or {}).get(k) for k in ("name", "description")},
         "status": "partial" if any(v.partial for v in results.variants) else "completed",
-        "variants": [{"name": v.name, "status": v.status, "partial": v.partial,
-                      "stop_reason": v.meta.get("stop_reason"), "stopped_at": v.stopped_at,
-                      "stop": v.stop_time} for v in results.variants],
-        "metrics": [{"name": r.name, "label": r.label, "unit": r.unit, "better": r.better,
-                     "values": r.values, "best": sorted(r.best)} for r in rows],
+        "variants": [
+            {
+                "name": v.name,
+                "status": v.status,
+                "partial": v.partial,
+                "stop_reason": v.meta.get("stop_reason"),
+                "stopped_at": v.stopped_at,
+                "stop": v.stop_time,
+            }
+            for v in results.variants
+        ],
+        "metrics": [
+            {
+                "name": r.name,
+                "label": r.label,
+                "unit": r.unit,
+                "better": r.better,
+                "values": r.values,
+                "best": sorted(r.best),
+            }
+            for r in rows
+        ],
     }
 
 
@@ -57,6 +74,7 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
         hook = getattr(importlib.import_module(module_name), func_name)
         blocks = list(hook(results, colours))
         from cosim.report.figures import FigureBlock
+
         wrong = [type(b).__name__ for b in blocks if not isinstance(b, FigureBlock)]
         if wrong:
             raise TypeError(f"returned {', '.join(sorted(set(wrong)))} items, not FigureBlocks")
@@ -85,11 +103,24 @@ def build_report(results: ResultsFolder) -> str:
     for block in blocks:
         if block.figure:
             pack_figure(block.figure, per_trace)
-    rows = metric_rows(results.metrics, results.metrics_meta, [v.name for v in results.variants],
-                       {v.name for v in results.variants if v.partial})
+    rows = metric_rows(
+        results.metrics,
+        results.metrics_meta,
+        [v.name for v in results.variants],
+        {v.name for v in results.variants if v.partial},
+    )
     generated = now_text()
-    return render_page(results, colours, extra, plots, rows, _summary(results, rows, generated),
-                       get_plotlyjs(), generated, figures_title)
+    return render_page(
+        results,
+        colours,
+        extra,
+        plots,
+        rows,
+        _summary(results, rows, generated),
+        get_plotlyjs(),
+        generated,
+        figures_title,
+    )
 
 
 def write_report(results_dir: str | Path) -> Path:
