@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
+from .checks import check_system_memory
 from .errors import ScenarioError
+from .outdir import check_output_folder, results_bytes
 from .master import Master, Outcome
 from .results import Results, update_metrics, write_json, write_signals
 from .scenario import LoadedScenario, load_scenario, scenario_fingerprint
@@ -133,6 +135,8 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
     systems = build_systems(loaded, names)   # fail on bad input before anything runs
+    check_output_folder(out, [v or "base" for v in names], need_bytes=sum(
+        results_bytes(s.n_steps, len(s.record_names)) for s in systems.values()))
     runs = []
     for v in names:
         runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v]))
@@ -152,6 +156,7 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
         if sc.metrics:
             _load_metrics_function(sc.metrics, loaded)
         systems[v] = build_system(loaded, v)
+        check_system_memory(systems[v], where=str(loaded.path))
     return systems
 
 

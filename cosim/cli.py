@@ -1,6 +1,7 @@
 """``cosim`` command line: a thin layer over ``cosim.api``.
 
-Exit codes: 0 success, 1 a run failed part-way (results written), 2 bad input, 130 interrupted.
+Exit codes: 0 success, 1 a run failed part-way (results written) or its results could not be
+written (disk full...), 2 bad input (nothing written), 3 internal error (a bug), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -169,11 +170,33 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {screenful(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:          # writing results failed part-way (disk full, folder removed...)
+        from .outdir import write_error_message
+        print(f"error: {screenful(write_error_message(exc))}", file=sys.stderr)
+        return 1
+    except (RecursionError, MemoryError) as exc:
+        print(f"error: the input is too large or too deeply nested to process "
+              f"({type(exc).__name__})", file=sys.stderr)
+        return 2
+    except Exception as exc:        # a bug: one line, the traceback with -vv
+        if args.verbose >= 2:
+            raise
+        print(f"error: internal error, a bug in cosim: {type(exc).__name__}: "
+              f"{screenful(str(exc), 3)} (run with -vv for the traceback)", file=sys.stderr)
+        return 3
+
+
+def screenful(text: str, max_lines: int = 20, width: int = 300) -> str:
+    """At most ``max_lines`` lines of at most ``width`` characters: one screen."""
+    lines = [line if len(line) <= width else line[:width - 3] + "..." for line in text.splitlines()]
+    if len(lines) > max_lines:
+        lines = lines[:max_lines - 1] + [f"... ({len(lines) - max_lines + 1} more lines)"]
+    return "\n".join(lines)
 
 
 def _exit_fast_if_embedded_python(code: int) -> None:

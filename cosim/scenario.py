@@ -12,24 +12,29 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictInt,
+                      ValidationError, field_validator, model_validator)
 
+from .checks import MAX_STEPS, real, safe_name_problem
 from .errors import ScenarioError
-from .yamlsource import YamlSource
+from .yamlsource import YamlSource, load_yaml
 
 _STRICT = ConfigDict(extra="forbid")
 NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
+#: a finite number of seconds: not a boolean, a string, .inf or .nan
+Seconds = Annotated[float, BeforeValidator(lambda v: real(v, "the value"))]
+MAX_ERROR_LINES = 12
 
 
 class TimeSpec(BaseModel):
     """Start, stop and communication step, in seconds."""
 
     model_config = _STRICT
-    start: float = 0.0
-    stop: float
-    step: float
+    start: Seconds = 0.0
+    stop: Seconds
+    step: Seconds
 
     @field_validator("step")
     @classmethod
@@ -43,6 +48,14 @@ class TimeSpec(BaseModel):
         if not self.stop > self.start:
             raise ValueError(f"stop ({self.stop}) must be after start ({self.start})")
         n = (self.stop - self.start) / self.step
+        if not math.isfinite(n) or n > MAX_STEPS:
+            raise ValueError(f"the run would have {n:.3g} communication steps ((stop - start) / step); "
+                             f"the limit is {MAX_STEPS:,}: use a larger step or a shorter run")
+        if self.step <= 1e-12 * max(abs(self.start), abs(self.stop)):
+            raise ValueError(f"step {self.step} is too small for times around {max(abs(self.start), abs(self.stop)):g} "
+                             "(beyond floating-point resolution)")
+        if round(n) < 1:
+            raise ValueError(f"stop - start ({self.stop - self.start}) is shorter than one step of {self.step}")
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ValueError(
                 f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}")
@@ -61,7 +74,7 @@ class ComponentSpec(BaseModel):
     fmu: str | None = None
     python: str | None = None
     parameters: dict[str, Any] = Field(default_factory=dict)
-    every: int = Field(1, ge=1, description="step once every N communication steps")
+    every: StrictInt = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
 
     @model_validator(mode="after")
@@ -77,7 +90,7 @@ class EventSpec(BaseModel):
     """At time ``at``, set tunable parameters or unconnected inputs (``component.name: value``)."""
 
     model_config = _STRICT
-    at: float
+    at: Seconds
     set: dict[str, Any]
 
     @field_validator("set")
@@ -96,8 +109,14 @@ class PhaseSpec(BaseModel):
 
     model_config = _STRICT
     name: str
-    start: float
-    stop: float
+    start: Seconds
+    stop: Seconds
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.stop > self.start:
+            raise ValueError(f"phase {self.name!r}: stop ({self.stop}) must be after start ({self.start})")
+        return self
 
 
 class PlotSpec(BaseModel):
@@ -109,7 +128,7 @@ class PlotSpec(BaseModel):
     reference: list[str] = Field(default_factory=list)
     kind: Literal["time", "xy"] = "time"
     unit: str | None = None
-    error: bool = True
+    error: StrictBool = True
 
 
 class ReportSpec(BaseModel):
@@ -121,7 +140,7 @@ class Scenario(BaseModel):
     """A fully merged scenario (the base, or the base with one variant applied)."""
 
     model_config = _STRICT
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str
     description: str = ""
     time: TimeSpec
     algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
@@ -133,6 +152,14 @@ class Scenario(BaseModel):
     metrics: str | None = Field(None, description="'module:function' computing metrics from the results")
     report: ReportSpec = Field(default_factory=ReportSpec)
     variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v):
+        problem = safe_name_problem(v, "scenario name")
+        if problem:
+            raise ValueError(problem)
+        return v
 
     @field_validator("components")
     @classmethod
@@ -148,8 +175,9 @@ class Scenario(BaseModel):
     @classmethod
     def _variant_names(cls, v):
         for name, override in v.items():
-            if not re.match(r"^[A-Za-z0-9_.-]+$", name):
-                raise ValueError(f"variant name {name!r} may only use letters, digits, '_', '-', '.'")
+            problem = safe_name_problem(name, "variant name")
+            if problem:
+                raise ValueError(problem)
             if not isinstance(override, dict):
                 raise ValueError(f"variant {name!r} must be a mapping of overrides")
             for key in ("name", "variants"):
@@ -235,6 +263,21 @@ class LoadedScenario:
         return new
 
 
+def bool_hint(err: dict) -> str:
+    """A hint for a YAML 1.1 boolean (``off``, ``yes``...) where text or a list was expected."""
+    if isinstance(err.get("input"), bool) and err["type"] in ("string_type", "list_type", "dict_type"):
+        return " (YAML reads unquoted yes/no/on/off/true/false as booleans; quote it: 'off')"
+    return ""
+
+
+def cap_lines(lines: list[str], limit: int = MAX_ERROR_LINES) -> str:
+    """At most ``limit`` lines (one screen), each at most 300 characters."""
+    lines = [line if len(line) <= 300 else line[:297] + "..." for line in lines]
+    if len(lines) > limit:
+        lines = lines[:limit - 1] + [f"... and {len(lines) - limit + 1} more problems"]
+    return "\n".join(lines)
+
+
 def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ()) -> str:
     lines = []
     for err in exc.errors():
@@ -250,9 +293,9 @@ def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ())
             msg = f"missing required key {loc[-1]!r}"
             dotted = ".".join(str(p) for p in loc[:-1]) or "(top level)"
         else:
-            msg = err["msg"].removeprefix("Value error, ")
+            msg = err["msg"].removeprefix("Value error, ") + bool_hint(err)
         lines.append(f"{where}: {dotted}: {msg}")
-    return "\n".join(lines)
+    return cap_lines(lines)
 
 
 _KEYS = {
@@ -304,17 +347,21 @@ def parse_assignment(text: str) -> dict:
     The value is read as YAML (numbers, booleans, lists); after ``components.<name>.parameters.``
     the rest is one parameter name, so FMU names with dots or brackets work.
     """
-    import yaml
     path, eq, raw = text.partition("=")
     if not eq or not path.strip():
-        raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. "
+        raise ScenarioError(f"--set {text[:80]!r}: expected PATH=VALUE, e.g. "
                             "components.controller.parameters.model_error=0.0")
     keys = path.strip().split(".")
     if len(keys) > 4 and keys[0] == "components" and keys[2] == "parameters":
         keys = keys[:3] + [".".join(keys[3:])]
+    if not all(k.strip() for k in keys) or len(keys) > 20:
+        raise ScenarioError(f"--set {path[:80]!r}: PATH must be dotted scenario keys, e.g. time.stop "
+                            "or components.ctrl.parameters.kp")
     try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError:
+        value, _ = load_yaml(raw, f"--set {path.strip()[:80]}")
+    except ScenarioError as exc:
+        if "YAML syntax error" not in str(exc):
+            raise
         value = raw
     out: dict = value
     for key in reversed(keys):

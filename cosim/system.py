@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .components import Component, build_component
+from .checks import value_problem
 from .components.fmu_description import closest
 from .errors import ScenarioError
 from .ports import Port, split_element
@@ -135,6 +136,9 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         raise PortNotFound(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
                            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where,
                            component=comp, kind=kind, port=port_text)
+    if index is not None and not port.is_array:
+        raise ScenarioError(f"{comp_name}.{base} is a scalar port, not an array: write "
+                            f"{comp_name}.{base} without [{index}]", where=where)
     if index is not None and not (1 <= index <= port.size):
         raise ScenarioError(f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range",
                             where=where)
@@ -292,6 +296,9 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                                         "would overwrite it. Set a parameter or an unconnected input",
                                         where=where)
                 port = comp.inputs[name]
+                problem = value_problem(value, port.fmi_type or port.dtype, port.size, port.is_array)
+                if problem:
+                    raise ScenarioError(f"event target {target!r} ({port.dtype}): {problem}", where=where)
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
                 event.actions.append(("input", comp, name, values, input_slots[(comp_name, name)]))
             elif name in comp.parameters:
@@ -299,6 +306,16 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                 if var is not None and var.variability != "tunable":
                     raise ScenarioError(f"event target {target!r} is a {var.variability} parameter; only "
                                         "tunable parameters can change during a run", where=where)
+                port = comp.parameters[name]
+                current = getattr(getattr(comp, "block", None), name, None)
+                numeric = isinstance(current, (int, float, np.ndarray)) and not isinstance(current, bool)
+                if comp.kind == "fmu" or numeric:
+                    size = int(np.size(current)) if comp.kind != "fmu" else port.size
+                    array = port.is_array if comp.kind == "fmu" else isinstance(current, np.ndarray)
+                    problem = value_problem(value, port.fmi_type or port.dtype, size, array)
+                    if problem:
+                        raise ScenarioError(f"event target {target!r} ({port.dtype}): {problem}",
+                                            where=where)
                 event.actions.append(("parameter", comp, name, value, None))
             else:
                 valid = sorted(set(comp.parameters) | {n for n in comp.inputs

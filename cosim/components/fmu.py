@@ -20,6 +20,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, 
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
+from ..checks import value_problem
 from ..errors import ComponentError, ScenarioError
 from ..ports import Port
 from .base import TYPE_ORDER, Component
@@ -90,6 +91,13 @@ class FmuComponent(Component):
         resolved, unknown = [], []
         for key, value in parameters.items():
             port = self.parameters.get(key) or self.inputs.get(key)
+            var = self._settable.get(key) if port is None or not port.is_array else None
+            target = port if port is not None else var
+            if target is not None:
+                problem = value_problem(value, getattr(target, "fmi_type", None) or target.type,
+                                        getattr(port, "size", 1), bool(port is not None and port.is_array))
+                if problem:
+                    raise ScenarioError(f"parameter {key!r}: {problem}", where=f"{self.where}.parameters")
             if port is not None and port.is_array:
                 values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
                 if len(values) != port.size:

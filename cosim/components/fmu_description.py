@@ -18,7 +18,7 @@ SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Floa
                    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
 
 
-def read_description(path: Path, where: str):
+def read_description(path: Path, where: str, binary: bool = True):
     """Model description of a co-simulation FMU; clear errors for everything else.
 
     Parsed once per file version: validating and then running a scenario, or running
@@ -28,7 +28,31 @@ def read_description(path: Path, where: str):
         hint = " (build it with 'cosim build-fmus')" if path.name in BUILT_BY_COSIM else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
-    return _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+    md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+    if binary:
+        _check_binary(path, md, where)
+    return md
+
+
+def _check_binary(path: Path, md, where: str) -> None:
+    """The FMU must carry a shared library for this platform (fmpy cannot load it otherwise)."""
+    import fmpy
+    folder = fmpy.platform_tuple if md.fmiVersion.startswith("3") else fmpy.platform
+    wanted = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = [n.removeprefix("./") for n in z.namelist()]
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise ScenarioError(f"cannot read {path}: {exc}", where=where) from None
+    if wanted in names:
+        return
+    platforms = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2
+                        and n.split("/")[2]})
+    has = f"it has binaries for: {', '.join(platforms)}" if platforms else "it has no binaries"
+    src = " (only C sources: compile it for this platform first)" if not platforms and any(
+        n.startswith("sources/") for n in names) else ""
+    raise ScenarioError(f"{path.name} has no binary for this platform ({wanted} is missing); "
+                        f"{has}{src}", where=where)
 
 
 @functools.lru_cache(maxsize=64)
@@ -113,7 +137,7 @@ def closest(name: str, candidates) -> str:
 
 def describe_fmu(path: Path) -> str:
     """A human-readable summary of an FMU for ``cosim inspect``."""
-    md = read_description(path, where=str(path))
+    md = read_description(path, where=str(path), binary=False)
     inputs, outputs, params, _ = fmu_ports(md)
     lines = [
         f"{path}",

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..block import Block
+from ..checks import describe
 from ..errors import ComponentError, ScenarioError
 from ..ports import Port
 from .base import Component
@@ -102,6 +103,12 @@ class PythonComponent(Component):
             key = unknown[0]
             raise ScenarioError(f"{cls.__name__} has no parameter {key!r}{closest(key, declared)}; "
                                 f"valid: {', '.join(declared) or '(none)'}", where=f"{where}.parameters")
+        for key, value in parameters.items():     # a number where the block declares one
+            default = declared[key].default
+            if isinstance(default, (int, float)) and not isinstance(default, bool) and (
+                    isinstance(value, (bool, str, dict, list)) or value is None):
+                raise ScenarioError(f"parameter {key!r} of {cls.__name__} is a number (default "
+                                    f"{default!r}), got {describe(value)}", where=f"{where}.parameters")
         try:
             self.block: Block = cls(**parameters)
         except ScenarioError:

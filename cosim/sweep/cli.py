@@ -11,6 +11,9 @@ def run_sweep_command(args) -> int:
     from .run import run_sweep
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.workers > 256:
+        raise CosimError(f"--workers {args.workers}: at most 256 local worker processes; for more, "
+                         "use a Dask cluster (--scheduler)")
     if args.workers is not None and args.scheduler:
         raise CosimError("give either --workers (local pool) or --scheduler (Dask cluster), not both")
     result = run_sweep(args.sweep, out=args.out, workers=args.workers, scheduler=args.scheduler,

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import MAX_SWEEP_RUNS, check_recording_memory
 from ..errors import ScenarioError
 from ..scenario import LoadedScenario, load_scenario, scenario_fingerprint
 from .spec import SCALED, Distribution, LoadedSweep, split_path
@@ -43,6 +44,7 @@ class Plan:
     runs: list[Run]
     grid_paths: list[str]
     sampled_paths: list[str]
+    longest: dict = field(default_factory=dict)   # variant -> most steps of any of its runs
 
     @property
     def keys(self) -> list[str]:
@@ -128,12 +130,23 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
                                         f"but in {v} it is {value!r}, not a number", where=where)
 
     grid_paths = list(spec.grid)
+    sizes = [len(spec.grid[p]) for p in grid_paths]
+    n_runs = math.prod(sizes) * (mc.samples if mc else 1) * len(variants)
+    if n_runs > MAX_SWEEP_RUNS:
+        parts = [f"{len(variants)} variant(s)"] + [f"{n} values of {p}" for p, n in zip(grid_paths, sizes)]
+        if mc:
+            parts.append(f"{mc.samples} samples")
+        shown = " x ".join(parts[:6]) + (" x ..." if len(parts) > 6 else "")
+        raise ScenarioError(f"the sweep has {n_runs:,} runs ({shown}); the limit is "
+                            f"{MAX_SWEEP_RUNS:,}: split it into several sweeps or use fewer "
+                            "values or samples", where=str(sweep.path))
     points = list(itertools.product(*(spec.grid[p] for p in grid_paths))) if grid_paths else [()]
     samples = list(range(mc.samples)) if mc else [None]
     draws = {s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()} for s in samples
              if s is not None}
     runs: list[Run] = []
     keys: set[str] = set()
+    longest: dict[str, int] = {}      # variant -> most communication steps of any of its runs
     for point, values in enumerate(points):
         for sample in samples:
             for v in variants:
@@ -149,12 +162,13 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
                 for path, value in params.items():
                     _merge_into(overrides, path, value)
                 merged = scenario.with_overrides(overrides).get(v)
+                longest[v] = max(longest.get(v, 0), merged.time.n_steps)
                 key = run_key(v, point, sample, overrides, scenario_fingerprint(merged))
                 if key in keys:   # pragma: no cover - point and sample are part of the key
                     raise ScenarioError(f"two runs share the key {key}", where=str(sweep.path))
                 keys.add(key)
                 runs.append(Run(key, v, point, sample, params, scales, overrides))
-    plan = Plan(sweep, scenario, variants, runs, grid_paths, list(sampled))
+    plan = Plan(sweep, scenario, variants, runs, grid_paths, list(sampled), longest)
     if check:
         check_plan(plan)
     return plan
@@ -170,7 +184,9 @@ def check_plan(plan: Plan) -> None:
             continue
         seen.add(run.variant)
         try:
-            build_system(plan.scenario.with_overrides(run.overrides), run.variant)
+            system = build_system(plan.scenario.with_overrides(run.overrides), run.variant)
+            steps = max(system.n_steps, plan.longest.get(run.variant, 0))
+            check_recording_memory(steps, len(system.record_names), len(system.bus))
         except ScenarioError as exc:
             raise ScenarioError(f"sweep {plan.sweep.path.name}, run {run.variant} "
                                 f"{json.dumps(run.params)}: {exc}") from None

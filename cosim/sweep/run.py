@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..outdir import check_output_folder
 from ..results import write_json
 from .execute import DaskBackend, LocalBackend
 from .journal import FINAL, Journal, flatten, write_tables
@@ -89,6 +90,7 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
     sweep = load_sweep(path)
     plan = make_plan(sweep)
     out = Path(out) if out is not None else default_out(sweep.name)
+    check_output_folder(out, ["runs"])
     out.mkdir(parents=True, exist_ok=True)
     journal = Journal(out)
     previous = journal.read()

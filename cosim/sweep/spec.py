@@ -18,14 +18,18 @@ A sweep names a base scenario and what varies::
 """
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictInt, ValidationError,
+                      field_validator, model_validator)
 
+from ..checks import describe, real, safe_name_problem
 from ..errors import ScenarioError
+from ..scenario import bool_hint, cap_lines
 from ..yamlsource import YamlSource
 
 _STRICT = ConfigDict(extra="forbid")
@@ -40,17 +44,19 @@ DISTRIBUTIONS = {
     "choice": "[a, b, ...]: one of the listed values, equally likely",
 }
 SCALED = ("scale_uniform", "scale_normal")
+#: a finite number (not a boolean or a string)
+Number = Annotated[float, BeforeValidator(lambda v: real(v, "the value"))]
 
 
 class Distribution(BaseModel):
     """Exactly one of the DISTRIBUTIONS keys."""
 
     model_config = _STRICT
-    uniform: list[float] | None = None
-    normal: list[float] | None = None
-    loguniform: list[float] | None = None
-    scale_uniform: list[float] | None = None
-    scale_normal: list[float] | None = None
+    uniform: list[Number] | None = None
+    normal: list[Number] | None = None
+    loguniform: list[Number] | None = None
+    scale_uniform: list[Number] | None = None
+    scale_normal: list[Number] | None = None
     choice: list[Any] | None = None
 
     @model_validator(mode="after")
@@ -87,8 +93,8 @@ class Distribution(BaseModel):
 
 class MonteCarloSpec(BaseModel):
     model_config = _STRICT
-    samples: int = Field(ge=1, le=1_000_000)
-    seed: int = Field(0, ge=0)
+    samples: StrictInt = Field(ge=1, le=1_000_000)
+    seed: StrictInt = Field(0, ge=0, lt=2**63)
     parameters: dict[str, Distribution]
 
     @field_validator("parameters")
@@ -101,8 +107,8 @@ class MonteCarloSpec(BaseModel):
 
 class SweepReportSpec(BaseModel):
     model_config = _STRICT
-    worst: int = Field(10, ge=0, description="how many worst runs to list")
-    run_reports: int = Field(3, ge=0, description="write report.html for this many of the worst runs")
+    worst: StrictInt = Field(10, ge=0, le=10_000, description="how many worst runs to list")
+    run_reports: StrictInt = Field(3, ge=0, le=1000, description="write report.html for this many of the worst runs")
     rank_by: str | None = Field(None, description="metric ranking the worst runs (default: the first "
                                                   "metric with a 'better' direction)")
     metrics: list[str] | None = Field(None, description="metrics to plot (default: all numeric)")
@@ -110,14 +116,22 @@ class SweepReportSpec(BaseModel):
 
 class SweepSpec(BaseModel):
     model_config = _STRICT
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str
     description: str = ""
-    scenario: str
-    variants: list[str] | None = None
+    scenario: str = Field(min_length=1)
+    variants: list[str] | None = Field(None, min_length=1)
     grid: dict[str, list[Any]] = Field(default_factory=dict)
     monte_carlo: MonteCarloSpec | None = None
-    retries: int = Field(2, ge=0, le=10, description="extra attempts for a run whose worker died")
+    retries: StrictInt = Field(2, ge=0, le=10, description="extra attempts for a run whose worker died")
     report: SweepReportSpec = Field(default_factory=SweepReportSpec)
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v):
+        problem = safe_name_problem(v, "sweep name")
+        if problem:
+            raise ValueError(problem)
+        return v
 
     @field_validator("grid")
     @classmethod
@@ -125,11 +139,12 @@ class SweepSpec(BaseModel):
         for path, values in v.items():
             if not values:
                 raise ValueError(f"grid {path!r}: give at least one value")
-            seen = []
+            seen = set()
             for value in values:
-                if value in seen:
-                    raise ValueError(f"grid {path!r}: value {value!r} is listed twice")
-                seen.append(value)
+                key = json.dumps(value, sort_keys=True, default=repr)
+                if key in seen:
+                    raise ValueError(f"grid {path!r}: value {describe(value)} is listed twice")
+                seen.add(key)
         return v
 
     @model_validator(mode="after")
@@ -186,8 +201,8 @@ def _format(exc: ValidationError, source: YamlSource) -> str:
                          f"missing required key {loc[-1]!r}")
         else:
             lines.append(f"{where}: {'.'.join(map(str, loc)) or '(top level)'}: "
-                         f"{err['msg'].removeprefix('Value error, ')}")
-    return "\n".join(lines)
+                         f"{err['msg'].removeprefix('Value error, ')}{bool_hint(err)}")
+    return cap_lines(lines)
 
 
 class LoadedSweep:
