@@ -17,6 +17,7 @@ Scenario and sweep files (and ``--set`` values) are read by a loader that never 
 from __future__ import annotations
 
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -37,6 +38,11 @@ MERGE_TAG = "tag:yaml.org,2002:merge"
 class _Loader(yaml.SafeLoader):
     """SafeLoader whose composer is replaced by ``_compose`` below (the constructor is reused:
     it builds nested containers through a queue of generators, not by recursion)."""
+
+
+# ``1e-3`` is a number, as in YAML 1.2 and JSON (YAML 1.1 wants ``1.0e-3`` and reads it as text)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
 
 
 def _fail(message: str, name: str, mark=None) -> ScenarioError:

@@ -27,23 +27,29 @@ def corpus_dir(tmp_path_factory, msd2_fmu):
     """The corpus copied next to an ``fmus/`` folder holding the test FMU."""
     root = tmp_path_factory.mktemp("corpus")
     for f in CORPUS.iterdir():
-        shutil.copy(f, root / f.name)
+        if f.is_dir():
+            if f.name != "__pycache__":
+                shutil.copytree(f, root / f.name)
+        else:
+            shutil.copy(f, root / f.name)
     (root / "fmus").mkdir()
     shutil.copy(msd2_fmu, root / "fmus" / "MassSpringDamper.fmu")
     return root
 
 
 def test_corpus_is_large_enough():
-    assert len(CASES) >= 20
+    assert len(CASES) >= 80
     for case in CASES:
         assert expectations(case), f"{case.name} has no '# expect:' line"
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.stem for c in CASES])
 @pytest.mark.parametrize("command", ["validate", "run"])
-def test_bad_scenario_is_reported(case, command, corpus_dir, capsys):
+def test_bad_scenario_is_reported(case, command, corpus_dir, tmp_path, capsys):
     path = corpus_dir / case.name
-    code = main([command, str(path), "--no-progress"] if command == "run" else [command, str(path)])
+    out = tmp_path / "out"
+    code = main([command, str(path), "--no-progress", "--out", str(out)] if command == "run"
+                else [command, str(path)])
     err = capsys.readouterr().err
     assert code == 2, err
     assert err.startswith("error: ")
@@ -51,6 +57,7 @@ def test_bad_scenario_is_reported(case, command, corpus_dir, capsys):
         assert fragment in err, f"expected {fragment!r} in:\n{err}"
     assert "Traceback" not in err
     assert len(err.splitlines()) <= 20   # one screen
+    assert not out.exists()              # nothing half-written
 
 
 def test_cli_process_exit_code_and_no_traceback(corpus_dir):

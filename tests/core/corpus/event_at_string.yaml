@@ -1,0 +1,7 @@
+# expect: events.0.at: the value must be a number, got '0.5' (a string)
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1: {fmu: fmus/MassSpringDamper.fmu}
+events:
+  - {at: "0.5", set: {m1.k: 2.0}}

@@ -1,0 +1,8 @@
+# expect: parameter 'x0': expected a number, got empty (null)
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1:
+    fmu: fmus/MassSpringDamper.fmu
+    parameters:
+      x0:

@@ -1,0 +1,5 @@
+# expect: name: Input should be a valid string
+name: 5
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1: {fmu: fmus/MassSpringDamper.fmu}

@@ -1,0 +1,5 @@
+# expect: time.stop: the value must be a finite number, got nan
+name: c
+time: {start: 0.0, stop: .nan, step: 0.01}
+components:
+  m1: {fmu: fmus/MassSpringDamper.fmu}

@@ -1,0 +1,5 @@
+# expect: tab_indent.yaml:5: YAML syntax error
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+	m1: {fmu: fmus/MassSpringDamper.fmu}

@@ -1,0 +1,7 @@
+# expect: expected a single YAML document
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1: {fmu: fmus/MassSpringDamper.fmu}
+---
+name: d

@@ -1,0 +1,7 @@
+# expect: variant name '../escape' must be
+name: c
+time: {start: 0.0, stop: 1.0, step: 0.01}
+components:
+  m1: {fmu: fmus/MassSpringDamper.fmu}
+variants:
+  ../escape: {}
