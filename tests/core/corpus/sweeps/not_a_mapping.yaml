@@ -1,0 +1,2 @@
+# expect: a sweep file must be a YAML mapping
+- name: s
