@@ -174,37 +174,20 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
     return plan
 
 
-MAX_CHECKED_VALUES = 200     # builds per variant when checking a plan
-
-
 def check_plan(plan: Plan) -> None:
     """Build (without running) each variant with the first grid point's and first sample's
     overrides: unknown parameter names, wiring, FMU files -- before anything runs."""
     from ..system import build_system
     seen = set()
-    spec = plan.sweep.spec
-    choices = {p: d.choice for p, d in (spec.monte_carlo.parameters.items() if spec.monte_carlo
-                                        else ()) if d.kind == "choice"}
     for run in plan.runs:
         if run.variant in seen:
             continue
         seen.add(run.variant)
-        # the first run, then every other grid value and choice one at a time (not every
-        # combination): a bad value is reported before anything runs
-        trials = [run.params]
-        for path, values in list(spec.grid.items()) + list(choices.items()):
-            for value in values:
-                if value != run.params.get(path):
-                    trials.append({**run.params, path: value})
-        for params in trials[:MAX_CHECKED_VALUES]:
-            overrides: dict = {}
-            for path, value in params.items():
-                _merge_into(overrides, path, value)
-            try:
-                system = build_system(plan.scenario.with_overrides(overrides), run.variant)
-                if params is run.params:
-                    steps = max(system.n_steps, plan.longest.get(run.variant, 0))
-                    check_recording_memory(steps, len(system.record_names), len(system.bus))
-            except ScenarioError as exc:
-                raise ScenarioError(f"sweep {plan.sweep.path.name}, run {run.variant} "
-                                    f"{json.dumps(params, default=repr)[:200]}: {exc}") from None
+        try:
+            system = build_system(plan.scenario.with_overrides(run.overrides), run.variant)
+            # the recording of the variant's longest run must fit in memory
+            steps = max(system.n_steps, plan.longest.get(run.variant, 0))
+            check_recording_memory(steps, len(system.record_names), len(system.bus))
+        except ScenarioError as exc:
+            raise ScenarioError(f"sweep {plan.sweep.path.name}, run {run.variant} "
+                                f"{json.dumps(run.params, default=repr)[:200]}: {exc}") from None
