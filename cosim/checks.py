@@ -17,7 +17,7 @@ from .errors import ScenarioError
 #: more communication steps than this is refused (the recorder keeps one row per step)
 MAX_STEPS = 1_000_000_000
 #: a sweep plan with more runs than this is refused before it is expanded
-MAX_SWEEP_RUNS = 100_000
+MAX_SWEEP_RUNS = 50_000
 #: names that become folder names (scenario, variant, sweep)
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}$")
 

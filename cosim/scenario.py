@@ -161,6 +161,13 @@ class Scenario(BaseModel):
             raise ValueError(problem)
         return v
 
+    @field_validator("metrics")
+    @classmethod
+    def _hook(cls, v):
+        if v is not None and not re.match(r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$", v):
+            raise ValueError(f"metrics: {v[:60]!r} must look like 'package.module:function'")
+        return v
+
     @field_validator("components")
     @classmethod
     def _names(cls, v):

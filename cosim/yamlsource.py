@@ -23,11 +23,13 @@ from pathlib import Path
 
 import yaml
 from yaml import events as ev
+from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+from yaml.resolver import Resolver
 
 from .errors import ScenarioError
 
-MAX_FILE_BYTES = 4 * 1024 * 1024      # a scenario or sweep file is a few kB
+MAX_FILE_BYTES = 2 * 1024 * 1024      # a scenario or sweep file is a few kB
 MAX_DEPTH = 50                        # scenarios nest about 7 deep
 MAX_NODES = 200_000                   # after expanding aliases
 
@@ -35,14 +37,28 @@ STR_TAG = "tag:yaml.org,2002:str"
 MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
-class _Loader(yaml.SafeLoader):
+class _PyLoader(yaml.SafeLoader):
     """SafeLoader whose composer is replaced by ``_compose`` below (the constructor is reused:
     it builds nested containers through a queue of generators, not by recursion)."""
 
 
+try:        # libyaml's parser is about ten times faster; only its events are used
+    from yaml._yaml import CParser
+
+    class _CLoader(CParser, SafeConstructor, Resolver):
+        def __init__(self, stream):
+            CParser.__init__(self, stream)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+
+    _Loader = _CLoader
+except ImportError:     # pragma: no cover - PyYAML built without libyaml
+    _Loader = _PyLoader
+
 # ``1e-3`` is a number, as in YAML 1.2 and JSON (YAML 1.1 wants ``1.0e-3`` and reads it as text)
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
+for _cls in {_PyLoader, _Loader}:
+    _cls.add_implicit_resolver("tag:yaml.org,2002:float",
+                               re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
 
 
 def _fail(message: str, name: str, mark=None) -> ScenarioError:
@@ -166,7 +182,8 @@ def _check_key(node, parent: _Frame, name: str) -> None:
     mark = node.start_mark
     if not isinstance(node, ScalarNode):     # pragma: no cover - refused at its start event
         raise _fail("keys must be names", name, mark)
-    if node.tag == MERGE_TAG and node.style is None and node.value == "<<":
+    plain = not node.style          # None (PyYAML) or "" (libyaml)
+    if node.tag == MERGE_TAG and plain and node.value == "<<":
         text = "<<"
     else:
         if getattr(node, "explicit_tag", False) and node.tag != STR_TAG:
@@ -174,7 +191,7 @@ def _check_key(node, parent: _Frame, name: str) -> None:
                         "names (plain text)", name, mark)
         node.tag = STR_TAG        # `off:`, `1:`, `null:` are the names "off", "1", "null"
         text = node.value
-        if text == "" and node.style is None:
+        if text == "" and plain:
             raise _fail("empty key: a ':' with no name before it", name, mark)
     first = parent.keys.get(text)
     if first is not None:
@@ -200,7 +217,7 @@ def _decode(raw: bytes, name: str) -> str:
 
 def _scalar_culprit(root):
     """The first scalar node the constructor cannot build, for a line number."""
-    loader = _Loader("")
+    loader = _PyLoader("")
     stack = [root]
     seen = set()
     while stack:
@@ -221,31 +238,26 @@ def _scalar_culprit(root):
     return None
 
 
-def load_yaml(text: str, name: str):
+#: a syntax error found by libyaml is located again by PyYAML's parser (its messages are the
+#: familiar ones, and it reports nesting depth as it goes) in files up to this size
+REPARSE_BYTES = 256 * 1024
+
+
+def load_yaml(text: str, name: str, loader_class=None):
     """(data, root node) of one YAML document; ScenarioError with ``name:line`` on any problem."""
+    loader_class = loader_class or _Loader
     loader = root = None
     try:
-        loader = _Loader(text)
+        loader = loader_class(text)
         root = _compose(loader, name)
         data = loader.construct_document(root) if root is not None else None
     except ScenarioError:
         raise
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = f":{mark.line + 1}" if mark else ""
-        problem = exc.problem or exc.context or "invalid YAML"
-        if exc.context and exc.context_mark and exc.problem_mark \
-                and exc.context_mark.line != exc.problem_mark.line:
-            problem += f" ({exc.context} started at line {exc.context_mark.line + 1})"
-        kind = "YAML error" if isinstance(exc, yaml.constructor.ConstructorError) else "YAML syntax error"
-        raise ScenarioError(f"{kind}: {problem}", where=f"{name}{line}") from None
-    except yaml.reader.ReaderError as exc:
-        line = text[:exc.position].count("\n") + 1
-        raise ScenarioError(f"character #x{exc.character:04x} is not allowed in YAML "
-                            "(control characters must be escaped in double quotes)",
-                            where=f"{name}:{line}") from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"YAML error: {exc}", where=name) from None
+        if loader_class is not _PyLoader and len(text) <= REPARSE_BYTES and \
+                not isinstance(exc, yaml.constructor.ConstructorError):
+            return load_yaml(text, name, _PyLoader)
+        _raise_yaml_error(exc, text, name)
     except RecursionError:     # pragma: no cover - the composer and constructor loop
         raise ScenarioError(f"the document is nested too deeply (limit {MAX_DEPTH})",
                             where=name) from None
@@ -259,6 +271,25 @@ def load_yaml(text: str, name: str):
         if loader is not None:
             loader.dispose()
     return data, root
+
+
+def _raise_yaml_error(exc: yaml.YAMLError, text: str, name: str):
+    """The ScenarioError (file:line, what) for a YAML parser, scanner or constructor error."""
+    if isinstance(exc, yaml.MarkedYAMLError):
+        mark = exc.problem_mark or exc.context_mark
+        line = f":{mark.line + 1}" if mark else ""
+        problem = exc.problem or exc.context or "invalid YAML"
+        if exc.context and exc.context_mark and exc.problem_mark \
+                and exc.context_mark.line != exc.problem_mark.line:
+            problem += f" ({exc.context} started at line {exc.context_mark.line + 1})"
+        kind = "YAML error" if isinstance(exc, yaml.constructor.ConstructorError) else "YAML syntax error"
+        raise ScenarioError(f"{kind}: {problem}", where=f"{name}{line}") from None
+    if isinstance(exc, yaml.reader.ReaderError):
+        line = text[:exc.position].count("\n") + 1
+        raise ScenarioError(f"character #x{exc.character:04x} is not allowed in YAML "
+                            "(control characters must be escaped in double quotes)",
+                            where=f"{name}:{line}") from None
+    raise ScenarioError(f"YAML error: {str(exc)[:300]}", where=name) from None
 
 
 class YamlSource:

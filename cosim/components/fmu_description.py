@@ -4,6 +4,7 @@ from __future__ import annotations
 import difflib
 import functools
 import zipfile
+from stat import S_ISREG
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -28,6 +29,8 @@ def read_description(path: Path, where: str, binary: bool = True):
         hint = " (build it with 'cosim build-fmus')" if path.name in BUILT_BY_COSIM else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
+    if not S_ISREG(stat.st_mode):
+        raise ScenarioError(f"{path} is not an FMU file (a folder, device or pipe)", where=where)
     md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
     if binary:
         _check_binary(path, md, where)

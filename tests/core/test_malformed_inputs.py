@@ -107,7 +107,7 @@ def test_nested_5000_deep(opening, tmp_path, capsys):
 def test_file_too_large(tmp_path, capsys):
     path = tmp_path / "big.yaml"
     path.write_text(GOOD + "description: '" + "x" * (5 * 2**20) + "'\n")
-    check_error(capsys, main(["validate", str(path)]), "limited to 4 MiB")
+    check_error(capsys, main(["validate", str(path)]), "limited to 2 MiB")
 
 
 def test_folder_and_device_as_scenario(tmp_path, capsys):
@@ -245,3 +245,11 @@ def test_argparse_errors_exit_2(argv, capsys):
         main(argv)
     assert info.value.code == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not Path("/sys/kernel").is_dir(), reason="needs Linux sysfs")
+def test_out_where_no_file_can_be_created(good, capsys):
+    """sysfs refuses new files even to root: a real unwritable folder, found before the run."""
+    code = main(["run", str(good), "--out", "/sys/cosim-test-out"])
+    check_error(capsys, code, "--out", "cannot write into /sys")
+    assert not Path("/sys/cosim-test-out").exists()

@@ -1,5 +1,5 @@
 # expect: the sweep has 2,000,000,000 runs
-# expect: the limit is 100,000
+# expect: the limit is 50,000
 name: s
 scenario: scenario_base.yaml
 grid:
