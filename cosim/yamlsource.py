@@ -31,7 +31,7 @@ from .errors import ScenarioError
 
 MAX_FILE_BYTES = 2 * 1024 * 1024      # a scenario or sweep file is a few kB
 MAX_DEPTH = 50                        # scenarios nest about 7 deep
-MAX_NODES = 200_000                   # after expanding aliases
+MAX_NODES = 100_000                   # after expanding aliases
 
 STR_TAG = "tag:yaml.org,2002:str"
 MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -113,20 +113,20 @@ def _compose(loader: _Loader, name: str):
             parent.node.value.append((parent.key, node))
             parent.key = None
 
-    loader.get_event()                       # StreamStart
-    while not loader.check_event(ev.StreamEndEvent):
-        if loader.check_event(ev.DocumentStartEvent):
-            event = loader.get_event()
+    while True:
+        event = loader.get_event()
+        kind = type(event)
+        if kind is ev.StreamEndEvent:
+            break
+        if kind is ev.StreamStartEvent or kind is ev.DocumentEndEvent:
+            continue
+        if kind is ev.DocumentStartEvent:
             if seen_document:
                 raise _fail("expected a single YAML document, found a second one ('---')",
                             name, event.start_mark)
             seen_document = True
             continue
-        if loader.check_event(ev.DocumentEndEvent):
-            loader.get_event()
-            continue
-        event = loader.get_event()
-        if isinstance(event, ev.AliasEvent):
+        if kind is ev.AliasEvent:
             if event.anchor in open_anchors:
                 raise _fail(f"alias *{event.anchor} refers to a node that contains it "
                             "(a recursive structure)", name, event.start_mark)
@@ -142,7 +142,7 @@ def _compose(loader: _Loader, name: str):
                 raise _fail(f"alias *{event.anchor} nests the document deeper than {MAX_DEPTH} levels",
                             name, event.start_mark)
             add(node, size, height, None, event.start_mark)
-        elif isinstance(event, ev.ScalarEvent):
+        elif kind is ev.ScalarEvent:
             budget(1, event.start_mark)
             tag = event.tag
             if tag is None or tag == "!":
@@ -240,7 +240,7 @@ def _scalar_culprit(root):
 
 #: a syntax error found by libyaml is located again by PyYAML's parser (its messages are the
 #: familiar ones, and it reports nesting depth as it goes) in files up to this size
-REPARSE_BYTES = 256 * 1024
+REPARSE_BYTES = 64 * 1024
 
 
 def load_yaml(text: str, name: str, loader_class=None):

@@ -1,4 +1,4 @@
-# expect: the document expands to more than 200000 values (aliases included)
+# expect: the document expands to more than 100000 values (aliases included)
 # expect: alias_bomb.yaml:
 name: c
 time: {start: 0.0, stop: 1.0, step: 0.01}

@@ -1,4 +1,4 @@
-# expect: the document expands to more than 200000 values
+# expect: the document expands to more than 100000 values
 name: s
 scenario: scenario_base.yaml
 a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
