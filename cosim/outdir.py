@@ -86,4 +86,6 @@ def write_error_message(exc: OSError) -> str:
     name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
     if exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", -1)):
         return f"cannot write{name}: the disk is full ({exc.strerror}); the results may be incomplete"
-    return f"cannot write{name}: {exc.strerror or exc}"
+    if name:
+        return f"cannot write or read{name}: {exc.strerror or exc}"
+    return f"{type(exc).__name__}: {exc.strerror or exc}"

@@ -1,8 +1,9 @@
 """Every malformed scenario in corpus/ gets a one-screen message naming where and what.
 
 Each corpus file states the expected message fragments in ``# expect:`` header lines.
-The scenarios go through the real CLI entry point: exit code 2, message on stderr, no
-traceback.
+The scenarios go through the real CLI entry point (``validate`` and ``run``): exit code 2,
+message on stderr, no traceback, at most a screen, nothing written to ``--out``. Sweep files
+(``corpus/sweeps/``) and generated cases are in ``test_malformed_inputs.py``.
 """
 import shutil
 import subprocess

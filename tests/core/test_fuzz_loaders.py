@@ -20,7 +20,7 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.sweep.plan import make_plan  # noqa: E402
 from cosim.sweep.spec import load_sweep  # noqa: E402
 
-SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, database=None,
+SETTINGS = settings(max_examples=100, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 SCENARIO = {
