@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .checks import check_system_memory
 from .errors import ScenarioError
-from .outdir import check_output_folder, results_bytes
+from .outdir import REPORT_BYTES, check_output_folder, results_bytes
 from .master import Master, Outcome
 from .results import Results, update_metrics, write_json, write_signals
 from .scenario import LoadedScenario, load_scenario, scenario_fingerprint
@@ -136,7 +136,8 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
     systems = build_systems(loaded, names)   # fail on bad input before anything runs
     check_output_folder(out, [v or "base" for v in names], need_bytes=sum(
-        results_bytes(s.n_steps, len(s.record_names)) for s in systems.values()))
+        results_bytes(s.n_steps, len(s.record_names)) for s in systems.values())
+        + (REPORT_BYTES if report else 0))
     runs = []
     for v in names:
         runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v]))

@@ -50,6 +50,10 @@ def _cmd_run(args) -> int:
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
         print(f"report: {out / 'report.html'}")
+    elif out is not None and not args.no_report:
+        print(f"error: {out / 'report.html'} could not be written (see above); the results are "
+              "in place: 'cosim report' rewrites it", file=sys.stderr)
+        code = code or 1
     return code
 
 

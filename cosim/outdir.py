@@ -76,16 +76,23 @@ def check_output_folder(out, children=(), need_bytes: int = 0, what: str = "--ou
     return absolute
 
 
+#: report.html embeds plotly.js (about 4.6 MB) plus the thinned traces
+REPORT_BYTES = 6 * 2**20
+
+
 def results_bytes(n_steps: int, n_signals: int) -> int:
-    """A rough size of one run's signals.csv: up to ~20 characters per value."""
-    return (n_steps + 1) * (n_signals + 1) * 20
+    """A rough size of one run's files: ~20 characters per value of signals.csv, plus
+    run.json and run.log."""
+    return (n_steps + 1) * (n_signals + 1) * 20 + 64 * 1024
 
 
 def write_error_message(exc: OSError) -> str:
     """A one-line message for an OSError raised while writing results."""
     name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-    if exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", -1)):
-        return f"cannot write{name}: the disk is full ({exc.strerror}); the results may be incomplete"
+    full = exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", -1)) or "errno 28" in str(exc)
+    if full:
+        name = name or " the results"
+        return f"cannot write{name}: the disk is full ({exc.strerror or exc}); the results may be incomplete"
     if name:
         return f"cannot write or read{name}: {exc.strerror or exc}"
     return f"{type(exc).__name__}: {exc.strerror or exc}"

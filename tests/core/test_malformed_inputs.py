@@ -253,3 +253,16 @@ def test_out_where_no_file_can_be_created(good, capsys):
     code = main(["run", str(good), "--out", "/sys/cosim-test-out"])
     check_error(capsys, code, "--out", "cannot write into /sys")
     assert not Path("/sys/cosim-test-out").exists()
+
+
+def test_report_not_written_is_exit_1(good, tmp_path, capsys, monkeypatch):
+    """The results are written but report.html is not (disk full while writing it)."""
+    import cosim.report
+
+    def full(out, *args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(cosim.report, "write_report", full)
+    code = main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 1 and "report.html could not be written" in err and "Traceback" not in err
+    assert (tmp_path / "out" / "base" / "signals.csv").exists()
