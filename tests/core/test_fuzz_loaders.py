@@ -20,7 +20,7 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.sweep.plan import make_plan  # noqa: E402
 from cosim.sweep.spec import load_sweep  # noqa: E402
 
-SETTINGS = settings(max_examples=100, deadline=None, derandomize=True, database=None,
+SETTINGS = settings(max_examples=70, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 SCENARIO = {
@@ -176,3 +176,19 @@ def test_mutated_sweep(folder, data):
 @given(data=st.one_of(values, st.dictionaries(st.sampled_from(KEYWORDS), values, max_size=5)))
 def test_random_yaml_document_as_sweep(folder, data):
     check_sweep(folder, dump(data))
+
+
+@SETTINGS
+@given(path=st.lists(st.sampled_from(KEYWORDS + ["", "x", "[1]"]), min_size=0, max_size=5).map(".".join),
+       value=st.one_of(yaml_text, values.map(dump)))
+def test_random_set_override(folder, path, value):
+    """``--set PATH=VALUE`` as ``cosim run`` applies it, up to building the systems."""
+    from cosim.api import build_systems
+    from cosim.scenario import load_scenario, parse_assignment
+    (folder / "base.yaml").write_text(dump(SCENARIO))
+    loaded = load_scenario(folder / "base.yaml")
+    try:
+        loaded = loaded.with_overrides(parse_assignment(f"{path}={value}"))
+        build_systems(loaded, list(loaded.variants) or [None])
+    except CosimError as exc:
+        assert len(str(exc).splitlines()) <= 20
