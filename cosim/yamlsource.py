@@ -10,9 +10,13 @@ Scenario and sweep files (and ``--set`` values) are read by a loader that never 
   a few hundred bytes reaches billions) is refused before anything is built from them;
 * mapping keys are names: a plain key is always the string it spells (``off``, ``yes``, ``1``
   and ``null`` are the strings ``"off"``, ``"yes"``, ``"1"``, ``"null"``, not YAML 1.1 booleans,
-  numbers or null); a duplicated key, an empty key, an alias, a list or a mapping as a key, or an
-  explicitly tagged key is refused with both lines;
+  numbers or null); a duplicated key (with the line of its first use), an empty key, an alias,
+  a list or a mapping as a key, or an explicitly tagged key is refused;
+* ``1e-3`` is a number (YAML 1.1 would read it as text);
 * every failure is a ``ScenarioError`` naming the file and line.
+
+Events come from libyaml when PyYAML has it (about ten times faster); a syntax error in a small
+file is located again by PyYAML's own parser, whose messages the corpus documents.
 """
 from __future__ import annotations
 
