@@ -4,6 +4,7 @@
 * ``value_problem``: a parameter or event value against the port type and size it goes to.
 * ``check_recording_memory``: a run's recording is preallocated; refuse one that cannot fit.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,9 +25,19 @@ SAFE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}$")
 
 def describe(value) -> str:
     """``True (a boolean)``, ``'abc' (a string)``, ... for messages; long values are cut."""
-    kind = ("a boolean" if isinstance(value, bool) else "a string" if isinstance(value, str)
-            else "a list" if isinstance(value, (list, tuple)) else "a mapping" if isinstance(value, dict)
-            else "empty (null)" if value is None else type(value).__name__)
+    kind = (
+        "a boolean"
+        if isinstance(value, bool)
+        else "a string"
+        if isinstance(value, str)
+        else "a list"
+        if isinstance(value, (list, tuple))
+        else "a mapping"
+        if isinstance(value, dict)
+        else "empty (null)"
+        if value is None
+        else type(value).__name__
+    )
     text = repr(value)
     if len(text) > 60:
         text = text[:57] + "..."
@@ -36,8 +47,9 @@ def describe(value) -> str:
 def real(value, what: str = "value") -> float:
     """A finite number (int or float, not bool); raise ValueError naming ``what`` otherwise."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        hint = " (YAML reads unquoted yes/no/on/off/true/false as booleans)" \
-            if isinstance(value, bool) else ""
+        hint = (
+            " (YAML reads unquoted yes/no/on/off/true/false as booleans)" if isinstance(value, bool) else ""
+        )
         raise ValueError(f"{what} must be a number, got {describe(value)}{hint}")
     try:
         f = float(value)
@@ -53,17 +65,25 @@ def safe_name_problem(name, what: str) -> str | None:
     if not isinstance(name, str):
         return f"{what} must be a name, got {describe(name)}"
     if not SAFE_NAME.match(name) or ".." in name:
-        return (f"{what} {name[:60]!r} must be 1-100 letters, digits, '_', '-' or '.', start with a "
-                "letter, digit or '_', and not contain '..' (it becomes a folder name)")
+        return (
+            f"{what} {name[:60]!r} must be 1-100 letters, digits, '_', '-' or '.', start with a "
+            "letter, digit or '_', and not contain '..' (it becomes a folder name)"
+        )
     return None
 
 
 # -- values for ports and parameters ------------------------------------------------------
 _INT_RANGES = {
-    "Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
-    "UInt16": (0, 2**16 - 1), "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
-    "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1), "Integer": (-2**31, 2**31 - 1),
-    "Enumeration": (-2**31, 2**31 - 1),
+    "Int8": (-(2**7), 2**7 - 1),
+    "UInt8": (0, 2**8 - 1),
+    "Int16": (-(2**15), 2**15 - 1),
+    "UInt16": (0, 2**16 - 1),
+    "Int32": (-(2**31), 2**31 - 1),
+    "UInt32": (0, 2**32 - 1),
+    "Int64": (-(2**63), 2**63 - 1),
+    "UInt64": (0, 2**64 - 1),
+    "Integer": (-(2**31), 2**31 - 1),
+    "Enumeration": (-(2**31), 2**31 - 1),
 }
 
 
@@ -74,8 +94,11 @@ def scalar_problem(value, fmi_type: str) -> str | None:
             return None
         return f"expected a Boolean (true/false), got {describe(value)}"
     if fmi_type in _INT_RANGES:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                (isinstance(value, float) and not value.is_integer()):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or (isinstance(value, float) and not value.is_integer())
+        ):
             return f"expected an integer ({fmi_type}), got {describe(value)}"
         lo, hi = _INT_RANGES[fmi_type]
         if not lo <= value <= hi:
@@ -149,8 +172,7 @@ def recording_bytes(n_steps: int, n_signals: int) -> int:
     return (n_steps + 1) * (n_signals + 1) * 8
 
 
-def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0,
-                           where: str | None = None) -> None:
+def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0, where: str | None = None) -> None:
     """Refuse a run whose recording (plus a copy to write it out) would not fit in memory.
 
     The budget is half the available memory (``COSIM_MEMORY_LIMIT``, e.g. ``8G``, replaces it):
@@ -171,10 +193,13 @@ def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0,
         raise ScenarioError(
             f"recording {n_signals} signal(s) at {n_steps + 1:,} communication points needs "
             f"{size_text(need)} of memory (8 bytes per value), more than {budget}; record fewer "
-            "signals with 'record: [...]', use a larger 'step', or a shorter run", where=where)
+            "signals with 'record: [...]', use a larger 'step', or a shorter run",
+            where=where,
+        )
 
 
 def check_system_memory(system, where: str | None = None) -> None:
     """``check_recording_memory`` for a built system (before its Master allocates the recorder)."""
-    check_recording_memory(int(system.n_steps), len(system.record_names), int(np.size(system.bus)),
-                           where=where)
+    check_recording_memory(
+        int(system.n_steps), len(system.record_names), int(np.size(system.bus)), where=where
+    )

@@ -3,6 +3,7 @@
 Exit codes: 0 success, 1 a run failed part-way (results written) or its results could not be
 written (disk full...), 2 bad input (nothing written), 3 internal error (a bug), 130 interrupted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,31 +29,48 @@ EPILOG = """examples:
 def _cmd_run(args) -> int:
     from .api import run_scenario
     from .scenario import deep_merge, parse_assignment
+
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
-    runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
-                        progress=not args.no_progress, report=not args.no_report,
-                        overrides=overrides or None)
+    runs = run_scenario(
+        args.scenario,
+        variant=args.variant,
+        out=args.out,
+        progress=not args.no_progress,
+        report=not args.no_report,
+        overrides=overrides or None,
+    )
     code = 0
     for r in runs:
         o = r.outcome
         sim = o.stopped_at
-        rtf = f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time" \
-            if o.wall_time_s > 0 else ""
+        rtf = (
+            f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time"
+            if o.wall_time_s > 0
+            else ""
+        )
         if r.ok:
-            print(f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
-                  f"({rtf}) -> {r.folder}")
+            print(
+                f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
+                f"({rtf}) -> {r.folder}"
+            )
         else:
             code = 130 if o.status == "interrupted" else 1
-            print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
-                  f"  results up to the failure written to {r.folder}", file=sys.stderr)
+            print(
+                f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
+                f"  results up to the failure written to {r.folder}",
+                file=sys.stderr,
+            )
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
         print(f"report: {out / 'report.html'}")
     elif out is not None and not args.no_report:
-        print(f"error: {out / 'report.html'} could not be written (see above); the results are "
-              "in place: 'cosim report' rewrites it", file=sys.stderr)
+        print(
+            f"error: {out / 'report.html'} could not be written (see above); the results are "
+            "in place: 'cosim report' rewrites it",
+            file=sys.stderr,
+        )
         code = code or 1
     return code
 
@@ -60,6 +78,7 @@ def _cmd_run(args) -> int:
 def _cmd_validate(args) -> int:
     from .api import check_scenario
     from .scenario import load_scenario
+
     loaded = load_scenario(args.scenario)
     variants = [args.variant] if args.variant else None
     for line in check_scenario(loaded, variants):
@@ -71,8 +90,9 @@ def _cmd_validate(args) -> int:
 def _cmd_inspect(args) -> int:
     from .components.fmu_description import describe_fmu
     from .components.python import describe_block
+
     target = args.fmu
-    if ":" in target and not Path(target).exists():     # a Python block: module:Class
+    if ":" in target and not Path(target).exists():  # a Python block: module:Class
         print(describe_block(target, Path.cwd()))
     else:
         print(describe_fmu(Path(target)))
@@ -83,6 +103,7 @@ def _cmd_build_fmus(args) -> int:
     """The door-and-robot plant (FMI 2.0 and 3.0) and the examples' mass-spring-damper FMUs."""
     from .door.build import build_door_fmus
     from .testing import build_msd_fmu
+
     paths = build_door_fmus(args.out, force=args.force)
     paths += [build_msd_fmu(2, args.out), build_msd_fmu(3, args.out)]
     for path in paths:
@@ -92,6 +113,7 @@ def _cmd_build_fmus(args) -> int:
 
 def _cmd_report(args) -> int:
     from .report import write_index, write_report
+
     folder = Path(args.results)
     if not folder.is_dir():
         raise CosimError(f"results folder not found: {folder}")
@@ -104,25 +126,38 @@ def _cmd_report(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .sweep.cli import run_sweep_command
+
     return run_sweep_command(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="cosim", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
-        description="Co-simulation of FMUs and Python components at fixed communication steps.")
-    p.add_argument("-v", "--verbose", action="count", default=0,
-                   help="more log output (-v: FMU info messages, -vv: debug)")
+        prog="cosim",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+        description="Co-simulation of FMUs and Python components at fixed communication steps.",
+    )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="more log output (-v: FMU info messages, -vv: debug)",
+    )
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser("run", help="run a scenario (every variant, or one) and write results + report")
     r.add_argument("scenario", help="scenario YAML file")
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
-    r.add_argument("--set", action="append", metavar="PATH=VALUE",
-                   help="override a scenario value for every variant, e.g. "
-                        "--set components.controller.parameters.model_error=0.0 "
-                        "or --set time.stop=5 (repeatable)")
+    r.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="override a scenario value for every variant, e.g. "
+        "--set components.controller.parameters.model_error=0.0 "
+        "or --set time.stop=5 (repeatable)",
+    )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
     r.set_defaults(func=_cmd_run)
@@ -133,11 +168,17 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=_cmd_validate)
 
     i = sub.add_parser("inspect", help="show the ports and parameters of an FMU or a Python block")
-    i.add_argument("fmu", metavar="FMU_OR_BLOCK",
-                   help="an .fmu file, or a Python block as module:Class (e.g. cosim.blocks:Gain)")
+    i.add_argument(
+        "fmu",
+        metavar="FMU_OR_BLOCK",
+        help="an .fmu file, or a Python block as module:Class (e.g. cosim.blocks:Gain)",
+    )
     i.set_defaults(func=_cmd_inspect)
 
-    b = sub.add_parser("build-fmus", help="build the project's FMUs into fmus/ (only those missing or older than their sources)")
+    b = sub.add_parser(
+        "build-fmus",
+        help="build the project's FMUs into fmus/ (only those missing or older than their sources)",
+    )
     b.add_argument("--out", default="fmus", help="output folder (default: fmus/)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     b.set_defaults(func=_cmd_build_fmus)
@@ -154,8 +195,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="output folder (default: results/sweeps/<sweep name>/)")
     s.add_argument("--no-progress", action="store_true")
     s.add_argument("--no-report", action="store_true", help="do not write report.html")
-    s.add_argument("--retry-failed", action="store_true",
-                   help="also rerun runs recorded as failed (finished runs are skipped otherwise)")
+    s.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="also rerun runs recorded as failed (finished runs are skipped otherwise)",
+    )
     s.set_defaults(func=_cmd_sweep)
     return p
 
@@ -179,27 +223,33 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except OSError as exc:          # writing results failed part-way (disk full, folder removed...)
+    except OSError as exc:  # writing results failed part-way (disk full, folder removed...)
         from .outdir import write_error_message
+
         print(f"error: {screenful(write_error_message(exc))}", file=sys.stderr)
         return 1
     except (RecursionError, MemoryError) as exc:
-        print(f"error: the input is too large or too deeply nested to process "
-              f"({type(exc).__name__})", file=sys.stderr)
+        print(
+            f"error: the input is too large or too deeply nested to process ({type(exc).__name__})",
+            file=sys.stderr,
+        )
         return 2
-    except Exception as exc:        # a bug: one line, the traceback with -vv
+    except Exception as exc:  # a bug: one line, the traceback with -vv
         if args.verbose >= 2:
             raise
-        print(f"error: internal error, a bug in cosim: {type(exc).__name__}: "
-              f"{screenful(str(exc), 3)} (run with -vv for the traceback)", file=sys.stderr)
+        print(
+            f"error: internal error, a bug in cosim: {type(exc).__name__}: "
+            f"{screenful(str(exc), 3)} (run with -vv for the traceback)",
+            file=sys.stderr,
+        )
         return 3
 
 
 def screenful(text: str, max_lines: int = 20, width: int = 300) -> str:
     """At most ``max_lines`` lines of at most ``width`` characters: one screen."""
-    lines = [line if len(line) <= width else line[:width - 3] + "..." for line in text.splitlines()]
+    lines = [line if len(line) <= width else line[: width - 3] + "..." for line in text.splitlines()]
     if len(lines) > max_lines:
-        lines = lines[:max_lines - 1] + [f"... ({len(lines) - max_lines + 1} more lines)"]
+        lines = lines[: max_lines - 1] + [f"... ({len(lines) - max_lines + 1} more lines)"]
     return "\n".join(lines)
 
 
@@ -212,6 +262,7 @@ def _exit_fast_if_embedded_python(code: int) -> None:
     flushed at this point, so skipping finalization loses nothing.
     """
     from .components import fmu
+
     if fmu.embedded_python_loaded:
         logging.shutdown()
         sys.stdout.flush()

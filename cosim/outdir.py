@@ -5,6 +5,7 @@ folder is created: the folder (or the first of its parents that exists) must be 
 folder, every child folder a run will write must stay inside it, and the disk must have room
 for the estimated results. Problems are ``OutputError`` (exit code 2, nothing written).
 """
+
 from __future__ import annotations
 
 import errno
@@ -40,16 +41,15 @@ def check_output_folder(out, children=(), need_bytes: int = 0, what: str = "--ou
     try:
         absolute = Path(os.path.abspath(out))
         if os.path.lexists(out) and not out.is_dir():
-            raise OutputError(f"{out} exists and is not a folder; give a folder for the results",
-                              where=what)
+            raise OutputError(f"{out} exists and is not a folder; give a folder for the results", where=what)
         base = _first_existing(absolute)
         if not base.is_dir():
-            raise OutputError(f"cannot create the folder {out}: {base} is a file, not a folder",
-                              where=what)
+            raise OutputError(f"cannot create the folder {out}: {base} is a file, not a folder", where=what)
         if not os.access(base, os.W_OK | os.X_OK):
-            raise OutputError(f"cannot write into {base}: permission denied or a read-only file system",
-                              where=what)
-        try:   # root passes os.access on read-only mode bits; a real file creation tells
+            raise OutputError(
+                f"cannot write into {base}: permission denied or a read-only file system", where=what
+            )
+        try:  # root passes os.access on read-only mode bits; a real file creation tells
             fd, probe = tempfile.mkstemp(prefix=".cosim-write-test-", dir=base)
             os.close(fd)
             os.unlink(probe)
@@ -57,20 +57,24 @@ def check_output_folder(out, children=(), need_bytes: int = 0, what: str = "--ou
             raise OutputError(f"cannot write into {base}: {exc.strerror}", where=what) from None
         resolved = absolute.resolve()
         for child in children:
-            target = (absolute / child)
+            target = absolute / child
             if os.path.lexists(target) and not target.is_dir():
                 raise OutputError(f"{target} exists and is not a folder", where=what)
             real = target.resolve()
             if real != resolved and resolved not in real.parents:
-                raise OutputError(f"{target} leads outside {out} (to {real}); results are only "
-                                  f"written inside {out}", where=what)
+                raise OutputError(
+                    f"{target} leads outside {out} (to {real}); results are only written inside {out}",
+                    where=what,
+                )
         if need_bytes:
             free = shutil.disk_usage(base).free
             if need_bytes > free:
-                raise OutputError(f"the results need about {size_text(need_bytes)} but only "
-                                  f"{size_text(free)} is free on the disk of {base}; free some space, "
-                                  "record fewer signals ('record: [...]') or use a larger step",
-                                  where=what)
+                raise OutputError(
+                    f"the results need about {size_text(need_bytes)} but only "
+                    f"{size_text(free)} is free on the disk of {base}; free some space, "
+                    "record fewer signals ('record: [...]') or use a larger step",
+                    where=what,
+                )
     except OSError as exc:
         raise OutputError(f"cannot use {out}: {exc.strerror or exc}", where=what) from None
     return absolute

@@ -4,6 +4,7 @@ A scenario names components, wires their ports and fixes the communication step;
 are named partial scenarios deep-merged onto the base. Everything a user can get wrong
 is reported with the file, the line and what would be valid.
 """
+
 from __future__ import annotations
 
 import copy
@@ -14,8 +15,17 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictInt,
-                      ValidationError, field_validator, model_validator)
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictInt,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from .checks import MAX_STEPS, real, safe_name_problem
 from .errors import ScenarioError
@@ -49,16 +59,23 @@ class TimeSpec(BaseModel):
             raise ValueError(f"stop ({self.stop}) must be after start ({self.start})")
         n = (self.stop - self.start) / self.step
         if not math.isfinite(n) or n > MAX_STEPS:
-            raise ValueError(f"the run would have {n:.3g} communication steps ((stop - start) / step); "
-                             f"the limit is {MAX_STEPS:,}: use a larger step or a shorter run")
+            raise ValueError(
+                f"the run would have {n:.3g} communication steps ((stop - start) / step); "
+                f"the limit is {MAX_STEPS:,}: use a larger step or a shorter run"
+            )
         if self.step <= 1e-12 * max(abs(self.start), abs(self.stop)):
-            raise ValueError(f"step {self.step} is too small for times around {max(abs(self.start), abs(self.stop)):g} "
-                             "(beyond floating-point resolution)")
+            raise ValueError(
+                f"step {self.step} is too small for times around {max(abs(self.start), abs(self.stop)):g} "
+                "(beyond floating-point resolution)"
+            )
         if round(n) < 1:
-            raise ValueError(f"stop - start ({self.stop - self.start}) is shorter than one step of {self.step}")
+            raise ValueError(
+                f"stop - start ({self.stop - self.start}) is shorter than one step of {self.step}"
+            )
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ValueError(
-                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}")
+                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}"
+            )
         return self
 
     @property
@@ -217,7 +234,7 @@ class LoadedScenario:
         self.base = base
         self.variants = variants
         self.hash = hashlib.sha256(source.text.encode()).hexdigest()
-        self.extra_overrides: dict = {}   # applied on top of every variant (sweeps, --set)
+        self.extra_overrides: dict = {}  # applied on top of every variant (sweeps, --set)
 
     @property
     def name(self) -> str:
@@ -232,8 +249,9 @@ class LoadedScenario:
             return self.base
         if variant not in self.variants:
             valid = ", ".join(["base", *self.variants])
-            raise ScenarioError(f"unknown variant {variant!r}; this scenario has: {valid}",
-                                where=str(self.path))
+            raise ScenarioError(
+                f"unknown variant {variant!r}; this scenario has: {valid}", where=str(self.path)
+            )
         return self.variants[variant]
 
     def overrides(self, variant: str | None) -> dict:
@@ -261,8 +279,10 @@ class LoadedScenario:
             try:
                 models[name] = Scenario.model_validate(scenario)
             except ValidationError as exc:
-                raise ScenarioError(f"with overrides {json.dumps(overrides, sort_keys=True)} "
-                                    f"({name}):\n" + _format_errors(exc, self.source)) from None
+                raise ScenarioError(
+                    f"with overrides {json.dumps(overrides, sort_keys=True)} "
+                    f"({name}):\n" + _format_errors(exc, self.source)
+                ) from None
         new = copy.copy(self)
         new.base = models.pop("base")
         new.variants = models
@@ -281,7 +301,7 @@ def cap_lines(lines: list[str], limit: int = MAX_ERROR_LINES) -> str:
     """At most ``limit`` lines (one screen), each at most 300 characters."""
     lines = [line if len(line) <= 300 else line[:297] + "..." for line in lines]
     if len(lines) > limit:
-        lines = lines[:limit - 1] + [f"... and {len(lines) - limit + 1} more problems"]
+        lines = lines[: limit - 1] + [f"... and {len(lines) - limit + 1} more problems"]
     return "\n".join(lines)
 
 
@@ -306,7 +326,9 @@ def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ())
 
 
 _KEYS = {
-    (): Scenario, ("time",): TimeSpec, ("report",): ReportSpec,
+    (): Scenario,
+    ("time",): TimeSpec,
+    ("report",): ReportSpec,
 }
 
 
@@ -330,8 +352,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
-        raise ScenarioError("a scenario must be a YAML mapping (name:, time:, components:, ...)",
-                            where=str(source.path))
+        raise ScenarioError(
+            "a scenario must be a YAML mapping (name:, time:, components:, ...)", where=str(source.path)
+        )
     try:
         base = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -343,8 +366,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         try:
             variants[name] = Scenario.model_validate(merged)
         except ValidationError as exc:
-            raise ScenarioError(f"in variant {name!r}:\n"
-                                + _format_errors(exc, source, ("variants", name))) from None
+            raise ScenarioError(
+                f"in variant {name!r}:\n" + _format_errors(exc, source, ("variants", name))
+            ) from None
     return LoadedScenario(source, base, variants)
 
 
@@ -356,14 +380,17 @@ def parse_assignment(text: str) -> dict:
     """
     path, eq, raw = text.partition("=")
     if not eq or not path.strip():
-        raise ScenarioError(f"--set {text[:80]!r}: expected PATH=VALUE, e.g. "
-                            "components.controller.parameters.model_error=0.0")
+        raise ScenarioError(
+            f"--set {text[:80]!r}: expected PATH=VALUE, e.g. components.controller.parameters.model_error=0.0"
+        )
     keys = path.strip().split(".")
     if len(keys) > 4 and keys[0] == "components" and keys[2] == "parameters":
         keys = keys[:3] + [".".join(keys[3:])]
     if not all(k.strip() for k in keys) or len(keys) > 20:
-        raise ScenarioError(f"--set {path[:80]!r}: PATH must be dotted scenario keys, e.g. time.stop "
-                            "or components.ctrl.parameters.kp")
+        raise ScenarioError(
+            f"--set {path[:80]!r}: PATH must be dotted scenario keys, e.g. time.stop "
+            "or components.ctrl.parameters.kp"
+        )
     try:
         value, _ = load_yaml(raw, f"--set {path.strip()[:80]}")
     except ScenarioError as exc:

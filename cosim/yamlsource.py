@@ -18,6 +18,7 @@ Scenario and sweep files (and ``--set`` values) are read by a loader that never 
 Events come from libyaml when PyYAML has it (about ten times faster); a syntax error in a small
 file is located again by PyYAML's own parser, whose messages the corpus documents.
 """
+
 from __future__ import annotations
 
 import os
@@ -33,9 +34,9 @@ from yaml.resolver import Resolver
 
 from .errors import ScenarioError
 
-MAX_FILE_BYTES = 2 * 1024 * 1024      # a scenario or sweep file is a few kB
-MAX_DEPTH = 50                        # scenarios nest about 7 deep
-MAX_NODES = 100_000                   # after expanding aliases
+MAX_FILE_BYTES = 2 * 1024 * 1024  # a scenario or sweep file is a few kB
+MAX_DEPTH = 50  # scenarios nest about 7 deep
+MAX_NODES = 100_000  # after expanding aliases
 
 STR_TAG = "tag:yaml.org,2002:str"
 MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -46,7 +47,7 @@ class _PyLoader(yaml.SafeLoader):
     it builds nested containers through a queue of generators, not by recursion)."""
 
 
-try:        # libyaml's parser is about ten times faster; only its events are used
+try:  # libyaml's parser is about ten times faster; only its events are used
     from yaml._yaml import CParser
 
     class _CLoader(CParser, SafeConstructor, Resolver):
@@ -56,13 +57,14 @@ try:        # libyaml's parser is about ten times faster; only its events are us
             Resolver.__init__(self)
 
     _Loader = _CLoader
-except ImportError:     # pragma: no cover - PyYAML built without libyaml
+except ImportError:  # pragma: no cover - PyYAML built without libyaml
     _Loader = _PyLoader
 
 # ``1e-3`` is a number, as in YAML 1.2 and JSON (YAML 1.1 wants ``1.0e-3`` and reads it as text)
 for _cls in {_PyLoader, _Loader}:
-    _cls.add_implicit_resolver("tag:yaml.org,2002:float",
-                               re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
+    _cls.add_implicit_resolver(
+        "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789")
+    )
 
 
 def _fail(message: str, name: str, mark=None) -> ScenarioError:
@@ -76,13 +78,13 @@ class _Frame:
     def __init__(self, node, anchor):
         self.node, self.anchor = node, anchor
         self.size, self.height = 1, 1
-        self.key = None           # mappings: the key node waiting for its value
-        self.keys = {}            # mappings: key text -> key node (duplicates)
+        self.key = None  # mappings: the key node waiting for its value
+        self.keys = {}  # mappings: key text -> key node (duplicates)
 
 
 def _compose(loader: _Loader, name: str):
     """The single document of the stream as a node tree (None when empty), built iteratively."""
-    anchors: dict[str, tuple] = {}      # anchor -> (node, expanded size, height)
+    anchors: dict[str, tuple] = {}  # anchor -> (node, expanded size, height)
     open_anchors: set[str] = set()
     stack: list[_Frame] = []
     total = 0
@@ -93,9 +95,13 @@ def _compose(loader: _Loader, name: str):
         nonlocal total
         total += n
         if total > MAX_NODES:
-            raise _fail(f"the document expands to more than {MAX_NODES} values (aliases included); "
-                        "a scenario or sweep file needs far fewer -- is an alias (*name) repeated "
-                        "inside itself?", name, mark)
+            raise _fail(
+                f"the document expands to more than {MAX_NODES} values (aliases included); "
+                "a scenario or sweep file needs far fewer -- is an alias (*name) repeated "
+                "inside itself?",
+                name,
+                mark,
+            )
 
     def add(node, size: int, height: int, anchor, event_mark):
         """Attach a finished node to its parent (or make it the root)."""
@@ -126,25 +132,36 @@ def _compose(loader: _Loader, name: str):
             continue
         if kind is ev.DocumentStartEvent:
             if seen_document:
-                raise _fail("expected a single YAML document, found a second one ('---')",
-                            name, event.start_mark)
+                raise _fail(
+                    "expected a single YAML document, found a second one ('---')", name, event.start_mark
+                )
             seen_document = True
             continue
         if kind is ev.AliasEvent:
             if event.anchor in open_anchors:
-                raise _fail(f"alias *{event.anchor} refers to a node that contains it "
-                            "(a recursive structure)", name, event.start_mark)
+                raise _fail(
+                    f"alias *{event.anchor} refers to a node that contains it (a recursive structure)",
+                    name,
+                    event.start_mark,
+                )
             if event.anchor not in anchors:
-                raise _fail(f"alias *{event.anchor} names no anchor (&{event.anchor}) defined "
-                            "before it", name, event.start_mark)
+                raise _fail(
+                    f"alias *{event.anchor} names no anchor (&{event.anchor}) defined before it",
+                    name,
+                    event.start_mark,
+                )
             if stack and isinstance(stack[-1].node, MappingNode) and stack[-1].key is None:
-                raise _fail(f"an alias (*{event.anchor}) cannot be a key; write the name",
-                            name, event.start_mark)
+                raise _fail(
+                    f"an alias (*{event.anchor}) cannot be a key; write the name", name, event.start_mark
+                )
             node, size, height = anchors[event.anchor]
             budget(size, event.start_mark)
             if len(stack) + height > MAX_DEPTH:
-                raise _fail(f"alias *{event.anchor} nests the document deeper than {MAX_DEPTH} levels",
-                            name, event.start_mark)
+                raise _fail(
+                    f"alias *{event.anchor} nests the document deeper than {MAX_DEPTH} levels",
+                    name,
+                    event.start_mark,
+                )
             add(node, size, height, None, event.start_mark)
         elif kind is ev.ScalarEvent:
             budget(1, event.start_mark)
@@ -160,8 +177,7 @@ def _compose(loader: _Loader, name: str):
                 kind = "a list" if isinstance(event, ev.SequenceStartEvent) else "a mapping"
                 raise _fail(f"{kind} cannot be a key; keys are names", name, event.start_mark)
             if len(stack) >= MAX_DEPTH:
-                raise _fail(f"the document is nested deeper than {MAX_DEPTH} levels", name,
-                            event.start_mark)
+                raise _fail(f"the document is nested deeper than {MAX_DEPTH} levels", name, event.start_mark)
             cls = SequenceNode if isinstance(event, ev.SequenceStartEvent) else MappingNode
             tag = event.tag
             if tag is None or tag == "!":
@@ -176,7 +192,7 @@ def _compose(loader: _Loader, name: str):
             if frame.anchor is not None:
                 open_anchors.discard(frame.anchor)
             add(frame.node, frame.size, frame.height, frame.anchor, event.start_mark)
-        else:   # pragma: no cover - the parser emits nothing else
+        else:  # pragma: no cover - the parser emits nothing else
             raise _fail(f"unexpected YAML event {type(event).__name__}", name, event.start_mark)
     return root
 
@@ -184,39 +200,53 @@ def _compose(loader: _Loader, name: str):
 def _check_key(node, parent: _Frame, name: str) -> None:
     """Keys are names: plain scalars are read as strings; anything else is refused."""
     mark = node.start_mark
-    if not isinstance(node, ScalarNode):     # pragma: no cover - refused at its start event
+    if not isinstance(node, ScalarNode):  # pragma: no cover - refused at its start event
         raise _fail("keys must be names", name, mark)
-    plain = not node.style          # None (PyYAML) or "" (libyaml)
+    plain = not node.style  # None (PyYAML) or "" (libyaml)
     if node.tag == MERGE_TAG and plain and node.value == "<<":
         text = "<<"
     else:
         if getattr(node, "explicit_tag", False) and node.tag != STR_TAG:
-            raise _fail(f"key {node.value!r} has the tag {node.tag.rsplit(':', 1)[-1]!r}; keys are "
-                        "names (plain text)", name, mark)
-        node.tag = STR_TAG        # `off:`, `1:`, `null:` are the names "off", "1", "null"
+            raise _fail(
+                f"key {node.value!r} has the tag {node.tag.rsplit(':', 1)[-1]!r}; keys are "
+                "names (plain text)",
+                name,
+                mark,
+            )
+        node.tag = STR_TAG  # `off:`, `1:`, `null:` are the names "off", "1", "null"
         text = node.value
         if text == "" and plain:
             raise _fail("empty key: a ':' with no name before it", name, mark)
     first = parent.keys.get(text)
     if first is not None:
-        raise _fail(f"duplicate key {text!r} (first at line {first.start_mark.line + 1}); "
-                    "YAML would silently keep only the last one", name, mark)
+        raise _fail(
+            f"duplicate key {text!r} (first at line {first.start_mark.line + 1}); "
+            "YAML would silently keep only the last one",
+            name,
+            mark,
+        )
     parent.keys[text] = node
 
 
 def _decode(raw: bytes, name: str) -> str:
-    for bom, enc in ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
-                     (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16")):
+    for bom, enc in (
+        (b"\xff\xfe\x00\x00", "UTF-32"),
+        (b"\x00\x00\xfe\xff", "UTF-32"),
+        (b"\xff\xfe", "UTF-16"),
+        (b"\xfe\xff", "UTF-16"),
+    ):
         if raw.startswith(bom):
             raise ScenarioError(f"the file is {enc} text; save it as UTF-8", where=name)
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
+        line = raw[: exc.start].count(b"\n") + 1
         col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise ScenarioError(f"not UTF-8 text: byte 0x{raw[exc.start]:02x} at line {line}, column "
-                            f"{col} cannot be decoded; save the file as UTF-8",
-                            where=f"{name}:{line}") from None
+        raise ScenarioError(
+            f"not UTF-8 text: byte 0x{raw[exc.start]:02x} at line {line}, column "
+            f"{col} cannot be decoded; save the file as UTF-8",
+            where=f"{name}:{line}",
+        ) from None
 
 
 def _scalar_culprit(root):
@@ -258,19 +288,23 @@ def load_yaml(text: str, name: str, loader_class=None):
     except ScenarioError:
         raise
     except yaml.YAMLError as exc:
-        if loader_class is not _PyLoader and len(text) <= REPARSE_BYTES and \
-                not isinstance(exc, yaml.constructor.ConstructorError):
+        if (
+            loader_class is not _PyLoader
+            and len(text) <= REPARSE_BYTES
+            and not isinstance(exc, yaml.constructor.ConstructorError)
+        ):
             return load_yaml(text, name, _PyLoader)
         _raise_yaml_error(exc, text, name)
-    except RecursionError:     # pragma: no cover - the composer and constructor loop
-        raise ScenarioError(f"the document is nested too deeply (limit {MAX_DEPTH})",
-                            where=name) from None
+    except RecursionError:  # pragma: no cover - the composer and constructor loop
+        raise ScenarioError(f"the document is nested too deeply (limit {MAX_DEPTH})", where=name) from None
     except (ValueError, TypeError, OverflowError, ArithmeticError) as exc:
         node = _scalar_culprit(root) if root is not None else None
         line = f":{node.start_mark.line + 1}" if node is not None else ""
         what = f" {node.value[:80]!r}" if node is not None else ""
         kind = node.tag.rsplit(":", 1)[-1] if node is not None else "value"
-        raise ScenarioError(f"cannot read the {kind}{what}: {str(exc)[:160]}", where=f"{name}{line}") from None
+        raise ScenarioError(
+            f"cannot read the {kind}{what}: {str(exc)[:160]}", where=f"{name}{line}"
+        ) from None
     finally:
         if loader is not None:
             loader.dispose()
@@ -283,16 +317,22 @@ def _raise_yaml_error(exc: yaml.YAMLError, text: str, name: str):
         mark = exc.problem_mark or exc.context_mark
         line = f":{mark.line + 1}" if mark else ""
         problem = exc.problem or exc.context or "invalid YAML"
-        if exc.context and exc.context_mark and exc.problem_mark \
-                and exc.context_mark.line != exc.problem_mark.line:
+        if (
+            exc.context
+            and exc.context_mark
+            and exc.problem_mark
+            and exc.context_mark.line != exc.problem_mark.line
+        ):
             problem += f" ({exc.context} started at line {exc.context_mark.line + 1})"
         kind = "YAML error" if isinstance(exc, yaml.constructor.ConstructorError) else "YAML syntax error"
         raise ScenarioError(f"{kind}: {problem}", where=f"{name}{line}") from None
     if isinstance(exc, yaml.reader.ReaderError):
-        line = text[:exc.position].count("\n") + 1
-        raise ScenarioError(f"character #x{exc.character:04x} is not allowed in YAML "
-                            "(control characters must be escaped in double quotes)",
-                            where=f"{name}:{line}") from None
+        line = text[: exc.position].count("\n") + 1
+        raise ScenarioError(
+            f"character #x{exc.character:04x} is not allowed in YAML "
+            "(control characters must be escaped in double quotes)",
+            where=f"{name}:{line}",
+        ) from None
     raise ScenarioError(f"YAML error: {str(exc)[:300]}", where=name) from None
 
 
@@ -307,11 +347,15 @@ class YamlSource:
             if stat.S_ISDIR(st.st_mode):
                 raise ScenarioError("is a folder, not a YAML file", where=name)
             if not stat.S_ISREG(st.st_mode):
-                raise ScenarioError("is not a regular file (a device, pipe or socket); give a "
-                                    "YAML file", where=name)
+                raise ScenarioError(
+                    "is not a regular file (a device, pipe or socket); give a YAML file", where=name
+                )
             if st.st_size > MAX_FILE_BYTES:
-                raise ScenarioError(f"the file is {st.st_size / 2**20:.1f} MiB; a scenario or sweep "
-                                    f"file is limited to {MAX_FILE_BYTES // 2**20} MiB", where=name)
+                raise ScenarioError(
+                    f"the file is {st.st_size / 2**20:.1f} MiB; a scenario or sweep "
+                    f"file is limited to {MAX_FILE_BYTES // 2**20} MiB",
+                    where=name,
+                )
             with open(self.path, "rb") as f:
                 raw = f.read(MAX_FILE_BYTES + 1)
         except FileNotFoundError:
@@ -335,7 +379,7 @@ class YamlSource:
             node, path = stack.pop()
             if isinstance(node, MappingNode):
                 for key, value in node.value:
-                    if key.tag == MERGE_TAG:      # `<<: *defaults`: its keys live here too
+                    if key.tag == MERGE_TAG:  # `<<: *defaults`: its keys live here too
                         merged = value.value if isinstance(value, SequenceNode) else [value]
                         for m in merged:
                             if isinstance(m, MappingNode):

@@ -1,4 +1,5 @@
 """Read an FMU's model description once and turn its variables into ports."""
+
 from __future__ import annotations
 
 import difflib
@@ -15,8 +16,22 @@ from ..ports import Port, canonical_type, split_element
 #: FMUs that ``cosim build-fmus`` writes into fmus/
 BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
 
-SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
-                   "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
+SUPPORTED_TYPES = {
+    "Real",
+    "Integer",
+    "Enumeration",
+    "Boolean",
+    "Float64",
+    "Float32",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+}
 
 
 def read_description(path: Path, where: str, binary: bool = True):
@@ -40,6 +55,7 @@ def read_description(path: Path, where: str, binary: bool = True):
 def _check_binary(path: Path, md, where: str) -> None:
     """The FMU must carry a shared library for this platform (fmpy cannot load it otherwise)."""
     import fmpy
+
     folder = fmpy.platform_tuple if md.fmiVersion.startswith("3") else fmpy.platform
     wanted = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
     try:
@@ -49,13 +65,22 @@ def _check_binary(path: Path, md, where: str) -> None:
         raise ScenarioError(f"cannot read {path}: {exc}", where=where) from None
     if wanted in names:
         return
-    platforms = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2
-                        and n.split("/")[2]})
+    platforms = sorted(
+        {
+            n.split("/")[1]
+            for n in names
+            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]
+        }
+    )
     has = f"it has binaries for: {', '.join(platforms)}" if platforms else "it has no binaries"
-    src = " (only C sources: compile it for this platform first)" if not platforms and any(
-        n.startswith("sources/") for n in names) else ""
-    raise ScenarioError(f"{path.name} has no binary for this platform ({wanted} is missing); "
-                        f"{has}{src}", where=where)
+    src = (
+        " (only C sources: compile it for this platform first)"
+        if not platforms and any(n.startswith("sources/") for n in names)
+        else ""
+    )
+    raise ScenarioError(
+        f"{path.name} has no binary for this platform ({wanted} is missing); {has}{src}", where=where
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -70,11 +95,14 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(
+            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+        )
     if md.coSimulation is None:
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange only); "
-                            "export it as a Co-Simulation FMU", where=where)
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange only); export it as a Co-Simulation FMU",
+            where=where,
+        )
     return md
 
 
@@ -82,11 +110,23 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
     causality = var.causality
     if causality == "parameter" or (causality == "local" and var.variability in ("tunable", "fixed")):
         causality = "parameter"
-    unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
-                        and getattr(var.declaredType, "unit", None) else "")
-    return Port(name=name, dtype=canonical_type(var.type), causality=causality, size=size,
-                unit=unit or "", description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array)
+    unit = var.unit or (
+        var.declaredType.unit
+        if getattr(var, "declaredType", None) is not None and getattr(var.declaredType, "unit", None)
+        else ""
+    )
+    return Port(
+        name=name,
+        dtype=canonical_type(var.type),
+        causality=causality,
+        size=size,
+        unit=unit or "",
+        description=var.description or "",
+        refs=refs,
+        start=starts,
+        fmi_type=var.type,
+        is_array=is_array,
+    )
 
 
 def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
@@ -115,14 +155,17 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
-        uniform = (indices == list(range(1, len(indices) + 1)) and base not in ports
-                   and all(v.type == first.type and v.causality == first.causality
-                           for v in elements.values()))
+        uniform = (
+            indices == list(range(1, len(indices) + 1))
+            and base not in ports
+            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        )
         if uniform:
             vs = [elements[i] for i in indices]
-            ports[base] = _port_of(first, base, len(vs), [v.valueReference for v in vs],
-                                   [v.start for v in vs], True)
-        else:   # irregular: keep each element as a scalar port under its own name
+            ports[base] = _port_of(
+                first, base, len(vs), [v.valueReference for v in vs], [v.start for v in vs], True
+            )
+        else:  # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
                 ports[v.name] = _port_of(v, v.name, 1, [v.valueReference], [v.start], False)

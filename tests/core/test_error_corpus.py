@@ -5,6 +5,7 @@ The scenarios go through the real CLI entry point (``validate`` and ``run``): ex
 message on stderr, no traceback, at most a screen, nothing written to ``--out``. Sweep files
 (``corpus/sweeps/``) and generated cases are in ``test_malformed_inputs.py``.
 """
+
 import shutil
 import subprocess
 import sys
@@ -19,8 +20,11 @@ CASES = sorted(CORPUS.glob("*.yaml"))
 
 
 def expectations(path: Path) -> list[str]:
-    return [line.split(":", 1)[1].strip() for line in path.read_text().splitlines()
-            if line.startswith("# expect:")]
+    return [
+        line.split(":", 1)[1].strip()
+        for line in path.read_text().splitlines()
+        if line.startswith("# expect:")
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -49,27 +53,29 @@ def test_corpus_is_large_enough():
 def test_bad_scenario_is_reported(case, command, corpus_dir, tmp_path, capsys):
     path = corpus_dir / case.name
     out = tmp_path / "out"
-    code = main([command, str(path), "--no-progress", "--out", str(out)] if command == "run"
-                else [command, str(path)])
+    code = main(
+        [command, str(path), "--no-progress", "--out", str(out)] if command == "run" else [command, str(path)]
+    )
     err = capsys.readouterr().err
     assert code == 2, err
     assert err.startswith("error: ")
     for fragment in expectations(case):
         assert fragment in err, f"expected {fragment!r} in:\n{err}"
     assert "Traceback" not in err
-    assert len(err.splitlines()) <= 20   # one screen
-    assert not out.exists()              # nothing half-written
+    assert len(err.splitlines()) <= 20  # one screen
+    assert not out.exists()  # nothing half-written
 
 
 def test_cli_process_exit_code_and_no_traceback(corpus_dir):
     """Through a real process: the exit status and stderr a user sees."""
     path = corpus_dir / "unknown_port_source.yaml"
-    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(path)],
-                          capture_output=True, text=True, cwd=corpus_dir)
+    proc = subprocess.run(
+        [sys.executable, "-m", "cosim.cli", "run", str(path)], capture_output=True, text=True, cwd=corpus_dir
+    )
     assert proc.returncode == 2
     assert "did you mean 'x'?" in proc.stderr
     assert "Traceback" not in proc.stderr
-    assert not (corpus_dir / "results").exists()   # nothing ran, nothing half-written
+    assert not (corpus_dir / "results").exists()  # nothing ran, nothing half-written
 
 
 def test_missing_scenario_file(tmp_path, capsys):

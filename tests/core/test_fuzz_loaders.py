@@ -5,6 +5,7 @@ anything else exits 2 with a one-screen ``error:`` message and no traceback. Swe
 through ``load_sweep`` + ``make_plan`` (which is what ``cosim sweep`` does before running):
 only ``CosimError`` may come out. Deterministic (derandomized), bounded to a few seconds.
 """
+
 import copy
 import tempfile
 from pathlib import Path
@@ -20,8 +21,13 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.sweep.plan import make_plan  # noqa: E402
 from cosim.sweep.spec import load_sweep  # noqa: E402
 
-SETTINGS = settings(max_examples=70, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+SETTINGS = settings(
+    max_examples=70,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 
 SCENARIO = {
     "name": "fuzz",
@@ -39,22 +45,70 @@ SCENARIO = {
     "variants": {"big": {"components": {"g": {"parameters": {"k": 5.0}}}}},
 }
 
-KEYWORDS = ["name", "time", "start", "stop", "step", "components", "python", "fmu", "parameters",
-            "every", "connections", "record", "events", "at", "set", "phases", "variants", "report",
-            "plots", "off", "yes", "<<", "g", "src", "k", "g.k", "src.y -> g.u", "grid",
-            "monte_carlo", "samples", "uniform", "choice", "scenario", "time.step", ".."]
+KEYWORDS = [
+    "name",
+    "time",
+    "start",
+    "stop",
+    "step",
+    "components",
+    "python",
+    "fmu",
+    "parameters",
+    "every",
+    "connections",
+    "record",
+    "events",
+    "at",
+    "set",
+    "phases",
+    "variants",
+    "report",
+    "plots",
+    "off",
+    "yes",
+    "<<",
+    "g",
+    "src",
+    "k",
+    "g.k",
+    "src.y -> g.u",
+    "grid",
+    "monte_carlo",
+    "samples",
+    "uniform",
+    "choice",
+    "scenario",
+    "time.step",
+    "..",
+]
 
 scalars = st.one_of(
-    st.none(), st.booleans(), st.integers(-2**70, 2**70),
-    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(KEYWORDS),
-    st.text(max_size=12))
-values = st.recursive(scalars, lambda children: st.one_of(
-    st.lists(children, max_size=4),
-    st.dictionaries(st.one_of(st.sampled_from(KEYWORDS), st.text(max_size=6)), children, max_size=4)),
-    max_leaves=20)
+    st.none(),
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(KEYWORDS),
+    st.text(max_size=12),
+)
+values = st.recursive(
+    scalars,
+    lambda children: st.one_of(
+        st.lists(children, max_size=4),
+        st.dictionaries(st.one_of(st.sampled_from(KEYWORDS), st.text(max_size=6)), children, max_size=4),
+    ),
+    max_leaves=20,
+)
 
-YAML_CHARS = list("ab:-[]{}&*!|>'\"#\n\t %@`,?~019.e<") + ["\n  ", ": ", "- ", "&a ", "*a", "!!int ",
-                                                              "!!python/name:os.system "]
+YAML_CHARS = list("ab:-[]{}&*!|>'\"#\n\t %@`,?~019.e<") + [
+    "\n  ",
+    ": ",
+    "- ",
+    "&a ",
+    "*a",
+    "!!int ",
+    "!!python/name:os.system ",
+]
 yaml_text = st.lists(st.sampled_from(YAML_CHARS + KEYWORDS), max_size=60).map("".join)
 
 
@@ -95,7 +149,7 @@ def mutated(draw, base):
 def dump(data) -> str:
     try:
         return yaml.safe_dump(data, sort_keys=False)
-    except (yaml.YAMLError, RecursionError, ValueError):   # unrepresentable: give it as text
+    except (yaml.YAMLError, RecursionError, ValueError):  # unrepresentable: give it as text
         return repr(data)
 
 
@@ -160,9 +214,14 @@ SWEEP = {
     "scenario": "base.yaml",
     "variants": ["big"],
     "grid": {"components.g.parameters.k": [1.0, 2.0], "time.step": [0.01]},
-    "monte_carlo": {"samples": 2, "seed": 3, "parameters": {
-        "components.src.parameters.amplitude": {"scale_uniform": [-0.1, 0.1]},
-        "components.src.parameters.offset": {"choice": [0.0, 1.0]}}},
+    "monte_carlo": {
+        "samples": 2,
+        "seed": 3,
+        "parameters": {
+            "components.src.parameters.amplitude": {"scale_uniform": [-0.1, 0.1]},
+            "components.src.parameters.offset": {"choice": [0.0, 1.0]},
+        },
+    },
 }
 
 
@@ -179,12 +238,15 @@ def test_random_yaml_document_as_sweep(folder, data):
 
 
 @SETTINGS
-@given(path=st.lists(st.sampled_from(KEYWORDS + ["", "x", "[1]"]), min_size=0, max_size=5).map(".".join),
-       value=st.one_of(yaml_text, values.map(dump)))
+@given(
+    path=st.lists(st.sampled_from(KEYWORDS + ["", "x", "[1]"]), min_size=0, max_size=5).map(".".join),
+    value=st.one_of(yaml_text, values.map(dump)),
+)
 def test_random_set_override(folder, path, value):
     """``--set PATH=VALUE`` as ``cosim run`` applies it, up to building the systems."""
     from cosim.api import build_systems
     from cosim.scenario import load_scenario, parse_assignment
+
     (folder / "base.yaml").write_text(dump(SCENARIO))
     loaded = load_scenario(folder / "base.yaml")
     try:

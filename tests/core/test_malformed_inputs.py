@@ -2,6 +2,7 @@
 are not UTF-8, deep nesting, FMUs without a binary, output folders that cannot be used, broken
 command lines. Every one: exit 2 (or the documented code), one screen, no traceback, nothing
 written."""
+
 import errno
 import os
 import shutil
@@ -26,8 +27,11 @@ connections:
 
 
 def expectations(path: Path) -> list[str]:
-    return [line.split(":", 1)[1].strip() for line in path.read_text().splitlines()
-            if line.startswith("# expect:")]
+    return [
+        line.split(":", 1)[1].strip()
+        for line in path.read_text().splitlines()
+        if line.startswith("# expect:")
+    ]
 
 
 def check_error(capsys, code, *fragments, exit_code=2):
@@ -94,13 +98,14 @@ def test_control_character(tmp_path, capsys):
 def test_nested_5000_deep(opening, tmp_path, capsys):
     closing = {"[": "]", "{a: ": "}", "- ": ""}[opening]
     if opening == "- ":
-        body = "- " * 5000 + "x\n"                     # block sequences, one line
+        body = "- " * 5000 + "x\n"  # block sequences, one line
     else:
         body = "description: " + opening * 5000 + "x" + closing * 5000 + "\n"
     path = tmp_path / "deep.yaml"
     path.write_text(GOOD + body if opening != "- " else body)
-    check_error(capsys, main(["run", str(path), "--out", str(tmp_path / "o")]),
-                "nested deeper than 50 levels")
+    check_error(
+        capsys, main(["run", str(path), "--out", str(tmp_path / "o")]), "nested deeper than 50 levels"
+    )
     assert not (tmp_path / "o").exists()
 
 
@@ -131,13 +136,19 @@ def test_fmu_without_binary(msd2_fmu, tmp_path, capsys):
             if not item.filename.startswith("binaries/"):
                 dst.writestr(item, src.read(item))
     path = tmp_path / "nobin.yaml"
-    path.write_text("name: nb\ntime: {start: 0.0, stop: 0.1, step: 0.01}\n"
-                    "components:\n  m1: {fmu: NoBinary.fmu}\n")
+    path.write_text(
+        "name: nb\ntime: {start: 0.0, stop: 0.1, step: 0.01}\ncomponents:\n  m1: {fmu: NoBinary.fmu}\n"
+    )
     out = tmp_path / "out"
-    check_error(capsys, main(["run", str(path), "--out", str(out)]),
-                "NoBinary.fmu has no binary for this platform", "binaries/linux64/", "components.m1")
+    check_error(
+        capsys,
+        main(["run", str(path), "--out", str(out)]),
+        "NoBinary.fmu has no binary for this platform",
+        "binaries/linux64/",
+        "components.m1",
+    )
     assert not out.exists()
-    assert main(["inspect", str(stripped)]) == 0      # still inspectable
+    assert main(["inspect", str(stripped)]) == 0  # still inspectable
 
 
 # -- output folders -----------------------------------------------------------------------------
@@ -150,34 +161,47 @@ def good(tmp_path):
 
 def test_out_is_a_file(good, tmp_path, capsys):
     (tmp_path / "file").write_text("x")
-    check_error(capsys, main(["run", str(good), "--out", str(tmp_path / "file")]),
-                "--out", "exists and is not a folder")
+    check_error(
+        capsys,
+        main(["run", str(good), "--out", str(tmp_path / "file")]),
+        "--out",
+        "exists and is not a folder",
+    )
     assert (tmp_path / "file").read_text() == "x"
 
 
 def test_out_under_a_file(good, tmp_path, capsys):
     (tmp_path / "file").write_text("x")
-    check_error(capsys, main(["run", str(good), "--out", str(tmp_path / "file" / "sub" / "out")]),
-                "is a file, not a folder")
+    check_error(
+        capsys,
+        main(["run", str(good), "--out", str(tmp_path / "file" / "sub" / "out")]),
+        "is a file, not a folder",
+    )
 
 
 def test_sweep_out_under_a_file(corpus_dir, tmp_path, capsys):
     sweep = tmp_path / "sw.yaml"
-    sweep.write_text(f"name: s\nscenario: {corpus_dir / 'sweeps' / 'scenario_base.yaml'}\n"
-                     "grid: {time.step: [0.01]}\n")
+    sweep.write_text(
+        f"name: s\nscenario: {corpus_dir / 'sweeps' / 'scenario_base.yaml'}\ngrid: {{time.step: [0.01]}}\n"
+    )
     (tmp_path / "file").write_text("x")
-    check_error(capsys, main(["sweep", str(sweep), "--out", str(tmp_path / "file" / "o")]),
-                "is a file, not a folder")
+    check_error(
+        capsys, main(["sweep", str(sweep), "--out", str(tmp_path / "file" / "o")]), "is a file, not a folder"
+    )
 
 
 def test_out_read_only(good, tmp_path, capsys, monkeypatch):
     """We run as root in CI, where mode bits do not stop writes: simulate what ``access`` says
     on a read-only folder or file system."""
     real = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == tmp_path
-                        else real(p, mode, **kw))
-    check_error(capsys, main(["run", str(good), "--out", str(tmp_path / "out")]),
-                "permission denied or a read-only file system")
+    monkeypatch.setattr(
+        os, "access", lambda p, mode, **kw: False if Path(p) == tmp_path else real(p, mode, **kw)
+    )
+    check_error(
+        capsys,
+        main(["run", str(good), "--out", str(tmp_path / "out")]),
+        "permission denied or a read-only file system",
+    )
     assert not (tmp_path / "out").exists()
 
 
@@ -192,8 +216,7 @@ def test_out_variant_folder_is_a_symlink_outside(good, tmp_path, capsys):
 
 def test_disk_full_before_the_run(good, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10, 10, 5))
-    check_error(capsys, main(["run", str(good), "--out", str(tmp_path / "out")]),
-                "only 5 bytes is free")
+    check_error(capsys, main(["run", str(good), "--out", str(tmp_path / "out")]), "only 5 bytes is free")
 
 
 def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
@@ -202,25 +225,36 @@ def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
 
     def full(path, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
     monkeypatch.setattr(cosim.api, "write_signals", full)
-    check_error(capsys, main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")]),
-                "signals.csv: the disk is full", exit_code=1)
+    check_error(
+        capsys,
+        main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")]),
+        "signals.csv: the disk is full",
+        exit_code=1,
+    )
 
 
 # -- command lines --------------------------------------------------------------------------------
-@pytest.mark.parametrize("assignment, fragment", [
-    ("time.stop=.inf", "time.stop: the value must be a finite number"),
-    ("time.stop=true", "got True (a boolean)"),
-    ("time.stop=1e12", "communication steps"),
-    ("..=1", "PATH must be dotted scenario keys"),
-    ("nokey", "expected PATH=VALUE"),
-    ("name=x", "cannot change 'name' or 'variants'"),
-    ("description=" + "[" * 100 + "]" * 100, "nested deeper than 50 levels"),
-    ("description=[&a [1,1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a], "
-     "&c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b], &d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c], "
-     "&e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d], [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]]", "expands to more than"),
-    ("components.g.parameters.k=[1, 2]", "parameter 'k' of Gain is a number"),
-])
+@pytest.mark.parametrize(
+    "assignment, fragment",
+    [
+        ("time.stop=.inf", "time.stop: the value must be a finite number"),
+        ("time.stop=true", "got True (a boolean)"),
+        ("time.stop=1e12", "communication steps"),
+        ("..=1", "PATH must be dotted scenario keys"),
+        ("nokey", "expected PATH=VALUE"),
+        ("name=x", "cannot change 'name' or 'variants'"),
+        ("description=" + "[" * 100 + "]" * 100, "nested deeper than 50 levels"),
+        (
+            "description=[&a [1,1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a], "
+            "&c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b], &d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c], "
+            "&e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d], [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]]",
+            "expands to more than",
+        ),
+        ("components.g.parameters.k=[1, 2]", "parameter 'k' of Gain is a number"),
+    ],
+)
 def test_bad_set(assignment, fragment, good, tmp_path, capsys):
     out = tmp_path / "out"
     check_error(capsys, main(["run", str(good), "--set", assignment, "--out", str(out)]), fragment)
@@ -234,12 +268,16 @@ def test_bad_workers(corpus_dir, capsys):
 
 
 def test_unknown_variant_on_command_line(good, tmp_path, capsys):
-    check_error(capsys, main(["run", str(good), "--variant", "../x", "--out", str(tmp_path / "o")]),
-                "unknown variant '../x'")
+    check_error(
+        capsys,
+        main(["run", str(good), "--variant", "../x", "--out", str(tmp_path / "o")]),
+        "unknown variant '../x'",
+    )
 
 
-@pytest.mark.parametrize("argv", [["run"], ["run", "a.yaml", "--bogus"], ["sweep", "s.yaml",
-                                                                         "--workers", "many"]])
+@pytest.mark.parametrize(
+    "argv", [["run"], ["run", "a.yaml", "--bogus"], ["sweep", "s.yaml", "--workers", "many"]]
+)
 def test_argparse_errors_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as info:
         main(argv)
@@ -261,6 +299,7 @@ def test_report_not_written_is_exit_1(good, tmp_path, capsys, monkeypatch):
 
     def full(out, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
+
     monkeypatch.setattr(cosim.report, "write_report", full)
     code = main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
