@@ -187,7 +187,9 @@ class Master:
             logging.getLogger("cosim").error("%s", exc)
 
     def _notify_finish(self, outcome: Outcome) -> None:
-        """Every observer's ``finish`` runs, even if one raises (the run's files must be written)."""
+        """Every observer's ``finish`` runs, even if one raises (the run's files must be written);
+        then the first such error propagates (a full disk must not pass as a finished run)."""
+        first: Exception | None = None
         for ob in self.observers:
             try:
                 ob.finish(outcome)
@@ -197,3 +199,6 @@ class Master:
                 logging.getLogger("cosim").error(
                     "observer %s finish failed: %s: %s", type(ob).__name__, type(exc).__name__, exc
                 )
+                first = first or exc
+        if first is not None:
+            raise first

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import value_problem
 from .components import Component, build_component
 from .components.fmu_description import closest
 from .errors import ScenarioError
@@ -156,6 +157,11 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
             component=comp,
             kind=kind,
             port=port_text,
+        )
+    if index is not None and not port.is_array:
+        raise ScenarioError(
+            f"{comp_name}.{base} is a scalar port, not an array: write {comp_name}.{base} without [{index}]",
+            where=where,
         )
     if index is not None and not (1 <= index <= port.size):
         raise ScenarioError(
@@ -334,6 +340,9 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                         where=where,
                     )
                 port = comp.inputs[name]
+                problem = value_problem(value, port.fmi_type or port.dtype, port.size, port.is_array)
+                if problem:
+                    raise ScenarioError(f"event target {target!r} ({port.dtype}): {problem}", where=where)
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
                 event.actions.append(("input", comp, name, values, input_slots[(comp_name, name)]))
             elif name in comp.parameters:
@@ -344,6 +353,15 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                         "tunable parameters can change during a run",
                         where=where,
                     )
+                port = comp.parameters[name]
+                current = getattr(getattr(comp, "block", None), name, None)
+                numeric = isinstance(current, (int, float, np.ndarray)) and not isinstance(current, bool)
+                if comp.kind == "fmu" or numeric:
+                    size = int(np.size(current)) if comp.kind != "fmu" and current is not None else port.size
+                    array = port.is_array if comp.kind == "fmu" else isinstance(current, np.ndarray)
+                    problem = value_problem(value, port.fmi_type or port.dtype, size, array)
+                    if problem:
+                        raise ScenarioError(f"event target {target!r} ({port.dtype}): {problem}", where=where)
                 event.actions.append(("parameter", comp, name, value, None))
             else:
                 valid = sorted(

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..block import Block
+from ..checks import describe
 from ..errors import ComponentError, ScenarioError
 from ..ports import Port
 from .base import Component
@@ -119,6 +120,18 @@ class PythonComponent(Component):
                 f"valid: {', '.join(declared) or '(none)'}",
                 where=f"{where}.parameters",
             )
+        for key, value in parameters.items():  # a number where the block declares one
+            default = declared[key].default
+            if (
+                isinstance(default, (int, float))
+                and not isinstance(default, bool)
+                and (isinstance(value, (bool, str, dict, list)) or value is None)
+            ):
+                raise ScenarioError(
+                    f"parameter {key!r} of {cls.__name__} is a number (default "
+                    f"{default!r}), got {describe(value)}",
+                    where=f"{where}.parameters",
+                )
         try:
             self.block: Block = cls(**parameters)
         except ScenarioError:

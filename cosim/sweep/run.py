@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..outdir import check_output_folder
 from ..results import write_json
 from .execute import DaskBackend, LocalBackend
 from .journal import FINAL, Journal, flatten, write_tables
@@ -105,6 +106,7 @@ def run_sweep(
     sweep = load_sweep(path)
     plan = make_plan(sweep)
     out = Path(out) if out is not None else default_out(sweep.name)
+    check_output_folder(out, ["runs"])
     out.mkdir(parents=True, exist_ok=True)
     journal = Journal(out)
     previous = journal.read()
