@@ -51,7 +51,7 @@ class RunFiles(Observer):
         sysm = self.system
         assert sysm is not None, "finish before start"
         tm = sysm.scenario.time
-        ticks, data = self.recorder.filled()
+        ticks, data = self.recorder.filled()     # one typed column per recorded signal
         times = tm.start + ticks * tm.step
         if len(times) and ticks[-1] == sysm.n_steps:
             times[-1] = tm.stop
@@ -84,7 +84,10 @@ class RunFiles(Observer):
             "components": [c.metadata() | {"every": c.every} for c in system.components],
             "order": [c.name for c in system.order],
             "connections": list(sc.connections),
-            "signals": {n: {"unit": system.record_units.get(n, "")} for n in system.record_names},
+            "signals": {n: {"unit": system.record_units.get(n, ""), "type": t}
+                        for n, t in zip(system.record_names,
+                                        system.record_types or [""] * len(system.record_names))},
+            "warnings": list(getattr(system, "warnings", [])),
             "phases": [p.model_dump() for p in sc.phases],
             "events": [e.model_dump() for e in sc.events],
             "report": sc.report.model_dump(),

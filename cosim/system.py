@@ -16,7 +16,7 @@ import numpy as np
 from .components import Component, build_component
 from .components.fmu_description import closest
 from .errors import ScenarioError
-from .ports import Port, split_element
+from .ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_problem, split_element
 from .scenario import CONNECTION, LoadedScenario, Scenario
 
 
@@ -66,6 +66,14 @@ class System:
     events: list[Event]
     n_steps: int
     slot_names: list[str] = field(default_factory=list)   # bus slot -> signal, for messages
+    #: Int64 / UInt64 values (UInt64 as bit patterns), exact beyond 2^53
+    wide_bus: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
+    #: String (str) and Binary (bytes) values
+    object_bus: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
+    record_bus: list[str] = field(default_factory=list)     # per recorded column: its bus
+    record_types: list[str] = field(default_factory=list)   # per recorded column: its type name
+    not_carried: dict[str, list[str]] = field(default_factory=dict)   # component -> variables
+    warnings: list[str] = field(default_factory=list)
 
     def component(self, name: str) -> Component:
         return next(c for c in self.components if c.name == name)
@@ -170,9 +178,10 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
     for where, src, dst in parsed:
-        if src.port.dtype != dst.port.dtype:
-            raise ScenarioError(f"type mismatch: {src.text} is {src.port.dtype} but {dst.text} is "
-                                f"{dst.port.dtype}", where=where)
+        problem = connection_problem(src.port, dst.port)
+        if problem:
+            raise ScenarioError(f"type mismatch: {src.text} is {src.port.type_name} but {dst.text} is "
+                                f"{dst.port.type_name}: {problem}", where=where)
         if src.size != dst.size:
             raise ScenarioError(f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} "
                                 f"has {dst.size}", where=where)
@@ -299,13 +308,19 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                                         "would overwrite it. Set a parameter or an unconnected input",
                                         where=where)
                 port = comp.inputs[name]
+                if comp.kind == "fmu":   # set once, when the event fires (never every step)
+                    comp.check_value(name, value, where)
+                    event.actions.append(("parameter", comp, name, value, None))
+                    continue
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
-                event.actions.append(("input", comp, name, values, input_slots[(comp_name, name)]))
+                event.actions.append(("input", comp, name, values, [s for _, s in input_slots[(comp_name, name)]]))
             elif name in comp.parameters:
-                var = getattr(comp, "_settable", {}).get(name) if comp.kind == "fmu" else None
-                if var is not None and var.variability != "tunable":
-                    raise ScenarioError(f"event target {target!r} is a {var.variability} parameter; only "
-                                        "tunable parameters can change during a run", where=where)
+                port = comp.parameters[name]
+                if comp.kind == "fmu":
+                    if port.variability != "tunable":
+                        raise ScenarioError(f"event target {target!r} is a {port.variability} parameter; "
+                                            "only tunable parameters can change during a run", where=where)
+                    comp.check_value(name, value, where)
                 event.actions.append(("parameter", comp, name, value, None))
             else:
                 valid = sorted(set(comp.parameters) | {n for n in comp.inputs
@@ -316,8 +331,25 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
     return [events[k] for k in sorted(events)]
 
 
+def _bus_value(port: Port, value):
+    """A start or parameter value as stored in the port's bus slot."""
+    if port.bus == FLOAT_BUS:
+        return 0.0 if value is None else float(value)
+    if port.bus == WIDE_BUS:
+        v = 0 if value is None else int(value)
+        return v - (1 << 64) if v >= (1 << 63) else v      # UInt64: the same 64 bits
+    if value is None:
+        return b"" if port.dtype == "Binary" else ""
+    return value
+
+
 def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
-    """Instantiate adapters (no FMU instantiated yet), resolve wiring, allocate buffers."""
+    """Instantiate adapters (no FMU instantiated yet), resolve wiring, allocate buffers.
+
+    Three buses (see ``cosim.ports``): float64 for every type a float holds exactly, int64
+    ("wide") for Int64/UInt64, objects for String/Binary. Each bus holds every output, then
+    one constant slot per unconnected input element (its start or ``parameters:`` value).
+    """
     sc = loaded.get(variant)
     comps: dict[str, Component] = {}
     for name, spec in sc.components.items():
@@ -326,71 +358,125 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
     connections = _connections(sc, comps, loaded)
 
     # Bus layout: every output, then one constant slot per unconnected input element.
-    offset = 0
-    out_starts = {}
+    offset = {FLOAT_BUS: 0, WIDE_BUS: 0, OBJECT_BUS: 0}
+    out_starts: dict[str, dict[str, int]] = {}
     for c in components:
-        out_starts[c.name] = offset
-        offset += c.n_out
+        out_starts[c.name] = dict(offset)
+        for b in offset:
+            offset[b] += c.n_out_on(b)
     for c in components:
-        c.assign_offsets(out_starts[c.name])
-    src_of: dict[tuple[str, str, int], int] = {}
+        st = out_starts[c.name]
+        c.assign_offsets(st[FLOAT_BUS], {WIDE_BUS: st[WIDE_BUS], OBJECT_BUS: st[OBJECT_BUS]})
+    src_of: dict[tuple[str, str, int], tuple[str, int]] = {}
     for conn in connections:
         s_off = conn.src.component.out_offsets[conn.src.port.name]
         src_slots = conn.src.offsets(s_off)
         dst_elems = [conn.dst.index] if conn.dst.index is not None else range(1, conn.dst.port.size + 1)
         for e, slot in zip(dst_elems, src_slots):
-            src_of[(conn.dst.component.name, conn.dst.port.name, e)] = slot
-    constants: list[tuple[int, float]] = []
-    gathers_idx: dict[str, list[int]] = {}
-    input_slots: dict[tuple[str, str], list[int]] = {}
+            src_of[(conn.dst.component.name, conn.dst.port.name, e)] = (conn.src.port.bus, slot)
+    constants: dict[str, list] = {FLOAT_BUS: [], WIDE_BUS: [], OBJECT_BUS: []}
+    gathers_idx: dict[str, dict[str, list[int]]] = {}
+    cross: dict[str, list[tuple[int, int]]] = {}
+    input_slots: dict[tuple[str, str], list[tuple[str, int]]] = {}
     for c in components:
-        idx = []
+        idx = {FLOAT_BUS: [], WIDE_BUS: [], OBJECT_BUS: []}
+        cross[c.name] = []
+        driven: dict[str, set[int]] = {}
         for port in c.input_layout():
             slots = []
+            initial = c.initial_value(port.name) if hasattr(c, "initial_value") else (port.start or [])
             for e in range(1, port.size + 1):
-                slot = src_of.get((c.name, port.name, e))
-                if slot is None:
-                    slot = offset
-                    start = port.start[e - 1] if port.start and port.start[e - 1] is not None else 0.0
-                    constants.append((slot, float(start)))
-                    offset += 1
-                slots.append(slot)
-            idx.extend(slots)
+                src = src_of.get((c.name, port.name, e))
+                if src is None:
+                    slot = offset[port.bus]
+                    v = initial[e - 1] if e - 1 < len(initial) else None
+                    constants[port.bus].append((slot, _bus_value(port, v)))
+                    offset[port.bus] += 1
+                    src = (port.bus, slot)
+                else:
+                    driven.setdefault(port.name, set()).add(e - 1)
+                if src[0] != port.bus:   # a float-bus integer drives a wide input
+                    cross[c.name].append((len(idx[port.bus]), src[1]))
+                    idx[port.bus].append(0)
+                else:
+                    idx[port.bus].append(src[1])
+                slots.append(src)
             input_slots[(c.name, port.name)] = slots
         gathers_idx[c.name] = idx
-    bus = np.zeros(offset, dtype=np.float64)
-    for slot, value in constants:
-        bus[slot] = value
+        c.driven_inputs = driven
+    bus = np.zeros(offset[FLOAT_BUS], dtype=np.float64)
+    wide_bus = np.zeros(max(offset[WIDE_BUS], 1), dtype=np.int64)
+    object_bus = np.empty(offset[OBJECT_BUS], dtype=object)
+    object_bus[:] = ""
+    buses = {FLOAT_BUS: bus, WIDE_BUS: wide_bus, OBJECT_BUS: object_bus}
+    for b, values in constants.items():
+        for slot, value in values:
+            buses[b][slot] = value
     gathers = []
     for c in components:
         in_buf = np.zeros(c.n_in, dtype=np.float64)
-        c.bind(bus, out_starts[c.name], in_buf)
-        gathers.append((c, np.asarray(gathers_idx[c.name], dtype=np.intp)))
+        c.bind(bus, out_starts[c.name][FLOAT_BUS], in_buf)
+        idx = gathers_idx[c.name]
+        if idx[WIDE_BUS] or idx[OBJECT_BUS] or any(p.bus != FLOAT_BUS for p in c.outputs.values()):
+            c.bind_side(wide_bus, object_bus, idx[WIDE_BUS], idx[OBJECT_BUS], cross[c.name])
+        gathers.append((c, np.asarray(idx[FLOAT_BUS], dtype=np.intp)))
 
-    slot_names = [""] * offset
-    outputs, inputs, units = [], [], {}
+    slot_names = [""] * offset[FLOAT_BUS]
+    outputs, inputs, units, types = [], [], {}, {}
     for c in components:
         for port in c.output_layout():
             a = c.out_offsets[port.name]
             for k, el in enumerate(port.element_names(c.name)):
-                outputs.append((el, f"{c.name}.{port.name}", a + k))
-                slot_names[a + k] = el
-                units[el] = port.unit
+                outputs.append((el, f"{c.name}.{port.name}", (port.bus, a + k)))
+                if port.bus == FLOAT_BUS:
+                    slot_names[a + k] = el
+                units[el], types[el] = port.unit, port.type_name
         for port in c.input_layout():
             for k, el in enumerate(port.element_names(c.name)):
-                slot = input_slots[(c.name, port.name)][k]
-                inputs.append((el, f"{c.name}.{port.name}", slot))
-                units[el] = port.unit
-                if not slot_names[slot]:
+                b, slot = input_slots[(c.name, port.name)][k]
+                inputs.append((el, f"{c.name}.{port.name}", (b, slot)))
+                units[el], types[el] = port.unit, port.type_name
+                if b == FLOAT_BUS and not slot_names[slot]:
                     slot_names[slot] = el
     chosen = _select_records(sc, loaded, outputs, inputs)
     both = outputs + inputs
     record_names = [both[k][0] for k in chosen]
-    record_index = np.asarray([both[k][2] for k in chosen], dtype=np.intp)
+    record_index = np.asarray([both[k][2][1] for k in chosen], dtype=np.intp)
+    record_bus = [both[k][2][0] for k in chosen]
+    # read after each step only the outputs that are connected or recorded
+    read: dict[str, set[str]] = {c.name: set() for c in components}
+    for conn in connections:
+        read[conn.src.component.name].add(conn.src.port.name)
+    for k in chosen:
+        if k < len(outputs):
+            comp_name, _, port_name = outputs[k][1].partition(".")
+            read[comp_name].add(port_name)
+    for c in components:
+        c.read_outputs = read[c.name]
     connected_inputs = {(k[0], k[1]) for k in src_of}
     events = _events(sc, comps, connected_inputs, input_slots, loaded)
+    for c in components:     # FMU inputs that events set: show the new value in their slots
+        if c.kind == "fmu":
+            for port in c.inputs.values():
+                if (c.name, port.name) not in connected_inputs:
+                    target = buses[port.bus]
+                    if port.fmi_type == "UInt64":
+                        target = wide_bus.view(np.uint64)
+                    c._const_slots[port.name] = (target, [s for _, s in input_slots[(c.name, port.name)]])
+    not_carried = {c.name: list(getattr(c, "not_carried", [])) for c in components
+                   if getattr(c, "not_carried", None)}
+    warnings = []
+    if not record_names:
+        warnings.append("nothing is recorded: the components have no outputs and record: names "
+                        "nothing; the run's results will be empty")
+    for name, lines in not_carried.items():
+        for line in lines:
+            warnings.append(f"{name}: not carried: {line}")
     system = System(scenario=sc, components=components, order=_order(components, connections, loaded),
                     connections=connections, bus=bus, gathers=gathers, record_names=record_names,
                     record_index=record_index, record_units={n: units.get(n, "") for n in record_names},
-                    events=events, n_steps=sc.time.n_steps, slot_names=slot_names)
+                    events=events, n_steps=sc.time.n_steps, slot_names=slot_names,
+                    wide_bus=wide_bus, object_bus=object_bus, record_bus=record_bus,
+                    record_types=[types.get(n, "") for n in record_names],
+                    not_carried=not_carried, warnings=warnings)
     return system

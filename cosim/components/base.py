@@ -3,7 +3,9 @@
 Call order, once per run (owned by the master):
 
 1. ``bind(bus, out_slot, in_buf)`` -- the system gives the component a slice of the shared
-   signal bus for its outputs and a buffer for its inputs (both preallocated float64).
+   signal bus for its outputs and a buffer for its inputs (both preallocated float64);
+   components with Int64/UInt64 or String/Binary ports also get ``bind_side`` (the wide and
+   object buses), and ``driven_inputs`` / ``read_outputs`` say what the scenario uses.
 2. ``initialize(t0, t_stop)`` -- parameters applied, initialization done, outputs at t0
    written into the bus.
 3. ``start(t0)`` -- after every component is initialized and the inputs hold the values
@@ -16,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..ports import BOOLEAN, INTEGER, REAL, Port
+from ..ports import BINARY, BOOLEAN, BUSES, FLOAT_BUS, INTEGER, OBJECT_BUS, REAL, STRING, WIDE_BUS, Port
 
-TYPE_ORDER = {REAL: 0, INTEGER: 1, BOOLEAN: 2}
+TYPE_ORDER = {REAL: 0, INTEGER: 1, BOOLEAN: 2, STRING: 3, BINARY: 4}
 
 
 class Component:
@@ -36,8 +38,19 @@ class Component:
         self.bus: np.ndarray | None = None
         self.out_start = 0
         self.in_buf: np.ndarray | None = None
-        self.in_offsets: dict[str, int] = {}
-        self.out_offsets: dict[str, int] = {}
+        self.in_offsets: dict[str, int] = {}     # in the input buffer of the port's bus
+        self.out_offsets: dict[str, int] = {}    # in the port's bus
+        # side buses (None unless the component has Int64/UInt64 or String/Binary ports)
+        self.wide_bus: np.ndarray | None = None
+        self.object_bus: np.ndarray | None = None
+        self.wide_in: np.ndarray | None = None
+        self.object_in: np.ndarray | None = None
+        self._wide_gather = self._object_gather = None
+        self._cross_pos = self._cross_src = None
+        #: port name -> 0-based elements driven by a connection (None: every input, every step)
+        self.driven_inputs: dict[str, set[int]] | None = None
+        #: outputs to read after each step (None: all)
+        self.read_outputs: set[str] | None = None
 
     # -- layout: outputs and inputs ordered by type (Real, Integer, Boolean) -----------
     @staticmethod
@@ -52,23 +65,58 @@ class Component:
 
     @property
     def n_out(self) -> int:
-        return sum(p.size for p in self.outputs.values())
+        """Output elements on the float bus."""
+        return self.n_out_on(FLOAT_BUS)
 
     @property
     def n_in(self) -> int:
-        return sum(p.size for p in self.inputs.values())
+        """Input elements on the float bus (the size of ``in_buf``)."""
+        return self.n_in_on(FLOAT_BUS)
 
-    def assign_offsets(self, out_start: int) -> None:
-        """Lay out outputs from ``out_start`` in the bus and inputs from 0 in the input buffer."""
+    def n_out_on(self, bus: str) -> int:
+        return sum(p.size for p in self.outputs.values() if p.bus == bus)
+
+    def n_in_on(self, bus: str) -> int:
+        return sum(p.size for p in self.inputs.values() if p.bus == bus)
+
+    def assign_offsets(self, out_start: int, side_starts: dict | None = None) -> None:
+        """Lay out outputs from ``out_start`` in the float bus (and from ``side_starts[bus]``
+        in the wide and object buses), inputs from 0 in each bus's input buffer."""
         self.out_start = out_start
-        offset = out_start
+        if side_starts is None:
+            side_starts = getattr(self, "_side_starts", {})
+        self._side_starts = dict(side_starts)
+        offset = {FLOAT_BUS: out_start, WIDE_BUS: side_starts.get(WIDE_BUS, 0),
+                  OBJECT_BUS: side_starts.get(OBJECT_BUS, 0)}
         for port in self.output_layout():
-            self.out_offsets[port.name] = offset
-            offset += port.size
-        offset = 0
+            self.out_offsets[port.name] = offset[port.bus]
+            offset[port.bus] += port.size
+        offset = dict.fromkeys(BUSES, 0)
         for port in self.input_layout():
-            self.in_offsets[port.name] = offset
-            offset += port.size
+            self.in_offsets[port.name] = offset[port.bus]
+            offset[port.bus] += port.size
+
+    def bind_side(self, wide_bus, object_bus, wide_gather, object_gather, cross=()) -> None:
+        """The wide (int64) and object buses, and for each wide / object input element the bus
+        slot it reads; ``cross`` lists (wide input position, float bus slot) for integer inputs
+        wider than the float-bus output that drives them (Int32 -> Int64)."""
+        self.wide_bus, self.object_bus = wide_bus, object_bus
+        self._wide_gather = np.asarray(wide_gather, dtype=np.intp)
+        self._object_gather = np.asarray(object_gather, dtype=np.intp)
+        self.wide_in = np.zeros(len(self._wide_gather), dtype=np.int64)
+        self.object_in = np.empty(len(self._object_gather), dtype=object)
+        cross = list(cross)
+        self._cross_pos = np.asarray([c[0] for c in cross], dtype=np.intp) if cross else None
+        self._cross_src = np.asarray([c[1] for c in cross], dtype=np.intp) if cross else None
+
+    def gather_side_inputs(self) -> None:
+        """Wide and object inputs from their buses (the float inputs are gathered by the algorithm)."""
+        if len(self._wide_gather):
+            np.take(self.wide_bus, self._wide_gather, out=self.wide_in)
+            if self._cross_pos is not None:
+                self.wide_in[self._cross_pos] = self.bus[self._cross_src]
+        if len(self._object_gather):
+            np.take(self.object_bus, self._object_gather, out=self.object_in)
 
     def bind(self, bus: np.ndarray, out_start: int, in_buf: np.ndarray) -> None:
         """Remember where outputs go in the bus and where inputs arrive."""

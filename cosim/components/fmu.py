@@ -21,9 +21,10 @@ from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
 from ..errors import ComponentError, ScenarioError
-from ..ports import Port
+from ..ports import BINARY, BOOLEAN, FLOAT_BUS, INTEGER, REAL, STRING, WIDE_BUS, Port, \
+    coerce_value, split_element
 from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_ports, read_description
+from .fmu_description import closest, fmu_interface, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -31,12 +32,13 @@ STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 #: then ends the process without interpreter finalization (see ``cosim.cli.main``).
 embedded_python_loaded = False
 
-# FMI type -> (ctypes type, numpy dtype, getter suffix)
+# FMI type -> (ctypes type, numpy dtype, function suffix); String/Binary move Python objects
 FMI2_TYPES = {
     "Real": (ctypes.c_double, np.float64, "Real"),
     "Integer": (ctypes.c_int, np.int32, "Integer"),
     "Enumeration": (ctypes.c_int, np.int32, "Integer"),
     "Boolean": (ctypes.c_int, np.int32, "Boolean"),
+    "String": (ctypes.c_char_p, object, "String"),
 }
 FMI3_TYPES = {
     "Float64": (ctypes.c_double, np.float64, "Float64"),
@@ -47,22 +49,102 @@ FMI3_TYPES = {
     "Int64": (ctypes.c_int64, np.int64, "Int64"), "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
     "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
     "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
+    "String": (ctypes.c_char_p, object, "String"),
+    "Binary": (POINTER(ctypes.c_uint8), object, "Binary"),
 }
+
+_DEFAULTS = {REAL: 0.0, INTEGER: 0, BOOLEAN: False, STRING: "", BINARY: b""}
+
+
+def _contiguous(slots) -> bool:
+    return len(slots) > 0 and list(slots) == list(range(slots[0], slots[0] + len(slots)))
 
 
 class _Transfer:
-    """One batched get or set of the variables of one FMI type (buffers fixed at bind time)."""
+    """One batched get or set of the variables of one numeric FMI type (buffers fixed at bind).
 
-    def __init__(self, fn, fn_name, instance, vrs, ctype, dtype, fmi3, view=None):
-        n = len(vrs)
+    ``vrs`` are the variables' value references, ``n`` their elements (more than ``len(vrs)``
+    for FMI 3 arrays). ``target`` is the bus (outputs) or the input buffer (inputs) and
+    ``slots`` the elements' positions in it. ``mode``: 0 the FMU reads/writes ``target``
+    directly (contiguous, same dtype: no copy), 1 a contiguous slice copy, 2 gather/scatter.
+    """
+
+    def __init__(self, fn, fn_name, instance, vrs, n, ctype, dtype, fmi3, target, slots):
         self.fn, self.name, self.n = fn, fn_name, n
-        self.vr = (c_uint * n)(*vrs)
-        # A Float64 output group reads straight into the bus slice (``view``) -- no copy.
-        self.direct = view is not None and view.dtype == dtype
-        self.buf = view if self.direct else np.zeros(n, dtype=dtype)
-        self.view = view
+        self.vr = (c_uint * len(vrs))(*vrs)
+        slots = list(slots)
+        contiguous = _contiguous(slots)
+        self.view = target[slots[0]:slots[0] + n] if contiguous else None
+        self.slots = np.asarray(slots, dtype=np.intp)
+        self.target = target
+        if contiguous and target.dtype == dtype:
+            self.mode, self.buf = 0, self.view
+        else:
+            self.mode, self.buf = (1 if contiguous else 2), np.zeros(n, dtype=dtype)
+        # gathers into a buffer of the input's own dtype first when the dtypes differ
+        self.scratch = np.zeros(n, dtype=target.dtype) if self.mode == 2 else None
         ptr = self.buf.ctypes.data_as(POINTER(ctype))
-        self.args = (instance, self.vr, n, ptr, n) if fmi3 else (instance, self.vr, n, ptr)
+        self.args = (instance, self.vr, len(vrs), ptr, n) if fmi3 else (instance, self.vr, len(vrs), ptr)
+
+    def gather(self) -> None:
+        """Input buffer -> transfer buffer (before a set call)."""
+        if self.mode == 1:
+            self.buf[:] = self.view
+        elif self.mode == 2:
+            np.take(self.target, self.slots, out=self.scratch)
+            self.buf[:] = self.scratch
+
+    def scatter(self) -> None:
+        """Transfer buffer -> bus (after a get call)."""
+        if self.mode == 1:
+            self.view[:] = self.buf
+        elif self.mode == 2:
+            np.put(self.target, self.slots, self.buf)
+
+
+class _ObjectTransfer:
+    """A batched get or set of String (FMI 2 / 3) or Binary (FMI 3) variables: Python objects."""
+
+    def __init__(self, fn, fn_name, instance, vrs, n, fmi_type, fmi3, target, slots):
+        self.fn, self.name, self.n, self.target = fn, fn_name, n, target
+        self.slots = list(slots)
+        self.vr = (c_uint * len(vrs))(*vrs)
+        self.binary = fmi_type == "Binary"
+        if self.binary:
+            self.values = (POINTER(ctypes.c_uint8) * n)()
+            self.sizes = (ctypes.c_size_t * n)()
+            self.args = (instance, self.vr, len(vrs), self.sizes, self.values, n)
+        else:
+            self.values = (ctypes.c_char_p * n)()
+            self.args = (instance, self.vr, len(vrs), self.values, n) if fmi3 \
+                else (instance, self.vr, len(vrs), self.values)
+        self._keep: list = []
+
+    def gather(self) -> None:
+        """Input objects -> C arrays (the encoded buffers stay alive until the next set)."""
+        target, keep = self.target, []
+        for k, slot in enumerate(self.slots):
+            v = target[slot]
+            if self.binary:
+                b = bytes(v or b"")
+                cbuf = ctypes.create_string_buffer(b, len(b) or 1)
+                keep.append(cbuf)
+                self.values[k] = ctypes.cast(cbuf, POINTER(ctypes.c_uint8))
+                self.sizes[k] = len(b)
+            else:
+                self.values[k] = ("" if v is None else str(v)).encode("utf-8")
+        self._keep = keep
+
+    def scatter(self) -> None:
+        """C arrays -> bus objects (str, bytes); copies, since the FMU owns its buffers."""
+        target = self.target
+        for k, slot in enumerate(self.slots):
+            if self.binary:
+                ptr = self.values[k]
+                target[slot] = ctypes.string_at(ptr, self.sizes[k]) if ptr else b""
+            else:
+                v = self.values[k]
+                target[slot] = v.decode("utf-8", "replace") if v is not None else ""
 
 
 class FmuComponent(Component):
@@ -76,7 +158,13 @@ class FmuComponent(Component):
         self.where = where
         self.md = read_description(self.path, where)
         self.fmi3 = self.md.fmiVersion.startswith("3")
-        self.inputs, self.outputs, self.parameters, self._settable = fmu_ports(self.md)
+        iface = fmu_interface(self.md)
+        self.inputs, self.outputs, self.parameters = iface.inputs, iface.outputs, iface.parameters
+        self._settable = iface.settable
+        self.not_carried = [f"{n.name} ({n.type}, {n.causality}): {n.reason}" for n in iface.not_carried]
+        self._current = {n: [(_DEFAULTS[p.dtype] if v is None else v) for v in (p.start or [None] * p.size)]
+                         for n, p in self._settable.items()}
+        self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
         self._params = self._check_parameters(parameters)
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
@@ -85,30 +173,61 @@ class FmuComponent(Component):
         self._unzipdir = None
 
     # -- build time ---------------------------------------------------------------------
-    def _check_parameters(self, parameters: dict) -> list[tuple[object, object]]:
-        """Resolve ``parameters:`` to (variable, value) pairs; arrays expand element-wise."""
-        resolved, unknown = [], []
-        for key, value in parameters.items():
-            port = self.parameters.get(key) or self.inputs.get(key)
-            if port is not None and port.is_array:
-                values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
-                if len(values) != port.size:
-                    raise ScenarioError(f"parameter {key!r} has {port.size} elements, got {len(values)}",
-                                        where=f"{self.where}.parameters")
-                for i, v in enumerate(values, 1):
-                    resolved.append((self._settable[f"{key}[{i}]"], v))
-            elif key in self._settable:
-                resolved.append((self._settable[key], value))
+    def _resolve(self, key: str, value, where: str) -> tuple[Port, list]:
+        """``key`` (a port, or one element ``q[2]`` of one) and a scenario value -> (port, values
+        of the whole port, typed). Raises KeyError for an unknown key, ScenarioError for a bad value."""
+        port, index = self._settable.get(key), None
+        if port is None:
+            base, index = split_element(key)
+            port = self._settable.get(base) if index is not None else None
+            if port is None or not (1 <= index <= port.size):
+                raise KeyError(key)
+        try:
+            if index is not None:
+                values = list(self._current[port.name])
+                values[index - 1] = coerce_value(port.fmi_type, value)
             else:
+                if isinstance(value, (list, tuple, np.ndarray)):
+                    flat = np.asarray(value, dtype=object).ravel().tolist()
+                else:
+                    flat = [value] * port.size
+                if len(flat) != port.size:
+                    raise ValueError(f"{port.name} has {port.size} elements, got {len(flat)}")
+                values = [coerce_value(port.fmi_type, v) for v in flat]
+        except (ValueError, TypeError) as exc:
+            raise ScenarioError(f"{key!r} is {port.type_name}: {exc}", where=where) from None
+        return port, values
+
+    def _check_parameters(self, parameters: dict) -> list[tuple[Port, list]]:
+        """Resolve ``parameters:`` to (port, typed values of every element) pairs."""
+        resolved, unknown = [], []
+        where = f"{self.where}.parameters"
+        for key, value in parameters.items():
+            try:
+                port, values = self._resolve(key, value, where)
+            except KeyError:
                 unknown.append(key)
+                continue
+            self._current[port.name] = values
+            resolved.append((port, values))
         if unknown:
-            valid = sorted(set(self.parameters) | set(self.inputs))
+            valid = sorted(self._settable)
             names = ", ".join(repr(k) for k in unknown)
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
+            carried = {n.split(" ")[0]: n for n in self.not_carried}
+            why = "".join(f"; {carried[k]}" for k in unknown if k in carried)
             raise ScenarioError(
-                f"{self.md.modelName} has no parameter or input {names}{hint}; "
-                f"valid: {', '.join(valid) or '(none)'}", where=f"{self.where}.parameters")
+                f"{self.md.modelName} has no parameter or input {names}{hint}{why}; "
+                f"valid: {', '.join(valid) or '(none)'}", where=where)
         return resolved
+
+    def check_value(self, name: str, value, where: str) -> None:
+        """Build-time check of an event's value for a parameter or input (ScenarioError if bad)."""
+        self._resolve(name, value, where)
+
+    def initial_value(self, name: str) -> list:
+        """The value an input holds before the run: its ``parameters:`` value, else its start."""
+        return list(self._current.get(name) or self.inputs[name].start or [])
 
     def output_layout(self) -> list[Port]:
         # contiguous per FMI type so each type is one batched get call
@@ -191,59 +310,89 @@ class FmuComponent(Component):
         self.pull_outputs()
 
     def _apply_parameters(self):
-        for var, value in self._params:
-            self.set_variable(var, value)
+        for port, values in self._params:
+            self._set_port(port, values)
+
+    def _setter(self, fmi_type: str):
+        suffix = (FMI3_TYPES if self.fmi3 else FMI2_TYPES)[fmi_type][2]
+        return getattr(self.fmu, "set" + suffix)
+
+    def _set_port(self, port: Port, values: list) -> None:
+        """Set every variable of a port (typed values, one per element); not on the hot path."""
+        setter, k = self._setter(port.fmi_type), 0
+        for ref, size in zip(port.refs, port.sizes()):
+            self._guard(f"set {port.name}", setter, [ref], list(values[k:k + size]))
+            k += size
 
     def set_variable(self, var, value):
-        """Set one scalar by its model variable (not on the hot path)."""
-        kind = var.type
-        if kind in ("Real", "Float64", "Float32"):
-            value = float(value)
-        elif kind == "Boolean":
-            value = bool(value)
-        else:
-            value = int(value)
-        if self.fmi3:
-            setter = getattr(self.fmu, "set" + FMI3_TYPES[kind][2])
-        else:
-            setter = getattr(self.fmu, "set" + FMI2_TYPES[kind][2])
-        self._guard(f"set {var.name}", setter, [var.valueReference], [value])
+        """Set one model variable (scalar, or every element of an FMI 3 array)."""
+        values = value if isinstance(value, (list, tuple)) else [value]
+        values = [coerce_value(var.type, v) for v in values]
+        self._guard(f"set {var.name}", self._setter(var.type), [var.valueReference], values)
 
     def set_value(self, name: str, value) -> None:
-        port = self.parameters.get(name) or self.inputs.get(name)
-        if port is not None and port.is_array:
-            values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
-            for i, v in enumerate(values, 1):
-                self.set_variable(self._settable[f"{name}[{i}]"], v)
-        else:
-            self.set_variable(self._settable[name], value)
+        """A scenario event: set a tunable parameter or an unconnected input now (one set call),
+        and show an input's new value in its bus slots so that it is recorded."""
+        port, values = self._resolve(name, value, self.where)
+        self._current[port.name] = values
+        self._set_port(port, values)
+        if port.name in self._const_slots:
+            target, slots = self._const_slots[port.name]
+            for slot, v in zip(slots, values):
+                target[slot] = float(v) if target.dtype == np.float64 else v
 
     def _prepare_transfers(self):
+        """Batched transfers for what the scenario uses: connected inputs (``driven_inputs``) and
+        connected or recorded outputs (``read_outputs``); one call per FMI type and direction."""
         table = FMI3_TYPES if self.fmi3 else FMI2_TYPES
         prefix = "fmi3" if self.fmi3 else "fmi2"
         funcs = self.fmu._functions
         inst = self.fmu.component
+        wide_u = self.wide_bus.view(np.uint64) if self.wide_bus is not None else None
+        win_u = self.wide_in.view(np.uint64) if self.wide_in is not None else None
 
-        def groups(layout, offsets):
-            out = {}
+        def target(port, output):
+            if port.bus == FLOAT_BUS:
+                return self.bus if output else self.in_buf
+            if port.bus == WIDE_BUS:
+                if port.fmi_type == "UInt64":
+                    return wide_u if output else win_u
+                return self.wide_bus if output else self.wide_in
+            return self.object_bus if output else self.object_in
+
+        def make(kind, fmi_type, vrs, slots, tgt):
+            ctype, dtype, suffix = table[fmi_type]
+            name = f"{prefix}{kind}{suffix}"
+            if dtype is object:
+                return _ObjectTransfer(funcs[name], name, inst, vrs, len(slots), fmi_type, self.fmi3,
+                                       tgt, slots)
+            return _Transfer(funcs[name], name, inst, vrs, len(slots), ctype, dtype, self.fmi3, tgt, slots)
+
+        def build(layout, offsets, wanted, kind, output):
+            groups: dict[str, tuple[list, list, object]] = {}
             for port in layout:
-                out.setdefault(port.fmi_type, []).append(port)
-            for fmi_type, ports in out.items():
-                vrs = [r for p in ports for r in p.refs]
-                yield fmi_type, vrs, offsets[ports[0].name]
+                base, k = offsets[port.name], 0
+                for ref, size in zip(port.refs, port.sizes()):
+                    elements = range(k, k + size)
+                    if wanted(port, elements):
+                        vrs, slots, _ = groups.setdefault(port.fmi_type, ([], [], target(port, output)))
+                        vrs.append(ref)
+                        slots.extend(base + e for e in elements)
+                    k += size
+            return [make(kind, t, vrs, slots, tgt) for t, (vrs, slots, tgt) in groups.items()]
 
-        self._pulls = []
-        for fmi_type, vrs, start in groups(self.output_layout(), self.out_offsets):
-            ctype, dtype, suffix = table[fmi_type]
-            view = self.bus[start:start + len(vrs)]
-            name = f"{prefix}Get{suffix}"
-            self._pulls.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
-        self._pushes = []
-        for fmi_type, vrs, start in groups(self.input_layout(), self.in_offsets):
-            ctype, dtype, suffix = table[fmi_type]
-            view = self.in_buf[start:start + len(vrs)]
-            name = f"{prefix}Set{suffix}"
-            self._pushes.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
+        read, driven = self.read_outputs, self.driven_inputs
+        pulls = build(self.output_layout(), self.out_offsets,
+                      lambda p, els: read is None or p.name in read, "Get", True)
+        pushes = build(self.input_layout(), self.in_offsets,
+                       lambda p, els: driven is None or any(e in driven.get(p.name, ()) for e in els),
+                       "Set", False)
+        self._pulls = [t for t in pulls if isinstance(t, _Transfer)]
+        self._obj_pulls = [t for t in pulls if isinstance(t, _ObjectTransfer)]
+        self._pushes = [t for t in pushes if isinstance(t, _Transfer)]
+        self._obj_pushes = [t for t in pushes if isinstance(t, _ObjectTransfer)]
+        self._side_in = (self.wide_in is not None and len(self.wide_in) > 0) or \
+            (self.object_in is not None and len(self.object_in) > 0)
         if self.fmi3:
             self._do_step_fn = funcs["fmi3DoStep"]
             self._flags = [fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()]
@@ -253,9 +402,16 @@ class FmuComponent(Component):
         self._inst = inst
 
     def push_inputs(self) -> None:
+        if self._side_in:
+            self.gather_side_inputs()
         for tr in self._pushes:
-            if not tr.direct:
-                tr.buf[:] = tr.view
+            if tr.mode:
+                tr.gather()
+            status = tr.fn(*tr.args)
+            if status:
+                self._check(status, tr.name)
+        for tr in self._obj_pushes:
+            tr.gather()
             status = tr.fn(*tr.args)
             if status:
                 self._check(status, tr.name)
@@ -279,8 +435,13 @@ class FmuComponent(Component):
             status = tr.fn(*tr.args)
             if status:
                 self._check(status, tr.name)
-            if not tr.direct:
-                tr.view[:] = tr.buf
+            if tr.mode:
+                tr.scatter()
+        for tr in self._obj_pulls:
+            status = tr.fn(*tr.args)
+            if status:
+                self._check(status, tr.name)
+            tr.scatter()
 
     def terminate(self) -> None:
         if self.fmu is not None:

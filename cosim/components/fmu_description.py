@@ -3,19 +3,21 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from fmpy import read_model_description
 
 from ..errors import ScenarioError
-from ..ports import Port, canonical_type, split_element
+from ..ports import TYPES, Port, parse_start, split_element
 
 #: FMUs that ``cosim build-fmus`` writes into fmus/
 BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
 
-SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
-                   "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
+#: every variable type cosim carries (see cosim.ports.TYPES for the bus each one travels on)
+SUPPORTED_TYPES = set(TYPES)
 
 
 def read_description(path: Path, where: str):
@@ -51,40 +53,107 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     return md
 
 
-def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool) -> Port:
-    causality = var.causality
-    if causality == "parameter" or (causality == "local" and var.variability in ("tunable", "fixed")):
-        causality = "parameter"
+@dataclass
+class NotCarried:
+    """An interface variable cosim does not carry, and why."""
+
+    name: str
+    type: str
+    causality: str
+    reason: str
+
+
+@dataclass
+class FmuInterface:
+    """Everything cosim takes from a model description: ports, settable names, what is left out."""
+
+    inputs: dict[str, Port]
+    outputs: dict[str, Port]
+    parameters: dict[str, Port]
+    settable: dict[str, Port]                  # parameters and inputs (port names)
+    not_carried: list[NotCarried] = field(default_factory=list)
+    structural: dict[str, object] = field(default_factory=dict)   # name -> value used
+
+
+def _unit(var) -> str:
     unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
                         and getattr(var.declaredType, "unit", None) else "")
-    return Port(name=name, dtype=canonical_type(var.type), causality=causality, size=size,
-                unit=unit or "", description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array)
+    return unit or ""
 
 
-def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
-    """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``.
+def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool,
+             ref_sizes=None, shape=()) -> Port:
+    info = TYPES[var.type]
+    return Port(name=name, dtype=info.dtype, causality=var.causality, size=size,
+                unit=_unit(var), description=var.description or "", refs=refs, start=starts,
+                fmi_type=var.type, is_array=is_array, ref_sizes=ref_sizes, shape=tuple(shape),
+                variability=var.variability or "")
 
-    Also returns a map from every settable scalar name to (variable) for parameters/events.
-    """
+
+def _not_carried_reason(var) -> str | None:
+    if var.type == "Clock":
+        return "clocks need event mode, which cosim does not use"
+    if var.type not in TYPES:
+        return f"type {var.type} is not supported"
+    if var.clocks:
+        return (f"clocked by clock(s) {var.clocks}: clocked variables are only accessible in event "
+                "mode, which cosim does not use")
+    return None
+
+
+def fmu_interface(md) -> FmuInterface:
+    """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``,
+    an FMI 3 array variable (``<Dimension>``) one port of size prod(dims) with one value
+    reference (dimensions from structural parameters use their start values)."""
     groups: dict[str, dict[int, object]] = {}
     scalars: dict[str, object] = {}
-    settable: dict[str, object] = {}
+    arrays: dict[str, object] = {}
+    not_carried: list[NotCarried] = []
+    structural: dict[str, object] = {}
     for var in md.modelVariables:
-        if var.type not in SUPPORTED_TYPES or getattr(var, "dimensions", None):
+        if var.causality == "structuralParameter":
+            structural[var.name] = var.start
+            not_carried.append(NotCarried(var.name, var.type, var.causality,
+                                          f"structural parameter: cosim uses its start value "
+                                          f"{var.start} (it sizes arrays) and cannot change it"))
             continue
         if var.causality not in ("input", "output", "parameter"):
             continue
-        if var.causality in ("input", "parameter") and var.variability != "constant":
-            settable[var.name] = var
+        reason = _not_carried_reason(var)
+        if reason is None and var.dimensions:
+            shape = tuple(getattr(var, "shape", None) or ())
+            if len(shape) != len(var.dimensions) or any(d is None for d in shape):
+                reason = "array dimensions could not be resolved"
+            elif math.prod(shape) == 0:
+                reason = f"array of size 0 (dimensions {shape})"
+        if reason is not None:
+            not_carried.append(NotCarried(var.name, var.type, var.causality, reason))
+            continue
+        if var.dimensions:
+            arrays[var.name] = var
+            continue
         base, index = split_element(var.name)
         if index is None:
             scalars[var.name] = var
         else:
             groups.setdefault(base, {})[index] = var
     ports: dict[str, Port] = {}
+
+    def add(port: Port, var) -> None:
+        try:
+            port.start = parse_start(var.type, var.start, port.size) if var.start is not None \
+                else [None] * port.size
+        except ValueError as exc:
+            raise ScenarioError(f"start value of {var.name} ({var.type}) {var.start!r} cannot be "
+                                f"read: {exc}", where=str(md.modelName)) from None
+        ports[port.name] = port
+
     for name, var in scalars.items():
-        ports[name] = _port_of(var, name, 1, [var.valueReference], [var.start], False)
+        add(_port_of(var, name, 1, [var.valueReference], [], False), var)
+    for name, var in arrays.items():
+        shape = tuple(int(d) for d in var.shape)
+        size = math.prod(shape)
+        add(_port_of(var, name, size, [var.valueReference], [], True, [size], shape), var)
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
@@ -93,16 +162,33 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
                            for v in elements.values()))
         if uniform:
             vs = [elements[i] for i in indices]
-            ports[base] = _port_of(first, base, len(vs), [v.valueReference for v in vs],
-                                   [v.start for v in vs], True)
+            port = _port_of(first, base, len(vs), [v.valueReference for v in vs], [], True)
+            starts = []
+            for v in vs:
+                starts.extend(parse_start(v.type, v.start, 1))
+            port.start = starts
+            ports[base] = port
         else:   # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
-                ports[v.name] = _port_of(v, v.name, 1, [v.valueReference], [v.start], False)
+                add(_port_of(v, v.name, 1, [v.valueReference], [], False), v)
     inputs = {n: p for n, p in ports.items() if p.causality == "input"}
     outputs = {n: p for n, p in ports.items() if p.causality == "output"}
     params = {n: p for n, p in ports.items() if p.causality == "parameter"}
-    return inputs, outputs, params, settable
+    settable = {n: p for n, p in ports.items()
+                if p.causality in ("input", "parameter") and p.variability != "constant"}
+    return FmuInterface(inputs, outputs, params, settable, not_carried, structural)
+
+
+def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
+    """(inputs, outputs, parameters, settable ports) -- see :func:`fmu_interface`."""
+    i = fmu_interface(md)
+    return i.inputs, i.outputs, i.parameters, i.settable
+
+
+def not_carried_lines(md) -> list[str]:
+    """'name (Type, causality): reason' for every interface variable cosim does not carry."""
+    return [f"{n.name} ({n.type}, {n.causality}): {n.reason}" for n in fmu_interface(md).not_carried]
 
 
 def closest(name: str, candidates) -> str:
@@ -111,10 +197,30 @@ def closest(name: str, candidates) -> str:
     return f"; did you mean {match[0]!r}?" if match else ""
 
 
+def _fmt_value(v) -> str:
+    if isinstance(v, bytes):
+        return "0x" + v.hex() if len(v) <= 16 else f"0x{v[:16].hex()}... ({len(v)} bytes)"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return repr(v)
+    return str(v)
+
+
+def _fmt_start(p: Port) -> str:
+    if not p.start or all(v is None for v in p.start):
+        return ""
+    if p.size == 1:
+        return f" = {_fmt_value(p.start[0])}"
+    vals = [_fmt_value(v) for v in p.start[:8]]
+    return f" = [{', '.join(vals)}{', ...' if p.size > 8 else ''}]"
+
+
 def describe_fmu(path: Path) -> str:
-    """A human-readable summary of an FMU for ``cosim inspect``."""
+    """A human-readable summary of an FMU for ``cosim inspect``: every port with type, size,
+    causality (the section), variability, unit and start; then what cosim does not carry."""
     md = read_description(path, where=str(path))
-    inputs, outputs, params, _ = fmu_ports(md)
+    iface = fmu_interface(md)
     lines = [
         f"{path}",
         f"  model:        {md.modelName}",
@@ -128,14 +234,20 @@ def describe_fmu(path: Path) -> str:
     if md.defaultExperiment is not None:
         de = md.defaultExperiment
         lines.append(f"  default experiment: start={de.startTime} stop={de.stopTime} step={de.stepSize}")
-    for title, group in (("inputs", inputs), ("outputs", outputs), ("parameters", params)):
+    for title, group in (("inputs", iface.inputs), ("outputs", iface.outputs),
+                         ("parameters", iface.parameters)):
         lines.append(f"  {title} ({len(group)}):")
         for p in group.values():
-            size = f"[{p.size}]" if p.is_array else ""
+            if p.shape and len(p.shape) > 1:
+                size = "[" + ",".join(str(d) for d in p.shape) + f"] (elements {p.name}[1]..[{p.size}], row-major)"
+            else:
+                size = f"[{p.size}]" if p.is_array else ""
             unit = f" [{p.unit}]" if p.unit else ""
-            start = ""
-            if p.start and p.start[0] is not None:
-                start = f" = {p.start[0]}" if p.size == 1 else f" = {p.start}"
+            var = f"  ({p.variability})" if p.variability else ""
             desc = f"  -- {p.description}" if p.description else ""
-            lines.append(f"    {p.name}{size}: {p.fmi_type}{unit}{start}{desc}")
+            lines.append(f"    {p.name}{size}: {p.fmi_type}{unit}{_fmt_start(p)}{var}{desc}")
+    if iface.not_carried:
+        lines.append(f"  not carried ({len(iface.not_carried)}):")
+        for n in iface.not_carried:
+            lines.append(f"    {n.name}: {n.type} {n.causality} -- {n.reason}")
     return "\n".join(lines)
