@@ -136,7 +136,8 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
         summaries.append(f"{v or 'base'}: {len(system.components)} components, "
                          f"{len(system.connections)} connections, {len(system.record_names)} recorded "
                          f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
-                         f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})")
+                         f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})"
+                         + "".join(f"\n    warning: {w}" for w in system.warnings))
     return summaries
 
 

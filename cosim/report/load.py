@@ -122,8 +122,13 @@ def read_signals(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     )
     columns: dict[str, np.ndarray] = {}
     for name, col in zip(table.column_names, table.columns):
-        if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)
-                or pa.types.is_boolean(col.type) or pa.types.is_null(col.type)):
+        if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
+            try:
+                col = col.cast(pa.float64(), safe=False)
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                continue    # a String / Binary signal: text, not plotted
+        elif not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)
+                  or pa.types.is_boolean(col.type) or pa.types.is_null(col.type)):
             col = col.cast(pa.float64(), safe=False)  # raises for real text: a malformed file
         columns[name] = col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
     if not columns:
