@@ -67,8 +67,17 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
     results = files.results
     assert results is not None
     metrics, metrics_meta = _metrics(metrics_fn, results, sc, outcome, name)
+    if "metrics_error" in metrics:   # not a clean success: say so in run.json too
+        _add_warning(files.folder / "run.json", results.meta, f"metrics {sc.metrics} failed: "
+                     f"{metrics['metrics_error']}")
     update_metrics(Path(out), name, metrics, metrics_meta)
     return RunResult(name, outcome, files.folder, results, metrics)
+
+
+def _add_warning(path: Path, meta: dict, warning: str) -> None:
+    from .results import write_json
+    meta.setdefault("warnings", []).append(warning)
+    write_json(path, meta)
 
 
 def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> tuple[dict, dict]:

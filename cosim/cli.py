@@ -46,6 +46,8 @@ def _cmd_run(args) -> int:
             code = 130 if o.status == "interrupted" else 1
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
                   f"  results up to the failure written to {r.folder}", file=sys.stderr)
+        for w in r.results.meta.get("warnings") or []:
+            print(f"  warning: {w}", file=sys.stderr)
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
         print(f"report: {out / 'report.html'}")

@@ -146,6 +146,10 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
                    f"the target must be an input (inputs of {comp_name}: {', '.join(comp.inputs) or '(none)'})")
         raise ScenarioError(msg, where=where)
     port = wanted.get(base)
+    carried = getattr(comp, "not_carried_by_name", {})
+    if port is None and (port_text in carried or base in carried):
+        raise ScenarioError(f"{comp_name}.{port_text} is not carried by cosim: "
+                            f"{carried.get(port_text) or carried[base]}", where=where)
     if port is None:
         raise PortNotFound(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
                            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where,

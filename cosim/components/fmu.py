@@ -162,6 +162,7 @@ class FmuComponent(Component):
         self.inputs, self.outputs, self.parameters = iface.inputs, iface.outputs, iface.parameters
         self._settable = iface.settable
         self.not_carried = [f"{n.name} ({n.type}, {n.causality}): {n.reason}" for n in iface.not_carried]
+        self.not_carried_by_name = {n.name: line for n, line in zip(iface.not_carried, self.not_carried)}
         self._current = {n: [(_DEFAULTS[p.dtype] if v is None else v) for v in (p.start or [None] * p.size)]
                          for n, p in self._settable.items()}
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
@@ -214,8 +215,8 @@ class FmuComponent(Component):
             valid = sorted(self._settable)
             names = ", ".join(repr(k) for k in unknown)
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
-            carried = {n.split(" ")[0]: n for n in self.not_carried}
-            why = "".join(f"; {carried[k]}" for k in unknown if k in carried)
+            why = "".join(f"; not carried: {self.not_carried_by_name[k]}" for k in unknown
+                          if k in self.not_carried_by_name)
             raise ScenarioError(
                 f"{self.md.modelName} has no parameter or input {names}{hint}{why}; "
                 f"valid: {', '.join(valid) or '(none)'}", where=where)
