@@ -22,6 +22,8 @@ if TYPE_CHECKING:
     from .components.base import Component
     from .system import System
 
+_NO_GATHER = np.zeros(0, dtype=np.intp)   # a component that reads nothing from the bus per step
+
 #: algorithm name (as written in scenarios) -> class
 ALGORITHMS: dict[str, type[Algorithm]] = {}
 
@@ -48,7 +50,8 @@ class Algorithm:
         self.h = system.scenario.time.step
         gather = {c.name: idx for c, idx in system.gathers}
         self.plan: list[tuple[Component, np.ndarray, np.ndarray, int]] = [
-            (c, gather[c.name], c.in_buf, c.every) for c in self.stepping_order()
+            (c, gather[c.name] if getattr(c, "gathers_inputs", True) else _NO_GATHER, c.in_buf, c.every)
+            for c in self.stepping_order()
         ]
 
     def stepping_order(self) -> list[Component]:
@@ -69,11 +72,12 @@ class Jacobi(Algorithm):
     """Every due component reads the outputs at t, then every due component steps."""
 
     def step(self, k: int, t: float) -> None:
-        bus = self.system.bus
+        take = self.system.bus.take
         active = []
         for c, idx, buf, every in self.plan:
             if every == 1 or k % every == 0:
-                np.take(bus, idx, out=buf)
+                if len(idx):
+                    take(idx, out=buf)
                 c.push_inputs()
                 active.append((c, every))
         for c, every in active:
@@ -89,10 +93,11 @@ class GaussSeidel(Algorithm):
         return self.system.order
 
     def step(self, k: int, t: float) -> None:
-        bus = self.system.bus
+        take = self.system.bus.take
         for c, idx, buf, every in self.plan:
             if every == 1 or k % every == 0:
-                np.take(bus, idx, out=buf)
+                if len(idx):
+                    take(idx, out=buf)
                 c.push_inputs()
                 c.do_step(t, self.dt(k, every))
                 c.pull_outputs()

@@ -62,11 +62,11 @@ class Recorder(Observer):
 
     def record(self, tick: int, bus: np.ndarray) -> None:
         row = self.rows
-        np.take(bus, self.index, out=self.data[row])
+        bus.take(self.index, out=self.data[row])
         if self._has_wide:
-            np.take(self.wide_bus, self._wide_index, out=self.wide_data[row])
+            self.wide_bus.take(self._wide_index, out=self.wide_data[row])
         if self._has_object:
-            np.take(self.object_bus, self._object_index, out=self.object_data[row])
+            self.object_bus.take(self._object_index, out=self.object_data[row])
         self.ticks[row] = tick
         self.rows = row + 1
 

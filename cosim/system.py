@@ -424,6 +424,9 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         if idx[WIDE_BUS] or idx[OBJECT_BUS] or any(p.bus != FLOAT_BUS for p in c.outputs.values()):
             c.bind_side(wide_bus, object_bus, idx[WIDE_BUS], idx[OBJECT_BUS], cross[c.name])
         gathers.append((c, np.asarray(idx[FLOAT_BUS], dtype=np.intp)))
+        # an FMU none of whose float-bus inputs is set needs no gather per step
+        c.gathers_inputs = c.kind != "fmu" or any(p.bus == FLOAT_BUS for p in c.inputs.values()
+                                                  if p.name in c.driven_inputs)
 
     slot_names = [""] * offset[FLOAT_BUS]
     outputs, inputs, units, types = [], [], {}, {}

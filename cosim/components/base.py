@@ -112,11 +112,11 @@ class Component:
     def gather_side_inputs(self) -> None:
         """Wide and object inputs from their buses (the float inputs are gathered by the algorithm)."""
         if len(self._wide_gather):
-            np.take(self.wide_bus, self._wide_gather, out=self.wide_in)
+            self.wide_bus.take(self._wide_gather, out=self.wide_in)
             if self._cross_pos is not None:
                 self.wide_in[self._cross_pos] = self.bus[self._cross_src]
         if len(self._object_gather):
-            np.take(self.object_bus, self._object_gather, out=self.object_in)
+            self.object_bus.take(self._object_gather, out=self.object_in)
 
     def bind(self, bus: np.ndarray, out_start: int, in_buf: np.ndarray) -> None:
         """Remember where outputs go in the bus and where inputs arrive."""

@@ -107,6 +107,7 @@ class _ObjectTransfer:
 
     def __init__(self, fn, fn_name, instance, vrs, n, fmi_type, fmi3, target, slots):
         self.fn, self.name, self.n, self.target = fn, fn_name, n, target
+        self.mode = 2          # always copied through (encode / decode)
         self.slots = list(slots)
         self.vr = (c_uint * len(vrs))(*vrs)
         self.binary = fmi_type == "Binary"
@@ -392,8 +393,9 @@ class FmuComponent(Component):
         self._obj_pulls = [t for t in pulls if isinstance(t, _ObjectTransfer)]
         self._pushes = [t for t in pushes if isinstance(t, _Transfer)]
         self._obj_pushes = [t for t in pushes if isinstance(t, _ObjectTransfer)]
-        self._side_in = (self.wide_in is not None and len(self.wide_in) > 0) or \
-            (self.object_in is not None and len(self.object_in) > 0)
+        # wide / object inputs are gathered from their buses only when one of them is set
+        self._side_in = any(t.target is self.wide_in or (self.wide_in is not None and t.target.base is self.wide_in)
+                            for t in self._pushes) or bool(self._obj_pushes)
         if self.fmi3:
             self._do_step_fn = funcs["fmi3DoStep"]
             self._flags = [fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()]
@@ -401,21 +403,32 @@ class FmuComponent(Component):
         else:
             self._do_step_fn = funcs["fmi2DoStep"]
         self._inst = inst
+        self._bind_hot_path()
+
+    def _bind_hot_path(self) -> None:
+        """Per-step push and pull as flat tuples (fn, args, transfer to copy through or None, name);
+        a component with nothing to set gets a push that does nothing."""
+        self._push_plan = tuple((t.fn, t.args, t if t.mode else None, t.name)
+                                for t in self._pushes + self._obj_pushes)
+        self._pull_plan = tuple((t.fn, t.args, t if t.mode else None, t.name)
+                                for t in self._pulls + self._obj_pulls)
+        if not self._push_plan:
+            self.push_inputs = self._push_nothing
+        if not self._pull_plan:
+            self.pull_outputs = self._push_nothing
+
+    def _push_nothing(self) -> None:
+        pass
 
     def push_inputs(self) -> None:
         if self._side_in:
             self.gather_side_inputs()
-        for tr in self._pushes:
-            if tr.mode:
-                tr.gather()
-            status = tr.fn(*tr.args)
+        for fn, args, copy, name in self._push_plan:
+            if copy is not None:
+                copy.gather()
+            status = fn(*args)
             if status:
-                self._check(status, tr.name)
-        for tr in self._obj_pushes:
-            tr.gather()
-            status = tr.fn(*tr.args)
-            if status:
-                self._check(status, tr.name)
+                self._check(status, name)
 
     def do_step(self, t: float, dt: float) -> None:
         self._t = t
@@ -432,17 +445,12 @@ class FmuComponent(Component):
                 self._check(status, "fmi2DoStep")
 
     def pull_outputs(self) -> None:
-        for tr in self._pulls:
-            status = tr.fn(*tr.args)
+        for fn, args, copy, name in self._pull_plan:
+            status = fn(*args)
             if status:
-                self._check(status, tr.name)
-            if tr.mode:
-                tr.scatter()
-        for tr in self._obj_pulls:
-            status = tr.fn(*tr.args)
-            if status:
-                self._check(status, tr.name)
-            tr.scatter()
+                self._check(status, name)
+            if copy is not None:
+                copy.scatter()
 
     def terminate(self) -> None:
         if self.fmu is not None:
