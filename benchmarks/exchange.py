@@ -12,7 +12,7 @@ outputs of every FMI 3 type, arrays, strings, binaries) through ``osc.x -> ft.Fl
 (c) a hand-written fmpy loop doing the same exchange as (a): setFloat64 / doStep x2 /
     getFloat64 x2, results in a preallocated numpy array.
 
-Prints wall time per step and the ratios a/c and b/c (target a/c <= 1).
+Prints CPU time per step (thread time, so that other jobs on the machine matter less) and the ratios a/c and b/c (target a/c <= 1).
 
     python benchmarks/exchange.py [--steps 20000] [--repeat 5]
 """
@@ -51,16 +51,22 @@ def scenario_file(folder: Path, osc: Path, ft: Path, steps: int) -> Path:
     return path
 
 
+CLOCK = time.thread_time   # CPU time of this thread: robust against other jobs on the machine
+
+
 def run_cosim(path: Path, everything: bool) -> float:
-    """Wall seconds of the master loop (initialization included, as in the fmpy loop)."""
+    """CPU seconds of the master's run (initialization included, as in the fmpy loop)."""
     system = build_system(load_scenario(path))
     if everything:
         for c in system.components:
             c.read_outputs = None
             c.driven_inputs = {p: set(range(port.size)) for p, port in c.inputs.items() if p != "guarded_in"}
-    outcome = Master(system, progress=False).run()
+    master = Master(system, progress=False)
+    t0 = CLOCK()
+    outcome = master.run()
+    cpu = CLOCK() - t0
     assert outcome.status == "completed", outcome.stop_reason
-    return outcome.wall_time_s
+    return cpu
 
 
 def run_fmpy(osc_fmu: Path, ft_fmu: Path, steps: int) -> float:
@@ -74,7 +80,7 @@ def run_fmpy(osc_fmu: Path, ft_fmu: Path, steps: int) -> float:
         slaves.append(s)
         unzips.append(unzip)
     osc, ft = slaves
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for s in slaves:
         s.instantiate()
     osc.setFloat64([vrs[0]["c"]], [0.0])
@@ -93,9 +99,10 @@ def run_fmpy(osc_fmu: Path, ft_fmu: Path, steps: int) -> float:
         x = osc.getFloat64(x_vr)
         rec[k + 1, 0] = x[0]
         rec[k + 1, 1] = ft.getFloat64(out_vr)[0]
-    wall = time.perf_counter() - t0
     for s in slaves:
         s.terminate()
+    wall = CLOCK() - t0
+    for s in slaves:
         s.freeInstance()
     for u in unzips:
         shutil.rmtree(u, ignore_errors=True)

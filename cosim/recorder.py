@@ -71,7 +71,14 @@ class Recorder(Observer):
         self.rows = row + 1
 
     def step_complete(self, k: int, t: float, bus: np.ndarray) -> None:
-        self.record(k, bus)
+        row = self.rows      # the body of ``record``, inlined: this runs every step
+        bus.take(self.index, out=self.data[row])
+        if self._has_wide:
+            self.wide_bus.take(self._wide_index, out=self.wide_data[row])
+        if self._has_object:
+            self.object_bus.take(self._object_index, out=self.object_data[row])
+        self.ticks[row] = k
+        self.rows = row + 1
 
     def columns(self, start: int = 0, stop: int | None = None) -> list[np.ndarray]:
         """Rows ``start:stop`` (default: every row written so far) as one array per recorded
