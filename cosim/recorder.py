@@ -90,7 +90,9 @@ class Recorder(Observer):
             dtype = column_dtype(type_name)
             if bus == FLOAT_BUS:
                 col = self.data[start:stop, j]
-                cols.append(col if dtype is np.float64 else col.astype(dtype))
+                if dtype is not np.float64 and np.isfinite(col).all():   # NaN stays a float
+                    col = col.astype(dtype)
+                cols.append(col)
             elif bus == WIDE_BUS:
                 col = self.wide_data[start:stop, j]
                 cols.append(col.view(np.uint64) if dtype is np.uint64 else col)

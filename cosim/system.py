@@ -476,9 +476,9 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
     if not record_names:
         warnings.append("nothing is recorded: the components have no outputs and record: names "
                         "nothing; the run's results will be empty")
-    for name, lines in not_carried.items():
-        for line in lines:
-            warnings.append(f"{name}: not carried: {line}")
+    for name, lines in not_carried.items():   # one line per component
+        more = f"; and {len(lines) - 3} more (cosim inspect lists them)" if len(lines) > 3 else ""
+        warnings.append(f"{name}: not carried: {'; '.join(lines[:3])}{more}")
     system = System(scenario=sc, components=components, order=_order(components, connections, loaded),
                     connections=connections, bus=bus, gathers=gathers, record_names=record_names,
                     record_index=record_index, record_units={n: units.get(n, "") for n in record_names},

@@ -117,6 +117,11 @@ def fmu_interface(md) -> FmuInterface:
                                           f"structural parameter: cosim uses its start value "
                                           f"{var.start} (it sizes arrays) and cannot change it"))
             continue
+        if var.causality == "calculatedParameter":
+            not_carried.append(NotCarried(var.name, var.type, var.causality,
+                                          "calculated parameters are not ports (cosim carries inputs, "
+                                          "outputs and parameters)"))
+            continue
         if var.causality not in ("input", "output", "parameter"):
             continue
         reason = _not_carried_reason(var)
