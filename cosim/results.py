@@ -97,7 +97,18 @@ def write_signals(path: Path, time: np.ndarray, names: list[str], data, append: 
         pacsv.write_csv(table, str(path))
 
 
-def read_signals(path: Path, types: dict[str, str] | None = None) -> tuple[np.ndarray, list[str], list]:
+def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """(time, names, data) of a ``signals.csv`` as one 2-D array (rows x names): float64 when every
+    column is numeric, else object. :func:`read_columns` keeps each column's own type."""
+    time, names, cols = read_columns(path)
+    if not cols:
+        return time, names, np.zeros((len(time), 0))
+    if all(c.dtype != object for c in cols):
+        return time, names, np.column_stack([np.asarray(c, dtype=np.float64) for c in cols])
+    return time, names, np.column_stack([np.asarray(c, dtype=object) for c in cols])
+
+
+def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.ndarray, list[str], list]:
     """(time, names, columns) of a ``signals.csv``; ``types`` (column -> FMI type name, as in
     run.json's ``signals``) makes the columns exact: int64 / uint64 for integers, str for
     String, bytes for Binary, float64 otherwise. Without it numbers read as float64 (integers
@@ -173,7 +184,7 @@ def load_run(folder: Path) -> Results:
     meta = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
     types = {n: s.get("type", "") for n, s in (meta.get("signals") or {}).items()
              if isinstance(s, dict) and s.get("type")}
-    time, names, columns = read_signals(folder / "signals.csv", types)
+    time, names, columns = read_columns(folder / "signals.csv", types)
     return Results(time, names, columns, meta)
 
 
