@@ -27,6 +27,26 @@ def column_dtype(type_name: str):
     return object
 
 
+class RecordedColumns(list):
+    """One typed 1-D array per recorded name (a list of columns), that also slices like the
+    (rows x names) 2-D array it replaces: ``cols[a:b]`` are rows a..b (again as columns),
+    ``cols[:, j]`` is column j, ``cols.shape`` is (rows, names). Iterating gives the columns."""
+
+    def __getitem__(self, key):
+        if isinstance(key, slice):
+            return RecordedColumns(c[key] for c in self)
+        if isinstance(key, tuple) and len(key) == 2:
+            rows, col = key
+            if isinstance(col, slice):
+                return RecordedColumns(c[rows] for c in list.__getitem__(self, col))
+            return list.__getitem__(self, col)[rows]
+        return list.__getitem__(self, key)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(list.__getitem__(self, 0)) if len(self) else 0, len(self))
+
+
 class Recorder(Observer):
     """Rows are written by index into preallocated arrays: no per-step allocation."""
 
@@ -80,12 +100,12 @@ class Recorder(Observer):
         self.ticks[row] = k
         self.rows = row + 1
 
-    def columns(self, start: int = 0, stop: int | None = None) -> list[np.ndarray]:
+    def columns(self, start: int = 0, stop: int | None = None) -> RecordedColumns:
         """Rows ``start:stop`` (default: every row written so far) as one array per recorded
         name, typed: float64 (reals, Booleans as 0/1), int64 / uint64 (integers), object (str
         for String, bytes for Binary)."""
         stop = self.rows if stop is None else min(stop, self.rows)
-        cols = []
+        cols = RecordedColumns()
         for (bus, j), type_name in zip(self._where, self.types):
             dtype = column_dtype(type_name)
             if bus == FLOAT_BUS:
@@ -100,6 +120,7 @@ class Recorder(Observer):
                 cols.append(self.object_data[start:stop, j])
         return cols
 
-    def filled(self) -> tuple[np.ndarray, list[np.ndarray]]:
-        """(ticks, columns) of the rows written so far; see :meth:`columns`."""
+    def filled(self) -> tuple[np.ndarray, RecordedColumns]:
+        """(ticks, columns) of the rows written so far; see :meth:`columns`. For writing a run in
+        chunks: ``write_signals(path, times[a:b], names, recorder.columns(a, b), append=a > 0)``."""
         return self.ticks[: self.rows], self.columns()

@@ -363,3 +363,30 @@ def test_report_is_written_for_string_and_int64_signals(tmp_path, types3_fmu):
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     html = (tmp_path / "out" / "report.html").read_text()
     assert "could not be read" not in html and "a.Int64_out" in html
+
+
+def test_typed_rows_can_be_written_in_chunks(tmp_path):
+    """The streaming writer's path: Recorder.columns(a, b) + write_signals(..., append=True)."""
+    from cosim.recorder import Recorder
+    from cosim.results import read_columns, write_signals
+    wide = np.array([2 ** 62 + 3, -1], dtype=np.int64)
+    obj = np.array(["x", b"\x00\xff"], dtype=object)
+    rec = Recorder(["f", "i", "u", "s", "b"], [0, 0, 1, 0, 1], 4,
+                   buses=["float", "wide", "wide", "object", "object"],
+                   types=["Float64", "Int64", "UInt64", "String", "Binary"], wide_bus=wide, object_bus=obj)
+    bus = np.array([0.5])
+    for k in range(4):
+        bus[0] = k + 0.5
+        wide[0] += 1
+        obj[0] = f"s{k}"
+        rec.step_complete(k, k * 0.1, bus)
+    path = tmp_path / "signals.csv"
+    times = np.arange(4) * 0.1
+    write_signals(path, times[:2], rec.names, rec.columns(0, 2))
+    write_signals(path, times[2:], rec.names, rec.columns(2, 4), append=True)
+    _, names, cols = read_columns(path, dict(zip(rec.names, rec.types)))
+    ticks, data = rec.filled()
+    assert data.shape == (4, 5) and data[1:3][1].tolist() == [2 ** 62 + 5, 2 ** 62 + 6]
+    for got, want in zip(cols, data):
+        assert got.tolist() == want.tolist()
+    assert cols[2].tolist() == [2 ** 64 - 1] * 4 and cols[4].tolist() == [b"\x00\xff"] * 4
