@@ -16,6 +16,7 @@ Prints CPU time per step (thread time, so that other jobs on the machine matter 
 
     python benchmarks/exchange.py [--steps 20000] [--repeat 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,16 +43,19 @@ def scenario_file(folder: Path, osc: Path, ft: Path, steps: int) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     for f in (osc, ft):
         shutil.copy(f, folder / f.name)
-    data = {"name": "exchange", "time": {"start": 0.0, "stop": steps * STEP, "step": STEP},
-            "components": {"osc": {"fmu": osc.name, "parameters": {"c": 0.0}}, "ft": {"fmu": ft.name}},
-            "connections": ["osc.x -> ft.Float64_in"],
-            "record": ["osc.x", "ft.Float64_out"]}
+    data = {
+        "name": "exchange",
+        "time": {"start": 0.0, "stop": steps * STEP, "step": STEP},
+        "components": {"osc": {"fmu": osc.name, "parameters": {"c": 0.0}}, "ft": {"fmu": ft.name}},
+        "connections": ["osc.x -> ft.Float64_in"],
+        "record": ["osc.x", "ft.Float64_out"],
+    }
     path = folder / "exchange.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
 
 
-CLOCK = time.thread_time   # CPU time of this thread: robust against other jobs on the machine
+CLOCK = time.thread_time  # CPU time of this thread: robust against other jobs on the machine
 
 
 def run_cosim(path: Path, everything: bool) -> float:
@@ -75,8 +79,12 @@ def run_fmpy(osc_fmu: Path, ft_fmu: Path, steps: int) -> float:
         md = read_model_description(str(fmu))
         vrs.append({v.name: v.valueReference for v in md.modelVariables})
         unzip = extract(str(fmu))
-        s = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName=name)
+        s = FMU3Slave(
+            guid=md.guid,
+            unzipDirectory=unzip,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         slaves.append(s)
         unzips.append(unzip)
     osc, ft = slaves
@@ -110,7 +118,9 @@ def run_fmpy(osc_fmu: Path, ft_fmu: Path, steps: int) -> float:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
@@ -119,13 +129,15 @@ def main():
         osc, ft = build_msd_fmu(3, tmp / "build"), build_types_fmu(3, tmp / "build")
         path = scenario_file(tmp / "scenario", osc, ft, args.steps)
         a, b, c = [], [], []
-        for _ in range(args.repeat):      # interleaved, so machine load hits all three alike
+        for _ in range(args.repeat):  # interleaved, so machine load hits all three alike
             a.append(run_cosim(path, everything=False))
             b.append(run_cosim(path, everything=True))
             c.append(run_fmpy(osc, ft, args.steps))
         a, b, c = min(a), min(b), min(c)
     us = 1e6 / args.steps
-    print(f"oscillator -> all-types feedthrough (FMI 3.0), {args.steps} steps of {STEP} s, best of {args.repeat}")
+    print(
+        f"oscillator -> all-types feedthrough (FMI 3.0), {args.steps} steps of {STEP} s, best of {args.repeat}"
+    )
     print(f"(a) cosim, only what is connected/recorded : {a * us:7.2f} us/step")
     print(f"(b) cosim, every port every step (before)  : {b * us:7.2f} us/step")
     print(f"(c) hand-written fmpy loop                 : {c * us:7.2f} us/step")

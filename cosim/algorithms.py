@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .components.base import Component
     from .system import System
 
-_NO_GATHER = np.zeros(0, dtype=np.intp)   # a component that reads nothing from the bus per step
+_NO_GATHER = np.zeros(0, dtype=np.intp)  # a component that reads nothing from the bus per step
 
 #: algorithm name (as written in scenarios) -> class
 ALGORITHMS: dict[str, type[Algorithm]] = {}

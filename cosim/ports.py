@@ -12,6 +12,7 @@ Every port lives on one of three buses (see ``cosim.system``):
   beyond 2^53;
 * the **object** bus (Python objects): String (``str``) and Binary (``bytes``).
 """
+
 from __future__ import annotations
 
 import re
@@ -20,7 +21,7 @@ from dataclasses import dataclass, field
 #: Canonical data types. FMI 2 Real / FMI 3 Float64 and Float32 are "Real"; all integer
 #: kinds (and Enumeration) are "Integer"; then Boolean, String, Binary.
 REAL, INTEGER, BOOLEAN, STRING, BINARY = "Real", "Integer", "Boolean", "String", "Binary"
-DTYPES = (REAL, INTEGER, BOOLEAN)                 # what a Python block port may be
+DTYPES = (REAL, INTEGER, BOOLEAN)  # what a Python block port may be
 ALL_DTYPES = (REAL, INTEGER, BOOLEAN, STRING, BINARY)
 
 FLOAT_BUS, WIDE_BUS, OBJECT_BUS = "float", "wide", "object"
@@ -32,9 +33,9 @@ class TypeInfo:
     """What cosim knows about one FMI (or Python) variable type."""
 
     name: str
-    dtype: str                  # canonical: Real / Integer / Boolean / String / Binary
-    bus: str                    # float / wide / object
-    lo: int | None = None       # integer range (inclusive), None for non-integers
+    dtype: str  # canonical: Real / Integer / Boolean / String / Binary
+    bus: str  # float / wide / object
+    lo: int | None = None  # integer range (inclusive), None for non-integers
     hi: int | None = None
 
 
@@ -48,12 +49,16 @@ TYPES: dict[str, TypeInfo] = {
     "Real": TypeInfo("Real", REAL, FLOAT_BUS),
     "Float64": TypeInfo("Float64", REAL, FLOAT_BUS),
     "Float32": TypeInfo("Float32", REAL, FLOAT_BUS),
-    "Integer": _int("Integer", 32, True),             # FMI 2 Integer: C int
-    "Enumeration": _int("Enumeration", 32, True),     # values are small in practice
-    "Int8": _int("Int8", 8, True), "UInt8": _int("UInt8", 8, False),
-    "Int16": _int("Int16", 16, True), "UInt16": _int("UInt16", 16, False),
-    "Int32": _int("Int32", 32, True), "UInt32": _int("UInt32", 32, False),
-    "Int64": _int("Int64", 64, True, WIDE_BUS), "UInt64": _int("UInt64", 64, False, WIDE_BUS),
+    "Integer": _int("Integer", 32, True),  # FMI 2 Integer: C int
+    "Enumeration": _int("Enumeration", 32, True),  # values are small in practice
+    "Int8": _int("Int8", 8, True),
+    "UInt8": _int("UInt8", 8, False),
+    "Int16": _int("Int16", 16, True),
+    "UInt16": _int("UInt16", 16, False),
+    "Int32": _int("Int32", 32, True),
+    "UInt32": _int("UInt32", 32, False),
+    "Int64": _int("Int64", 64, True, WIDE_BUS),
+    "UInt64": _int("UInt64", 64, False, WIDE_BUS),
     "Boolean": TypeInfo("Boolean", BOOLEAN, FLOAT_BUS),
     "String": TypeInfo("String", STRING, OBJECT_BUS),
     "Binary": TypeInfo("Binary", BINARY, OBJECT_BUS),
@@ -62,11 +67,18 @@ TYPES: dict[str, TypeInfo] = {
 PY_INTEGER = TypeInfo("Integer", INTEGER, FLOAT_BUS, -(1 << 53), 1 << 53)
 
 _TYPE_ALIASES = {
-    "real": REAL, "float": REAL, "float64": REAL, "float32": REAL, "double": REAL,
-    "integer": INTEGER, "int": INTEGER, "enumeration": INTEGER,
+    "real": REAL,
+    "float": REAL,
+    "float64": REAL,
+    "float32": REAL,
+    "double": REAL,
+    "integer": INTEGER,
+    "int": INTEGER,
+    "enumeration": INTEGER,
     **{f"int{n}": INTEGER for n in (8, 16, 32, 64)},
     **{f"uint{n}": INTEGER for n in (8, 16, 32, 64)},
-    "boolean": BOOLEAN, "bool": BOOLEAN,
+    "boolean": BOOLEAN,
+    "bool": BOOLEAN,
 }
 
 
@@ -83,17 +95,17 @@ class Port:
     """One port of a component, as the system builder sees it."""
 
     name: str
-    dtype: str                      # Real / Integer / Boolean / String / Binary
-    causality: str                  # input / output / parameter
+    dtype: str  # Real / Integer / Boolean / String / Binary
+    causality: str  # input / output / parameter
     size: int = 1
     unit: str = ""
     description: str = ""
-    refs: list = field(default_factory=list)   # FMU value references (one per variable)
-    start: list | None = None                  # one start value per element (typed)
-    fmi_type: str = ""              # the FMU's own type name (Float64, Int32, ...), if any
+    refs: list = field(default_factory=list)  # FMU value references (one per variable)
+    start: list | None = None  # one start value per element (typed)
+    fmi_type: str = ""  # the FMU's own type name (Float64, Int32, ...), if any
     is_array: bool = False
-    ref_sizes: list | None = None   # elements per value reference (FMI 3 arrays); None: all 1
-    shape: tuple = ()               # FMI 3 array dimensions, () for scalars / grouped scalars
+    ref_sizes: list | None = None  # elements per value reference (FMI 3 arrays); None: all 1
+    shape: tuple = ()  # FMI 3 array dimensions, () for scalars / grouped scalars
     variability: str = ""
 
     @property
@@ -183,7 +195,11 @@ def coerce_value(fmi_type: str, value):
         return bool(value)
     if info.dtype == INTEGER:
         if isinstance(value, str):
-            v = int(value.strip(), 0) if value.strip().lower().startswith(("0x", "-0x")) else int(value.strip())
+            v = (
+                int(value.strip(), 0)
+                if value.strip().lower().startswith(("0x", "-0x"))
+                else int(value.strip())
+            )
         elif isinstance(value, float):
             if not value.is_integer():
                 raise ValueError(f"{value!r} is not an integer")
@@ -214,6 +230,8 @@ def connection_problem(src: Port, dst: Port) -> str | None:
     if a.dtype != b.dtype:
         return f"{src.type_name} cannot drive {dst.type_name}"
     if a.dtype == INTEGER and a is not PY_INTEGER and not (b.lo <= a.lo and a.hi <= b.hi):
-        return (f"{src.type_name} values [{a.lo}, {a.hi}] do not all fit {dst.type_name} "
-                f"[{b.lo}, {b.hi}]; connect it to an input of a type at least as wide")
+        return (
+            f"{src.type_name} values [{a.lo}, {a.hi}] do not all fit {dst.type_name} "
+            f"[{b.lo}, {b.hi}]; connect it to an input of a type at least as wide"
+        )
     return None

@@ -50,15 +50,22 @@ class RecordedColumns(list):
 class Recorder(Observer):
     """Rows are written by index into preallocated arrays: no per-step allocation."""
 
-    def __init__(self, names: list[str], index: np.ndarray, n_rows: int,
-                 buses: list[str] | None = None, types: list[str] | None = None,
-                 wide_bus: np.ndarray | None = None, object_bus: np.ndarray | None = None):
+    def __init__(
+        self,
+        names: list[str],
+        index: np.ndarray,
+        n_rows: int,
+        buses: list[str] | None = None,
+        types: list[str] | None = None,
+        wide_bus: np.ndarray | None = None,
+        object_bus: np.ndarray | None = None,
+    ):
         self.names = list(names)
         index = np.asarray(index, dtype=np.intp)
         self.buses = list(buses) if buses is not None else [FLOAT_BUS] * len(self.names)
         self.types = list(types) if types is not None else [""] * len(self.names)
         self.wide_bus, self.object_bus = wide_bus, object_bus
-        self._where: list[tuple[str, int]] = []       # column -> (bus, column in that bus's data)
+        self._where: list[tuple[str, int]] = []  # column -> (bus, column in that bus's data)
         per_bus: dict[str, list[int]] = {FLOAT_BUS: [], WIDE_BUS: [], OBJECT_BUS: []}
         for slot, bus in zip(index, self.buses):
             self._where.append((bus, len(per_bus[bus])))
@@ -76,9 +83,15 @@ class Recorder(Observer):
     @classmethod
     def for_system(cls, system: System) -> Recorder:
         """A recorder of the system's ``record:`` selection, one row per communication point."""
-        return cls(system.record_names, system.record_index, system.n_steps + 1,
-                   buses=system.record_bus or None, types=system.record_types or None,
-                   wide_bus=system.wide_bus, object_bus=system.object_bus)
+        return cls(
+            system.record_names,
+            system.record_index,
+            system.n_steps + 1,
+            buses=system.record_bus or None,
+            types=system.record_types or None,
+            wide_bus=system.wide_bus,
+            object_bus=system.object_bus,
+        )
 
     def record(self, tick: int, bus: np.ndarray) -> None:
         row = self.rows
@@ -91,7 +104,7 @@ class Recorder(Observer):
         self.rows = row + 1
 
     def step_complete(self, k: int, t: float, bus: np.ndarray) -> None:
-        row = self.rows      # the body of ``record``, inlined: this runs every step
+        row = self.rows  # the body of ``record``, inlined: this runs every step
         bus.take(self.index, out=self.data[row])
         if self._has_wide:
             self.wide_bus.take(self._wide_index, out=self.wide_data[row])
@@ -110,7 +123,7 @@ class Recorder(Observer):
             dtype = column_dtype(type_name)
             if bus == FLOAT_BUS:
                 col = self.data[start:stop, j]
-                if dtype is not np.float64 and np.isfinite(col).all():   # NaN stays a float
+                if dtype is not np.float64 and np.isfinite(col).all():  # NaN stays a float
                     col = col.astype(dtype)
                 cols.append(col)
             elif bus == WIDE_BUS:

@@ -1,4 +1,5 @@
 """Writing and reading a run's results: ``signals.csv`` and ``run.json`` per variant."""
+
 from __future__ import annotations
 
 import json
@@ -34,8 +35,9 @@ class Results:
         if not self.columns:
             return np.zeros((n, 0))
         if all(c.dtype != object for c in self.columns):
-            return np.column_stack([c.astype(np.float64) if c.dtype != np.float64 else c
-                                    for c in self.columns])
+            return np.column_stack(
+                [c.astype(np.float64) if c.dtype != np.float64 else c for c in self.columns]
+            )
         return np.column_stack([c.astype(object) for c in self.columns])
 
     def __contains__(self, name: str) -> bool:
@@ -66,9 +68,10 @@ class Results:
 
 def _arrow_column(col: np.ndarray):
     import pyarrow as pa
+
     col = np.asarray(col)
     if col.dtype == object:
-        if any(isinstance(v, (bytes, bytearray)) for v in col):   # Binary: hex text
+        if any(isinstance(v, (bytes, bytearray)) for v in col):  # Binary: hex text
             return pa.array([bytes(v).hex() if v is not None else None for v in col], type=pa.string())
         return pa.array([None if v is None else str(v) for v in col], type=pa.string())
     return pa.array(col)
@@ -84,6 +87,7 @@ def write_signals(path: Path, time: np.ndarray, names: list[str], data, append: 
     """
     import pyarrow as pa
     import pyarrow.csv as pacsv
+
     if isinstance(data, np.ndarray) and data.ndim == 2:
         cols = [data[:, i] for i in range(data.shape[1])]
     else:
@@ -116,15 +120,24 @@ def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.nd
     import pyarrow as pa
     import pyarrow.csv as pacsv
     from .recorder import column_dtype
+
     types = types or {}
     column_types = {}
     for name, t in types.items():
         dtype = column_dtype(t)
-        column_types[name] = (pa.string() if dtype is object else pa.uint64() if dtype is np.uint64
-                              else pa.int64() if dtype is np.int64 else pa.float64())
+        column_types[name] = (
+            pa.string()
+            if dtype is object
+            else pa.uint64()
+            if dtype is np.uint64
+            else pa.int64()
+            if dtype is np.int64
+            else pa.float64()
+        )
     column_types.setdefault("time", pa.float64())
-    table = pacsv.read_csv(str(path), convert_options=pacsv.ConvertOptions(
-        column_types=column_types, strings_can_be_null=False))
+    table = pacsv.read_csv(
+        str(path), convert_options=pacsv.ConvertOptions(column_types=column_types, strings_can_be_null=False)
+    )
     names = table.column_names
     if not names or names[0] != "time":
         raise ValueError(f"{path}: the first column must be 'time'")
@@ -150,11 +163,12 @@ def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.nd
 def _beyond_float(col) -> bool:
     """An untyped integer column whose values a float64 would round."""
     import pyarrow.compute as pc
+
     if len(col) == 0:
         return False
     mm = pc.min_max(col)
     lo, hi = mm["min"].as_py(), mm["max"].as_py()
-    return lo is not None and (abs(lo) > 2 ** 53 or abs(hi) > 2 ** 53)
+    return lo is not None and (abs(lo) > 2**53 or abs(hi) > 2**53)
 
 
 def _jsonable(value):
@@ -182,8 +196,11 @@ def load_run(folder: Path) -> Results:
     """Read ``signals.csv`` and ``run.json`` of one variant folder."""
     folder = Path(folder)
     meta = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
-    types = {n: s.get("type", "") for n, s in (meta.get("signals") or {}).items()
-             if isinstance(s, dict) and s.get("type")}
+    types = {
+        n: s.get("type", "")
+        for n, s in (meta.get("signals") or {}).items()
+        if isinstance(s, dict) and s.get("type")
+    }
     time, names, columns = read_columns(folder / "signals.csv", types)
     return Results(time, names, columns, meta)
 

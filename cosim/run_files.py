@@ -51,22 +51,24 @@ class RunFiles(Observer):
         sysm = self.system
         assert sysm is not None, "finish before start"
         tm = sysm.scenario.time
-        ticks, data = self.recorder.filled()     # one typed column per recorded signal
+        ticks, data = self.recorder.filled()  # one typed column per recorded signal
         times = tm.start + ticks * tm.step
         if len(times) and ticks[-1] == sysm.n_steps:
             times[-1] = tm.stop
         write_signals(self.folder / "signals.csv", times, sysm.record_names, data)
         sim_time = outcome.stopped_at - tm.start
-        self.meta.update({
-            "status": outcome.status,
-            "stop_reason": outcome.stop_reason,
-            "error_where": outcome.error_where,
-            "stopped_at": outcome.stopped_at,
-            "steps": outcome.steps,
-            "wall_time_s": outcome.wall_time_s,
-            "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
-            "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        })
+        self.meta.update(
+            {
+                "status": outcome.status,
+                "stop_reason": outcome.stop_reason,
+                "error_where": outcome.error_where,
+                "stopped_at": outcome.stopped_at,
+                "steps": outcome.steps,
+                "wall_time_s": outcome.wall_time_s,
+                "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
+                "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            }
+        )
         write_json(self.folder / "run.json", self.meta)
         self.results = Results(times, sysm.record_names, data, self.meta)
 
@@ -74,9 +76,14 @@ class RunFiles(Observer):
         """What is known before the run: scenario, variant, wiring, recorded signals."""
         loaded, sc = self.loaded, system.scenario
         return {
-            "scenario": {"name": loaded.name, "description": loaded.base.description,
-                         "variant_description": sc.description, "file": str(loaded.path),
-                         "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
+            "scenario": {
+                "name": loaded.name,
+                "description": loaded.base.description,
+                "variant_description": sc.description,
+                "file": str(loaded.path),
+                "hash": loaded.hash,
+                "fingerprint": scenario_fingerprint(sc),
+            },
             "variant": self.name,
             "overrides": loaded.overrides(self.variant),
             "algorithm": sc.algorithm,
@@ -84,9 +91,10 @@ class RunFiles(Observer):
             "components": [c.metadata() | {"every": c.every} for c in system.components],
             "order": [c.name for c in system.order],
             "connections": list(sc.connections),
-            "signals": {n: {"unit": system.record_units.get(n, ""), "type": t}
-                        for n, t in zip(system.record_names,
-                                        system.record_types or [""] * len(system.record_names))},
+            "signals": {
+                n: {"unit": system.record_units.get(n, ""), "type": t}
+                for n, t in zip(system.record_names, system.record_types or [""] * len(system.record_names))
+            },
             "warnings": list(getattr(system, "warnings", [])),
             "phases": [p.model_dump() for p in sc.phases],
             "events": [e.model_dump() for e in sc.events],

@@ -4,6 +4,7 @@ Everything name-based happens here, once: connections are resolved to integer sl
 one shared float64 signal bus, recorded signals to a slot index array, events to ticks.
 The master then only moves numbers.
 """
+
 from __future__ import annotations
 
 import fnmatch
@@ -24,7 +25,7 @@ from .scenario import CONNECTION, LoadedScenario, Scenario
 class Endpoint:
     component: Component
     port: Port
-    index: int | None          # 1-based element, or None for the whole port
+    index: int | None  # 1-based element, or None for the whole port
     text: str
 
     @property
@@ -49,7 +50,7 @@ class Connection:
 class Event:
     tick: int
     time: float
-    actions: list = field(default_factory=list)   # (kind, component, name, value, bus slots)
+    actions: list = field(default_factory=list)  # (kind, component, name, value, bus slots)
 
 
 @dataclass
@@ -65,14 +66,14 @@ class System:
     record_units: dict[str, str]
     events: list[Event]
     n_steps: int
-    slot_names: list[str] = field(default_factory=list)   # bus slot -> signal, for messages
+    slot_names: list[str] = field(default_factory=list)  # bus slot -> signal, for messages
     #: Int64 / UInt64 values (UInt64 as bit patterns), exact beyond 2^53
     wide_bus: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
     #: String (str) and Binary (bytes) values
     object_bus: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
-    record_bus: list[str] = field(default_factory=list)     # per recorded column: its bus
-    record_types: list[str] = field(default_factory=list)   # per recorded column: its type name
-    not_carried: dict[str, list[str]] = field(default_factory=dict)   # component -> variables
+    record_bus: list[str] = field(default_factory=list)  # per recorded column: its bus
+    record_types: list[str] = field(default_factory=list)  # per recorded column: its type name
+    not_carried: dict[str, list[str]] = field(default_factory=dict)  # component -> variables
     warnings: list[str] = field(default_factory=list)
 
     def component(self, name: str) -> Component:
@@ -111,10 +112,12 @@ def _missing_ports_message(missing: list[PortNotFound]) -> str:
             continue
         lacks = {k: sorted({e.port for e in excs if e.kind == k}) for k in ("input", "output")}
         wanted = "; ".join(f"{k}s {', '.join(v)}" for k, v in lacks.items() if v)
-        lines.append(f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
-                     f"  {name} has inputs: {', '.join(comp.inputs) or '(none)'}\n"
-                     f"  {name} has outputs: {', '.join(comp.outputs) or '(none)'}\n"
-                     f"  first use: {excs[0].where}")
+        lines.append(
+            f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
+            f"  {name} has inputs: {', '.join(comp.inputs) or '(none)'}\n"
+            f"  {name} has outputs: {', '.join(comp.outputs) or '(none)'}\n"
+            f"  first use: {excs[0].where}"
+        )
     return "\n".join(lines)
 
 
@@ -124,8 +127,10 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         raise ScenarioError(f"{text!r} must be 'component.port'", where=where)
     comp = comps.get(comp_name)
     if comp is None:
-        raise ScenarioError(f"unknown component {comp_name!r}{closest(comp_name, comps)}; "
-                            f"components: {', '.join(comps)}", where=where)
+        raise ScenarioError(
+            f"unknown component {comp_name!r}{closest(comp_name, comps)}; components: {', '.join(comps)}",
+            where=where,
+        )
     wanted, other = (comp.outputs, comp.inputs) if role == "source" else (comp.inputs, comp.outputs)
     kind = "output" if role == "source" else "input"
     base, index = port_text, None
@@ -134,43 +139,58 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         if i is not None and (b in wanted or b in other):
             base, index = b, i
     if port_text in comp.parameters and port_text not in wanted and port_text not in other:
-        raise ScenarioError(f"{comp_name}.{port_text} is a parameter, not a port; set it under "
-                            f"components.{comp_name}.parameters (or change it with an event)",
-                            where=where)
+        raise ScenarioError(
+            f"{comp_name}.{port_text} is a parameter, not a port; set it under "
+            f"components.{comp_name}.parameters (or change it with an event)",
+            where=where,
+        )
     if base in other and base not in wanted:
         if role == "source":
-            msg = (f"{comp_name}.{base} is an input; a connection's source must be an output "
-                   f"(outputs of {comp_name}: {', '.join(comp.outputs) or '(none)'})")
+            msg = (
+                f"{comp_name}.{base} is an input; a connection's source must be an output "
+                f"(outputs of {comp_name}: {', '.join(comp.outputs) or '(none)'})"
+            )
         else:
-            msg = (f"{comp_name}.{base} is an output and cannot be connected as a sink; "
-                   f"the target must be an input (inputs of {comp_name}: {', '.join(comp.inputs) or '(none)'})")
+            msg = (
+                f"{comp_name}.{base} is an output and cannot be connected as a sink; "
+                f"the target must be an input (inputs of {comp_name}: {', '.join(comp.inputs) or '(none)'})"
+            )
         raise ScenarioError(msg, where=where)
     port = wanted.get(base)
     carried = getattr(comp, "not_carried_by_name", {})
     if port is None and (port_text in carried or base in carried):
-        raise ScenarioError(f"{comp_name}.{port_text} is not carried by cosim: "
-                            f"{carried.get(port_text) or carried[base]}", where=where)
+        raise ScenarioError(
+            f"{comp_name}.{port_text} is not carried by cosim: {carried.get(port_text) or carried[base]}",
+            where=where,
+        )
     if port is None:
-        raise PortNotFound(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
-                           f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where,
-                           component=comp, kind=kind, port=port_text)
+        raise PortNotFound(
+            f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
+            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}",
+            where=where,
+            component=comp,
+            kind=kind,
+            port=port_text,
+        )
     if index is not None and not (1 <= index <= port.size):
-        raise ScenarioError(f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range",
-                            where=where)
+        raise ScenarioError(
+            f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range", where=where
+        )
     return Endpoint(comp, port, index, text)
 
 
 def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection]:
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
-    problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
+    problems: list[PortNotFound] = []  # all at once: a swapped plant shows every misfit
     parsed = []
     for i, text in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         m = CONNECTION.match(text)
         if not m:
-            raise ScenarioError(f"connection {text!r} must look like 'comp.output -> comp.input'",
-                                where=where)
+            raise ScenarioError(
+                f"connection {text!r} must look like 'comp.output -> comp.input'", where=where
+            )
         ends = []
         for side, role in (("src", "source"), ("dst", "target")):
             try:
@@ -184,19 +204,27 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     for where, src, dst in parsed:
         problem = connection_problem(src.port, dst.port)
         if problem:
-            raise ScenarioError(f"type mismatch: {src.text} is {src.port.type_name} but {dst.text} is "
-                                f"{dst.port.type_name}: {problem}", where=where)
+            raise ScenarioError(
+                f"type mismatch: {src.text} is {src.port.type_name} but {dst.text} is "
+                f"{dst.port.type_name}: {problem}",
+                where=where,
+            )
         if src.size != dst.size:
-            raise ScenarioError(f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} "
-                                f"has {dst.size}", where=where)
+            raise ScenarioError(
+                f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} has {dst.size}",
+                where=where,
+            )
         conn = Connection(src, dst, where)
         elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
         for e in elements:
             key = (dst.component.name, dst.port.name, e)
             if key in driven:
                 first = driven[key]
-                raise ScenarioError(f"input {dst.component.name}.{dst.port.name} is driven twice: "
-                                    f"by {first.src.text} ({first.where}) and by {src.text}", where=where)
+                raise ScenarioError(
+                    f"input {dst.component.name}.{dst.port.name} is driven twice: "
+                    f"by {first.src.text} ({first.where}) and by {src.text}",
+                    where=where,
+                )
             driven[key] = conn
         result.append(conn)
     return result
@@ -241,10 +269,13 @@ def _check_algebraic_loops(components, ft_edges, loaded):
                 cycle = stack[start:]
                 spelled = " -> ".join(f"{c.src.text} -> {c.dst.text}" for c in cycle)
                 raise ScenarioError(
-                    "algebraic loop: these direct-feedthrough connections form a cycle: " + spelled
+                    "algebraic loop: these direct-feedthrough connections form a cycle: "
+                    + spelled
                     + ". Break it with a component that is not direct feedthrough (a delay, an FMU), "
                     "or declare direct_feedthrough = False where an output does not depend on the "
-                    "inputs of the same step", where=str(loaded.path))
+                    "inputs of the same step",
+                    where=str(loaded.path),
+                )
             if state.get(nxt) is None:
                 visit(nxt)
             stack.pop()
@@ -259,8 +290,9 @@ def _glob_escape(name: str) -> str:
     return re.sub(r"([\[\]])", r"[\1]", name)
 
 
-def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
-                    inputs: list[tuple[str, str, int]]) -> list[int]:
+def _select_records(
+    sc: Scenario, loaded, outputs: list[tuple[str, str, int]], inputs: list[tuple[str, str, int]]
+) -> list[int]:
     """Indices into ``outputs + inputs`` (element name, port name, slot) for the record list."""
     if sc.record is None:
         return list(range(len(outputs)))
@@ -274,15 +306,21 @@ def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
             hits = [k for k, (el, port, _) in enumerate(both) if pattern in (el, port)]
         if not hits and any(ch in pattern for ch in "*?["):
             if pattern.count("[") != pattern.count("]"):
-                raise ScenarioError(f"record pattern {pattern!r} is not a valid glob (unbalanced '[')",
-                                    where=where)
-            hits = [k for k, (el, port, _) in enumerate(outputs)
-                    if fnmatch.fnmatchcase(port, pattern) or fnmatch.fnmatchcase(el, pattern)]
+                raise ScenarioError(
+                    f"record pattern {pattern!r} is not a valid glob (unbalanced '[')", where=where
+                )
+            hits = [
+                k
+                for k, (el, port, _) in enumerate(outputs)
+                if fnmatch.fnmatchcase(port, pattern) or fnmatch.fnmatchcase(el, pattern)
+            ]
         if not hits:
             names = sorted({port for _, port, _ in outputs})
-            raise ScenarioError(f"record pattern {pattern!r} matches no signal{closest(pattern, names)}; "
-                                f"outputs: {', '.join(names[:30])}{' ...' if len(names) > 30 else ''}",
-                                where=where)
+            raise ScenarioError(
+                f"record pattern {pattern!r} matches no signal{closest(pattern, names)}; "
+                f"outputs: {', '.join(names[:30])}{' ...' if len(names) > 30 else ''}",
+                where=where,
+            )
         for k in hits:
             if k not in seen:
                 seen.add(k)
@@ -295,8 +333,9 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
     for i, ev in enumerate(sc.events):
         where = loaded.source.where(("events", i))
         if not (sc.time.start <= ev.at <= sc.time.stop):
-            raise ScenarioError(f"event at t={ev.at} lies outside the run [{sc.time.start}, {sc.time.stop}]",
-                                where=where)
+            raise ScenarioError(
+                f"event at t={ev.at} lies outside the run [{sc.time.start}, {sc.time.stop}]", where=where
+            )
         # applied at the first communication point at or after ``at``
         tick = math.ceil((ev.at - sc.time.start) / sc.time.step - 1e-9)
         event = events.setdefault(tick, Event(tick, sc.time.start + tick * sc.time.step))
@@ -304,34 +343,47 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
             comp_name, _, name = target.partition(".")
             comp = comps.get(comp_name)
             if comp is None:
-                raise ScenarioError(f"event target {target!r}: unknown component {comp_name!r}"
-                                    f"{closest(comp_name, comps)}", where=where)
+                raise ScenarioError(
+                    f"event target {target!r}: unknown component {comp_name!r}{closest(comp_name, comps)}",
+                    where=where,
+                )
             if name in comp.inputs:
                 if (comp_name, name) in connected_inputs:
-                    raise ScenarioError(f"event target {target!r} is a connected input; the connection "
-                                        "would overwrite it. Set a parameter or an unconnected input",
-                                        where=where)
+                    raise ScenarioError(
+                        f"event target {target!r} is a connected input; the connection "
+                        "would overwrite it. Set a parameter or an unconnected input",
+                        where=where,
+                    )
                 port = comp.inputs[name]
-                if comp.kind == "fmu":   # set once, when the event fires (never every step)
+                if comp.kind == "fmu":  # set once, when the event fires (never every step)
                     comp.check_value(name, value, where)
                     event.actions.append(("parameter", comp, name, value, None))
                     continue
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
-                event.actions.append(("input", comp, name, values, [s for _, s in input_slots[(comp_name, name)]]))
+                event.actions.append(
+                    ("input", comp, name, values, [s for _, s in input_slots[(comp_name, name)]])
+                )
             elif name in comp.parameters:
                 port = comp.parameters[name]
                 if comp.kind == "fmu":
                     if port.variability != "tunable":
-                        raise ScenarioError(f"event target {target!r} is a {port.variability} parameter; "
-                                            "only tunable parameters can change during a run", where=where)
+                        raise ScenarioError(
+                            f"event target {target!r} is a {port.variability} parameter; "
+                            "only tunable parameters can change during a run",
+                            where=where,
+                        )
                     comp.check_value(name, value, where)
                 event.actions.append(("parameter", comp, name, value, None))
             else:
-                valid = sorted(set(comp.parameters) | {n for n in comp.inputs
-                                                       if (comp_name, n) not in connected_inputs})
-                raise ScenarioError(f"event target {target!r}: {comp_name} has no tunable parameter or "
-                                    f"unconnected input {name!r}{closest(name, valid)}; valid: "
-                                    f"{', '.join(valid) or '(none)'}", where=where)
+                valid = sorted(
+                    set(comp.parameters) | {n for n in comp.inputs if (comp_name, n) not in connected_inputs}
+                )
+                raise ScenarioError(
+                    f"event target {target!r}: {comp_name} has no tunable parameter or "
+                    f"unconnected input {name!r}{closest(name, valid)}; valid: "
+                    f"{', '.join(valid) or '(none)'}",
+                    where=where,
+                )
     return [events[k] for k in sorted(events)]
 
 
@@ -341,7 +393,7 @@ def _bus_value(port: Port, value):
         return 0.0 if value is None else float(value)
     if port.bus == WIDE_BUS:
         v = 0 if value is None else int(value)
-        return v - (1 << 64) if v >= (1 << 63) else v      # UInt64: the same 64 bits
+        return v - (1 << 64) if v >= (1 << 63) else v  # UInt64: the same 64 bits
     if value is None:
         return b"" if port.dtype == "Binary" else ""
     return value
@@ -399,7 +451,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
                     src = (port.bus, slot)
                 else:
                     driven.setdefault(port.name, set()).add(e - 1)
-                if src[0] != port.bus:   # a float-bus integer drives a wide input
+                if src[0] != port.bus:  # a float-bus integer drives a wide input
                     cross[c.name].append((len(idx[port.bus]), src[1]))
                     idx[port.bus].append(0)
                 else:
@@ -425,8 +477,9 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
             c.bind_side(wide_bus, object_bus, idx[WIDE_BUS], idx[OBJECT_BUS], cross[c.name])
         gathers.append((c, np.asarray(idx[FLOAT_BUS], dtype=np.intp)))
         # an FMU none of whose float-bus inputs is set needs no gather per step
-        c.gathers_inputs = c.kind != "fmu" or any(p.bus == FLOAT_BUS for p in c.inputs.values()
-                                                  if p.name in c.driven_inputs)
+        c.gathers_inputs = c.kind != "fmu" or any(
+            p.bus == FLOAT_BUS for p in c.inputs.values() if p.name in c.driven_inputs
+        )
 
     slot_names = [""] * offset[FLOAT_BUS]
     outputs, inputs, units, types = [], [], {}, {}
@@ -462,7 +515,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         c.read_outputs = read[c.name]
     connected_inputs = {(k[0], k[1]) for k in src_of}
     events = _events(sc, comps, connected_inputs, input_slots, loaded)
-    for c in components:     # FMU inputs that events set: show the new value in their slots
+    for c in components:  # FMU inputs that events set: show the new value in their slots
         if c.kind == "fmu":
             for port in c.inputs.values():
                 if (c.name, port.name) not in connected_inputs:
@@ -470,20 +523,36 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
                     if port.fmi_type == "UInt64":
                         target = wide_bus.view(np.uint64)
                     c._const_slots[port.name] = (target, [s for _, s in input_slots[(c.name, port.name)]])
-    not_carried = {c.name: list(getattr(c, "not_carried", [])) for c in components
-                   if getattr(c, "not_carried", None)}
+    not_carried = {
+        c.name: list(getattr(c, "not_carried", [])) for c in components if getattr(c, "not_carried", None)
+    }
     warnings = []
     if not record_names:
-        warnings.append("nothing is recorded: the components have no outputs and record: names "
-                        "nothing; the run's results will be empty")
-    for name, lines in not_carried.items():   # one line per component
+        warnings.append(
+            "nothing is recorded: the components have no outputs and record: names "
+            "nothing; the run's results will be empty"
+        )
+    for name, lines in not_carried.items():  # one line per component
         more = f"; and {len(lines) - 3} more (cosim inspect lists them)" if len(lines) > 3 else ""
         warnings.append(f"{name}: not carried: {'; '.join(lines[:3])}{more}")
-    system = System(scenario=sc, components=components, order=_order(components, connections, loaded),
-                    connections=connections, bus=bus, gathers=gathers, record_names=record_names,
-                    record_index=record_index, record_units={n: units.get(n, "") for n in record_names},
-                    events=events, n_steps=sc.time.n_steps, slot_names=slot_names,
-                    wide_bus=wide_bus, object_bus=object_bus, record_bus=record_bus,
-                    record_types=[types.get(n, "") for n in record_names],
-                    not_carried=not_carried, warnings=warnings)
+    system = System(
+        scenario=sc,
+        components=components,
+        order=_order(components, connections, loaded),
+        connections=connections,
+        bus=bus,
+        gathers=gathers,
+        record_names=record_names,
+        record_index=record_index,
+        record_units={n: units.get(n, "") for n in record_names},
+        events=events,
+        n_steps=sc.time.n_steps,
+        slot_names=slot_names,
+        wide_bus=wide_bus,
+        object_bus=object_bus,
+        record_bus=record_bus,
+        record_types=[types.get(n, "") for n in record_names],
+        not_carried=not_carried,
+        warnings=warnings,
+    )
     return system

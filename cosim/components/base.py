@@ -14,6 +14,7 @@ Call order, once per run (owned by the master):
    ``pull_outputs()`` (component -> bus).
 5. ``terminate()`` -- always, also after a failure.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,8 +39,8 @@ class Component:
         self.bus: np.ndarray | None = None
         self.out_start = 0
         self.in_buf: np.ndarray | None = None
-        self.in_offsets: dict[str, int] = {}     # in the input buffer of the port's bus
-        self.out_offsets: dict[str, int] = {}    # in the port's bus
+        self.in_offsets: dict[str, int] = {}  # in the input buffer of the port's bus
+        self.out_offsets: dict[str, int] = {}  # in the port's bus
         # side buses (None unless the component has Int64/UInt64 or String/Binary ports)
         self.wide_bus: np.ndarray | None = None
         self.object_bus: np.ndarray | None = None
@@ -86,8 +87,11 @@ class Component:
         if side_starts is None:
             side_starts = getattr(self, "_side_starts", {})
         self._side_starts = dict(side_starts)
-        offset = {FLOAT_BUS: out_start, WIDE_BUS: side_starts.get(WIDE_BUS, 0),
-                  OBJECT_BUS: side_starts.get(OBJECT_BUS, 0)}
+        offset = {
+            FLOAT_BUS: out_start,
+            WIDE_BUS: side_starts.get(WIDE_BUS, 0),
+            OBJECT_BUS: side_starts.get(OBJECT_BUS, 0),
+        }
         for port in self.output_layout():
             self.out_offsets[port.name] = offset[port.bus]
             offset[port.bus] += port.size

@@ -5,6 +5,7 @@ step there is one get call and one set call per FMI data type, straight into the
 signal bus. Status codes are checked on every call: Warning is logged, anything worse
 stops the run with the component, the call, the time and the FMU's last log message.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -15,14 +16,29 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-    fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+)
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
 from ..errors import ComponentError, ScenarioError
-from ..ports import BINARY, BOOLEAN, FLOAT_BUS, INTEGER, REAL, STRING, WIDE_BUS, Port, \
-    coerce_value, split_element
+from ..ports import (
+    BINARY,
+    BOOLEAN,
+    FLOAT_BUS,
+    INTEGER,
+    REAL,
+    STRING,
+    WIDE_BUS,
+    Port,
+    coerce_value,
+    split_element,
+)
 from .base import TYPE_ORDER, Component
 from .fmu_description import closest, fmu_interface, read_description
 
@@ -43,10 +59,14 @@ FMI2_TYPES = {
 FMI3_TYPES = {
     "Float64": (ctypes.c_double, np.float64, "Float64"),
     "Float32": (ctypes.c_float, np.float32, "Float32"),
-    "Int8": (ctypes.c_int8, np.int8, "Int8"), "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
-    "Int16": (ctypes.c_int16, np.int16, "Int16"), "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
-    "Int32": (ctypes.c_int32, np.int32, "Int32"), "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
-    "Int64": (ctypes.c_int64, np.int64, "Int64"), "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
+    "Int8": (ctypes.c_int8, np.int8, "Int8"),
+    "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
+    "Int16": (ctypes.c_int16, np.int16, "Int16"),
+    "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
+    "Int32": (ctypes.c_int32, np.int32, "Int32"),
+    "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
+    "Int64": (ctypes.c_int64, np.int64, "Int64"),
+    "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
     "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
     "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
     "String": (ctypes.c_char_p, object, "String"),
@@ -74,7 +94,7 @@ class _Transfer:
         self.vr = (c_uint * len(vrs))(*vrs)
         slots = list(slots)
         contiguous = _contiguous(slots)
-        self.view = target[slots[0]:slots[0] + n] if contiguous else None
+        self.view = target[slots[0] : slots[0] + n] if contiguous else None
         self.slots = np.asarray(slots, dtype=np.intp)
         self.target = target
         if contiguous and target.dtype == dtype:
@@ -107,7 +127,7 @@ class _ObjectTransfer:
 
     def __init__(self, fn, fn_name, instance, vrs, n, fmi_type, fmi3, target, slots):
         self.fn, self.name, self.n, self.target = fn, fn_name, n, target
-        self.mode = 2          # always copied through (encode / decode)
+        self.mode = 2  # always copied through (encode / decode)
         self.slots = list(slots)
         self.vr = (c_uint * len(vrs))(*vrs)
         self.binary = fmi_type == "Binary"
@@ -117,8 +137,11 @@ class _ObjectTransfer:
             self.args = (instance, self.vr, len(vrs), self.sizes, self.values, n)
         else:
             self.values = (ctypes.c_char_p * n)()
-            self.args = (instance, self.vr, len(vrs), self.values, n) if fmi3 \
+            self.args = (
+                (instance, self.vr, len(vrs), self.values, n)
+                if fmi3
                 else (instance, self.vr, len(vrs), self.values)
+            )
         self._keep: list = []
 
     def gather(self) -> None:
@@ -164,8 +187,10 @@ class FmuComponent(Component):
         self._settable = iface.settable
         self.not_carried = [f"{n.name} ({n.type}, {n.causality}): {n.reason}" for n in iface.not_carried]
         self.not_carried_by_name = {n.name: line for n, line in zip(iface.not_carried, self.not_carried)}
-        self._current = {n: [(_DEFAULTS[p.dtype] if v is None else v) for v in (p.start or [None] * p.size)]
-                         for n, p in self._settable.items()}
+        self._current = {
+            n: [(_DEFAULTS[p.dtype] if v is None else v) for v in (p.start or [None] * p.size)]
+            for n, p in self._settable.items()
+        }
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
         self._params = self._check_parameters(parameters)
         self.log = logging.getLogger(f"cosim.fmu.{name}")
@@ -216,11 +241,16 @@ class FmuComponent(Component):
             valid = sorted(self._settable)
             names = ", ".join(repr(k) for k in unknown)
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
-            why = "".join(f"; not carried: {self.not_carried_by_name[k]}" for k in unknown
-                          if k in self.not_carried_by_name)
+            why = "".join(
+                f"; not carried: {self.not_carried_by_name[k]}"
+                for k in unknown
+                if k in self.not_carried_by_name
+            )
             raise ScenarioError(
                 f"{self.md.modelName} has no parameter or input {names}{hint}{why}; "
-                f"valid: {', '.join(valid) or '(none)'}", where=where)
+                f"valid: {', '.join(valid) or '(none)'}",
+                where=where,
+            )
         return resolved
 
     def check_value(self, name: str, value, where: str) -> None:
@@ -245,17 +275,20 @@ class FmuComponent(Component):
         level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
         if status >= 1:
             self._last_message = text
-        self.log.log(level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status,
-                     f"{cat}: " if cat else "", text)
+        self.log.log(
+            level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status, f"{cat}: " if cat else "", text
+        )
 
     def _fmi2_callbacks(self):
         def logger(env, instance, status, category, message):
             self._on_log(status, category, message)
+
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         from fmpy.logging import addLoggerProxy
+
         addLoggerProxy(byref(cb))
         self._callbacks = cb  # keep alive
         return cb
@@ -270,8 +303,11 @@ class FmuComponent(Component):
             self.log.warning("%s returned Warning at t=%g%s", call, self._t, detail)
             self._last_message = ""
             return
-        raise ComponentError(f"{call} returned {label} at t={self._t:g}{detail}",
-                             where=f"component {self.name!r} ({self.path.name})", time=self._t)
+        raise ComponentError(
+            f"{call} returned {label} at t={self._t:g}{detail}",
+            where=f"component {self.name!r} ({self.path.name})",
+            time=self._t,
+        )
 
     def _guard(self, call: str, fn, *args):
         """Run an fmpy high-level call, turning its exceptions into ComponentError."""
@@ -281,9 +317,11 @@ class FmuComponent(Component):
             raise
         except Exception as exc:
             detail = f": {self._last_message}" if self._last_message else ""
-            raise ComponentError(f"{call} failed at t={self._t:g}: {exc}{detail}",
-                                 where=f"component {self.name!r} ({self.path.name})",
-                                 time=self._t) from None
+            raise ComponentError(
+                f"{call} failed at t={self._t:g}: {exc}{detail}",
+                where=f"component {self.name!r} ({self.path.name})",
+                time=self._t,
+            ) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
@@ -292,12 +330,23 @@ class FmuComponent(Component):
         self._unzipdir = extract(str(self.path))
         if not self._may_unload():
             embedded_python_loaded = True
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        kwargs = dict(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         if self.fmi3:
             self.fmu = FMU3Slave(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, True, False, False,
-                        lambda env, status, category, message: self._on_log(status, category, message))
+            self._guard(
+                "instantiate",
+                self.fmu.instantiate,
+                False,
+                True,
+                False,
+                False,
+                lambda env, status, category, message: self._on_log(status, category, message),
+            )
             self._apply_parameters()
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode, None, t0, t_stop)
             self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
@@ -323,7 +372,7 @@ class FmuComponent(Component):
         """Set every variable of a port (typed values, one per element); not on the hot path."""
         setter, k = self._setter(port.fmi_type), 0
         for ref, size in zip(port.refs, port.sizes()):
-            self._guard(f"set {port.name}", setter, [ref], list(values[k:k + size]))
+            self._guard(f"set {port.name}", setter, [ref], list(values[k : k + size]))
             k += size
 
     def set_variable(self, var, value):
@@ -366,8 +415,9 @@ class FmuComponent(Component):
             ctype, dtype, suffix = table[fmi_type]
             name = f"{prefix}{kind}{suffix}"
             if dtype is object:
-                return _ObjectTransfer(funcs[name], name, inst, vrs, len(slots), fmi_type, self.fmi3,
-                                       tgt, slots)
+                return _ObjectTransfer(
+                    funcs[name], name, inst, vrs, len(slots), fmi_type, self.fmi3, tgt, slots
+                )
             return _Transfer(funcs[name], name, inst, vrs, len(slots), ctype, dtype, self.fmi3, tgt, slots)
 
         def build(layout, offsets, wanted, kind, output):
@@ -384,18 +434,25 @@ class FmuComponent(Component):
             return [make(kind, t, vrs, slots, tgt) for t, (vrs, slots, tgt) in groups.items()]
 
         read, driven = self.read_outputs, self.driven_inputs
-        pulls = build(self.output_layout(), self.out_offsets,
-                      lambda p, els: read is None or p.name in read, "Get", True)
-        pushes = build(self.input_layout(), self.in_offsets,
-                       lambda p, els: driven is None or any(e in driven.get(p.name, ()) for e in els),
-                       "Set", False)
+        pulls = build(
+            self.output_layout(), self.out_offsets, lambda p, els: read is None or p.name in read, "Get", True
+        )
+        pushes = build(
+            self.input_layout(),
+            self.in_offsets,
+            lambda p, els: driven is None or any(e in driven.get(p.name, ()) for e in els),
+            "Set",
+            False,
+        )
         self._pulls = [t for t in pulls if isinstance(t, _Transfer)]
         self._obj_pulls = [t for t in pulls if isinstance(t, _ObjectTransfer)]
         self._pushes = [t for t in pushes if isinstance(t, _Transfer)]
         self._obj_pushes = [t for t in pushes if isinstance(t, _ObjectTransfer)]
         # wide / object inputs are gathered from their buses only when one of them is set
-        self._side_in = any(t.target is self.wide_in or (self.wide_in is not None and t.target.base is self.wide_in)
-                            for t in self._pushes) or bool(self._obj_pushes)
+        self._side_in = any(
+            t.target is self.wide_in or (self.wide_in is not None and t.target.base is self.wide_in)
+            for t in self._pushes
+        ) or bool(self._obj_pushes)
         if self.fmi3:
             self._do_step_fn = funcs["fmi3DoStep"]
             self._flags = [fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()]
@@ -408,10 +465,12 @@ class FmuComponent(Component):
     def _bind_hot_path(self) -> None:
         """Per-step push and pull as flat tuples (fn, args, transfer to copy through or None, name);
         a component with nothing to set gets a push that does nothing."""
-        self._push_plan = tuple((t.fn, t.args, t if t.mode else None, t.name)
-                                for t in self._pushes + self._obj_pushes)
-        self._pull_plan = tuple((t.fn, t.args, t if t.mode else None, t.name)
-                                for t in self._pulls + self._obj_pulls)
+        self._push_plan = tuple(
+            (t.fn, t.args, t if t.mode else None, t.name) for t in self._pushes + self._obj_pushes
+        )
+        self._pull_plan = tuple(
+            (t.fn, t.args, t if t.mode else None, t.name) for t in self._pulls + self._obj_pulls
+        )
         if not self._push_plan:
             self.push_inputs = self._push_nothing
         if not self._pull_plan:
@@ -437,8 +496,11 @@ class FmuComponent(Component):
             if status:
                 self._check(status, "fmi3DoStep")
             if self._flags[1].value:
-                raise ComponentError(f"the FMU asked to terminate the simulation at t={t + dt:g}",
-                                     where=f"component {self.name!r} ({self.path.name})", time=t + dt)
+                raise ComponentError(
+                    f"the FMU asked to terminate the simulation at t={t + dt:g}",
+                    where=f"component {self.name!r} ({self.path.name})",
+                    time=t + dt,
+                )
         else:
             status = self._do_step_fn(self._inst, t, dt, 1)
             if status:
@@ -456,7 +518,7 @@ class FmuComponent(Component):
         if self.fmu is not None:
             try:
                 self.fmu.terminate()
-            except Exception as exc:   # a failed FMU may refuse; free it regardless
+            except Exception as exc:  # a failed FMU may refuse; free it regardless
                 self.log.debug("terminate failed: %s", exc)
             try:
                 free = self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance
@@ -477,6 +539,12 @@ class FmuComponent(Component):
         return "pythonfmu" not in (self.md.generationTool or "").lower()
 
     def metadata(self) -> dict:
-        return {"name": self.name, "kind": "fmu", "source": str(self.path),
-                "model_name": self.md.modelName, "guid": self.md.guid,
-                "fmi_version": self.md.fmiVersion, "generation_tool": self.md.generationTool}
+        return {
+            "name": self.name,
+            "kind": "fmu",
+            "source": str(self.path),
+            "model_name": self.md.modelName,
+            "guid": self.md.guid,
+            "fmi_version": self.md.fmiVersion,
+            "generation_tool": self.md.generationTool,
+        }

@@ -1,4 +1,5 @@
 """Read an FMU's model description once and turn its variables into ports."""
+
 from __future__ import annotations
 
 import difflib
@@ -45,11 +46,14 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(
+            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+        )
     if md.coSimulation is None:
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange only); "
-                            "export it as a Co-Simulation FMU", where=where)
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange only); export it as a Co-Simulation FMU",
+            where=where,
+        )
     return md
 
 
@@ -70,24 +74,39 @@ class FmuInterface:
     inputs: dict[str, Port]
     outputs: dict[str, Port]
     parameters: dict[str, Port]
-    settable: dict[str, Port]                  # parameters and inputs (port names)
+    settable: dict[str, Port]  # parameters and inputs (port names)
     not_carried: list[NotCarried] = field(default_factory=list)
-    structural: dict[str, object] = field(default_factory=dict)   # name -> value used
+    structural: dict[str, object] = field(default_factory=dict)  # name -> value used
 
 
 def _unit(var) -> str:
-    unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
-                        and getattr(var.declaredType, "unit", None) else "")
+    unit = var.unit or (
+        var.declaredType.unit
+        if getattr(var, "declaredType", None) is not None and getattr(var.declaredType, "unit", None)
+        else ""
+    )
     return unit or ""
 
 
-def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool,
-             ref_sizes=None, shape=()) -> Port:
+def _port_of(
+    var, name: str, size: int, refs: list, starts: list, is_array: bool, ref_sizes=None, shape=()
+) -> Port:
     info = TYPES[var.type]
-    return Port(name=name, dtype=info.dtype, causality=var.causality, size=size,
-                unit=_unit(var), description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array, ref_sizes=ref_sizes, shape=tuple(shape),
-                variability=var.variability or "")
+    return Port(
+        name=name,
+        dtype=info.dtype,
+        causality=var.causality,
+        size=size,
+        unit=_unit(var),
+        description=var.description or "",
+        refs=refs,
+        start=starts,
+        fmi_type=var.type,
+        is_array=is_array,
+        ref_sizes=ref_sizes,
+        shape=tuple(shape),
+        variability=var.variability or "",
+    )
 
 
 def _not_carried_reason(var) -> str | None:
@@ -96,8 +115,10 @@ def _not_carried_reason(var) -> str | None:
     if var.type not in TYPES:
         return f"type {var.type} is not supported"
     if var.clocks:
-        return (f"clocked by clock(s) {var.clocks}: clocked variables are only accessible in event "
-                "mode, which cosim does not use")
+        return (
+            f"clocked by clock(s) {var.clocks}: clocked variables are only accessible in event "
+            "mode, which cosim does not use"
+        )
     return None
 
 
@@ -113,14 +134,25 @@ def fmu_interface(md) -> FmuInterface:
     for var in md.modelVariables:
         if var.causality == "structuralParameter":
             structural[var.name] = var.start
-            not_carried.append(NotCarried(var.name, var.type, var.causality,
-                                          f"structural parameter: cosim uses its start value "
-                                          f"{var.start} (it sizes arrays) and cannot change it"))
+            not_carried.append(
+                NotCarried(
+                    var.name,
+                    var.type,
+                    var.causality,
+                    f"structural parameter: cosim uses its start value "
+                    f"{var.start} (it sizes arrays) and cannot change it",
+                )
+            )
             continue
         if var.causality == "calculatedParameter":
-            not_carried.append(NotCarried(var.name, var.type, var.causality,
-                                          "calculated parameters are not ports (cosim carries inputs, "
-                                          "outputs and parameters)"))
+            not_carried.append(
+                NotCarried(
+                    var.name,
+                    var.type,
+                    var.causality,
+                    "calculated parameters are not ports (cosim carries inputs, outputs and parameters)",
+                )
+            )
             continue
         if var.causality not in ("input", "output", "parameter"):
             continue
@@ -146,11 +178,14 @@ def fmu_interface(md) -> FmuInterface:
 
     def add(port: Port, var) -> None:
         try:
-            port.start = parse_start(var.type, var.start, port.size) if var.start is not None \
-                else [None] * port.size
+            port.start = (
+                parse_start(var.type, var.start, port.size) if var.start is not None else [None] * port.size
+            )
         except ValueError as exc:
-            raise ScenarioError(f"start value of {var.name} ({var.type}) {var.start!r} cannot be "
-                                f"read: {exc}", where=str(md.modelName)) from None
+            raise ScenarioError(
+                f"start value of {var.name} ({var.type}) {var.start!r} cannot be read: {exc}",
+                where=str(md.modelName),
+            ) from None
         ports[port.name] = port
 
     for name, var in scalars.items():
@@ -162,9 +197,11 @@ def fmu_interface(md) -> FmuInterface:
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
-        uniform = (indices == list(range(1, len(indices) + 1)) and base not in ports
-                   and all(v.type == first.type and v.causality == first.causality
-                           for v in elements.values()))
+        uniform = (
+            indices == list(range(1, len(indices) + 1))
+            and base not in ports
+            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        )
         if uniform:
             vs = [elements[i] for i in indices]
             port = _port_of(first, base, len(vs), [v.valueReference for v in vs], [], True)
@@ -173,15 +210,18 @@ def fmu_interface(md) -> FmuInterface:
                 starts.extend(parse_start(v.type, v.start, 1))
             port.start = starts
             ports[base] = port
-        else:   # irregular: keep each element as a scalar port under its own name
+        else:  # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
                 add(_port_of(v, v.name, 1, [v.valueReference], [], False), v)
     inputs = {n: p for n, p in ports.items() if p.causality == "input"}
     outputs = {n: p for n, p in ports.items() if p.causality == "output"}
     params = {n: p for n, p in ports.items() if p.causality == "parameter"}
-    settable = {n: p for n, p in ports.items()
-                if p.causality in ("input", "parameter") and p.variability != "constant"}
+    settable = {
+        n: p
+        for n, p in ports.items()
+        if p.causality in ("input", "parameter") and p.variability != "constant"
+    }
     return FmuInterface(inputs, outputs, params, settable, not_carried, structural)
 
 
@@ -239,12 +279,19 @@ def describe_fmu(path: Path) -> str:
     if md.defaultExperiment is not None:
         de = md.defaultExperiment
         lines.append(f"  default experiment: start={de.startTime} stop={de.stopTime} step={de.stepSize}")
-    for title, group in (("inputs", iface.inputs), ("outputs", iface.outputs),
-                         ("parameters", iface.parameters)):
+    for title, group in (
+        ("inputs", iface.inputs),
+        ("outputs", iface.outputs),
+        ("parameters", iface.parameters),
+    ):
         lines.append(f"  {title} ({len(group)}):")
         for p in group.values():
             if p.shape and len(p.shape) > 1:
-                size = "[" + ",".join(str(d) for d in p.shape) + f"] (elements {p.name}[1]..[{p.size}], row-major)"
+                size = (
+                    "["
+                    + ",".join(str(d) for d in p.shape)
+                    + f"] (elements {p.name}[1]..[{p.size}], row-major)"
+                )
             else:
                 size = f"[{p.size}]" if p.is_array else ""
             unit = f" [{p.unit}]" if p.unit else ""

@@ -11,6 +11,7 @@ set call. :func:`expected_output` gives the value an output must have after k st
 One table per FMI version generates both modelDescription.xml and the C variable table
 (``types_vars.h``), so binary and description cannot disagree; one gcc call per FMU.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,17 +33,17 @@ TYPES_DIR = Path(__file__).parent / "types"
 class TVar:
     name: str
     vr: int
-    type: str                    # FMI 3 type name (FMI 2: Real/Integer/Boolean/String/Enumeration)
-    causality: str               # input / output / parameter / structuralParameter / steps (output)
-    start: object = None         # a value, or a list for arrays
-    dims: tuple = ()             # ints, or a str naming a structural parameter
-    src: str | None = None       # the variable an output echoes
+    type: str  # FMI 3 type name (FMI 2: Real/Integer/Boolean/String/Enumeration)
+    causality: str  # input / output / parameter / structuralParameter / steps (output)
+    start: object = None  # a value, or a list for arrays
+    dims: tuple = ()  # ints, or a str naming a structural parameter
+    src: str | None = None  # the variable an output echoes
     variability: str | None = None
     guarded: bool = False
 
 
-U64_START = 18446744073709551600          # 2^64 - 16
-I64_START = 9007199254740993              # 2^53 + 1: a float64 rounds it
+U64_START = 18446744073709551600  # 2^64 - 16
+I64_START = 9007199254740993  # 2^53 + 1: a float64 rounds it
 
 FMI3_VARS: tuple[TVar, ...] = (
     TVar("n", 1, "UInt64", "structuralParameter", 3, variability="fixed"),
@@ -50,8 +51,10 @@ FMI3_VARS: tuple[TVar, ...] = (
     TVar("Float64_out", 3, "Float64", "output", src="Float64_in"),
     TVar("Float32_in", 4, "Float32", "input", 0.25),
     TVar("Float32_out", 5, "Float32", "output", src="Float32_in"),
-    TVar("Int8_in", 6, "Int8", "input", -100), TVar("Int8_out", 7, "Int8", "output", src="Int8_in"),
-    TVar("UInt8_in", 8, "UInt8", "input", 200), TVar("UInt8_out", 9, "UInt8", "output", src="UInt8_in"),
+    TVar("Int8_in", 6, "Int8", "input", -100),
+    TVar("Int8_out", 7, "Int8", "output", src="Int8_in"),
+    TVar("UInt8_in", 8, "UInt8", "input", 200),
+    TVar("UInt8_out", 9, "UInt8", "output", src="UInt8_in"),
     TVar("Int16_in", 10, "Int16", "input", -30000),
     TVar("Int16_out", 11, "Int16", "output", src="Int16_in"),
     TVar("UInt16_in", 12, "UInt16", "input", 60000),
@@ -105,13 +108,36 @@ FMI2_VARS: tuple[TVar, ...] = (
     TVar("label_out", 39, "String", "output", src="label"),
 )
 
-_FMI2_TYPE = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String",
-              "Enumeration": "Enumeration"}
-_C_TYPE = {"Float64": "T_F64", "Float32": "T_F32", "Int8": "T_I8", "UInt8": "T_U8", "Int16": "T_I16",
-           "UInt16": "T_U16", "Int32": "T_I32", "UInt32": "T_U32", "Int64": "T_I64", "UInt64": "T_U64",
-           "Boolean": "T_BOOL", "Enumeration": "T_ENUM", "String": "T_STR", "Binary": "T_BIN"}
-_C_CAUS = {"input": "C_INPUT", "output": "C_OUTPUT", "parameter": "C_PARAMETER",
-           "structuralParameter": "C_STRUCTURAL", "steps": "C_STEPS"}
+_FMI2_TYPE = {
+    "Float64": "Real",
+    "Int32": "Integer",
+    "Boolean": "Boolean",
+    "String": "String",
+    "Enumeration": "Enumeration",
+}
+_C_TYPE = {
+    "Float64": "T_F64",
+    "Float32": "T_F32",
+    "Int8": "T_I8",
+    "UInt8": "T_U8",
+    "Int16": "T_I16",
+    "UInt16": "T_U16",
+    "Int32": "T_I32",
+    "UInt32": "T_U32",
+    "Int64": "T_I64",
+    "UInt64": "T_U64",
+    "Boolean": "T_BOOL",
+    "Enumeration": "T_ENUM",
+    "String": "T_STR",
+    "Binary": "T_BIN",
+}
+_C_CAUS = {
+    "input": "C_INPUT",
+    "output": "C_OUTPUT",
+    "parameter": "C_PARAMETER",
+    "structuralParameter": "C_STRUCTURAL",
+    "steps": "C_STEPS",
+}
 
 
 @dataclass(frozen=True)
@@ -155,17 +181,21 @@ def _vars_header(table) -> str:
     for v in table:
         n = _size(v, table)
         src = index[v.src] if v.src else -1
-        rows.append(f"    {{{v.vr}u, {_C_TYPE[v.type]}, {_C_CAUS[v.causality]}, {n}, {first}, {src}, "
-                    f"{int(v.guarded)}}},  /* {v.name} */")
+        rows.append(
+            f"    {{{v.vr}u, {_C_TYPE[v.type]}, {_C_CAUS[v.causality]}, {n}, {first}, {src}, "
+            f"{int(v.guarded)}}},  /* {v.name} */"
+        )
         if v.start is not None:
             starts = v.start if isinstance(v.start, list) else [v.start] * n
             for k, s in enumerate(starts):
                 slot = first + k
                 if v.type == "String":
-                    inits.append(f"    snprintf(v[{slot}].s, STR_MAX, \"%s\", {_c_string(s)});")
+                    inits.append(f'    snprintf(v[{slot}].s, STR_MAX, "%s", {_c_string(s)});')
                 elif v.type == "Binary":
                     escaped = "".join("\\x%02x" % b for b in s)
-                    inits.append(f"    memcpy(v[{slot}].b, \"{escaped}\", {len(s)}); v[{slot}].blen = {len(s)};")
+                    inits.append(
+                        f'    memcpy(v[{slot}].b, "{escaped}", {len(s)}); v[{slot}].blen = {len(s)};'
+                    )
                 elif v.type in ("Float64", "Float32"):
                     inits.append(f"    v[{slot}].f = {float(s)!r};")
                 elif v.type == "UInt64":
@@ -173,22 +203,33 @@ def _vars_header(table) -> str:
                 else:
                     inits.append(f"    v[{slot}].i = {int(s)}LL;")
         first += n
-    return (f"#define NVARS {len(table)}\n#define NELEMS {first}\n"
-            f"static const VarInfo VARS[NVARS] = {{\n" + "\n".join(rows) + "\n};\n"
-            "static void init_values(Value *v)\n{\n" + "\n".join(inits) + "\n}\n")
+    return (
+        f"#define NVARS {len(table)}\n#define NELEMS {first}\n"
+        f"static const VarInfo VARS[NVARS] = {{\n" + "\n".join(rows) + "\n};\n"
+        "static void init_values(Value *v)\n{\n" + "\n".join(inits) + "\n}\n"
+    )
 
 
 def _model_description(fmi_version: int) -> bytes:
     spec = _SPECS[fmi_version]
     fmi3 = fmi_version == 3
     table = spec.variables
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0" if fmi3 else "2.0", "modelName": spec.model_identifier,
-        ("instantiationToken" if fmi3 else "guid"): spec.token,
-        "description": "Every variable type echoed to an output (cosim test FMU)",
-        "generationTool": "cosim.testing.types_fmu", "variableNamingConvention": "structured"})
-    ET.SubElement(root, "CoSimulation", {"modelIdentifier": spec.model_identifier,
-                                         "canHandleVariableCommunicationStepSize": "true"})
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "3.0" if fmi3 else "2.0",
+            "modelName": spec.model_identifier,
+            ("instantiationToken" if fmi3 else "guid"): spec.token,
+            "description": "Every variable type echoed to an output (cosim test FMU)",
+            "generationTool": "cosim.testing.types_fmu",
+            "variableNamingConvention": "structured",
+        },
+    )
+    ET.SubElement(
+        root,
+        "CoSimulation",
+        {"modelIdentifier": spec.model_identifier, "canHandleVariableCommunicationStepSize": "true"},
+    )
     types = ET.SubElement(root, "TypeDefinitions")
     if fmi3:
         et = ET.SubElement(types, "EnumerationType", {"name": "Options"})
@@ -199,8 +240,11 @@ def _model_description(fmi_version: int) -> bytes:
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stopTime": "1", "stepSize": "0.1"})
     mv = ET.SubElement(root, "ModelVariables")
     if fmi3:
-        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
-                                      "variability": "continuous"})
+        ET.SubElement(
+            mv,
+            "Float64",
+            {"name": "time", "valueReference": "0", "causality": "independent", "variability": "continuous"},
+        )
     index, by_name = {}, {v.name: v for v in table}
     for pos, v in enumerate(table, 1):
         index[v.name] = pos
@@ -236,18 +280,26 @@ def _model_description(fmi_version: int) -> bytes:
     ms = ET.SubElement(root, "ModelStructure")
     if fmi3:
         for v in outputs:
-            ET.SubElement(ms, "Output", {"valueReference": str(v.vr), "dependencies": ref(v.src) if v.src else ""})
+            ET.SubElement(
+                ms, "Output", {"valueReference": str(v.vr), "dependencies": ref(v.src) if v.src else ""}
+            )
         for v in outputs:
-            ET.SubElement(ms, "InitialUnknown", {"valueReference": str(v.vr),
-                                                 "dependencies": ref(v.src) if v.src else ""})
+            ET.SubElement(
+                ms,
+                "InitialUnknown",
+                {"valueReference": str(v.vr), "dependencies": ref(v.src) if v.src else ""},
+            )
     else:
         outs = ET.SubElement(ms, "Outputs")
         for v in outputs:
-            ET.SubElement(outs, "Unknown", {"index": str(index[v.name]), "dependencies": ref(v.src) if v.src else ""})
+            ET.SubElement(
+                outs, "Unknown", {"index": str(index[v.name]), "dependencies": ref(v.src) if v.src else ""}
+            )
         inits = ET.SubElement(ms, "InitialUnknowns")
         for v in outputs:
-            ET.SubElement(inits, "Unknown", {"index": str(index[v.name]),
-                                             "dependencies": ref(v.src) if v.src else ""})
+            ET.SubElement(
+                inits, "Unknown", {"index": str(index[v.name]), "dependencies": ref(v.src) if v.src else ""}
+            )
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -269,9 +321,21 @@ def build_types_fmu(fmi_version: int, out_dir) -> Path:
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         (Path(tmp) / "types_vars.h").write_text(_vars_header(spec.variables))
         lib = Path(tmp) / f"{spec.model_identifier}.so"
-        cmd = [cc, "-shared", "-fPIC", "-O1", "-Wall", "-fvisibility=hidden", f"-I{fmi_headers_dir()}",
-               f"-I{tmp}", f"-I{TYPES_DIR}", f'-D{define}="{spec.token}"', str(TYPES_DIR / spec.source),
-               "-o", str(lib)]
+        cmd = [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O1",
+            "-Wall",
+            "-fvisibility=hidden",
+            f"-I{fmi_headers_dir()}",
+            f"-I{tmp}",
+            f"-I{TYPES_DIR}",
+            f'-D{define}="{spec.token}"',
+            str(TYPES_DIR / spec.source),
+            "-o",
+            str(lib),
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling {spec.source} failed:\n{' '.join(cmd)}\n{proc.stderr}")
@@ -283,8 +347,16 @@ def build_types_fmu(fmi_version: int, out_dir) -> Path:
     return fmu
 
 
-_WIDTH = {"Int8": (8, True), "UInt8": (8, False), "Int16": (16, True), "UInt16": (16, False),
-          "Int32": (32, True), "UInt32": (32, False), "Int64": (64, True), "UInt64": (64, False)}
+_WIDTH = {
+    "Int8": (8, True),
+    "UInt8": (8, False),
+    "Int16": (16, True),
+    "UInt16": (16, False),
+    "Int32": (32, True),
+    "UInt32": (32, False),
+    "Int64": (64, True),
+    "UInt64": (64, False),
+}
 
 
 def expected_output(fmi_type: str, value, k: int):
@@ -293,6 +365,7 @@ def expected_output(fmi_type: str, value, k: int):
         return value + k
     if fmi_type == "Float32":
         import numpy as np
+
         return float(np.float32(value + k))
     if fmi_type == "Boolean":
         return bool(value) != bool(k % 2)

@@ -5,6 +5,7 @@ Uses the C "all types" FMUs (``cosim.testing.types_fmu``: FMI 2.0 ``AllTypes`` a
 ``AllTypes3``), compiled once per session, and compares with ``fmpy.simulate_fmu`` where
 fmpy can run them.
 """
+
 from __future__ import annotations
 
 import json
@@ -23,8 +24,14 @@ from cosim.ports import coerce_value, parse_start
 from cosim.results import load_run
 from cosim.scenario import load_scenario
 from cosim.system import build_system
-from cosim.testing.types_fmu import FMI2_VARS, FMI3_VARS, I64_START, U64_START, build_types_fmu, \
-    expected_output
+from cosim.testing.types_fmu import (
+    FMI2_VARS,
+    FMI3_VARS,
+    I64_START,
+    U64_START,
+    build_types_fmu,
+    expected_output,
+)
 
 STEP, STOP = 0.1, 0.5
 N = 5
@@ -71,10 +78,11 @@ def columns_of(res, name: str, size: int):
 
 # -- values -----------------------------------------------------------------------------------
 
+
 def test_start_values_are_parsed_per_type():
     assert parse_start("Boolean", "false") == [False] and parse_start("Boolean", "true") == [True]
     assert parse_start("Int64", "9007199254740993") == [9007199254740993]
-    assert parse_start("UInt64", "18446744073709551615") == [2 ** 64 - 1]
+    assert parse_start("UInt64", "18446744073709551615") == [2**64 - 1]
     assert parse_start("Binary", "666f6f") == [b"foo"]
     assert parse_start("String", "a b") == ["a b"]
     assert parse_start("Float64", "1 2 3", 3) == [1.0, 2.0, 3.0]
@@ -88,17 +96,31 @@ def test_start_values_are_parsed_per_type():
 
 # -- inspect ------------------------------------------------------------------------------------
 
+
 def test_inspect_lists_every_type_size_and_what_is_not_carried(types3_fmu, capsys):
     assert main(["inspect", str(types3_fmu)]) == 0
     out = capsys.readouterr().out
-    for t in ("Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
-              "Boolean", "Enumeration", "String", "Binary"):
+    for t in (
+        "Float32",
+        "Int8",
+        "UInt8",
+        "Int16",
+        "UInt16",
+        "Int32",
+        "UInt32",
+        "Int64",
+        "UInt64",
+        "Boolean",
+        "Enumeration",
+        "String",
+        "Binary",
+    ):
         assert f"{t}_in: {t}" in out and f"{t}_out: {t}" in out
     assert "Int64_in: Int64 = 9007199254740993" in out
     assert "Boolean_in: Boolean = false" in out and "Binary_in: Binary = 0x666f6f" in out
     assert "vec_in[3]: Float64 = [1.0, 2.0, 3.0]" in out
     assert "mat_in[2,3] (elements mat_in[1]..[6], row-major): Int32" in out
-    assert "var_in[3]: Float64" in out                     # sized by the structural parameter n
+    assert "var_in[3]: Float64" in out  # sized by the structural parameter n
     assert "label: String = 'Set me!'  (tunable)" in out
     assert "not carried (1):" in out and "n: UInt64 structuralParameter" in out
 
@@ -119,10 +141,13 @@ def _xml_only_fmu(path: Path, variables: str) -> Path:
 
 
 def test_clocks_are_listed_as_not_carried_by_inspect_and_validate(tmp_path, capsys):
-    fmu = _xml_only_fmu(tmp_path / "Clocked.fmu", """
+    fmu = _xml_only_fmu(
+        tmp_path / "Clocked.fmu",
+        """
     <Clock name="tick" valueReference="1" causality="input" variability="discrete" intervalVariability="triggered"/>
     <Float64 name="y" valueReference="2" causality="output" variability="discrete" clocks="1"/>
-    <Float64 name="z" valueReference="3" causality="output" variability="continuous"/>""")
+    <Float64 name="z" valueReference="3" causality="output" variability="continuous"/>""",
+    )
     assert main(["inspect", str(fmu)]) == 0
     out = capsys.readouterr().out
     assert "not carried (2):" in out
@@ -132,17 +157,20 @@ def test_clocks_are_listed_as_not_carried_by_inspect_and_validate(tmp_path, caps
     assert main(["validate", str(path)]) == 0
     out = capsys.readouterr().out
     assert "warning: c: not carried: tick (Clock, input): clocks need event mode" in out
-    path = scenario(tmp_path, {"components": {"c": {"fmu": "Clocked.fmu"}},
-                               "connections": ["c.y -> c.tick"]}, [])
+    path = scenario(
+        tmp_path, {"components": {"c": {"fmu": "Clocked.fmu"}}, "connections": ["c.y -> c.tick"]}, []
+    )
     assert main(["validate", str(path)]) == 2
     assert "c.y is not carried by cosim: y (Float64, output): clocked by clock(s)" in capsys.readouterr().err
 
 
 # -- one FMU, nothing connected --------------------------------------------------------------
 
+
 @pytest.mark.parametrize("version", [2, 3])
-def test_unconnected_inputs_keep_their_start_values_and_are_never_set(tmp_path, version, types2_fmu,
-                                                                      types3_fmu, capsys):
+def test_unconnected_inputs_keep_their_start_values_and_are_never_set(
+    tmp_path, version, types2_fmu, types3_fmu, capsys
+):
     """Boolean inputs start false (the float('false') crash); guarded_in returns Fatal when set, so
     completing proves cosim sets no unconnected input; every output exact for every type."""
     fmu, table = (types2_fmu, FMI2_VARS) if version == 2 else (types3_fmu, FMI3_VARS)
@@ -176,13 +204,14 @@ def test_unconnected_inputs_keep_their_start_values_and_are_never_set(tmp_path, 
 @pytest.mark.parametrize("version", [2, 3])
 def test_numeric_outputs_match_fmpy(tmp_path, version, types2_fmu, types3_fmu):
     import fmpy
+
     fmu = types2_fmu if version == 2 else types3_fmu
     path = scenario(tmp_path, {"components": {"a": {"fmu": fmu.name}}}, [fmu])
     res = run(path).results
     ref = fmpy.simulate_fmu(str(fmu), stop_time=STOP, step_size=STEP, output_interval=STEP)
     for name in ref.dtype.names[1:]:
         values = ref[name]
-        if values.ndim >= 2:   # an FMI 3 array; cosim flattens it row-major like FMI
+        if values.ndim >= 2:  # an FMI 3 array; cosim flattens it row-major like FMI
             values = values.reshape(len(values), -1)
             got = np.column_stack(columns_of(res, f"a.{name}", values.shape[1]))
         else:
@@ -192,9 +221,13 @@ def test_numeric_outputs_match_fmpy(tmp_path, version, types2_fmu, types3_fmu):
 
 # -- two FMUs, every type connected --------------------------------------------------------------
 
+
 def _chain(version, table):
-    conns = [f"a.{v.name} -> b.{v.src}" for v in table
-             if v.src and next(x for x in table if x.name == v.src).causality == "input"]
+    conns = [
+        f"a.{v.name} -> b.{v.src}"
+        for v in table
+        if v.src and next(x for x in table if x.name == v.src).causality == "input"
+    ]
     if version == 2:
         conns = [c for c in conns if "[" not in c] + ["a.y -> b.x"]
     return conns
@@ -205,9 +238,14 @@ def test_every_type_travels_exactly_between_fmus(tmp_path, version, types2_fmu, 
     fmu, table = (types2_fmu, FMI2_VARS) if version == 2 else (types3_fmu, FMI3_VARS)
     conns = _chain(version, table)
     params = {"label": "from a"} if version == 2 else {"label": "from a", "big": I64_START + 10}
-    path = scenario(tmp_path, {"components": {"a": {"fmu": fmu.name, "parameters": params},
-                                              "b": {"fmu": fmu.name}},
-                               "connections": conns}, [fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {"a": {"fmu": fmu.name, "parameters": params}, "b": {"fmu": fmu.name}},
+            "connections": conns,
+        },
+        [fmu],
+    )
     r = run(path)
     assert r.ok, r.outcome.stop_reason
     res = r.results
@@ -220,9 +258,12 @@ def test_every_type_travels_exactly_between_fmus(tmp_path, version, types2_fmu, 
         for col_a, col_b, s in zip(columns_of(res, f"a.{out}", n), columns_of(res, f"b.{out}", n), starts_):
             # b's input at tick j is a's output at tick j (Jacobi); b adds its own k
             want_b = [expected_output(t, s, 0)] + [
-                expected_output(t, expected_output(t, s, k - 1), k) for k in range(1, N + 1)]
+                expected_output(t, expected_output(t, s, k - 1), k) for k in range(1, N + 1)
+            ]
             assert col_b.tolist() == (want_b if t != "Boolean" else [float(w) for w in want_b]), out
-            assert col_a.tolist()[1] == (expected_output(t, s, 1) if t != "Boolean" else float(expected_output(t, s, 1)))
+            assert col_a.tolist()[1] == (
+                expected_output(t, s, 1) if t != "Boolean" else float(expected_output(t, s, 1))
+            )
     assert res["a.label_out"][1] == "from a/1"
     if version == 3:
         assert res["a.big_out"][2] == I64_START + 12
@@ -231,18 +272,30 @@ def test_every_type_travels_exactly_between_fmus(tmp_path, version, types2_fmu, 
 
 def test_integer_widening_connects_narrowing_is_refused(tmp_path, types3_fmu):
     base = {"components": {"a": {"fmu": types3_fmu.name}, "b": {"fmu": types3_fmu.name}}}
-    ok = scenario(tmp_path / "ok", {**base, "connections": ["a.Int32_out -> b.Int64_in", "a.UInt8_out -> b.UInt64_in",
-                                                            "a.Int8_out -> b.Int16_in"],
-                                    "record": ["b.Int64_out", "b.UInt64_out", "b.Int16_out"]}, [types3_fmu])
+    ok = scenario(
+        tmp_path / "ok",
+        {
+            **base,
+            "connections": [
+                "a.Int32_out -> b.Int64_in",
+                "a.UInt8_out -> b.UInt64_in",
+                "a.Int8_out -> b.Int16_in",
+            ],
+            "record": ["b.Int64_out", "b.UInt64_out", "b.Int16_out"],
+        },
+        [types3_fmu],
+    )
     res = run(ok).results
     assert res["b.Int64_out"].tolist()[1:3] == [-2000000000 + 1, -2000000000 + 1 + 2]
     assert res["b.UInt64_out"].tolist()[1] == 200 + 1 and res["b.Int16_out"].tolist()[1] == -100 + 1
-    for conn, words in (("a.Int64_out -> b.Int32_in", ["Int64", "Int32", "do not all fit"]),
-                        ("a.UInt64_out -> b.Int64_in", ["UInt64", "Int64"]),
-                        ("a.Float64_out -> b.Int32_in", ["Float64 cannot drive Int32"]),
-                        ("a.String_out -> b.Binary_in", ["String cannot drive Binary"]),
-                        ("a.vec_out -> b.mat_in", ["Float64"]),
-                        ("a.vec_out -> b.var_in[1]", ["size mismatch"])):
+    for conn, words in (
+        ("a.Int64_out -> b.Int32_in", ["Int64", "Int32", "do not all fit"]),
+        ("a.UInt64_out -> b.Int64_in", ["UInt64", "Int64"]),
+        ("a.Float64_out -> b.Int32_in", ["Float64 cannot drive Int32"]),
+        ("a.String_out -> b.Binary_in", ["String cannot drive Binary"]),
+        ("a.vec_out -> b.mat_in", ["Float64"]),
+        ("a.vec_out -> b.var_in[1]", ["size mismatch"]),
+    ):
         bad = scenario(tmp_path / "bad", {**base, "connections": [conn]}, [types3_fmu])
         with pytest.raises(ScenarioError) as exc:
             build_system(load_scenario(bad))
@@ -251,9 +304,15 @@ def test_integer_widening_connects_narrowing_is_refused(tmp_path, types3_fmu):
 
 
 def test_array_elements_connect_one_by_one(tmp_path, types3_fmu):
-    path = scenario(tmp_path, {"components": {"a": {"fmu": types3_fmu.name}, "b": {"fmu": types3_fmu.name}},
-                               "connections": ["a.mat_out[6] -> b.mat_in[1]", "a.vec_out[2] -> b.var_in[3]"],
-                               "record": ["b.mat_out", "b.var_out", "b.mat_in"]}, [types3_fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {"a": {"fmu": types3_fmu.name}, "b": {"fmu": types3_fmu.name}},
+            "connections": ["a.mat_out[6] -> b.mat_in[1]", "a.vec_out[2] -> b.var_in[3]"],
+            "record": ["b.mat_out", "b.var_out", "b.mat_in"],
+        },
+        [types3_fmu],
+    )
     res = run(path).results
     # b.mat_in[1] follows a.mat_out[6] (6 + k); the others keep their start values
     assert res["b.mat_in[1]"].tolist() == [6, 7, 8, 9, 10, 11]
@@ -264,38 +323,68 @@ def test_array_elements_connect_one_by_one(tmp_path, types3_fmu):
 
 # -- parameters, events, what is set ----------------------------------------------------------------
 
+
 def test_typed_parameters_and_events(tmp_path, types3_fmu):
-    path = scenario(tmp_path, {
-        "components": {"a": {"fmu": types3_fmu.name, "parameters": {
-            "big": 2 ** 62 + 1, "label": "p", "Boolean_in": True, "mat_in": [[9, 8, 7], [6, 5, 4]],
-            "Binary_in": "0a0b", "UInt64_in": 2 ** 64 - 100, "vec_in[2]": -1.0}}},
-        "events": [{"at": 0.2, "set": {"a.label": "q", "a.String_in": "bye", "a.Int64_in": -(2 ** 60)}}],
-        "record": ["a.big_out", "a.label_out", "a.Boolean_out", "a.mat_out", "a.Binary_out",
-                   "a.UInt64_out", "a.vec_out", "a.String_out", "a.Int64_out", "a.String_in"]}, [types3_fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {
+                "a": {
+                    "fmu": types3_fmu.name,
+                    "parameters": {
+                        "big": 2**62 + 1,
+                        "label": "p",
+                        "Boolean_in": True,
+                        "mat_in": [[9, 8, 7], [6, 5, 4]],
+                        "Binary_in": "0a0b",
+                        "UInt64_in": 2**64 - 100,
+                        "vec_in[2]": -1.0,
+                    },
+                }
+            },
+            "events": [{"at": 0.2, "set": {"a.label": "q", "a.String_in": "bye", "a.Int64_in": -(2**60)}}],
+            "record": [
+                "a.big_out",
+                "a.label_out",
+                "a.Boolean_out",
+                "a.mat_out",
+                "a.Binary_out",
+                "a.UInt64_out",
+                "a.vec_out",
+                "a.String_out",
+                "a.Int64_out",
+                "a.String_in",
+            ],
+        },
+        [types3_fmu],
+    )
     r = run(path)
     assert r.ok, r.outcome.stop_reason
     res = r.results
-    assert res["a.big_out"].tolist() == [2 ** 62 + 1 + k for k in range(N + 1)]
+    assert res["a.big_out"].tolist() == [2**62 + 1 + k for k in range(N + 1)]
     # the event applies at tick 2, after that tick's values were recorded
     assert res["a.label_out"].tolist() == ["p/0", "p/1", "p/2", "q/3", "q/4", "q/5"]
     assert res["a.String_out"].tolist()[1:4] == ["hello/1", "hello/2", "bye/3"]
     assert res["a.String_in"].tolist() == ["hello", "hello", "hello", "bye", "bye", "bye"]
-    assert res["a.Int64_out"].tolist()[3] == -(2 ** 60) + 3
+    assert res["a.Int64_out"].tolist()[3] == -(2**60) + 3
     assert res["a.Boolean_out"].tolist() == [1.0, 0.0, 1.0, 0.0, 1.0, 0.0]
     assert res["a.mat_out[1]"][0] == 9 and res["a.mat_out[6]"][1] == 5
     assert res["a.Binary_out"][0] == b"\x0a\x0b\x00"
-    assert res["a.UInt64_out"].tolist()[0] == 2 ** 64 - 100
+    assert res["a.UInt64_out"].tolist()[0] == 2**64 - 100
     assert res["a.vec_out[2]"].tolist()[0] == -1.0 and res["a.vec_out[1]"].tolist()[0] == 1.0
 
 
 def test_bad_typed_values_are_refused_before_running(tmp_path, types3_fmu):
-    for params, words in (({"UInt8_in": 300}, ["UInt8_in", "out of range"]),
-                          ({"Int32_in": 1.5}, ["not an integer"]),
-                          ({"Boolean_in": "maybe"}, ["not a Boolean"]),
-                          ({"vec_in": [1, 2]}, ["3 elements, got 2"]),
-                          ({"n": 4}, ["structural parameter"])):
-        path = scenario(tmp_path, {"components": {"a": {"fmu": types3_fmu.name, "parameters": params}}},
-                        [types3_fmu])
+    for params, words in (
+        ({"UInt8_in": 300}, ["UInt8_in", "out of range"]),
+        ({"Int32_in": 1.5}, ["not an integer"]),
+        ({"Boolean_in": "maybe"}, ["not a Boolean"]),
+        ({"vec_in": [1, 2]}, ["3 elements, got 2"]),
+        ({"n": 4}, ["structural parameter"]),
+    ):
+        path = scenario(
+            tmp_path, {"components": {"a": {"fmu": types3_fmu.name, "parameters": params}}}, [types3_fmu]
+        )
         with pytest.raises(ScenarioError) as exc:
             build_system(load_scenario(path))
         for w in words:
@@ -307,16 +396,28 @@ def test_guarded_input_fails_when_the_scenario_drives_it(tmp_path, version, type
     """The guard is real: connecting guarded_in makes the run fail with Fatal."""
     fmu = types2_fmu if version == 2 else types3_fmu
     out = "Real_out" if version == 2 else "Float64_out"
-    path = scenario(tmp_path, {"components": {"a": {"fmu": fmu.name}, "b": {"fmu": fmu.name}},
-                               "connections": [f"a.{out} -> b.guarded_in"]}, [fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {"a": {"fmu": fmu.name}, "b": {"fmu": fmu.name}},
+            "connections": [f"a.{out} -> b.guarded_in"],
+        },
+        [fmu],
+    )
     r = run(path)
     assert not r.ok and "Fatal" in r.outcome.stop_reason and "must never be set" in r.outcome.stop_reason
 
 
 def test_only_connected_inputs_are_set_and_only_used_outputs_read(tmp_path, types3_fmu):
-    path = scenario(tmp_path, {"components": {"a": {"fmu": types3_fmu.name}, "b": {"fmu": types3_fmu.name}},
-                               "connections": ["a.Float64_out -> b.Float64_in", "a.String_out -> b.String_in"],
-                               "record": ["b.Int64_out"]}, [types3_fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {"a": {"fmu": types3_fmu.name}, "b": {"fmu": types3_fmu.name}},
+            "connections": ["a.Float64_out -> b.Float64_in", "a.String_out -> b.String_in"],
+            "record": ["b.Int64_out"],
+        },
+        [types3_fmu],
+    )
     r = run(path)
     assert r.ok
     system = build_system(load_scenario(path))
@@ -324,6 +425,7 @@ def test_only_connected_inputs_are_set_and_only_used_outputs_read(tmp_path, type
     assert a.read_outputs == {"Float64_out", "String_out"} and b.read_outputs == {"Int64_out"}
     assert b.driven_inputs == {"Float64_in": {0}, "String_in": {0}}
     from cosim.master import Master
+
     m = Master(system, progress=False)
     assert m.run().status == "completed"
     pulled = sorted(v for c in (a, b) for tr in c._pulls + c._obj_pulls for v in tr.vr)
@@ -332,6 +434,7 @@ def test_only_connected_inputs_are_set_and_only_used_outputs_read(tmp_path, type
 
 
 # -- recording, warnings, report -------------------------------------------------------------------
+
 
 def test_a_run_that_records_nothing_is_flagged(tmp_path, capsys):
     path = scenario(tmp_path, {"components": {"k": {"python": "cosim.blocks:Constant"}}, "record": []}, [])
@@ -345,10 +448,14 @@ def test_a_run_that_records_nothing_is_flagged(tmp_path, capsys):
 def test_a_failing_metrics_hook_is_a_warning_in_run_json(tmp_path):
     (tmp_path / "badmetrics.py").write_text("def compute(res, sc):\n    raise RuntimeError('boom')\n")
     import sys
+
     sys.path.insert(0, str(tmp_path))
     try:
-        path = scenario(tmp_path, {"components": {"k": {"python": "cosim.blocks:Constant"}},
-                                   "metrics": "badmetrics:compute"}, [])
+        path = scenario(
+            tmp_path,
+            {"components": {"k": {"python": "cosim.blocks:Constant"}}, "metrics": "badmetrics:compute"},
+            [],
+        )
         r = run(path)
     finally:
         sys.path.remove(str(tmp_path))
@@ -357,9 +464,14 @@ def test_a_failing_metrics_hook_is_a_warning_in_run_json(tmp_path):
 
 
 def test_report_is_written_for_string_and_int64_signals(tmp_path, types3_fmu):
-    path = scenario(tmp_path, {"components": {"a": {"fmu": types3_fmu.name}},
-                               "record": ["a.String_out", "a.Int64_out", "a.Float64_out", "a.Binary_out"]},
-                    [types3_fmu])
+    path = scenario(
+        tmp_path,
+        {
+            "components": {"a": {"fmu": types3_fmu.name}},
+            "record": ["a.String_out", "a.Int64_out", "a.Float64_out", "a.Binary_out"],
+        },
+        [types3_fmu],
+    )
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     html = (tmp_path / "out" / "report.html").read_text()
     assert "could not be read" not in html and "a.Int64_out" in html
@@ -369,11 +481,18 @@ def test_typed_rows_can_be_written_in_chunks(tmp_path):
     """The streaming writer's path: Recorder.columns(a, b) + write_signals(..., append=True)."""
     from cosim.recorder import Recorder
     from cosim.results import read_columns, write_signals
-    wide = np.array([2 ** 62 + 3, -1], dtype=np.int64)
+
+    wide = np.array([2**62 + 3, -1], dtype=np.int64)
     obj = np.array(["x", b"\x00\xff"], dtype=object)
-    rec = Recorder(["f", "i", "u", "s", "b"], [0, 0, 1, 0, 1], 4,
-                   buses=["float", "wide", "wide", "object", "object"],
-                   types=["Float64", "Int64", "UInt64", "String", "Binary"], wide_bus=wide, object_bus=obj)
+    rec = Recorder(
+        ["f", "i", "u", "s", "b"],
+        [0, 0, 1, 0, 1],
+        4,
+        buses=["float", "wide", "wide", "object", "object"],
+        types=["Float64", "Int64", "UInt64", "String", "Binary"],
+        wide_bus=wide,
+        object_bus=obj,
+    )
     bus = np.array([0.5])
     for k in range(4):
         bus[0] = k + 0.5
@@ -386,7 +505,7 @@ def test_typed_rows_can_be_written_in_chunks(tmp_path):
     write_signals(path, times[2:], rec.names, rec.columns(2, 4), append=True)
     _, names, cols = read_columns(path, dict(zip(rec.names, rec.types)))
     ticks, data = rec.filled()
-    assert data.shape == (4, 5) and data[1:3][1].tolist() == [2 ** 62 + 5, 2 ** 62 + 6]
+    assert data.shape == (4, 5) and data[1:3][1].tolist() == [2**62 + 5, 2**62 + 6]
     for got, want in zip(cols, data):
         assert got.tolist() == want.tolist()
-    assert cols[2].tolist() == [2 ** 64 - 1] * 4 and cols[4].tolist() == [b"\x00\xff"] * 4
+    assert cols[2].tolist() == [2**64 - 1] * 4 and cols[4].tolist() == [b"\x00\xff"] * 4
