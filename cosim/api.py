@@ -97,8 +97,21 @@ def run_variant(
     results = files.results
     assert results is not None
     metrics, metrics_meta = _metrics(metrics_fn, results, sc, outcome, name)
+    if "metrics_error" in metrics:  # not a clean success: say so in run.json too
+        _add_warning(
+            files.folder / "run.json",
+            results.meta,
+            f"metrics {sc.metrics} failed: {metrics['metrics_error']}",
+        )
     update_metrics(Path(out), name, metrics, metrics_meta)
     return RunResult(name, outcome, files.folder, results, metrics)
+
+
+def _add_warning(path: Path, meta: dict, warning: str) -> None:
+    from .results import write_json
+
+    meta.setdefault("warnings", []).append(warning)
+    write_json(path, meta)
 
 
 def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> tuple[dict, dict]:
@@ -179,6 +192,7 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
             f"{len(system.connections)} connections, {len(system.record_names)} recorded "
             f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
             f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})"
+            + "".join(f"\n    warning: {w}" for w in system.warnings)
         )
     return summaries
 

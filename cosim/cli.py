@@ -63,6 +63,8 @@ def _cmd_run(args) -> int:
                 f"  results up to the failure written to {r.folder}",
                 file=sys.stderr,
             )
+        for w in r.results.meta.get("warnings") or []:
+            print(f"  warning: {w}", file=sys.stderr)
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
         print(f"report: {out / 'report.html'}")

@@ -26,15 +26,17 @@ from .ports import split_element
 class Results:
     """Recorded signals of one run, indexable by name: ``res['plant.q[1]']``, ``res.port('plant.q')``.
 
-    ``meta`` is the run's ``run.json`` (empty until written); ``name``, ``path`` and ``problems``
-    are set when the run was read from a results folder (``problems``: what could not be read).
+    Columns are typed: float64 for reals and Booleans (0/1), int64 for integers (uint64 for
+    UInt64), object arrays of ``str`` for String and ``bytes`` for Binary. ``meta`` is the run's
+    ``run.json`` (empty until written); ``name``, ``path`` and ``problems`` are set when the run
+    was read from a results folder (``problems``: what could not be read).
     """
 
     def __init__(
         self,
         time: np.ndarray,
         names: list[str],
-        data: np.ndarray,
+        data: Any,
         meta: dict | None = None,
         *,
         name: str = "",
@@ -43,44 +45,60 @@ class Results:
     ):
         self.time = time
         self.names = list(names)
-        self.data = data
         self.meta = meta or {}
         self.name = name
         self.path = path
         self.problems = list(problems or [])
         self._col = {n: i for i, n in enumerate(self.names)}
-        self._columns: dict[str, np.ndarray] | None = None
+        if isinstance(data, np.ndarray) and data.ndim == 2:
+            self._cols = [data[:, i] for i in range(data.shape[1])]
+        else:
+            self._cols = list(data)
+        if len(self._cols) != len(self.names):
+            raise ValueError(f"{len(self.names)} names but {len(self._cols)} columns")
 
     # -- signals ----------------------------------------------------------------------------
+
+    @property
+    def data(self) -> np.ndarray:
+        """Every column as one 2-D array: float64 when all columns are numeric, else object."""
+        n = len(self.time)
+        if not self._cols:
+            return np.zeros((n, 0))
+        if all(c.dtype != object for c in self._cols):
+            return np.column_stack([c.astype(np.float64) if c.dtype != np.float64 else c for c in self._cols])
+        return np.column_stack([c.astype(object) for c in self._cols])
 
     def __contains__(self, name: str) -> bool:
         return name in self._col or f"{name}[1]" in self._col
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
-            return self.data[:, self._col[name]]
+            return self._cols[self._col[name]]
         except KeyError:
             raise KeyError(f"no recorded signal {name!r}") from None
 
     def port(self, name: str) -> np.ndarray:
         """An array port as a (rows, size) array; a scalar port as (rows, 1)."""
         if name in self._col:
-            return self.data[:, [self._col[name]]]
+            return self._cols[self._col[name]][:, None]
         cols = []
         i = 1
         while f"{name}[{i}]" in self._col:
-            cols.append(self._col[f"{name}[{i}]"])
+            cols.append(self._cols[self._col[f"{name}[{i}]"]])
             i += 1
         if not cols:
             raise KeyError(f"no recorded port {name!r}")
-        return self.data[:, cols]
+        return np.column_stack(cols)
 
     @property
     def columns(self) -> dict[str, np.ndarray]:
-        """Column name -> values (views into ``data``, in column order)."""
-        if self._columns is None:
-            self._columns = {n: self.data[:, i] for i, n in enumerate(self.names)}
-        return self._columns
+        """Column name -> values (each column its own typed array, in column order)."""
+        return dict(zip(self.names, self._cols))
+
+    def numeric_names(self) -> list[str]:
+        """The columns that can be plotted (not String or Binary)."""
+        return [n for n, c in zip(self.names, self._cols) if c.dtype != object]
 
     def as_dict(self) -> dict[str, np.ndarray]:
         return dict(self.columns)
@@ -146,15 +164,22 @@ class ResultsFolder:
 
     @property
     def names(self) -> list[str]:
-        """Every recorded column name over all variants, in first-seen order."""
+        """Every recorded numeric column name over all variants, in first-seen order (String
+        and Binary columns are not plotted: see :attr:`text_names`)."""
         seen: dict[str, None] = {}
         for v in self.variants:
-            for name in v.names:
+            for name in v.numeric_names():
                 seen.setdefault(name, None)
         return list(seen)
 
+    @property
+    def text_names(self) -> list[str]:
+        """Recorded String / Binary columns (listed by the report, not plotted)."""
+        numeric = set(self.names)
+        return list(dict.fromkeys(n for v in self.variants for n in v.names if n not in numeric))
+
     def has(self, name: str) -> bool:
-        return any(name in v.columns for v in self.variants)
+        return any(name in v.numeric_names() for v in self.variants)
 
     def unit(self, signal: str) -> str | None:
         for v in self.variants:
@@ -172,14 +197,99 @@ class ResultsFolder:
 # -- writing --------------------------------------------------------------------------------
 
 
-def write_signals(path: Path, time: np.ndarray, names: list[str], data: np.ndarray) -> None:
-    """CSV with a ``time`` column; written by pyarrow (fast for 40 000 x 60 values)."""
+def _arrow_column(col: np.ndarray):
+    import pyarrow as pa
+
+    col = np.asarray(col)
+    if col.dtype == object:
+        if any(isinstance(v, (bytes, bytearray)) for v in col):  # Binary: hex text
+            return pa.array([bytes(v).hex() if v is not None else None for v in col], type=pa.string())
+        return pa.array([None if v is None else str(v) for v in col], type=pa.string())
+    return pa.array(col)
+
+
+def write_signals(path: Path, time: np.ndarray, names: list[str], data, append: bool = False) -> None:
+    """Write these rows to a CSV with a ``time`` column (pyarrow: fast for 40 000 x 60 values).
+
+    ``data`` is a 2-D array (rows x names) or one 1-D array per name (as
+    ``Recorder.columns(start, stop)`` returns them): floats as shortest round-trip text, integers
+    as integers (exact beyond 2^53), String as text, Binary as hex. ``append=True`` adds the rows
+    to an existing file without a header (for writing a run in chunks).
+    """
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    columns = [pa.array(time)] + [pa.array(data[:, i]) for i in range(data.shape[1])]
+    if isinstance(data, np.ndarray) and data.ndim == 2:
+        cols = [data[:, i] for i in range(data.shape[1])]
+    else:
+        cols = list(data)
+    columns = [pa.array(np.asarray(time, dtype=np.float64))] + [_arrow_column(c) for c in cols]
     table = pa.Table.from_arrays(columns, names=["time", *names])
-    pacsv.write_csv(table, str(path))
+    if append:
+        with open(path, "ab") as f:
+            pacsv.write_csv(table, f, write_options=pacsv.WriteOptions(include_header=False))
+    else:
+        pacsv.write_csv(table, str(path))
+
+
+def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.ndarray, list[str], list]:
+    """(time, names, columns) of a ``signals.csv``; ``types`` (column -> FMI type name, as in
+    run.json's ``signals``) makes the columns exact: int64 / uint64 for integers, str for
+    String, bytes for Binary, float64 otherwise. Without it numbers read as float64 (integers
+    beyond 2^53 stay int64) and text as str."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    from .recorder import column_dtype
+
+    types = types or {}
+    column_types = {}
+    for name, t in types.items():
+        dtype = column_dtype(t)
+        column_types[name] = (
+            pa.string()
+            if dtype is object
+            else pa.uint64()
+            if dtype is np.uint64
+            else pa.int64()
+            if dtype is np.int64
+            else pa.float64()
+        )
+    column_types.setdefault("time", pa.float64())
+    table = pacsv.read_csv(
+        str(path), convert_options=pacsv.ConvertOptions(column_types=column_types, strings_can_be_null=False)
+    )
+    names = table.column_names
+    if not names or names[0] != "time":
+        raise ValueError(f"{path}: the first column must be 'time'")
+    cols = []
+    for name, col in zip(names, table.columns):
+        t = types.get(name, "")
+        if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
+            values = col.to_pylist()
+            if t == "Binary":
+                values = [bytes.fromhex(v) if v is not None else b"" for v in values]
+            else:
+                values = ["" if v is None else v for v in values]
+            arr = np.empty(len(values), dtype=object)
+            arr[:] = values
+        elif pa.types.is_integer(col.type) and (t or _beyond_float(col)):
+            arr = col.to_numpy(zero_copy_only=False)
+        else:
+            arr = np.asarray(col.to_numpy(zero_copy_only=False), dtype=float)
+        cols.append(arr)
+    return cols[0], names[1:], cols[1:]
+
+
+def _beyond_float(col) -> bool:
+    """An untyped integer column whose values a float64 would round."""
+    import pyarrow.compute as pc
+
+    if len(col) == 0:
+        return False
+    mm = pc.min_max(col)
+    lo, hi = mm["min"].as_py(), mm["max"].as_py()
+    return lo is not None and (abs(lo) > 2**53 or abs(hi) > 2**53)
 
 
 def _jsonable(value: Any) -> Any:
@@ -220,37 +330,14 @@ def update_metrics(out: Path, variant: str, metrics: dict, meta: dict | None = N
 
 
 def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
-    """Read ``signals.csv`` fast (pyarrow): ``(time, names, data)`` with ``data[:, i]`` the
-    float64 values of column ``names[i]`` (column-major, so each column is contiguous).
-
-    Integer, Boolean and empty columns become floats; text raises (a malformed file)."""
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
-
-    table = pacsv.read_csv(
-        str(path),
-        read_options=pacsv.ReadOptions(block_size=1 << 24),
-        convert_options=pacsv.ConvertOptions(strings_can_be_null=True),
-    )
-    names = list(table.column_names)
-    if not names or names[0] != "time":
-        raise ValueError(f"{path}: the first column must be 'time'")
-    data = np.empty((table.num_rows, len(names) - 1), dtype=np.float64, order="F")
-    time = np.empty(0)
-    for i, col in enumerate(table.columns):
-        if not (
-            pa.types.is_floating(col.type)
-            or pa.types.is_integer(col.type)
-            or pa.types.is_boolean(col.type)
-            or pa.types.is_null(col.type)
-        ):
-            col = col.cast(pa.float64(), safe=False)  # raises for real text
-        values = col.to_numpy(zero_copy_only=False)
-        if i == 0:
-            time = values.astype(np.float64, copy=False)
-        else:
-            data[:, i - 1] = values
-    return time, names[1:], data
+    """(time, names, data) of a ``signals.csv`` as one 2-D array (rows x names): float64 when every
+    column is numeric, else object. :func:`read_columns` keeps each column's own type."""
+    time, names, cols = read_columns(path)
+    if not cols:
+        return time, names, np.zeros((len(time), 0))
+    if all(c.dtype != object for c in cols):
+        return time, names, np.column_stack([np.asarray(c, dtype=np.float64) for c in cols])
+    return time, names, np.column_stack([np.asarray(c, dtype=object) for c in cols])
 
 
 def _read_json(path: Path, problems: list[str]) -> dict | None:
@@ -261,6 +348,9 @@ def _read_json(path: Path, problems: list[str]) -> dict | None:
     except (OSError, ValueError) as exc:
         problems.append(f"{path.name} could not be read: {exc}")
         return None
+
+
+_TEXT = ("String", "Binary")
 
 
 def load_run(folder: str | Path, strict: bool = True) -> Results:
@@ -276,11 +366,20 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
             problems.append("run.json is missing")
         meta = {}
     signals = path / "signals.csv"
-    time, data = np.empty(0), np.zeros((0, 0))
+    time, data = np.empty(0), []
     names: list[str] = []
+    types = {
+        n: s.get("type", "")
+        for n, s in (meta.get("signals") or {}).items()
+        if isinstance(s, dict) and s.get("type")
+    }
     if signals.is_file():
         try:
-            time, names, data = read_signals(signals)
+            time, names, data = read_columns(signals, types)
+            text = [n for n, c in zip(names, data) if c.dtype == object and types.get(n) not in _TEXT]
+            if text:  # text where run.json declares no String/Binary signal: a damaged file
+                time, names, data = np.empty(0), [], []
+                raise ValueError(f"column {text[0]!r} holds text, not numbers")
         except Exception as exc:  # a truncated or malformed file: report it, keep going
             problems.append(f"signals.csv could not be read: {exc}")
     else:
