@@ -69,12 +69,11 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
-    from plotly.offline import get_plotlyjs
-
     from cosim.report.decimate import pack_figure
     from cosim.report.figures import plot_specs, spec_figure, variant_colours
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
+    from cosim.report.payload import plotly_payload
 
     colours = variant_colours(results)
     figures_title, extra = hook_figures(results, colours)
@@ -89,7 +88,7 @@ def build_report(results: ResultsFolder) -> str:
                        {v.name for v in results.variants if v.partial})
     generated = now_text()
     return render_page(results, colours, extra, plots, rows, _summary(results, rows, generated),
-                       get_plotlyjs(), generated, figures_title)
+                       plotly_payload(), generated, figures_title)
 
 
 def write_report(results_dir: str | Path) -> Path:
