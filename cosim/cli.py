@@ -34,15 +34,21 @@ def _cmd_run(args) -> int:
     runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
                         progress=not args.no_progress, report=not args.no_report,
                         overrides=overrides or None)
+    from .report.status import BAD, OK, classify_results
     code = 0
     for r in runs:
         o = r.outcome
         sim = o.stopped_at
         rtf = f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time" \
             if o.wall_time_s > 0 else ""
-        if r.ok:
-            print(f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
-                  f"({rtf}) -> {r.folder}")
+        verdict = classify_results(r.results, r.metrics)   # the report's banner says the same
+        if verdict.level != BAD:
+            stream = sys.stdout if verdict.level == OK else sys.stderr
+            label = verdict.label if verdict.label == "completed" else f"{verdict.label.upper()}:"
+            print(f"{r.variant}: {label} {o.steps} steps to t={sim:g} s in "
+                  f"{o.wall_time_s:.2f} s ({rtf}) -> {r.folder}", file=stream)
+            for reason in verdict.reasons:
+                print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
         else:
             code = 130 if o.status == "interrupted" else 1
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"

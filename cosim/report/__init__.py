@@ -30,14 +30,21 @@ MAX_POINTS_PER_TRACE = 2000
 MIN_POINTS_PER_TRACE = 300
 
 
-def _summary(results: ResultsFolder, rows, generated: str) -> dict:
+def _summary(results: ResultsFolder, rows, generated: str, verdicts: dict) -> dict:
+    """What the index reads: the scenario, the page's verdict, each variant's, the metrics."""
+    from cosim.report.status import STATUS_WORD, overall
     run = results.first_run
+    level = overall(verdicts, results.problems)
     return {
-        "format": "cosim-report/1",
+        "format": "cosim-report/2",
         "generated": generated,
         "scenario": {k: (run.get("scenario") or {}).get(k) for k in ("name", "description")},
-        "status": "partial" if any(v.partial for v in results.variants) else "completed",
-        "variants": [{"name": v.name, "status": v.status, "partial": v.partial,
+        "status": STATUS_WORD[level],
+        "level": level,
+        "problems": list(results.problems),
+        "variants": [{"name": v.name, "status": v.status, "partial": verdicts[v.name].partial,
+                      "verdict": verdicts[v.name].label, "level": verdicts[v.name].level,
+                      "reasons": list(verdicts[v.name].reasons),
                       "stop_reason": v.meta.get("stop_reason"), "stopped_at": v.stopped_at,
                       "stop": v.stop_time} for v in results.variants],
         "metrics": [{"name": r.name, "label": r.label, "unit": r.unit, "better": r.better,
@@ -70,10 +77,11 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
     from cosim.report.decimate import pack_figure
-    from cosim.report.figures import plot_specs, spec_figure, variant_colours
+    from cosim.report.figures import plot_specs, spec_figure, text_columns, variant_colours
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
     from cosim.report.payload import plotly_payload
+    from cosim.report.status import folder_verdicts
 
     colours = variant_colours(results)
     figures_title, extra = hook_figures(results, colours)
@@ -84,11 +92,13 @@ def build_report(results: ResultsFolder) -> str:
     for block in blocks:
         if block.figure:
             pack_figure(block.figure, per_trace)
+    verdicts = folder_verdicts(results)
     rows = metric_rows(results.metrics, results.metrics_meta, [v.name for v in results.variants],
-                       {v.name for v in results.variants if v.partial})
+                       {name for name, v in verdicts.items() if v.partial})
     generated = now_text()
-    return render_page(results, colours, extra, plots, rows, _summary(results, rows, generated),
-                       plotly_payload(), generated, figures_title)
+    return render_page(results, colours, extra, plots, rows,
+                       _summary(results, rows, generated, verdicts), plotly_payload(), generated,
+                       figures_title, verdicts, text_columns(results))
 
 
 def write_report(results_dir: str | Path) -> Path:

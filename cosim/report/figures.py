@@ -72,12 +72,41 @@ def with_unit(text: str, unit: str | None) -> str:
 
 # -- values ---------------------------------------------------------------------------------
 
-def _value(variant: Results, names: tuple[str, ...]) -> np.ndarray | None:
-    if not names or any(n not in variant.columns for n in names):
+def numeric(column) -> np.ndarray | None:
+    """A column as float64 values, or None for text (String / Binary signals are not plotted)."""
+    column = np.asarray(column)
+    if column.dtype.kind == "f":
+        return column
+    if column.dtype.kind in "iub":
+        return column.astype(np.float64)
+    try:
+        return np.asarray(column, dtype=np.float64)
+    except (TypeError, ValueError):
         return None
-    if len(names) == 1:
-        return variant.columns[names[0]]
-    return np.sqrt(sum(variant.columns[n] ** 2 for n in names))
+
+
+def _column(variant: Results, name: str) -> np.ndarray | None:
+    columns = variant.columns
+    col = columns.get(name) if isinstance(columns, dict) else (
+        variant[name] if name in variant.names else None)
+    return None if col is None else numeric(col)
+
+
+def _value(variant: Results, names: tuple[str, ...]) -> np.ndarray | None:
+    if not names:
+        return None
+    cols = [_column(variant, n) for n in names]
+    if any(c is None for c in cols):
+        return None
+    if len(cols) == 1:
+        return cols[0]
+    return np.sqrt(sum(c ** 2 for c in cols))
+
+
+def text_columns(results: ResultsFolder) -> list[str]:
+    """Recorded columns holding text in some variant: listed in the report, never plotted."""
+    return [n for n in results.names
+            if any(n in v.names and _column(v, n) is None for v in results.variants)]
 
 
 def _error(value: np.ndarray, reference: np.ndarray, angle: bool) -> np.ndarray:
@@ -464,8 +493,10 @@ def _short_labels(names: list[str]) -> tuple[str, list[str]]:
 
 def default_specs(results: ResultsFolder) -> list[dict]:
     """One time plot per recorded port (``comp.port[i]`` grouped under ``comp.port``)."""
+    text = set(text_columns(results))
+    names = [n for n in results.names if n not in text]
     return [{"title": port, "signals": cols, "reference": [], "kind": "time"}
-            for port, cols in group_ports(results.names).items()]
+            for port, cols in group_ports(names).items()]
 
 
 def plot_specs(results: ResultsFolder) -> list[dict]:

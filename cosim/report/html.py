@@ -15,6 +15,7 @@ from datetime import datetime, timezone
 from cosim.report import payload
 from cosim.report.figures import FigureBlock
 from cosim.report.metrics_table import MetricRow, format_value, relative_to_best
+from cosim.report.status import BAD, OK, WARN, Verdict, overall
 from cosim.report.style import BASE_CSS
 from cosim.results import Results, ResultsFolder
 
@@ -35,6 +36,7 @@ section > h2 { margin:0 0 10px; font-size:17px; }
 .banner ul { margin:4px 0 0; padding-left:20px; }
 .banner.ok { background:var(--okbg); border-color:#9ccfa3; color:var(--ok); }
 .banner.bad { background:var(--badbg); border-color:#efa9a3; color:var(--bad); }
+.banner li.ok { color:var(--ok); }
 .banner.warn { background:var(--warnbg); border-color:#e8c983; color:var(--warn); }
 td.variant { white-space:nowrap; }
 code.ovr { word-break:break-word; }
@@ -50,6 +52,8 @@ pre { margin:0; white-space:pre-wrap; word-break:break-word; max-width:520px; }
 .plot { width:100%; border:1px solid var(--line); border-radius:6px; background:#fff; }
 .plot .plot-error { color:var(--bad); padding:12px; }
 .note { color:var(--warn); font-size:12px; }
+.metric-error { background:var(--warnbg); color:var(--warn); border:1px solid #e8c983;
+  border-radius:6px; padding:6px 10px; margin:0 0 8px; }
 """
 
 SCRIPT = """
@@ -117,12 +121,6 @@ def _fmt(value, spec: str = "g", suffix: str = "") -> str:
         return esc(value)
 
 
-def variant_status(v: Results) -> str:
-    if v.status == "completed" and v.partial:
-        return "partial"
-    return v.status
-
-
 # -- sections -------------------------------------------------------------------------------
 
 def _header(results: ResultsFolder, generated: str) -> str:
@@ -144,33 +142,57 @@ def _header(results: ResultsFolder, generated: str) -> str:
             f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>')
 
 
-def _banner(results: ResultsFolder) -> str:
-    bad = [v for v in results.variants if v.partial]
+def _where(v: Results) -> str:
+    at, stop = v.stopped_at, v.stop_time
+    if at is None or not v.time.size:
+        return "stopped before recording anything"
+    return f"stopped at t = {_fmt(at)} s of {_fmt(stop)} s"
+
+
+def _banner(results: ResultsFolder, verdicts: dict[str, Verdict]) -> str:
+    """Green only when every variant is ``completed`` (or completed early at the FMU's request)
+    with something recorded and its metrics computed; amber with the reasons for warnings; red
+    when a variant failed, was interrupted or stopped unexpectedly."""
     notes = list(results.problems)
+    level = overall(verdicts, notes)
+    n = len(results.variants)
+    items = []
     for v in results.variants:
-        notes.extend(f"{v.name}: {p}" for p in v.problems)
-    if bad:
-        items = []
-        for v in bad:
-            stop = v.stop_time
-            at = v.stopped_at
-            where = (f"stopped at t = {_fmt(at)} s of {_fmt(stop)} s" if at is not None
-                     else "stopped before recording anything")
-            items.append(f"<li><b>{esc(v.name)}</b> ({esc(variant_status(v))}): {esc(where)} — "
-                         f"{esc(v.meta.get('stop_reason') or 'no reason recorded')}</li>")
-        head = ("Run failed" if any(v.status == "failed" for v in bad) else "Partial run")
-        extra = "".join(f"<li>{esc(n)}</li>" for n in notes)
-        return (f'<div class="banner bad" id="status"><h2>⚠ {head}: {len(bad)} of '
-                f'{len(results.variants)} variant(s) did not reach the stop time</h2>'
-                f'<ul>{"".join(items)}{extra}</ul>'
-                f'<div class="small">The report shows everything that was recorded up to the '
-                f'stop; metrics of a partial variant cover only the recorded span.</div></div>')
-    ok = ('<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop '
-          'time</h2>')
-    if notes:
-        ok += "</div>" + (f'<div class="banner warn"><b>Notes</b><ul>'
-                          f'{"".join(f"<li>{esc(n)}</li>" for n in notes)}</ul>')
-    return ok + "</div>"
+        verdict = verdicts[v.name]
+        if verdict.level == OK and not verdict.reasons:
+            continue
+        if verdict.level == BAD:
+            why = [f"{_where(v)} — {v.meta.get('stop_reason') or 'no reason recorded'}"]
+            if v.status == "running":
+                why = [f"{_where(v)} — {verdict.reasons[0]}"]
+            why += [p for p in v.problems]
+        else:
+            why = list(verdict.reasons)
+        items.append(f'<li class="{verdict.level}"><b>{esc(v.name)}</b> '
+                     f'(<span class="verdict">{esc(verdict.label)}</span>): '
+                     f'{esc("; ".join(why))}</li>')
+    items += [f"<li>{esc(note)}</li>" for note in notes]
+    not_ok = [v for v in results.variants if verdicts[v.name].level != OK]
+    if level == BAD:
+        bad = [v for v in not_ok if verdicts[v.name].level == BAD]
+        head = ("⚠ Run failed" if any(v.status == "failed" for v in bad) else "⚠ Run did not finish")
+        head += f": {len(bad)} of {n} variant(s) did not reach the stop time"
+        tail = ('<div class="small">The report shows everything that was recorded up to the '
+                'stop; metrics of a partial variant cover only the recorded span.</div>')
+    elif level == WARN:
+        head = "⚠ Completed with warnings"
+        head += (f": {len(not_ok)} of {n} variant(s) need a look" if not_ok else
+                 ": every variant reached the stop time, but see the notes")
+        tail = ""
+    else:
+        early = [v for v in results.variants if verdicts[v.name].label == "completed early"]
+        head = ("✓ Completed: every variant reached the stop time" if not early else
+                "✓ Completed: every variant ran to its end "
+                f"({len(early)} stopped early at the FMU's request)")
+        tail = ""
+    ul = f"<ul>{''.join(items)}</ul>" if items else ""
+    return (f'<div class="banner {level}" id="status" data-level="{level}"><h2>{esc(head)}</h2>'
+            f"{ul}{tail}</div>")
 
 
 def _swatch(colour: str) -> str:
@@ -195,16 +217,19 @@ def _overrides(overrides) -> str:
 
 
 
-def _variants_table(results: ResultsFolder, colours: dict[str, str]) -> str:
+def _variants_table(results: ResultsFolder, colours: dict[str, str],
+                    verdicts: dict[str, Verdict]) -> str:
     rows = []
     for v in results.variants:
+        verdict = verdicts[v.name]
         r = v.meta
         rtf = r.get("real_time_factor")
         stopped = v.stopped_at
         rows.append(
             "<tr>"
             f'<td class="variant">{_swatch(colours[v.name])}<b>{esc(v.name)}</b></td>'
-            f'<td><span class="status {esc(variant_status(v))}">{esc(variant_status(v))}</span></td>'
+            f'<td><span class="status {verdict.level}" title="{esc("; ".join(verdict.reasons))}">'
+            f'{esc(verdict.label)}</span></td>'
             f"<td>{esc(r.get('stop_reason') or '—')}</td>"
             f'<td class="num">{_fmt(stopped)} / {_fmt(v.stop_time)} s</td>'
             f'<td class="num">{_fmt(r.get("steps"), "d") if isinstance(r.get("steps"), int) else _fmt(r.get("steps"))}</td>'
@@ -241,11 +266,15 @@ def _components_table(results: ResultsFolder) -> str:
 
 
 def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str, str],
-                   missing: bool, partial: set[str]) -> str:
+                   missing: bool, partial: set[str], errors: dict[str, str]) -> str:
+    """The metrics; a metrics hook that raised is an error note above it, never a row."""
+    notes = "".join(f'<div class="metric-error">⚠ metrics hook failed for <b>{esc(v)}</b>: '
+                    f"{esc(e)} — its metrics are missing</div>" for v, e in errors.items())
     if not rows:
         why = ("metrics.json is missing: no metrics were computed for this run." if missing
                else "No metrics were recorded.")
-        return f'<section id="metrics"><h2>Metrics</h2><p class="muted">{why}</p></section>'
+        return (f'<section id="metrics"><h2>Metrics</h2>{notes}<p class="muted">{why}</p>'
+                "</section>")
     cols = [v for v in variants if any(v in r.values for r in rows)]
     cols += [v for r in rows for v in r.values if v not in cols]
     cols = list(dict.fromkeys(cols))
@@ -263,7 +292,8 @@ def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str
         better = {"lower": "lower", "higher": "higher"}.get(r.better or "", "—")
         body.append(f'<tr><td title="{esc(r.name)}">{esc(r.label)}</td><td>{esc(r.unit or "")}</td>'
                     f'<td class="muted small">{better}</td>{"".join(cells)}</tr>')
-    return ('<section id="metrics"><h2>Metrics</h2><table><thead><tr><th>metric</th><th>unit</th>'
+    return ('<section id="metrics"><h2>Metrics</h2>' + notes +
+            '<table><thead><tr><th>metric</th><th>unit</th>'
             f'<th>better</th>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
             '<div class="small muted">★ marks the better value of each row; the percentage is '
             'the difference to it; partial variants are not compared. Metrics are computed on the '
@@ -285,10 +315,16 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
 
 def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[FigureBlock],
                 plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
-                plotly_js: str, generated: str, extra_title: str = "Figures") -> str:
+                plotly_js: str, generated: str, extra_title: str = "Figures",
+                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] = ()) -> str:
     """The page: header, status, variants, components, metrics, the scenario hook's figures
     (``extra``, under ``extra_title``), then the signal plots."""
     figures: list[dict] = []
+    if verdicts is None:
+        from cosim.report.status import folder_verdicts
+        verdicts = folder_verdicts(results)
+    errors = {name: str(m["metrics_error"]) for name, m in (results.metrics or {}).items()
+              if isinstance(m, dict) and m.get("metrics_error")}
 
     def blocks_html(blocks: list[FigureBlock], prefix: str) -> str:
         parts = []
@@ -308,9 +344,13 @@ def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[Fig
         sections.append(f'<section id="figures"><h2>{esc(extra_title)}</h2>'
                         f'{blocks_html(extra, "figures")}</section>')
         toc.append(f'<a href="#figures">{esc(extra_title.split(" (")[0].lower())}</a>')
-    if plots:
-        sections.append(f'<section id="signals"><h2>Signals</h2>{blocks_html(plots, "plot")}'
-                        '</section>')
+    text = ""
+    if text_signals:
+        text = ('<p class="small muted" id="text-signals">Text signals (recorded, not plotted): '
+                + ", ".join(f"<code>{esc(n)}</code>" for n in text_signals) + "</p>")
+    if plots or text:
+        sections.append(f'<section id="signals"><h2>Signals</h2>{text}'
+                        f'{blocks_html(plots, "plot")}</section>')
         toc.append('<a href="#signals">signals</a>')
     variants = [v.name for v in results.variants]
     title = (summary.get("scenario") or {}).get("name") or results.path.name
@@ -322,17 +362,17 @@ def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[Fig
         "</head><body>",
         _header(results, generated),
         "<main>",
-        _banner(results),
+        _banner(results, verdicts),
+        '<div class="banner bad" id="plots-unavailable" style="display:none"></div>',
         f'<nav class="toc">{"".join(toc)}</nav>',
-        _variants_table(results, colours),
+        _variants_table(results, colours, verdicts),
         _components_table(results),
         _metrics_table(metric_rows, variants, colours, results.metrics is None,
-                       {v.name for v in results.variants if v.partial}),
+                       {n for n, v in verdicts.items() if v.partial}, errors),
         *sections,
         "</main>",
         f'<footer>Generated by cosim on {esc(generated)} from <code>{esc(results.path)}</code>. '
         "Plots are thinned for display (extremes kept); metrics use every sample.</footer>",
-        '<div class="banner bad" id="plots-unavailable" style="display:none"></div>',
         *([payload.element("cosim-plotly", plotly_js),
            payload.element("cosim-figures", payload.encode(_strict_json(figures).encode(), 6))]
           if figures else []),

@@ -35,6 +35,18 @@ def read_summary(report: Path) -> dict | None:
         return None
 
 
+def summary_level(summary: dict) -> tuple[str, str]:
+    """(level, status word) of a report's summary; older summaries said completed / partial."""
+    from cosim.report.status import STATUS_WORD
+    level = summary.get("level")
+    if level not in STATUS_WORD:
+        level = {"completed": "ok", "partial": "bad"}.get(summary.get("status"), "warn")
+    status = summary.get("status") or STATUS_WORD[level]
+    if status == "partial":
+        status = "failed"
+    return level, str(status)
+
+
 def _when(report: Path, summary: dict) -> tuple[float, float]:
     """Sort key: when the report was generated (its summary), then the file's mtime."""
     mtime = report.stat().st_mtime
@@ -56,11 +68,18 @@ def _entry(root: Path, report: Path, summary: dict | None) -> str:
         return (f'<tr><td><a href="{esc(link)}">{esc(link)}</a></td><td colspan="4" '
                 'class="muted">no summary (not a cosim report, or an older one)</td></tr>')
     scenario = summary.get("scenario") or {}
-    status = summary.get("status", "unknown")
+    level, status = summary_level(summary)
     variants = summary.get("variants") or []
-    vtext = ", ".join(f'{esc(v["name"])}' + ("" if not v.get("partial") else
-                                             ' <span class="status failed">partial</span>')
-                      for v in variants)
+    vparts = []
+    for v in variants:
+        vlevel = v.get("level") or ("bad" if v.get("partial") else "ok")
+        label = v.get("verdict") or ("partial" if v.get("partial") else "")
+        tag = (f' <span class="status {esc(vlevel)}">{esc(label)}</span>'
+               if vlevel != "ok" or label not in ("", "completed") else "")
+        reasons = "; ".join(v.get("reasons") or [])
+        why = f'<div class="muted small">{esc(reasons)}</div>' if reasons and vlevel != "ok" else ""
+        vparts.append(f'<div>{esc(v["name"])}{tag}{why}</div>')
+    vtext = "".join(vparts)
     metrics = (summary.get("metrics") or [])[:HEADLINE_METRICS]
     names = [v["name"] for v in variants]
     if metrics:
@@ -80,7 +99,7 @@ def _entry(root: Path, report: Path, summary: dict | None) -> str:
             f'<div class="muted small">{esc(link)}</div>'
             f'<div class="small">{esc(scenario.get("description") or "")}</div></td>'
             f'<td class="small">{esc(str(summary.get("generated", "")).replace("T", " "))}</td>'
-            f'<td><span class="status {esc(status)}">{esc(status)}</span></td>'
+            f'<td><span class="status {esc(level)}" data-level="{esc(level)}">{esc(status)}</span></td>'
             f'<td class="small">{vtext}</td><td>{mtable}</td></tr>')
 
 

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from typing import Any
 
 LOWER_HINTS = ("err", "rms", "max")
+#: keys of metrics.json that are not metrics (a hook that raised): shown as notes, not rows
+NOT_METRICS = frozenset({"metrics_error"})
 
 
 @dataclass
@@ -51,6 +53,8 @@ def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
     columns = [v for v in variants if v in metrics] + [v for v in metrics if v not in variants]
     rows = []
     for name in order:
+        if name in NOT_METRICS:
+            continue
         if not any(name in (metrics.get(v) or {}) for v in columns):
             continue
         info = meta.get(name) or {}

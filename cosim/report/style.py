@@ -37,6 +37,7 @@ code, pre { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospac
 .small { font-size:12px; }
 .status { display:inline-block; padding:1px 8px; border-radius:10px; font-size:12px;
   font-weight:600; background:var(--badbg); color:var(--bad); }
-.status.completed { background:var(--okbg); color:var(--ok); }
+.status.completed, .status.ok { background:var(--okbg); color:var(--ok); }
+.status.warn { background:var(--warnbg); color:var(--warn); }
 footer { color:var(--muted); font-size:12px; padding:8px 28px 30px; text-align:center; }
 """

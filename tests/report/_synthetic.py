@@ -171,3 +171,40 @@ def write_results(root: Path, *, stop: float = 40.0, step: float = 1e-3, failed:
             "door_opened": {"unit": None, "better": None, "label": "Door opened 45°"},
         }, indent=1))
     return root
+
+
+def write_small_run(root: Path, name: str = "base", *, status: str = "completed",
+                    stop: float = 2.0, step: float = 0.01, end: float | None = None,
+                    columns: int = 1, stop_reason: str | None = None,
+                    warnings: list | None = None, metrics: dict | None = None) -> Path:
+    """A small run (``columns`` sine signals ``osc.x[i]``, or none) in ``root/name``, for the
+    banner cases: recorded nothing (``columns=0``), a failed or killed run (``status``), an
+    FMU-requested early stop (``end`` < ``stop``), a metrics hook that raised (``metrics``)."""
+    folder = root / name
+    folder.mkdir(parents=True, exist_ok=True)
+    end = stop if end is None else end
+    t = np.arange(int(round(end / step)) + 1) * step if columns else np.empty(0)
+    table = pa.table({"time": t, **{f"osc.x[{i + 1}]": np.sin(t + i) for i in range(columns)}})
+    if columns:
+        pacsv.write_csv(table, folder / "signals.csv")
+    else:
+        (folder / "signals.csv").write_text('"time"\n')
+    run = {"scenario": {"name": "small", "description": "a small run"}, "variant": name,
+           "overrides": {}, "algorithm": "jacobi",
+           "time": {"start": 0.0, "stop": stop, "step": step}, "status": status,
+           "stop_reason": stop_reason or {"completed": "reached stop time", "failed":
+                                          "osc: fmi2DoStep returned Error"}.get(status, ""),
+           "stopped_at": float(t[-1]) if t.size else 0.0, "steps": int(t.size - 1),
+           "wall_time_s": 0.1, "phases": [], "events": [], "report": {}}
+    if status == "running":
+        for key in ("stop_reason", "stopped_at", "steps", "wall_time_s"):
+            run.pop(key)
+    if warnings is not None:
+        run["warnings"] = warnings
+    (folder / "run.json").write_text(json.dumps(run, indent=1))
+    path = root / "metrics.json"
+    current = json.loads(path.read_text()) if path.exists() else {}
+    current[name] = metrics if metrics is not None else {"rms_x": 0.5, "completed":
+                                                         status == "completed"}
+    path.write_text(json.dumps(current))
+    return folder

@@ -13,7 +13,7 @@ import pytest
 from cosim.door.figures import paper_figures
 from cosim.errors import CosimError
 from cosim.ports import group_ports, match_signals
-from cosim.report import build_report, load_results, write_index, write_report
+from cosim.report import build_report, load_results, payload, write_index, write_report
 from cosim.report.decimate import keep_indices, pack_figure
 from cosim.report.figures import plot_specs, spec_figure, variant_colours
 from cosim.report.index import read_summary
@@ -43,9 +43,10 @@ def failed_report(failed_results) -> Path:
 
 
 def _figures(html: str) -> list[dict]:
-    match = re.search(r"window\.COSIM_FIGURES = (.*?);</script>", html, re.S)
+    match = re.search(r'<script type="application/x-cosim-gz85" id="cosim-figures">(.*?)</script>',
+                      html, re.S)
     assert match, "figure data not found"
-    return json.loads(match.group(1))
+    return json.loads(payload.decode(match.group(1)))
 
 
 # -- what ran -------------------------------------------------------------------------------
@@ -67,9 +68,12 @@ def test_report_is_offline(full_report):
     html = full_report.read_text(encoding="utf-8")
     for pattern in ONLINE:
         assert not re.search(pattern, html, re.I), pattern
-    # plotly.js embedded exactly once, every figure drawn with it
-    assert html.count("<script>") == 3
+    # plotly.js embedded exactly once (compressed), every figure drawn with it
+    assert html.count("<script>") == 1  # the bootstrap; the rest is data, not executed
+    assert html.count('id="cosim-plotly"') == 1 and html.count('id="cosim-figures"') == 1
     assert html.count("Plotly.newPlot") == 1
+    plotly_js = payload.decode(re.search(r'id="cosim-plotly">(.*?)</script>', html, re.S).group(1))
+    assert len(plotly_js) > 3_000_000 and b"Plotly" in plotly_js[:5000]
 
 
 def test_full_size_report_under_10_mb(full_results, full_report):
@@ -156,7 +160,8 @@ def test_failed_run_banner_at_top(failed_report):
     text = body[banner:body.index("</div>", banner)]
     assert "Run failed" in text and "unstable_gain" in text
     assert "31.2 s of 40 s" in text and "ctrl.tau[2]: NaN output at t = 31.2 s" in text
-    assert read_summary(failed_report)["status"] == "partial"
+    summary = read_summary(failed_report)
+    assert summary["status"] == "failed" and summary["level"] == "bad"
     # what was recorded is still drawn, with where it stopped
     figs = _figures(html)
     assert any(t["name"] == "unstable_gain" for f in figs for t in f["data"])
