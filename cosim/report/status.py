@@ -95,6 +95,7 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
     error = (metrics or {}).get("metrics_error")
     if error:
         trouble.append(f"metrics hook failed: {error}")
+        warnings = [w for w in warnings if str(error) not in w]  # run.json may repeat it
     trouble += problems + warnings
     if trouble:
         level = WARN
@@ -104,13 +105,7 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
 
 
 def _unique(items: Iterable[str]) -> tuple[str, ...]:
-    """Drop repeats, also a run.json warning that only repeats the metrics error."""
-    out: list[str] = []
-    for item in items:
-        if item and not any(item == o or (item in o or o in item) and "metrics" in item
-                            for o in out):
-            out.append(item)
-    return tuple(out)
+    return tuple(dict.fromkeys(i for i in items if i))
 
 
 def classify_results(results, metrics: dict | None = None) -> Verdict:
