@@ -115,3 +115,11 @@ function cosimInflate(id) {
   return new Response(stream).text();
 }
 """ % ALPHABET.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def embedded_figures(page: str) -> list[dict]:
+    """The figures (plotly data and layout) a report page carries, decoded (for tests, tools)."""
+    import json
+    import re
+    match = re.search(rf'<script type="{MIME}" id="cosim-figures">(.*?)</script>', page, re.S)
+    return json.loads(decode(match.group(1))) if match else []

@@ -11,6 +11,7 @@ import pytest
 
 from cosim.report import build_report, load_results, write_index, write_report
 from cosim.report.index import read_summary
+from cosim.report.payload import embedded_figures
 from cosim.report.status import BAD, OK, WARN, classify
 from cosim.results import Results, ResultsFolder
 
@@ -160,7 +161,8 @@ def test_text_columns_are_listed_not_plotted(tmp_path):
     folder = ResultsFolder(tmp_path, [res], {"base": {"completed": True}}, {})
     html = build_report(folder)
     assert 'id="text-signals"' in html and "<code>fsm.state</code>" in html
-    assert "fsm.count" in html and "osc.x" in html
+    titles = [f["layout"]["title"]["text"] for f in embedded_figures(html)]
+    assert titles == ["<b>osc.x</b>", "<b>fsm.count</b>"]
     assert _banner(html)[0] == "ok"
 
 
