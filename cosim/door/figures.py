@@ -59,7 +59,8 @@ def _fig4(results, colours) -> list[FigureBlock]:
                 "model-based control. In the door-opening application the base stays still.")))
     if base:
         labels = ["x_b", "y_b", "θ_b"]
-        units = [_unit(results, c, u) for c, u in zip(base, ["m", "m", "rad"])]
+        # the port's unit is the position's (m); its third element, the heading, is an angle
+        units = [_unit(results, c, "m") for c in base[:2]] + ["rad"]
         panels = [Panel(c.label, [c], units[i], True)
                   for i, c in enumerate(_curves(base[:2], ref[:2], labels[:2]))]
         panels += [Panel(c.label, [c], units[2], True)

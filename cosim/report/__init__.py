@@ -77,7 +77,8 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
     from cosim.report.decimate import pack_figure
-    from cosim.report.figures import plot_specs, spec_figure, text_columns, variant_colours
+    from cosim.report.figures import (plot_specs, repeats, spec_figure, text_columns,
+                                      variant_colours)
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
     from cosim.report.payload import plotly_payload
@@ -86,6 +87,12 @@ def build_report(results: ResultsFolder) -> str:
     colours = variant_colours(results)
     figures_title, extra = hook_figures(results, colours)
     plots = [b for spec in plot_specs(results) if (b := spec_figure(results, colours, spec))]
+    # A scenario plot showing only what an application figure already shows is not drawn
+    # twice: the application's figure (with its caption) stays, the plot becomes a note.
+    repeated = [(b, f) for b in plots if (f := repeats(b, extra)) is not None]
+    plots = [b for b in plots if all(b is not r for r, _ in repeated)]
+    dedup_note = ("Not repeated here (shown above): " + "; ".join(
+        f"{b.title} → {f.title}" for b, f in repeated)) if repeated else ""
     blocks = extra + plots
     traces = sum(len(b.figure.get("data", [])) for b in blocks) or 1
     per_trace = max(MIN_POINTS_PER_TRACE, min(MAX_POINTS_PER_TRACE, POINT_BUDGET // traces))
@@ -98,7 +105,7 @@ def build_report(results: ResultsFolder) -> str:
     generated = now_text()
     return render_page(results, colours, extra, plots, rows,
                        _summary(results, rows, generated, verdicts), plotly_payload(), generated,
-                       figures_title, verdicts, text_columns(results))
+                       figures_title, verdicts, text_columns(results), dedup_note)
 
 
 def write_report(results_dir: str | Path) -> Path:

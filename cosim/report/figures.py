@@ -133,7 +133,8 @@ def _shared_reference(results: ResultsFolder, names: tuple[str, ...]):
 
 def _base_layout(title: str, height: int) -> dict:
     return {
-        "title": {"text": f"<b>{title}</b>", "x": 0.01, "xanchor": "left", "font": {"size": 15}},
+        "title": {"text": f"<b>{title}</b>", "x": 0.01, "xanchor": "left", "font": {"size": 15},
+                  "yref": "container", "y": 1, "yanchor": "top", "pad": {"t": 12}},
         "height": height,
         "margin": {"l": 70, "r": 20, "t": TOP_PX, "b": BOTTOM_PX},
         "font": {"family": FONT, "size": 12, "color": "#222"},
@@ -146,6 +147,12 @@ def _base_layout(title: str, height: int) -> dict:
         "shapes": [],
         "annotations": [],
     }
+
+
+def _top_margin(results: ResultsFolder) -> int:
+    """Room for the title and the phase / event label rows above the top plot."""
+    rows = label_rows(results)
+    return max(TOP_PX, 44 + rows * LABEL_ROW_PX) if rows else TOP_PX
 
 
 def _axis(**extra) -> dict:
@@ -170,12 +177,64 @@ def _event_text(event: dict) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+#: Phase and event labels sit in rows above a time plot, each row LABEL_ROW_PX high; a label
+#: goes in the lowest row where it does not overlap another, assuming the plot is at least
+#: ASSUMED_PLOT_PX wide (the page is responsive) and CHAR_PX per character of 11 px text.
+LABEL_ROW_PX, ASSUMED_PLOT_PX, CHAR_PX, MAX_LABEL_ROWS = 15, 900.0, 6.8, 4
+
+
+def time_labels(results: ResultsFolder) -> list[dict]:
+    """The phase and event labels of a time axis: ``x`` (s), ``text``, ``colour``, ``hover``
+    and ``row`` (0 = just above the plot), placed so no two labels of a row overlap."""
+    run = results.first_run
+    start, stop = _time_span(results)
+    per_px = max(stop - start, 1e-12) / ASSUMED_PLOT_PX
+    labels = []
+    for i, phase in enumerate(run.get("phases") or []):
+        try:
+            p0, p1 = float(phase["start"]), float(phase["stop"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        name = str(phase.get("name", f"phase {i + 1}"))
+        labels.append({"x": (p0 + p1) / 2, "text": name, "kind": "phase",
+                       "colour": PHASE_FILLS[i % len(PHASE_FILLS)],
+                       "hover": f"phase {name}: {p0:g} to {p1:g} s"})
+    for event in run.get("events") or []:
+        if "at" not in event:
+            continue
+        at = float(event["at"])
+        labels.append({"x": at, "text": f"⚑ {_event_text(event)}", "kind": "event",
+                       "colour": "#555",
+                       "hover": f"event at t = {at:g} s: {event.get('set', event)}"})
+    rows: list[list[tuple[float, float]]] = []
+    for label in sorted(labels, key=lambda lb: lb["x"]):
+        half = (len(label["text"]) * CHAR_PX + 10) * per_px / 2
+        lo, hi = label["x"] - half, label["x"] + half
+        for r, taken in enumerate(rows):
+            if all(hi <= a or lo >= b for a, b in taken):
+                taken.append((lo, hi))
+                label["row"] = r
+                break
+        else:
+            label["row"] = len(rows)
+            rows.append([(lo, hi)])
+    for label in labels:  # more rows than that: the label is a hover target only
+        if label["row"] >= MAX_LABEL_ROWS:
+            label["row"], label["text"] = MAX_LABEL_ROWS - 1, "·"
+    return labels
+
+
+def label_rows(results: ResultsFolder) -> int:
+    return 1 + max((lb["row"] for lb in time_labels(results)), default=-1)
+
+
 def _decorate_time_axis(layout: dict, results: ResultsFolder, colours: dict[str, str],
                         rows: list[tuple[str, str]]) -> None:
     """Shade phases, mark events and where each partial variant stopped, in every row.
 
-    ``rows`` are (x axis, y axis) ids top to bottom, e.g. [("x", "y"), ("x2", "y2")]; labels go
-    in the top row (phases, events) and the bottom row (where a variant stopped)."""
+    ``rows`` are (x axis, y axis) ids top to bottom, e.g. [("x", "y"), ("x2", "y2")]; phase and
+    event labels go above the top row, in :func:`label_rows` rows of LABEL_ROW_PX (the caller
+    leaves that room), hover text naming each; where a variant stopped goes in the bottom row."""
     run = results.first_run
     shapes, notes = layout["shapes"], layout["annotations"]
     top_x, top_y = rows[0]
@@ -193,9 +252,6 @@ def _decorate_time_axis(layout: dict, results: ResultsFolder, colours: dict[str,
         for xref, yref in rows:
             span(xref, yref, type="rect", x0=start, x1=stop, fillcolor=colour, opacity=0.09,
                  line={"width": 0}, layer="below")
-        notes.append({"x": (start + stop) / 2, "y": 1, "xref": top_x, "yref": f"{top_y} domain",
-                      "yanchor": "top", "text": str(phase.get("name", f"phase {i + 1}")),
-                      "showarrow": False, "font": {"size": 11, "color": colour}})
     for event in run.get("events") or []:
         if "at" not in event:
             continue
@@ -203,10 +259,13 @@ def _decorate_time_axis(layout: dict, results: ResultsFolder, colours: dict[str,
         for xref, yref in rows:
             span(xref, yref, type="line", x0=at, x1=at, line={"color": "#555", "width": 1,
                                                                 "dash": "dot"})
-        notes.append({"x": at, "y": 1, "xref": top_x, "yref": f"{top_y} domain",
-                      "yanchor": "bottom", "xanchor": "center", "text": f"⚑ {_event_text(event)}",
-                      "showarrow": False, "font": {"size": 10, "color": "#555"},
-                      "hovertext": f"event at t = {at:g} s: {event.get('set', event)}"})
+    for label in time_labels(results):
+        notes.append({"x": label["x"], "y": 1, "xref": top_x, "yref": f"{top_y} domain",
+                      "yanchor": "bottom", "xanchor": "center", "text": label["text"],
+                      "yshift": 1 + label["row"] * LABEL_ROW_PX, "showarrow": False,
+                      "font": {"size": 11 if label["kind"] == "phase" else 10,
+                               "color": label["colour"]},
+                      "hovertext": label["hover"], "name": f"{label['kind']} label"})
     for v in results.variants:
         if v.partial and v.stopped_at is not None and v.time.size:
             at = float(v.stopped_at)
@@ -246,7 +305,9 @@ def time_figure(results: ResultsFolder, colours: dict[str, str], title: str,
         return None
     heights = [VALUE_ROW_PX if kind == "value" else ERROR_ROW_PX for kind, _ in rows]
     area = sum(heights) + GAP_PX * (len(rows) - 1)
-    layout = _base_layout(title, area + TOP_PX + BOTTOM_PX)
+    top_px = _top_margin(results)
+    layout = _base_layout(title, area + top_px + BOTTOM_PX)
+    layout["margin"]["t"] = top_px
     data: list[dict] = []
     top = 1.0
     seen_legend: set[str] = set()
@@ -264,7 +325,9 @@ def time_figure(results: ResultsFolder, colours: dict[str, str], title: str,
         layout[f"yaxis{suffix}"] = _axis(
             anchor=f"x{suffix}", domain=domain, hoverformat=".5~g",
             title={"text": with_unit(ytitle, panel.unit), "font": {"size": 12}},
-            **({"zeroline": True, "zerolinecolor": "#999"} if kind == "error" else {}))
+            # a value row has no zero line: a reference on y = 0 must not vanish into it
+            **({"zeroline": True, "zerolinecolor": "#999"} if kind == "error"
+               else {"zeroline": False}))
         axes = {"xaxis": f"x{suffix}", "yaxis": f"y{suffix}"}
         multi = len(panel.curves) > 1
         for j, curve in enumerate(panel.curves):
@@ -291,8 +354,8 @@ def time_figure(results: ResultsFolder, colours: dict[str, str], title: str,
                 for owner, t, ref in _shared_reference(results, curve.reference):
                     ref_name = "reference" + (f" · {curve.name}" if multi else "")
                     if owner is None:
-                        data.append(_line(t, ref, ref_name, REFERENCE_COLOUR,
-                                          dash if multi else "dash", width=1.3,
+                        ref_dash = dash if multi and dash != "solid" else "dash"
+                        data.append(_line(t, ref, ref_name, REFERENCE_COLOUR, ref_dash, width=1.6,
                                           group=ref_name, legend=ref_name not in seen_legend,
                                           opacity=0.85, **axes))
                         seen_legend.add(ref_name)
@@ -307,27 +370,78 @@ def time_figure(results: ResultsFolder, colours: dict[str, str], title: str,
     _decorate_time_axis(layout, results, colours,
                         [("x" if r == 1 else f"x{r}", "y" if r == 1 else f"y{r}")
                          for r in range(1, len(rows) + 1)])
-    return {"data": data, "layout": layout}
+    return {"data": data, "layout": layout, **_drawn(results, "time",
+                                                     [c for _, p in rows for c in p.curves])}
+
+
+def _drawn(results: ResultsFolder, kind: str, curves: list[Curve]) -> dict:
+    """What a figure shows (``_kind``, ``_signals``, ``_references``: recorded columns), for
+    telling when a scenario plot repeats an application figure. Not sent to the page."""
+    have = set(results.names)
+    return {"_kind": kind,
+            "_signals": sorted({s for c in curves for s in c.signals if s in have}),
+            "_references": sorted({s for c in curves for s in c.reference if s in have})}
+
+
+def repeats(plot: FigureBlock, figures: list[FigureBlock]) -> FigureBlock | None:
+    """The application figure that already shows everything ``plot`` shows, or None: the same
+    kind (time or x-y), every signal of ``plot`` among its own, and references drawn there if
+    ``plot`` draws any (the application may take them from other columns, e.g. the planner's
+    instead of the controller's copy)."""
+    kind, signals = plot.figure.get("_kind"), set(plot.figure.get("_signals") or ())
+    refs = set(plot.figure.get("_references") or ())
+    if not signals:
+        return None
+    for fig in figures:
+        f = fig.figure
+        if (f.get("_kind") == kind and signals <= set(f.get("_signals") or ())
+                and (not refs or f.get("_references"))):
+            return fig
+    return None
 
 
 # -- x-y paths ------------------------------------------------------------------------------
 
+def _extent(arrays) -> tuple[float, float]:
+    finite = [a[np.isfinite(a)] for a in arrays if a.size]
+    finite = [a for a in finite if a.size]
+    if not finite:
+        return 0.0, 0.0
+    return float(min(a.min() for a in finite)), float(max(a.max() for a in finite))
+
+
 def _comparable_extents(paths, max_ratio: float = 20.0) -> bool:
     """True when the x and y extents of all paths are within ``max_ratio`` of each other."""
-    def extent(arrays):
-        finite = [a[np.isfinite(a)] for a in arrays if a.size]
-        finite = [a for a in finite if a.size]
-        return float(max(a.max() for a in finite) - min(a.min() for a in finite)) if finite else 0.0
-    dx = extent([xv for _, xv, _ in paths])
-    dy = extent([yv for _, _, yv in paths])
-    small, large = sorted((dx, dy))
+    x0, x1 = _extent([xv for _, xv, _ in paths])
+    y0, y1 = _extent([yv for _, _, yv in paths])
+    small, large = sorted((x1 - x0, y1 - y0))
     return large == 0.0 or small * max_ratio >= large
+
+
+def _length_text(value: float, unit: str | None) -> str:
+    if unit == "m":
+        for scale, name in ((1.0, "m"), (1e-2, "cm"), (1e-3, "mm"), (1e-6, "µm"), (1e-9, "nm")):
+            if abs(value) >= scale:
+                return f"{value / scale:.3g} {name}"
+        return f"{value:.3g} m"
+    return f"{value:.3g}" + (f" {unit}" if unit else "")
+
+
+#: the reference path: a wide translucent band under the variants' lines, so it cannot be
+#: mistaken for an axis or a zero line, and stays visible where it doubles back on itself
+REFERENCE_BAND = {"color": "rgba(17,17,17,0.22)", "width": 7}
 
 
 def xy_figure(results: ResultsFolder, colours: dict[str, str], title: str, x: Curve, y: Curve,
               unit: str | None = None, error: bool = True) -> dict | None:
-    """A path in the plane (equal axes), variants overlaid on the reference path, phase starts
-    marked on it; beneath, the distance to the reference over time."""
+    """A path in the plane at equal scale (``scaleanchor``), variants overlaid on the
+    reference path (a grey band), phase starts marked on it; beneath, the distance to the
+    reference over time.
+
+    When one extent is tiny against the other (more than 20x: a 3 cm straight excursion with
+    um of sideways drift), the equal-scale panel is kept -- it shows the truth, a straight line
+    -- with a note saying so, and a detail panel beneath stretches the tiny direction (not to
+    scale, its factor in the title)."""
     paths = [(v, xv, yv) for v in results.variants
              if (xv := _value(v, x.signals)) is not None and (yv := _value(v, y.signals)) is not None]
     if not paths:
@@ -335,45 +449,95 @@ def xy_figure(results: ResultsFolder, colours: dict[str, str], title: str, x: Cu
     refs = [(v, xr, yr) for v in results.variants
             if (xr := _value(v, x.reference)) is not None and (yr := _value(v, y.reference)) is not None]
     show_error = error and bool(refs)
-    xy_px, err_px = 440, ERROR_ROW_PX + 20
-    area = xy_px + (GAP_PX + 56 + err_px if show_error else 0)
+    comparable = _comparable_extents(paths + refs)
+    xlo, xhi = _extent([p[1] for p in paths + refs])
+    ylo, yhi = _extent([p[2] for p in paths + refs])
+    dx, dy = xhi - xlo, yhi - ylo
+    labels = label_rows(results) if show_error else 0
+    xy_px = 440 if comparable else 240
+    detail_px = 0 if comparable else 300
+    err_px = ERROR_ROW_PX + 20
+    gap = GAP_PX + 56
+    err_gap = gap + labels * LABEL_ROW_PX
+    area = xy_px + (gap + detail_px if detail_px else 0) + (err_gap + err_px if show_error else 0)
     layout = _base_layout(title, area + TOP_PX + BOTTOM_PX)
     layout["hovermode"] = "closest"
-    split = 1.0 - xy_px / area
-    layout["xaxis"] = _axis(anchor="y", title={"text": with_unit(x.name, unit)},
-                            hoverformat=".4~f", constrain="domain")
-    # Equal axes show the true shape of a path, unless one extent dwarfs the other (a 3 cm
-    # straight excursion with um of sideways drift): then equal axes squash it to a line.
-    equal = {"scaleanchor": "x", "scaleratio": 1} if _comparable_extents(paths) else {}
-    layout["yaxis"] = _axis(anchor="x", domain=[split if show_error else 0.0, 1.0],
-                            title={"text": with_unit(y.name, unit)}, hoverformat=".4~f",
-                            constrain="domain", **equal)
+
+    def dom(top_px: float, height: float) -> list[float]:
+        return [max(0.0, 1 - (top_px + height) / area), 1 - top_px / area]
+
+    xtitle, ytitle = with_unit(x.name, unit), with_unit(y.name, unit)
+    layout["xaxis"] = _axis(anchor="y", title={"text": xtitle}, hoverformat=".4~f",
+                            zeroline=False)
+    # Equal scale: one metre is as long across as up. The y range grows to fill the panel
+    # (constrain "range"), so a path that is nearly straight looks straight.
+    layout["yaxis"] = _axis(anchor="x", domain=dom(0, xy_px), title={"text": ytitle},
+                            hoverformat=".4~f", zeroline=False, scaleanchor="x", scaleratio=1,
+                            constrain="range")
+    axes_of = {"main": ("x", "y")}
+    if detail_px:
+        tiny_is_y = dy < dx
+        big, tiny = (dx, dy) if tiny_is_y else (dy, dx)
+        factor = big / tiny if tiny > 0 else float("inf")
+        tiny_name = y.name if tiny_is_y else x.name
+        big_name = x.name if tiny_is_y else y.name
+        note = (f"equal scale: {tiny_name} spans {_length_text(tiny, unit)}, "
+                f"{big_name} {_length_text(big, unit)}" + (
+                    f" (1 : {factor:,.0f}), so the path looks straight; the panel below "
+                    f"stretches {tiny_name}" if tiny > 0 else f"; {tiny_name} does not change"))
+        layout["annotations"].append({
+            "xref": "x domain", "yref": "y domain", "x": 0.01, "y": 0.98, "xanchor": "left",
+            "yanchor": "top", "showarrow": False, "text": note, "name": "extent note",
+            "font": {"size": 11, "color": "#8a5a00"}, "bgcolor": "rgba(255,244,220,0.9)",
+            "bordercolor": "#e8c983", "borderwidth": 1, "borderpad": 3})
+        if tiny > 0:
+            top = xy_px + gap
+            layout["xaxis3"] = _axis(anchor="y3", title={"text": xtitle}, hoverformat=".4~f",
+                                     zeroline=False)
+            layout["yaxis3"] = _axis(anchor="x3", domain=dom(top, detail_px), hoverformat=".4~g",
+                                     title={"text": ytitle}, zeroline=False)
+            layout["annotations"].append({
+                "xref": "x3 domain", "yref": "y3 domain", "x": 0, "y": 1, "xanchor": "left",
+                "yanchor": "bottom", "showarrow": False, "name": "detail title",
+                "text": f"<b>detail, not to scale:</b> {tiny_name} stretched "
+                        f"{factor:,.0f}× against {big_name}", "font": {"size": 12}})
+            axes_of["detail"] = ("x3", "y3")
     data: list[dict] = []
-    hover = "x %{x:.4f}<br>y %{y:.4f}"
-    for v, xv, yv in paths:
-        trace = _line(xv, yv, v.name, colours[v.name], group=v.name, width=2)
-        trace.update(_path=True, hovertemplate=f"{v.name}<br>{hover}<extra></extra>")
-        data.append(trace)
-        if xv.size:
-            data.append({"type": "scatter", "mode": "markers", "x": [float(xv[0]), float(xv[-1])],
-                         "y": [float(yv[0]), float(yv[-1])], "legendgroup": v.name,
-                         "showlegend": False, "name": f"{v.name} start/end",
-                         "marker": {"color": colours[v.name], "size": [8, 10],
-                                    "symbol": ["circle-open", "x"]},
-                         "hovertemplate": f"{v.name} start / end<br>{hover}<extra></extra>"})
-    if refs:
-        v0, xr, yr = max(refs, key=lambda r: r[1].size)
-        trace = _line(xr, yr, "reference", REFERENCE_COLOUR, "dash", width=1.3, opacity=0.85)
-        trace.update(_path=True, hovertemplate=f"reference<br>{hover}<extra></extra>")
-        data.append(trace)
-        marks = _phase_marks(results, v0.time, xr, yr)
-    else:
-        marks = _phase_marks(results, paths[0][0].time, paths[0][1], paths[0][2])
-    if marks:
-        data.append(marks)
+    hover = "x %{x:.6~g}<br>y %{y:.6~g}"
+    for panel, (xa, ya) in axes_of.items():
+        first = panel == "main"
+        if refs:
+            v0, xr, yr = max(refs, key=lambda r: r[1].size)
+            trace = _line(xr, yr, "reference", REFERENCE_BAND["color"], width=REFERENCE_BAND["width"],
+                          group="reference", legend=first, xaxis=xa, yaxis=ya)
+            trace.update(_path=True, hovertemplate=f"reference<br>{hover}<extra></extra>")
+            data.append(trace)
+        for v, xv, yv in paths:
+            trace = _line(xv, yv, v.name, colours[v.name], group=v.name, width=2, legend=first,
+                          xaxis=xa, yaxis=ya)
+            trace.update(_path=True, hovertemplate=f"{v.name}<br>{hover}<extra></extra>")
+            data.append(trace)
+            if xv.size:
+                data.append({"type": "scatter", "mode": "markers", "x": [float(xv[0]), float(xv[-1])],
+                             "y": [float(yv[0]), float(yv[-1])], "legendgroup": v.name,
+                             "showlegend": False, "name": f"{v.name} start/end",
+                             "xaxis": xa, "yaxis": ya,
+                             "marker": {"color": colours[v.name], "size": [8, 10],
+                                        "symbol": ["circle-open", "x"]},
+                             "hovertemplate": f"{v.name} start / end<br>{hover}<extra></extra>"})
+        if refs:
+            v0, xr, yr = max(refs, key=lambda r: r[1].size)
+            marks = _phase_marks(results, v0.time, xr, yr, (dx, dy) if first else None)
+        else:
+            marks = _phase_marks(results, paths[0][0].time, paths[0][1], paths[0][2],
+                                 (dx, dy) if first else None)
+        if marks:
+            marks.update(xaxis=xa, yaxis=ya, showlegend=first)
+            data.append(marks)
     if show_error:
+        top = xy_px + (gap + detail_px if detail_px else 0) + err_gap
         layout["xaxis2"] = _axis(anchor="y2", title={"text": "time [s]"}, hoverformat=".4~f")
-        layout["yaxis2"] = _axis(anchor="x2", domain=[0.0, err_px / area], hoverformat=".5~g",
+        layout["yaxis2"] = _axis(anchor="x2", domain=dom(top, err_px), hoverformat=".5~g",
                                  title={"text": with_unit("distance to ref.", unit),
                                         "font": {"size": 12}})
         for v, xv, yv in paths:
@@ -386,28 +550,54 @@ def xy_figure(results: ResultsFolder, colours: dict[str, str], title: str, x: Cu
         start, stop = _time_span(results)
         layout["xaxis2"]["range"] = [start, stop]
         _decorate_time_axis(layout, results, colours, [("x2", "y2")])
-    return {"data": data, "layout": layout}
+    return {"data": data, "layout": layout, **_drawn(results, "xy", [x, y])}
 
 
-def _phase_marks(results: ResultsFolder, t: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> dict | None:
+def _phase_marks(results: ResultsFolder, t: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                 extents: tuple[float, float] | None = None) -> dict | None:
+    """Diamonds where each phase starts on the path, labelled. Phases starting at the same
+    place (within 3 % of the larger extent: the path held still) share one label, "clench,
+    pull"; labels of nearby points alternate above and below. ``extents`` None: markers
+    only, names on hover."""
     phases = results.first_run.get("phases") or []
-    px, py, text = [], [], []
+    points: list[list] = []  # [x, y, [names], [starts]]
+    big = max(extents) if extents else 0.0
     for phase in phases:
         try:
-            i = int(np.searchsorted(t, float(phase["start"])))
+            start = float(phase["start"])
+            i = int(np.searchsorted(t, start))
         except (KeyError, TypeError, ValueError):
             continue
-        if 0 <= i < t.size:
-            px.append(float(xs[i]))
-            py.append(float(ys[i]))
-            text.append(str(phase.get("name", "")))
-    if not px:
+        if not 0 <= i < t.size or not (np.isfinite(xs[i]) and np.isfinite(ys[i])):
+            continue
+        px, py, name = float(xs[i]), float(ys[i]), str(phase.get("name", ""))
+        same = next((p for p in points if big > 0 and np.hypot(p[0] - px, p[1] - py) <= 0.03 * big
+                     or big == 0 and (p[0], p[1]) == (px, py)), None)
+        if same is not None:
+            same[2].append(name)
+            same[3].append(start)
+        else:
+            points.append([px, py, [name], [start]])
+    if not points:
         return None
-    return {"type": "scatter", "mode": "markers+text", "x": px, "y": py, "text": text,
-            "textposition": "top right", "name": "phase starts", "showlegend": True,
+    positions = []
+    xs_all = xs[np.isfinite(xs)]
+    x_lo, x_hi = (float(xs_all.min()), float(xs_all.max())) if xs_all.size else (0.0, 0.0)
+    for k, p in enumerate(points):
+        near = any(np.hypot(q[0] - p[0], q[1] - p[1]) <= 0.15 * big for q in points[:k]) if big else False
+        vertical = "bottom" if near and positions and positions[-1].startswith("top") else "top"
+        # a label near the right end of the path is written to the left of its point
+        side = "left" if x_hi > x_lo and p[0] > x_lo + 0.7 * (x_hi - x_lo) else "right"
+        positions.append(f"{vertical} {side}")
+    text = [", ".join(p[2]) for p in points]
+    hover = ["<br>".join(f"{n} starts at t = {s:g} s" for n, s in zip(p[2], p[3])) for p in points]
+    return {"type": "scatter", "mode": "markers+text" if extents else "markers",
+            "x": [p[0] for p in points], "y": [p[1] for p in points],
+            "text": text, "textposition": positions, "name": "phase starts", "showlegend": True,
+            "legendgroup": "phase starts", "hovertext": hover,
             "marker": {"color": "#444", "size": 7, "symbol": "diamond"},
-            "textfont": {"size": 11, "color": "#444"},
-            "hovertemplate": "%{text} starts<extra></extra>"}
+            "textfont": {"size": 11, "color": "#444"}, "cliponaxis": False,
+            "hovertemplate": "%{hovertext}<extra></extra>"}
 
 
 # -- PlotSpecs ------------------------------------------------------------------------------

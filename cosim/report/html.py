@@ -316,7 +316,8 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
 def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[FigureBlock],
                 plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
                 plotly_js: str, generated: str, extra_title: str = "Figures",
-                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] = ()) -> str:
+                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] = (),
+                repeated_note: str = "") -> str:
     """The page: header, status, variants, components, metrics, the scenario hook's figures
     (``extra``, under ``extra_title``), then the signal plots."""
     figures: list[dict] = []
@@ -348,6 +349,8 @@ def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[Fig
     if text_signals:
         text = ('<p class="small muted" id="text-signals">Text signals (recorded, not plotted): '
                 + ", ".join(f"<code>{esc(n)}</code>" for n in text_signals) + "</p>")
+    if repeated_note:
+        text += f'<p class="small muted" id="not-repeated">{esc(repeated_note)}</p>'
     if plots or text:
         sections.append(f'<section id="signals"><h2>Signals</h2>{text}'
                         f'{blocks_html(plots, "plot")}</section>')

@@ -96,15 +96,19 @@ def test_figures_cover_specs_and_paper(full_report):
     html = full_report.read_text(encoding="utf-8")
     figs = _figures(html)
     titles = [f["layout"]["title"]["text"] for f in figs]
-    for expected in ["End-effector position [m]", "End-effector path [m]", "Joint angles [rad]",
-                     "Controller torque [N m]", "Fig. 4a", "Fig. 5a", "Fig. 5b", "Fig. 6a",
-                     "Fig. 6b", "Fig. 7", "Fig. 8c"]:
+    for expected in ["Joint angles [rad]", "Controller torque [N m]", "Fig. 4a", "Fig. 5a",
+                     "Fig. 5b", "Fig. 6a", "Fig. 6b", "Fig. 7", "Fig. 8c"]:
         assert any(expected in t for t in titles), expected
+    # the scenario's plots of what a paper figure already shows are not drawn twice
+    assert not any("End-effector position" in t or "End-effector path" in t for t in titles)
+    assert "Not repeated here (shown above): End-effector position → Fig. 5b" in html
+    assert len(titles) == len(set(titles))
     for anchor in ["fig4a", "fig4b", "fig5a", "fig5b", "fig6a", "fig6b", "fig7", "fig8c"]:
         assert f'id="{anchor}"' in html
-    ee = next(f for f in figs if "End-effector position" in f["layout"]["title"]["text"])
+    ee = next(f for f in figs if "Joint angles" in f["layout"]["title"]["text"])
     names = {t["name"] for t in ee["data"]}
-    assert {"model_based", "robust_adaptive", "reference"} <= names
+    assert {"model_based · plant.q[1]", "robust_adaptive · plant.q[1]", "reference"} <= names or \
+        {"model_based", "robust_adaptive", "reference"} <= names, names
     assert any(t["name"].startswith("error") for t in ee["data"])  # error rows beneath
     # phases shaded and the event marked
     rects = [s for s in ee["layout"]["shapes"] if s["type"] == "rect"]
@@ -284,7 +288,7 @@ def test_index_lists_reports_newest_first(tmp_path, small_results, failed_report
     assert text.index('href="paper_numerical/report.html"') < text.index(
         'href="door_opening/report.html"')
     assert "RMS end-effector error" in text and "[m]" in text
-    assert 'class="num best"' in text and "partial" in text
+    assert 'class="num best"' in text and 'data-level="bad"' in text and "failed" in text
     for pattern in ONLINE:
         assert not re.search(pattern, text, re.I)
 
