@@ -80,7 +80,9 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
         return Verdict(WARN, "unknown status", _unique([why, *problems, *warnings]))
     notes: list[str] = []
     label, level = "completed", OK
-    early = stop is not None and at is not None and at < stop - max(step, 1e-9) * 0.5
+    empty = signals == 0 or rows == 0
+    early = (not empty and stop is not None and at is not None
+             and at < stop - max(step, 1e-9) * 0.5)
     if early and FMU_STOP in reason.lower():
         label = "completed early"
         notes.append(f"stopped by the FMU at t = {at:g} s of {stop:g} s (a requested stop, "
@@ -90,7 +92,7 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
         notes.append(f"completed, but the recording ends at t = {at:g} s of {stop:g} s"
                      + (f" ({reason})" if reason and reason != "reached stop time" else ""))
     trouble: list[str] = []
-    if signals == 0 or rows == 0:
+    if empty:
         trouble.append("recorded nothing" + ("" if signals else ": no signal was recorded"))
     error = (metrics or {}).get("metrics_error")
     if error:

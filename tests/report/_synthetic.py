@@ -59,8 +59,11 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
                 "planner.euler_d[3]": gamma})
     for i in range(5):
         ref[f"planner.q_d[{i + 1}]"] = 0.3 * np.sin(0.1 * (i + 1) * t) + 0.1 * i
-    for i, value in enumerate([0.0, 0.0, 0.0]):
-        ref[f"planner.base_d[{i + 1}]"] = np.full_like(t, value) + 0.01 * i * t / 40
+    # the base: one 3 cm backward-and-forward excursion during the approach, then still (as
+    # in paper_numerical); sideways it drifts by micrometres (Fig. 4a's tiny extent)
+    ref["planner.base_d[1]"] = -0.03 * np.sin(np.pi * np.clip(t / 8, 0, 1)) ** 2
+    ref["planner.base_d[2]"] = np.zeros_like(t)
+    ref["planner.base_d[3]"] = np.zeros_like(t)
     force_d = np.where(t < 25, 0.0, 16.5)
     ref["planner.force_d"] = force_d
     cols.update(ref)
@@ -72,7 +75,7 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
     for i in range(3):
         cols[f"plant.ee_pos[{i + 1}]"] = track(f"planner.x_d[{i + 1}]", 0.5)
         cols[f"plant.ee_euler[{i + 1}]"] = track(f"planner.euler_d[{i + 1}]")
-        cols[f"plant.base_pose[{i + 1}]"] = track(f"planner.base_d[{i + 1}]", 0.1)
+        cols[f"plant.base_pose[{i + 1}]"] = track(f"planner.base_d[{i + 1}]", (0.02, 1e-4, 0.1)[i])
     for i in range(5):
         cols[f"plant.q[{i + 1}]"] = track(f"planner.q_d[{i + 1}]")
         cols[f"plant.qd[{i + 1}]"] = np.gradient(cols[f"plant.q[{i + 1}]"], t) * 0.01
@@ -194,7 +197,7 @@ def write_small_run(root: Path, name: str = "base", *, status: str = "completed"
            "time": {"start": 0.0, "stop": stop, "step": step}, "status": status,
            "stop_reason": stop_reason or {"completed": "reached stop time", "failed":
                                           "osc: fmi2DoStep returned Error"}.get(status, ""),
-           "stopped_at": float(t[-1]) if t.size else 0.0, "steps": int(t.size - 1),
+           "stopped_at": float(t[-1]) if t.size else 0.0, "steps": max(0, int(t.size - 1)),
            "wall_time_s": 0.1, "phases": [], "events": [], "report": {}}
     if status == "running":
         for key in ("stop_reason", "stopped_at", "steps", "wall_time_s"):

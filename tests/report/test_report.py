@@ -76,9 +76,17 @@ def test_report_is_offline(full_report):
     assert len(plotly_js) > 3_000_000 and b"Plotly" in plotly_js[:5000]
 
 
-def test_full_size_report_under_10_mb(full_results, full_report):
+def test_full_size_report_under_5_mb(full_results, full_report):
     assert len(load_results(full_results).names) >= 59  # ~60 columns, 40 001 rows each
-    assert full_report.stat().st_size < 10 * 1024 * 1024
+    assert full_report.stat().st_size < 5_000_000
+
+
+def test_one_signal_report_under_2_mb(tmp_path):
+    from _synthetic import write_small_run
+    write_small_run(tmp_path, "base", stop=10.0)
+    report = write_report(tmp_path)
+    assert report.stat().st_size < 2_000_000
+    assert len(_figures(report.read_text(encoding="utf-8"))) == 1
 
 
 def test_traces_are_thinned_for_display_only(full_results, full_report):
