@@ -2,7 +2,10 @@
 
 ``write_report(results_dir)`` writes ``<results_dir>/report.html``: one self-contained page (no
 network) with what ran, a metrics table comparing the variants, interactive plots of every signal
-group (plotly.js embedded once) and the figures of the scenario's ``report: figures:`` hook.
+group (plotly.js and the figure data gzip'd inside the page, see :mod:`cosim.report.payload`) and
+the figures of the scenario's ``report: figures:`` hook. The banner, the variants table, the index
+and ``cosim run``'s summary share one verdict per run (:mod:`cosim.report.status`); a scenario
+plot that repeats an application figure is left out, with a note.
 
 The hook is ``'module:function'`` (like ``metrics:``), called as ``function(results, colours)``
 with the :class:`~cosim.results.ResultsFolder` and the variant colours; it returns a list of
@@ -77,8 +80,7 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
     from cosim.report.decimate import pack_figure
-    from cosim.report.figures import (plot_specs, repeats, spec_figure, text_columns,
-                                      variant_colours)
+    from cosim.report.figures import plot_specs, repeats, spec_figure, text_columns, variant_colours
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
     from cosim.report.payload import plotly_payload

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -95,12 +96,13 @@ def _column(variant: Results, name: str) -> np.ndarray | None:
 def _value(variant: Results, names: tuple[str, ...]) -> np.ndarray | None:
     if not names:
         return None
-    cols = [_column(variant, n) for n in names]
-    if any(c is None for c in cols):
+    found = [_column(variant, n) for n in names]
+    cols = [c for c in found if c is not None]
+    if len(cols) < len(found):
         return None
     if len(cols) == 1:
         return cols[0]
-    return np.sqrt(sum(c ** 2 for c in cols))
+    return np.sqrt(np.sum([c ** 2 for c in cols], axis=0))
 
 
 def text_columns(results: ResultsFolder) -> list[str]:
@@ -189,7 +191,7 @@ def time_labels(results: ResultsFolder) -> list[dict]:
     run = results.first_run
     start, stop = _time_span(results)
     per_px = max(stop - start, 1e-12) / ASSUMED_PLOT_PX
-    labels = []
+    labels: list[dict[str, Any]] = []
     for i, phase in enumerate(run.get("phases") or []):
         try:
             p0, p1 = float(phase["start"]), float(phase["stop"])
@@ -580,7 +582,7 @@ def _phase_marks(results: ResultsFolder, t: np.ndarray, xs: np.ndarray, ys: np.n
             points.append([px, py, [name], [start]])
     if not points:
         return None
-    positions = []
+    positions: list[str] = []
     xs_all = xs[np.isfinite(xs)]
     x_lo, x_hi = (float(xs_all.min()), float(xs_all.max())) if xs_all.size else (0.0, 0.0)
     for k, p in enumerate(points):

@@ -316,7 +316,7 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
 def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[FigureBlock],
                 plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
                 plotly_js: str, generated: str, extra_title: str = "Figures",
-                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] = (),
+                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] | None = None,
                 repeated_note: str = "") -> str:
     """The page: header, status, variants, components, metrics, the scenario hook's figures
     (``extra``, under ``extra_title``), then the signal plots."""
@@ -346,7 +346,7 @@ def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[Fig
                         f'{blocks_html(extra, "figures")}</section>')
         toc.append(f'<a href="#figures">{esc(extra_title.split(" (")[0].lower())}</a>')
     text = ""
-    if text_signals:
+    if text_signals:  # recorded text (String) columns: named, never plotted
         text = ('<p class="small muted" id="text-signals">Text signals (recorded, not plotted): '
                 + ", ".join(f"<code>{esc(n)}</code>" for n in text_signals) + "</p>")
     if repeated_note:

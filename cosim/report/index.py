@@ -40,7 +40,7 @@ def summary_level(summary: dict) -> tuple[str, str]:
     from cosim.report.status import STATUS_WORD
     level = summary.get("level")
     if level not in STATUS_WORD:
-        level = {"completed": "ok", "partial": "bad"}.get(summary.get("status"), "warn")
+        level = {"completed": "ok", "partial": "bad"}.get(str(summary.get("status")), "warn")
     status = summary.get("status") or STATUS_WORD[level]
     if status == "partial":
         status = "failed"

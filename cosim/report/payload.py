@@ -95,11 +95,11 @@ def element(element_id: str, text: str) -> str:
 
 #: JavaScript: ``cosimInflate(id)`` -> Promise of the text held by element ``id``.
 INFLATE_JS = """
-var COSIM_B85 = "%s";
+var COSIM_B85 = "@ALPHABET@";
 function cosimB85(text) {
   var map = new Int16Array(128).fill(-1), i, j;
   for (i = 0; i < COSIM_B85.length; i++) map[COSIM_B85.charCodeAt(i)] = i;
-  var s = text.replace(/\\s+/g, ""), n = s.length, full = Math.floor(n / 5), rest = n %% 5;
+  var s = text.replace(/\\s+/g, ""), n = s.length, full = Math.floor(n / 5), rest = n % 5;
   var out = new Uint8Array(full * 4 + (rest ? rest - 1 : 0)), o = 0;
   function group(at, len) {
     var acc = 0;
@@ -131,7 +131,7 @@ function cosimInflate(id) {
   var stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
   return new Response(stream).text();
 }
-""" % ALPHABET.replace("\\", "\\\\").replace('"', '\\"')
+""".replace("@ALPHABET@", ALPHABET.replace("\\", "\\\\").replace('"', '\\"'))
 
 
 def embedded_figures(page: str) -> list[dict]:
