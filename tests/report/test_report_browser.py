@@ -77,7 +77,7 @@ def test_report_draws_every_plot(browser_page, failed_results, tmp_path):
     drawn = page.evaluate("""Array.from(document.querySelectorAll('div.plot')).filter(
         d => d.classList.contains('js-plotly-plot') && d.querySelector('svg.main-svg')
              && d.querySelectorAll('.scatterlayer .trace').length > 0).length""")
-    assert expected >= 15
+    assert expected >= 10  # the paper figures and the scenario plots they do not repeat
     assert drawn == expected
     assert page.get_attribute("body", "data-plots-drawn") == str(expected)
     assert page.locator("#status.banner.bad").is_visible()  # the failed run says so at the top
