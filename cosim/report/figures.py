@@ -182,7 +182,7 @@ def _event_text(event: dict) -> str:
 #: Phase and event labels sit in rows above a time plot, each row LABEL_ROW_PX high; a label
 #: goes in the lowest row where it does not overlap another, assuming the plot is at least
 #: ASSUMED_PLOT_PX wide (the page is responsive) and CHAR_PX per character of 11 px text.
-LABEL_ROW_PX, ASSUMED_PLOT_PX, CHAR_PX, MAX_LABEL_ROWS = 15, 900.0, 6.8, 4
+LABEL_ROW_PX, ASSUMED_PLOT_PX, CHAR_PX, MAX_LABEL_ROWS = 15, 700.0, 6.8, 4
 
 
 def time_labels(results: ResultsFolder) -> list[dict]:

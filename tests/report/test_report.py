@@ -342,3 +342,21 @@ def test_the_figures_hook_heads_its_section(full_report):
     html = full_report.read_text(encoding="utf-8")
     assert '<section id="figures"><h2>Paper figures (door opening, Figs 4–8)</h2>' in html
     assert '<a href="#figures">paper figures</a>' in html
+
+
+def test_phase_and_event_labels_take_separate_rows_when_they_would_overlap(tmp_path):
+    from cosim.report.figures import CHAR_PX, time_labels
+    root = tmp_path / "r"
+    write_variant(root, "base", stop=40.0, step=0.1, plots=[])
+    run = json.loads((root / "base" / "run.json").read_text())
+    run["phases"] = [{"name": "approach", "start": 0, "stop": 8},
+                     {"name": "grasp", "start": 8, "stop": 8.2},
+                     {"name": "release", "start": 8.2, "stop": 8.5},
+                     {"name": "pull", "start": 8.5, "stop": 40}]
+    run["events"] = [{"at": 8.1, "set": {"plant.k": 2}}]
+    (root / "base" / "run.json").write_text(json.dumps(run))
+    labels = time_labels(load_results(root))
+    rows = {lb["text"].split(" ")[-1]: lb["row"] for lb in labels}
+    assert rows["approach"] == 0 and rows["pull"] == 0
+    assert len({rows["grasp"], rows["release"], rows["2"]}) == 3  # three labels at ~8 s
+    assert all(lb["hover"] for lb in labels) and CHAR_PX > 0

@@ -194,28 +194,43 @@ def _overlaps(boxes: list[dict]) -> list[tuple[str, str]]:
     return bad
 
 
-def test_phase_labels_do_not_overlap(door_page):
-    page, problems, shots = door_page
-    per_plot = page.evaluate("""Array.from(document.querySelectorAll('div.plot')).map(d => ({
-        id: d.closest('.figure').id || d.id,
-        notes: Array.from(d.querySelectorAll('.infolayer g.annotation')).map(g => {
-            const r = g.querySelector('.annotation-text').getBoundingClientRect();
-            return {text: g.textContent, x: r.x, y: r.y, w: r.width, h: r.height}; }),
-        marks: Array.from(d.querySelectorAll('.scatterlayer .textpoint text')).map(t => {
-            const r = t.getBoundingClientRect();
-            return {text: t.textContent, x: r.x, y: r.y, w: r.width, h: r.height}; })}))""")
+LABEL_BOXES = """Array.from(document.querySelectorAll('div.plot')).map(d => ({
+    id: d.closest('.figure').id || d.id,
+    notes: Array.from(d.querySelectorAll('.infolayer g.annotation')).map(g => {
+        const r = g.querySelector('.annotation-text').getBoundingClientRect();
+        return {text: g.textContent, x: r.x, y: r.y, w: r.width, h: r.height}; }),
+    marks: Array.from(d.querySelectorAll('.scatterlayer .textpoint text')).map(t => {
+        const r = t.getBoundingClientRect();
+        return {text: t.textContent, x: r.x, y: r.y, w: r.width, h: r.height}; })}))"""
+
+
+def _check_labels(per_plot) -> int:
     checked = 0
     for plot in per_plot:
         labels = [n for n in plot["notes"] if n["w"] > 0]
         assert _overlaps(labels) == [], plot["id"]
         assert _overlaps([m for m in plot["marks"] if m["w"] > 0]) == [], plot["id"]
         checked += len(labels)
-    assert checked > 20
+    return checked
+
+
+def test_phase_labels_do_not_overlap(door_page):
+    page, problems, shots = door_page
+    per_plot = page.evaluate(LABEL_BOXES)
+    assert _check_labels(per_plot) > 20
     # phases that start at one place on a path share one label ("rotate, clench, pull")
     fig4a = next(p for p in per_plot if p["id"] == "fig4a")
     assert any("," in m["text"] for m in fig4a["marks"]), fig4a["marks"]
     page.locator("#fig4b").scroll_into_view_if_needed()
     _save(page.locator("#fig4b"), shots, "fig4b_pose.png")
+    # a laptop-sized window: the plots shrink (responsive), the labels still do not overlap
+    page.set_viewport_size({"width": 1024, "height": 800})
+    try:
+        page.wait_for_timeout(1500)
+        assert _check_labels(page.evaluate(LABEL_BOXES)) > 20
+    finally:
+        page.set_viewport_size({"width": 1400, "height": 900})
+        page.wait_for_timeout(1000)
 
 
 def test_references_are_distinguishable_from_axes(door_page):
