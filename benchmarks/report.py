@@ -35,12 +35,25 @@ def one_signal(root: Path) -> Path:
     folder = root / "base"
     folder.mkdir(parents=True, exist_ok=True)
     t = np.arange(1001) * 0.01
-    np.savetxt(folder / "signals.csv", np.column_stack([t, np.sin(t)]), delimiter=",",
-               header="time,osc.x", comments="")
-    (folder / "run.json").write_text(json.dumps({
-        "scenario": {"name": "one_signal"}, "time": {"start": 0.0, "stop": 10.0, "step": 0.01},
-        "status": "completed", "stop_reason": "reached stop time", "stopped_at": 10.0,
-        "steps": 1000}))
+    np.savetxt(
+        folder / "signals.csv",
+        np.column_stack([t, np.sin(t)]),
+        delimiter=",",
+        header="time,osc.x",
+        comments="",
+    )
+    (folder / "run.json").write_text(
+        json.dumps(
+            {
+                "scenario": {"name": "one_signal"},
+                "time": {"start": 0.0, "stop": 10.0, "step": 0.01},
+                "status": "completed",
+                "stop_reason": "reached stop time",
+                "stopped_at": 10.0,
+                "steps": 1000,
+            }
+        )
+    )
     return write_report(root)
 
 
@@ -60,8 +73,10 @@ def main() -> None:
 
     one = one_signal(root / "one_signal")
     size = one.stat().st_size / MB
-    print(f"one-signal report: {size:.2f} MB  [target < {ONE_SIGNAL_TARGET_MB:g} MB: "
-          f"{_verdict(size, ONE_SIGNAL_TARGET_MB)}]  {one}")
+    print(
+        f"one-signal report: {size:.2f} MB  [target < {ONE_SIGNAL_TARGET_MB:g} MB: "
+        f"{_verdict(size, ONE_SIGNAL_TARGET_MB)}]  {one}"
+    )
 
     door = root / "flagship"
     write_results(door, failed=args.failed)
@@ -74,15 +89,23 @@ def main() -> None:
     t3 = time.perf_counter()
     rows = max(v.time.size for v in results.variants)
     size = out.stat().st_size / MB
-    print(f"flagship-like results: {len(results.variants)} variants x {rows} rows x "
-          f"{len(results.names)} columns ({door})")
-    print(f"  load {t1 - t0:.2f} s, build {t2 - t1:.2f} s; write_report (load+build+write) "
-          f"{t3 - t2:.2f} s  [target < {FLAGSHIP_TIME_S:g} s: "
-          f"{_verdict(t3 - t2, FLAGSHIP_TIME_S)}]")
-    print(f"  report.html {size:.2f} MB  [target < {FLAGSHIP_TARGET_MB:g} MB: "
-          f"{_verdict(size, FLAGSHIP_TARGET_MB)}]  {out}")
-    print(f"(plotly.js payload: {len(plotly_payload()) / MB:.2f} MB in the page; "
-          f"first compression {t_payload:.2f} s, then cached)")
+    print(
+        f"flagship-like results: {len(results.variants)} variants x {rows} rows x "
+        f"{len(results.names)} columns ({door})"
+    )
+    print(
+        f"  load {t1 - t0:.2f} s, build {t2 - t1:.2f} s; write_report (load+build+write) "
+        f"{t3 - t2:.2f} s  [target < {FLAGSHIP_TIME_S:g} s: "
+        f"{_verdict(t3 - t2, FLAGSHIP_TIME_S)}]"
+    )
+    print(
+        f"  report.html {size:.2f} MB  [target < {FLAGSHIP_TARGET_MB:g} MB: "
+        f"{_verdict(size, FLAGSHIP_TARGET_MB)}]  {out}"
+    )
+    print(
+        f"(plotly.js payload: {len(plotly_payload()) / MB:.2f} MB in the page; "
+        f"first compression {t_payload:.2f} s, then cached)"
+    )
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ They are found in the installed metadata and, for a source checkout whose instal
 is older than its ``pyproject.toml``, in that ``pyproject.toml`` too (which wins for the same
 name). :func:`register` adds one in-process (scripts, tests).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -38,9 +39,11 @@ F = TypeVar("F", bound=Callable)
 
 def produces(*file_names: str) -> Callable[[F], F]:
     """Decorator: declare the FMU file names a builder writes."""
+
     def mark(build: F) -> F:
         build.produces = tuple(file_names)  # type: ignore[attr-defined]
         return build
+
     return mark
 
 
@@ -108,14 +111,18 @@ def built_file_names() -> set[str]:
     return {name for b in builders().values() for name in b.produces}
 
 
-def build_fmus(out_dir: str | Path = "fmus", names: Iterable[str] | None = None,
-               force: bool = False) -> dict[str, list[Path]]:
+def build_fmus(
+    out_dir: str | Path = "fmus", names: Iterable[str] | None = None, force: bool = False
+) -> dict[str, list[Path]]:
     """Run the builders (all, or those named) into ``out_dir``; their paths by builder name."""
     known = builders()
     chosen = list(known) if names is None else list(names)
     unknown = [n for n in chosen if n not in known]
     if unknown:
         from .errors import CosimError
-        raise CosimError(f"no FMU builder named {', '.join(map(repr, unknown))}; known: "
-                         f"{', '.join(sorted(known)) or 'none'}")
+
+        raise CosimError(
+            f"no FMU builder named {', '.join(map(repr, unknown))}; known: "
+            f"{', '.join(sorted(known)) or 'none'}"
+        )
     return {name: list(known[name].load()(out_dir, force=force)) for name in chosen}

@@ -8,6 +8,7 @@
 Layout: ``<out>/<variant>/signals.csv`` and ``run.json`` per variant, ``<out>/metrics.json`` and
 ``<out>/metrics_meta.json`` (both optional). Nothing here is decimated.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,9 +30,17 @@ class Results:
     are set when the run was read from a results folder (``problems``: what could not be read).
     """
 
-    def __init__(self, time: np.ndarray, names: list[str], data: np.ndarray,
-                 meta: dict | None = None, *, name: str = "", path: Path | None = None,
-                 problems: list[str] | None = None):
+    def __init__(
+        self,
+        time: np.ndarray,
+        names: list[str],
+        data: np.ndarray,
+        meta: dict | None = None,
+        *,
+        name: str = "",
+        path: Path | None = None,
+        problems: list[str] | None = None,
+    ):
         self.time = time
         self.names = list(names)
         self.data = data
@@ -162,10 +171,12 @@ class ResultsFolder:
 
 # -- writing --------------------------------------------------------------------------------
 
+
 def write_signals(path: Path, time: np.ndarray, names: list[str], data: np.ndarray) -> None:
     """CSV with a ``time`` column; written by pyarrow (fast for 40 000 x 60 values)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
+
     columns = [pa.array(time)] + [pa.array(data[:, i]) for i in range(data.shape[1])]
     table = pa.Table.from_arrays(columns, names=["time", *names])
     pacsv.write_csv(table, str(path))
@@ -207,6 +218,7 @@ def update_metrics(out: Path, variant: str, metrics: dict, meta: dict | None = N
 
 # -- reading --------------------------------------------------------------------------------
 
+
 def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
     """Read ``signals.csv`` fast (pyarrow): ``(time, names, data)`` with ``data[:, i]`` the
     float64 values of column ``names[i]`` (column-major, so each column is contiguous).
@@ -226,8 +238,12 @@ def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
     data = np.empty((table.num_rows, len(names) - 1), dtype=np.float64, order="F")
     time = np.empty(0)
     for i, col in enumerate(table.columns):
-        if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)
-                or pa.types.is_boolean(col.type) or pa.types.is_null(col.type)):
+        if not (
+            pa.types.is_floating(col.type)
+            or pa.types.is_integer(col.type)
+            or pa.types.is_boolean(col.type)
+            or pa.types.is_null(col.type)
+        ):
             col = col.cast(pa.float64(), safe=False)  # raises for real text
         values = col.to_numpy(zero_copy_only=False)
         if i == 0:
@@ -275,8 +291,11 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
 
 
 def _variant_dirs(root: Path, metrics: dict | None) -> list[Path]:
-    dirs = [p for p in root.iterdir()
-            if p.is_dir() and ((p / "run.json").is_file() or (p / "signals.csv").is_file())]
+    dirs = [
+        p
+        for p in root.iterdir()
+        if p.is_dir() and ((p / "run.json").is_file() or (p / "signals.csv").is_file())
+    ]
     order = {name: i for i, name in enumerate(metrics or {})}
     return sorted(dirs, key=lambda p: (order.get(p.name, len(order)), p.name))
 
@@ -293,6 +312,7 @@ def load_results(results_dir: str | Path) -> ResultsFolder:
     meta = _read_json(root / "metrics_meta.json", problems) or {}
     variants = [load_run(p, strict=False) for p in _variant_dirs(root, metrics)]
     if not variants:
-        raise CosimError("holds no variant folders (expected <out>/<variant>/run.json "
-                         "or signals.csv)", str(root))
+        raise CosimError(
+            "holds no variant folders (expected <out>/<variant>/run.json or signals.csv)", str(root)
+        )
     return ResultsFolder(root, variants, metrics, meta, problems)

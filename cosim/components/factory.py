@@ -1,4 +1,5 @@
 """Build the right adapter for a scenario's component entry."""
+
 from __future__ import annotations
 
 from ..scenario import ComponentSpec, LoadedScenario
@@ -11,5 +12,5 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
     where = f"{loaded.path}: components.{name}"
     if spec.fmu is not None:
         return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
-    assert spec.python is not None   # the schema demands exactly one of fmu / python
+    assert spec.python is not None  # the schema demands exactly one of fmu / python
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -1,4 +1,5 @@
 """Read an FMU's model description once and turn its variables into ports."""
+
 from __future__ import annotations
 
 import difflib
@@ -13,8 +14,22 @@ from fmpy import read_model_description
 from ..errors import ScenarioError
 from ..ports import Port, canonical_type, split_element
 
-SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
-                   "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
+SUPPORTED_TYPES = {
+    "Real",
+    "Integer",
+    "Enumeration",
+    "Boolean",
+    "Float64",
+    "Float32",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+}
 
 
 def read_description(path: Path, where: str) -> Any:
@@ -25,6 +40,7 @@ def read_description(path: Path, where: str) -> Any:
     """
     if not path.exists():
         from ..builders import built_file_names  # only on this error path: loads the builders
+
         hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
@@ -43,11 +59,14 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(
+            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+        )
     if md.coSimulation is None:
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange only); "
-                            "export it as a Co-Simulation FMU", where=where)
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange only); export it as a Co-Simulation FMU",
+            where=where,
+        )
     return md
 
 
@@ -55,11 +74,23 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
     causality = var.causality
     if causality == "parameter" or (causality == "local" and var.variability in ("tunable", "fixed")):
         causality = "parameter"
-    unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
-                        and getattr(var.declaredType, "unit", None) else "")
-    return Port(name=name, dtype=canonical_type(var.type), causality=causality, size=size,
-                unit=unit or "", description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array)
+    unit = var.unit or (
+        var.declaredType.unit
+        if getattr(var, "declaredType", None) is not None and getattr(var.declaredType, "unit", None)
+        else ""
+    )
+    return Port(
+        name=name,
+        dtype=canonical_type(var.type),
+        causality=causality,
+        size=size,
+        unit=unit or "",
+        description=var.description or "",
+        refs=refs,
+        start=starts,
+        fmi_type=var.type,
+        is_array=is_array,
+    )
 
 
 def fmu_ports(md: Any) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
@@ -67,7 +98,7 @@ def fmu_ports(md: Any) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port
 
     Also returns a map from every settable scalar name to (variable) for parameters/events.
     """
-    groups: dict[str, dict[int, Any]] = {}   # fmpy ScalarVariables
+    groups: dict[str, dict[int, Any]] = {}  # fmpy ScalarVariables
     scalars: dict[str, Any] = {}
     settable: dict[str, Any] = {}
     for var in md.modelVariables:
@@ -88,14 +119,17 @@ def fmu_ports(md: Any) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
-        uniform = (indices == list(range(1, len(indices) + 1)) and base not in ports
-                   and all(v.type == first.type and v.causality == first.causality
-                           for v in elements.values()))
+        uniform = (
+            indices == list(range(1, len(indices) + 1))
+            and base not in ports
+            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        )
         if uniform:
             vs = [elements[i] for i in indices]
-            ports[base] = _port_of(first, base, len(vs), [v.valueReference for v in vs],
-                                   [v.start for v in vs], True)
-        else:   # irregular: keep each element as a scalar port under its own name
+            ports[base] = _port_of(
+                first, base, len(vs), [v.valueReference for v in vs], [v.start for v in vs], True
+            )
+        else:  # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
                 ports[v.name] = _port_of(v, v.name, 1, [v.valueReference], [v.start], False)

@@ -36,6 +36,7 @@ MIN_POINTS_PER_TRACE = 300
 def _summary(results: ResultsFolder, rows, generated: str, verdicts: dict) -> dict:
     """What the index reads: the scenario, the page's verdict, each variant's, the metrics."""
     from cosim.report.status import STATUS_WORD, overall
+
     run = results.first_run
     level = overall(verdicts, results.problems)
     return {
@@ -45,13 +46,31 @@ def _summary(results: ResultsFolder, rows, generated: str, verdicts: dict) -> di
         "status": STATUS_WORD[level],
         "level": level,
         "problems": list(results.problems),
-        "variants": [{"name": v.name, "status": v.status, "partial": verdicts[v.name].partial,
-                      "verdict": verdicts[v.name].label, "level": verdicts[v.name].level,
-                      "reasons": list(verdicts[v.name].reasons),
-                      "stop_reason": v.meta.get("stop_reason"), "stopped_at": v.stopped_at,
-                      "stop": v.stop_time} for v in results.variants],
-        "metrics": [{"name": r.name, "label": r.label, "unit": r.unit, "better": r.better,
-                     "values": r.values, "best": sorted(r.best)} for r in rows],
+        "variants": [
+            {
+                "name": v.name,
+                "status": v.status,
+                "partial": verdicts[v.name].partial,
+                "verdict": verdicts[v.name].label,
+                "level": verdicts[v.name].level,
+                "reasons": list(verdicts[v.name].reasons),
+                "stop_reason": v.meta.get("stop_reason"),
+                "stopped_at": v.stopped_at,
+                "stop": v.stop_time,
+            }
+            for v in results.variants
+        ],
+        "metrics": [
+            {
+                "name": r.name,
+                "label": r.label,
+                "unit": r.unit,
+                "better": r.better,
+                "values": r.values,
+                "best": sorted(r.best),
+            }
+            for r in rows
+        ],
     }
 
 
@@ -67,6 +86,7 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
         hook = getattr(importlib.import_module(module_name), func_name)
         blocks = list(hook(results, colours))
         from cosim.report.figures import FigureBlock
+
         wrong = [type(b).__name__ for b in blocks if not isinstance(b, FigureBlock)]
         if wrong:
             raise TypeError(f"returned {', '.join(sorted(set(wrong)))} items, not FigureBlocks")
@@ -93,8 +113,11 @@ def build_report(results: ResultsFolder) -> str:
     # twice: the application's figure (with its caption) stays, the plot becomes a note.
     repeated = [(b, f) for b in plots if (f := repeats(b, extra)) is not None]
     plots = [b for b in plots if all(b is not r for r, _ in repeated)]
-    dedup_note = ("Not repeated here (shown above): " + "; ".join(
-        f"{b.title} → {f.title}" for b, f in repeated)) if repeated else ""
+    dedup_note = (
+        ("Not repeated here (shown above): " + "; ".join(f"{b.title} → {f.title}" for b, f in repeated))
+        if repeated
+        else ""
+    )
     blocks = extra + plots
     traces = sum(len(b.figure.get("data", [])) for b in blocks) or 1
     per_trace = max(MIN_POINTS_PER_TRACE, min(MAX_POINTS_PER_TRACE, POINT_BUDGET // traces))
@@ -102,12 +125,27 @@ def build_report(results: ResultsFolder) -> str:
         if block.figure:
             pack_figure(block.figure, per_trace)
     verdicts = folder_verdicts(results)
-    rows = metric_rows(results.metrics, results.metrics_meta, [v.name for v in results.variants],
-                       {name for name, v in verdicts.items() if v.partial})
+    rows = metric_rows(
+        results.metrics,
+        results.metrics_meta,
+        [v.name for v in results.variants],
+        {name for name, v in verdicts.items() if v.partial},
+    )
     generated = now_text()
-    return render_page(results, colours, extra, plots, rows,
-                       _summary(results, rows, generated, verdicts), plotly_payload(), generated,
-                       figures_title, verdicts, text_columns(results), dedup_note)
+    return render_page(
+        results,
+        colours,
+        extra,
+        plots,
+        rows,
+        _summary(results, rows, generated, verdicts),
+        plotly_payload(),
+        generated,
+        figures_title,
+        verdicts,
+        text_columns(results),
+        dedup_note,
+    )
 
 
 def write_report(results_dir: str | Path) -> Path:

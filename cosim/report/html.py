@@ -19,7 +19,9 @@ from cosim.report.status import BAD, OK, WARN, Verdict, overall
 from cosim.report.style import BASE_CSS
 from cosim.results import Results, ResultsFolder
 
-CSS = BASE_CSS + """
+CSS = (
+    BASE_CSS
+    + """
 header .kicker { text-transform:uppercase; letter-spacing:.08em; font-size:11px; color:#9fb0c8; }
 header p { margin:0 0 6px; color:#d8e0ea; max-width:1100px; }
 header .meta { font-size:12px; color:#9fb0c8; }
@@ -55,6 +57,7 @@ pre { margin:0; white-space:pre-wrap; word-break:break-word; max-width:520px; }
 .metric-error { background:var(--warnbg); color:var(--warn); border:1px solid #e8c983;
   border-radius:6px; padding:6px 10px; margin:0 0 8px; }
 """
+)
 
 SCRIPT = """
 (function () {
@@ -109,6 +112,7 @@ def _strict_json(value) -> str:
         if isinstance(v, (list, tuple)):
             return [clean(x) for x in v]
         return v
+
     return json.dumps(clean(value), separators=(",", ":")).replace("</", "<\\/")
 
 
@@ -122,6 +126,7 @@ def _fmt(value, spec: str = "g", suffix: str = "") -> str:
 
 
 # -- sections -------------------------------------------------------------------------------
+
 
 def _header(results: ResultsFolder, generated: str) -> str:
     run = results.first_run
@@ -137,9 +142,11 @@ def _header(results: ResultsFolder, generated: str) -> str:
         ("generated", generated),
     ]
     items = "".join(f"<span>{esc(k)}: <b>{esc(v)}</b></span>" for k, v in meta if v)
-    return (f'<header><div class="kicker">cosim co-simulation report</div>'
-            f'<h1>{esc(sc.get("name") or results.path.name)}</h1>'
-            f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>')
+    return (
+        f'<header><div class="kicker">cosim co-simulation report</div>'
+        f"<h1>{esc(sc.get('name') or results.path.name)}</h1>"
+        f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>'
+    )
 
 
 def _where(v: Results) -> str:
@@ -168,31 +175,42 @@ def _banner(results: ResultsFolder, verdicts: dict[str, Verdict]) -> str:
             why += [p for p in v.problems]
         else:
             why = list(verdict.reasons)
-        items.append(f'<li class="{verdict.level}"><b>{esc(v.name)}</b> '
-                     f'(<span class="verdict">{esc(verdict.label)}</span>): '
-                     f'{esc("; ".join(why))}</li>')
+        items.append(
+            f'<li class="{verdict.level}"><b>{esc(v.name)}</b> '
+            f'(<span class="verdict">{esc(verdict.label)}</span>): '
+            f"{esc('; '.join(why))}</li>"
+        )
     items += [f"<li>{esc(note)}</li>" for note in notes]
     not_ok = [v for v in results.variants if verdicts[v.name].level != OK]
     if level == BAD:
         bad = [v for v in not_ok if verdicts[v.name].level == BAD]
-        head = ("⚠ Run failed" if any(v.status == "failed" for v in bad) else "⚠ Run did not finish")
+        head = "⚠ Run failed" if any(v.status == "failed" for v in bad) else "⚠ Run did not finish"
         head += f": {len(bad)} of {n} variant(s) did not reach the stop time"
-        tail = ('<div class="small">The report shows everything that was recorded up to the '
-                'stop; metrics of a partial variant cover only the recorded span.</div>')
+        tail = (
+            '<div class="small">The report shows everything that was recorded up to the '
+            "stop; metrics of a partial variant cover only the recorded span.</div>"
+        )
     elif level == WARN:
         head = "⚠ Completed with warnings"
-        head += (f": {len(not_ok)} of {n} variant(s) need a look" if not_ok else
-                 ": every variant reached the stop time, but see the notes")
+        head += (
+            f": {len(not_ok)} of {n} variant(s) need a look"
+            if not_ok
+            else ": every variant reached the stop time, but see the notes"
+        )
         tail = ""
     else:
         early = [v for v in results.variants if verdicts[v.name].label == "completed early"]
-        head = ("✓ Completed: every variant reached the stop time" if not early else
-                "✓ Completed: every variant ran to its end "
-                f"({len(early)} stopped early at the FMU's request)")
+        head = (
+            "✓ Completed: every variant reached the stop time"
+            if not early
+            else "✓ Completed: every variant ran to its end "
+            f"({len(early)} stopped early at the FMU's request)"
+        )
         tail = ""
     ul = f"<ul>{''.join(items)}</ul>" if items else ""
-    return (f'<div class="banner {level}" id="status" data-level="{level}"><h2>{esc(head)}</h2>'
-            f"{ul}{tail}</div>")
+    return (
+        f'<div class="banner {level}" id="status" data-level="{level}"><h2>{esc(head)}</h2>{ul}{tail}</div>'
+    )
 
 
 def _swatch(colour: str) -> str:
@@ -211,14 +229,14 @@ def _overrides(overrides) -> str:
     """Overrides as dotted paths: ``components.ctrl.python = pkg:Class``."""
     if not overrides:
         return '<span class="muted">none (base scenario)</span>'
-    lines = [f"{esc(path)} = <b>{esc(json.dumps(value) if not isinstance(value, str) else value)}</b>"
-             for path, value in _flatten(overrides)]
+    lines = [
+        f"{esc(path)} = <b>{esc(json.dumps(value) if not isinstance(value, str) else value)}</b>"
+        for path, value in _flatten(overrides)
+    ]
     return f'<code class="ovr">{"<br>".join(lines)}</code>'
 
 
-
-def _variants_table(results: ResultsFolder, colours: dict[str, str],
-                    verdicts: dict[str, Verdict]) -> str:
+def _variants_table(results: ResultsFolder, colours: dict[str, str], verdicts: dict[str, Verdict]) -> str:
     rows = []
     for v in results.variants:
         verdict = verdicts[v.name]
@@ -229,58 +247,78 @@ def _variants_table(results: ResultsFolder, colours: dict[str, str],
             "<tr>"
             f'<td class="variant">{_swatch(colours[v.name])}<b>{esc(v.name)}</b></td>'
             f'<td><span class="status {verdict.level}" title="{esc("; ".join(verdict.reasons))}">'
-            f'{esc(verdict.label)}</span></td>'
+            f"{esc(verdict.label)}</span></td>"
             f"<td>{esc(r.get('stop_reason') or '—')}</td>"
             f'<td class="num">{_fmt(stopped)} / {_fmt(v.stop_time)} s</td>'
             f'<td class="num">{_fmt(r.get("steps"), "d") if isinstance(r.get("steps"), int) else _fmt(r.get("steps"))}</td>'
             f'<td class="num">{_fmt(r.get("wall_time_s"), ".2f", " s")}</td>'
             f'<td class="num">{_fmt(rtf, ".3g", "×") if rtf is not None else "—"}</td>'
-            f"<td>{_overrides(r.get('overrides'))}</td></tr>")
-    return ('<section id="variants"><h2>Variants</h2><table><thead><tr><th>variant</th>'
-            '<th>status</th><th>stop reason</th><th>stopped at / stop</th><th>steps</th>'
-            '<th>wall time</th><th>real-time factor</th><th>overrides</th></tr></thead>'
-            f'<tbody>{"".join(rows)}</tbody></table>'
-            '<div class="small muted">Real-time factor: simulated time / wall time.</div>'
-            '</section>')
+            f"<td>{_overrides(r.get('overrides'))}</td></tr>"
+        )
+    return (
+        '<section id="variants"><h2>Variants</h2><table><thead><tr><th>variant</th>'
+        "<th>status</th><th>stop reason</th><th>stopped at / stop</th><th>steps</th>"
+        "<th>wall time</th><th>real-time factor</th><th>overrides</th></tr></thead>"
+        f"<tbody>{''.join(rows)}</tbody></table>"
+        '<div class="small muted">Real-time factor: simulated time / wall time.</div>'
+        "</section>"
+    )
 
 
 def _components_table(results: ResultsFolder) -> str:
     seen: dict[tuple, list[str]] = {}
     for v in results.variants:
         for c in v.meta.get("components") or []:
-            key = tuple(str(c.get(k) or "") for k in
-                        ("name", "kind", "source", "model_name", "guid", "fmi_version"))
+            key = tuple(
+                str(c.get(k) or "") for k in ("name", "kind", "source", "model_name", "guid", "fmi_version")
+            )
             seen.setdefault(key, []).append(v.name)
     if not seen:
         return ""
     everyone = len(results.variants)
     rows = []
     for key, used_by in seen.items():
-        cells = "".join(f"<td>{esc(x) if x else '—'}</td>" if i != 4 else
-                        f"<td><code>{esc(x) or '—'}</code></td>" for i, x in enumerate(key))
+        cells = "".join(
+            f"<td>{esc(x) if x else '—'}</td>" if i != 4 else f"<td><code>{esc(x) or '—'}</code></td>"
+            for i, x in enumerate(key)
+        )
         who = "all" if len(used_by) == everyone else ", ".join(used_by)
         rows.append(f"<tr>{cells}<td>{esc(who)}</td></tr>")
-    return ('<section id="components"><h2>Components</h2><table><thead><tr><th>name</th>'
-            '<th>kind</th><th>source</th><th>model</th><th>GUID</th><th>FMI</th>'
-            f'<th>variants</th></tr></thead><tbody>{"".join(rows)}</tbody></table></section>')
+    return (
+        '<section id="components"><h2>Components</h2><table><thead><tr><th>name</th>'
+        "<th>kind</th><th>source</th><th>model</th><th>GUID</th><th>FMI</th>"
+        f"<th>variants</th></tr></thead><tbody>{''.join(rows)}</tbody></table></section>"
+    )
 
 
-def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str, str],
-                   missing: bool, partial: set[str], errors: dict[str, str]) -> str:
+def _metrics_table(
+    rows: list[MetricRow],
+    variants: list[str],
+    colours: dict[str, str],
+    missing: bool,
+    partial: set[str],
+    errors: dict[str, str],
+) -> str:
     """The metrics; a metrics hook that raised is an error note above it, never a row."""
-    notes = "".join(f'<div class="metric-error">⚠ metrics hook failed for <b>{esc(v)}</b>: '
-                    f"{esc(e)} — its metrics are missing</div>" for v, e in errors.items())
+    notes = "".join(
+        f'<div class="metric-error">⚠ metrics hook failed for <b>{esc(v)}</b>: '
+        f"{esc(e)} — its metrics are missing</div>"
+        for v, e in errors.items()
+    )
     if not rows:
-        why = ("metrics.json is missing: no metrics were computed for this run." if missing
-               else "No metrics were recorded.")
-        return (f'<section id="metrics"><h2>Metrics</h2>{notes}<p class="muted">{why}</p>'
-                "</section>")
+        why = (
+            "metrics.json is missing: no metrics were computed for this run."
+            if missing
+            else "No metrics were recorded."
+        )
+        return f'<section id="metrics"><h2>Metrics</h2>{notes}<p class="muted">{why}</p></section>'
     cols = [v for v in variants if any(v in r.values for r in rows)]
     cols += [v for r in rows for v in r.values if v not in cols]
     cols = list(dict.fromkeys(cols))
     tag = ' <span class="status partial" title="failed or stopped early: not compared">partial</span>'
-    head = "".join(f"<th>{_swatch(colours.get(v, '#999'))}{esc(v)}{tag if v in partial else ''}</th>"
-                   for v in cols)
+    head = "".join(
+        f"<th>{_swatch(colours.get(v, '#999'))}{esc(v)}{tag if v in partial else ''}</th>" for v in cols
+    )
     body = []
     for r in rows:
         cells = []
@@ -290,15 +328,18 @@ def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str
             rel_html = f'<span class="rel">{esc(rel)}</span>' if rel else ""
             cells.append(f'<td class="{cls}">{esc(format_value(r.values.get(v)))}{rel_html}</td>')
         better = {"lower": "lower", "higher": "higher"}.get(r.better or "", "—")
-        body.append(f'<tr><td title="{esc(r.name)}">{esc(r.label)}</td><td>{esc(r.unit or "")}</td>'
-                    f'<td class="muted small">{better}</td>{"".join(cells)}</tr>')
-    return ('<section id="metrics"><h2>Metrics</h2>' + notes +
-            '<table><thead><tr><th>metric</th><th>unit</th>'
-            f'<th>better</th>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
-            '<div class="small muted">★ marks the better value of each row; the percentage is '
-            'the difference to it; partial variants are not compared. Metrics are computed on the '
-            'full-resolution signals.</div>'
-            '</section>')
+        body.append(
+            f'<tr><td title="{esc(r.name)}">{esc(r.label)}</td><td>{esc(r.unit or "")}</td>'
+            f'<td class="muted small">{better}</td>{"".join(cells)}</tr>'
+        )
+    return (
+        '<section id="metrics"><h2>Metrics</h2>' + notes + "<table><thead><tr><th>metric</th><th>unit</th>"
+        f"<th>better</th>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+        '<div class="small muted">★ marks the better value of each row; the percentage is '
+        "the difference to it; partial variants are not compared. Metrics are computed on the "
+        "full-resolution signals.</div>"
+        "</section>"
+    )
 
 
 def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
@@ -313,19 +354,32 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
     return f'<div class="figure"{anchor}>{heading}{caption}{notes}{plot}</div>'
 
 
-def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[FigureBlock],
-                plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
-                plotly_js: str, generated: str, extra_title: str = "Figures",
-                verdicts: dict[str, Verdict] | None = None, text_signals: list[str] | None = None,
-                repeated_note: str = "") -> str:
+def render_page(
+    results: ResultsFolder,
+    colours: dict[str, str],
+    extra: list[FigureBlock],
+    plots: list[FigureBlock],
+    metric_rows: list[MetricRow],
+    summary: dict,
+    plotly_js: str,
+    generated: str,
+    extra_title: str = "Figures",
+    verdicts: dict[str, Verdict] | None = None,
+    text_signals: list[str] | None = None,
+    repeated_note: str = "",
+) -> str:
     """The page: header, status, variants, components, metrics, the scenario hook's figures
     (``extra``, under ``extra_title``), then the signal plots."""
     figures: list[dict] = []
     if verdicts is None:
         from cosim.report.status import folder_verdicts
+
         verdicts = folder_verdicts(results)
-    errors = {name: str(m["metrics_error"]) for name, m in (results.metrics or {}).items()
-              if isinstance(m, dict) and m.get("metrics_error")}
+    errors = {
+        name: str(m["metrics_error"])
+        for name, m in (results.metrics or {}).items()
+        if isinstance(m, dict) and m.get("metrics_error")
+    }
 
     def blocks_html(blocks: list[FigureBlock], prefix: str) -> str:
         parts = []
@@ -333,55 +387,76 @@ def render_page(results: ResultsFolder, colours: dict[str, str], extra: list[Fig
             plot_id = None
             if block.figure.get("data"):
                 plot_id = f"{prefix}-{i}"
-                figures.append({"id": plot_id, "data": block.figure["data"],
-                                "layout": block.figure["layout"]})
+                figures.append(
+                    {"id": plot_id, "data": block.figure["data"], "layout": block.figure["layout"]}
+                )
             parts.append(_figure_html(block, plot_id))
         return "".join(parts)
 
-    toc = ['<a href="#status">status</a>', '<a href="#variants">variants</a>',
-           '<a href="#components">components</a>', '<a href="#metrics">metrics</a>']
+    toc = [
+        '<a href="#status">status</a>',
+        '<a href="#variants">variants</a>',
+        '<a href="#components">components</a>',
+        '<a href="#metrics">metrics</a>',
+    ]
     sections = []
     if extra:
-        sections.append(f'<section id="figures"><h2>{esc(extra_title)}</h2>'
-                        f'{blocks_html(extra, "figures")}</section>')
+        sections.append(
+            f'<section id="figures"><h2>{esc(extra_title)}</h2>{blocks_html(extra, "figures")}</section>'
+        )
         toc.append(f'<a href="#figures">{esc(extra_title.split(" (")[0].lower())}</a>')
     text = ""
     if text_signals:  # recorded text (String) columns: named, never plotted
-        text = ('<p class="small muted" id="text-signals">Text signals (recorded, not plotted): '
-                + ", ".join(f"<code>{esc(n)}</code>" for n in text_signals) + "</p>")
+        text = (
+            '<p class="small muted" id="text-signals">Text signals (recorded, not plotted): '
+            + ", ".join(f"<code>{esc(n)}</code>" for n in text_signals)
+            + "</p>"
+        )
     if repeated_note:
         text += f'<p class="small muted" id="not-repeated">{esc(repeated_note)}</p>'
     if plots or text:
-        sections.append(f'<section id="signals"><h2>Signals</h2>{text}'
-                        f'{blocks_html(plots, "plot")}</section>')
+        sections.append(f'<section id="signals"><h2>Signals</h2>{text}{blocks_html(plots, "plot")}</section>')
         toc.append('<a href="#signals">signals</a>')
     variants = [v.name for v in results.variants]
     title = (summary.get("scenario") or {}).get("name") or results.path.name
-    return "".join([
-        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{esc(title)} — cosim report</title><style>{CSS}</style>",
-        f'<script type="application/json" id="cosim-summary">{_strict_json(summary)}</script>',
-        "</head><body>",
-        _header(results, generated),
-        "<main>",
-        _banner(results, verdicts),
-        '<div class="banner bad" id="plots-unavailable" style="display:none"></div>',
-        f'<nav class="toc">{"".join(toc)}</nav>',
-        _variants_table(results, colours, verdicts),
-        _components_table(results),
-        _metrics_table(metric_rows, variants, colours, results.metrics is None,
-                       {n for n, v in verdicts.items() if v.partial}, errors),
-        *sections,
-        "</main>",
-        f'<footer>Generated by cosim on {esc(generated)} from <code>{esc(results.path)}</code>. '
-        "Plots are thinned for display (extremes kept); metrics use every sample.</footer>",
-        *([payload.element("cosim-plotly", plotly_js),
-           payload.element("cosim-figures", payload.encode(_strict_json(figures).encode(), 6))]
-          if figures else []),
-        f"<script>{payload.INFLATE_JS}{SCRIPT}</script>",
-        "</body></html>",
-    ])
+    return "".join(
+        [
+            '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">',
+            f"<title>{esc(title)} — cosim report</title><style>{CSS}</style>",
+            f'<script type="application/json" id="cosim-summary">{_strict_json(summary)}</script>',
+            "</head><body>",
+            _header(results, generated),
+            "<main>",
+            _banner(results, verdicts),
+            '<div class="banner bad" id="plots-unavailable" style="display:none"></div>',
+            f'<nav class="toc">{"".join(toc)}</nav>',
+            _variants_table(results, colours, verdicts),
+            _components_table(results),
+            _metrics_table(
+                metric_rows,
+                variants,
+                colours,
+                results.metrics is None,
+                {n for n, v in verdicts.items() if v.partial},
+                errors,
+            ),
+            *sections,
+            "</main>",
+            f"<footer>Generated by cosim on {esc(generated)} from <code>{esc(results.path)}</code>. "
+            "Plots are thinned for display (extremes kept); metrics use every sample.</footer>",
+            *(
+                [
+                    payload.element("cosim-plotly", plotly_js),
+                    payload.element("cosim-figures", payload.encode(_strict_json(figures).encode(), 6)),
+                ]
+                if figures
+                else []
+            ),
+            f"<script>{payload.INFLATE_JS}{SCRIPT}</script>",
+            "</body></html>",
+        ]
+    )
 
 
 def now_text() -> str:

@@ -28,8 +28,9 @@ import numpy as np
 MIME = "application/x-cosim-gz85"
 _FROM = "<"
 _TO = "."
-ALPHABET = ("0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz!#$%&()*+-;<=>?@^_`{|}~"
-            .replace(_FROM, _TO))
+ALPHABET = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz!#$%&()*+-;<=>?@^_`{|}~".replace(
+    _FROM, _TO
+)
 
 
 _ALPHABET_BYTES = np.frombuffer(ALPHABET.encode("ascii"), dtype=np.uint8)
@@ -138,5 +139,6 @@ def embedded_figures(page: str) -> list[dict]:
     """The figures (plotly data and layout) a report page carries, decoded (for tests, tools)."""
     import json
     import re
+
     match = re.search(rf'<script type="{MIME}" id="cosim-figures">(.*?)</script>', page, re.S)
     return json.loads(decode(match.group(1))) if match else []

@@ -52,8 +52,9 @@ def _num(value) -> float | None:
         return None
 
 
-def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None,
-             problems: Iterable[str] = ()) -> Verdict:
+def classify(
+    meta: dict, *, signals: int, rows: int, metrics: dict | None = None, problems: Iterable[str] = ()
+) -> Verdict:
     """The verdict on one run from its ``run.json`` (``meta``), how many signals and rows it
     recorded, its metrics (``metrics_error`` when the hook raised) and what could not be read."""
     status = str(meta.get("status") or "") or "unknown"
@@ -68,9 +69,14 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
         return Verdict(BAD, "interrupted", (f"interrupted{where}: {reason or 'by the user'}",))
     if status == "running":
         last = f" (last recorded t = {at:g} s)" if at is not None else ""
-        return Verdict(BAD, "stopped unexpectedly", (
-            f"run.json still says 'running': the run ended without finishing, e.g. the process "
-            f"was killed{last}",))
+        return Verdict(
+            BAD,
+            "stopped unexpectedly",
+            (
+                f"run.json still says 'running': the run ended without finishing, e.g. the process "
+                f"was killed{last}",
+            ),
+        )
     warnings = [str(w) for w in meta.get("warnings") or []]
     problems = [str(p) for p in problems]
     if status != "completed":
@@ -81,16 +87,16 @@ def classify(meta: dict, *, signals: int, rows: int, metrics: dict | None = None
     notes: list[str] = []
     label, level = "completed", OK
     empty = signals == 0 or rows == 0
-    early = (not empty and stop is not None and at is not None
-             and at < stop - max(step, 1e-9) * 0.5)
+    early = not empty and stop is not None and at is not None and at < stop - max(step, 1e-9) * 0.5
     if early and FMU_STOP in reason.lower():
         label = "completed early"
-        notes.append(f"stopped by the FMU at t = {at:g} s of {stop:g} s (a requested stop, "
-                     "not a failure)")
+        notes.append(f"stopped by the FMU at t = {at:g} s of {stop:g} s (a requested stop, not a failure)")
     elif early:
         label, level = "recording ends early", WARN
-        notes.append(f"completed, but the recording ends at t = {at:g} s of {stop:g} s"
-                     + (f" ({reason})" if reason and reason != "reached stop time" else ""))
+        notes.append(
+            f"completed, but the recording ends at t = {at:g} s of {stop:g} s"
+            + (f" ({reason})" if reason and reason != "reached stop time" else "")
+        )
     trouble: list[str] = []
     if empty:
         trouble.append("recorded nothing" + ("" if signals else ": no signal was recorded"))
@@ -112,8 +118,13 @@ def _unique(items: Iterable[str]) -> tuple[str, ...]:
 
 def classify_results(results, metrics: dict | None = None) -> Verdict:
     """The verdict on a :class:`cosim.results.Results` (a run in memory or read from disk)."""
-    return classify(results.meta, signals=len(results.names), rows=int(results.time.size),
-                    metrics=metrics, problems=getattr(results, "problems", ()))
+    return classify(
+        results.meta,
+        signals=len(results.names),
+        rows=int(results.time.size),
+        metrics=metrics,
+        problems=getattr(results, "problems", ()),
+    )
 
 
 #: the page's (and the index's) word for each level

@@ -13,6 +13,7 @@ Both builders cache their result in the given directory. :func:`build_example_fm
 ``examples`` builder of ``cosim build-fmus`` (the mass-spring-damper in both FMI versions, used
 by ``examples/``).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,8 +22,14 @@ from ..builders import produces
 from .cfmu import MSD_VALUE_REFERENCES, MSD_VARIABLES, build_msd_fmu, msd_exact
 from .pyfmu import build_vdp_fmu
 
-__all__ = ["build_msd_fmu", "build_vdp_fmu", "build_example_fmus", "msd_exact", "MSD_VARIABLES",
-           "MSD_VALUE_REFERENCES"]
+__all__ = [
+    "build_msd_fmu",
+    "build_vdp_fmu",
+    "build_example_fmus",
+    "msd_exact",
+    "MSD_VARIABLES",
+    "MSD_VALUE_REFERENCES",
+]
 
 
 @produces("MassSpringDamper.fmu", "MassSpringDamper3.fmu")

@@ -5,6 +5,7 @@
 * no module outside ``cosim/door/`` imports ``cosim.door`` or names its FMUs;
 * ``cosim build-fmus`` finds its builders in a registry (entry points), each naming its files.
 """
+
 from __future__ import annotations
 
 import json
@@ -45,17 +46,24 @@ print(json.dumps({"code": code, "hint": hint, "after_run": after_run, "after_hin
 
 def test_core_run_loads_no_application_or_heavy_dependency(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.run([sys.executable, "-c", PROBE, str(REPO / "examples" / "two_masses.yaml"),
-                           str(tmp_path / "out")], capture_output=True, text=True, cwd=REPO,
-                          env=env, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-c", PROBE, str(REPO / "examples" / "two_masses.yaml"), str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env=env,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     probe = json.loads(proc.stdout.strip().splitlines()[-1])
     assert probe["code"] == 0
     assert "build it with 'cosim build-fmus'" in probe["hint"]
+
     def heavy(modules, names=HEAVY):
         return [m for m in modules if any(m == h or m.startswith(h + ".") for h in names)]
+
     assert heavy(probe["after_run"]) == []
-    assert heavy(probe["after_hint"], HEAVY[:-1]) == []   # the door's builder, not pin & co
+    assert heavy(probe["after_hint"], HEAVY[:-1]) == []  # the door's builder, not pin & co
     assert (tmp_path / "out" / "report.html").is_file()
 
 
@@ -67,7 +75,7 @@ def test_no_core_module_imports_or_names_the_door():
         if rel.parts[0] == "door":
             continue
         text = path.read_text(encoding="utf-8")
-        code = re.sub(r'("""|\'\'\').*?\1', "", text, flags=re.S)   # docstrings may give examples
+        code = re.sub(r'("""|\'\'\').*?\1', "", text, flags=re.S)  # docstrings may give examples
         code = "\n".join(line.split("#", 1)[0] for line in code.splitlines())
         offenders += [f"{rel}: {name}" for name in door_names if name in code]
     assert offenders == []
@@ -78,8 +86,7 @@ def test_builders_come_from_the_registry_and_name_their_files():
     assert {"door", "examples"} <= set(found)
     assert found["door"].target == "cosim.door.build:build_door_fmus"
     assert set(found["door"].produces) == {"DoorRobot.fmu", "DoorRobot3.fmu"}
-    assert {"MassSpringDamper.fmu", "MassSpringDamper3.fmu", "DoorRobot.fmu"} <= \
-        builders.built_file_names()
+    assert {"MassSpringDamper.fmu", "MassSpringDamper3.fmu", "DoorRobot.fmu"} <= builders.built_file_names()
 
 
 def test_a_registered_builder_runs_and_unknown_names_are_refused(tmp_path, monkeypatch):
@@ -91,13 +98,19 @@ def test_a_registered_builder_runs_and_unknown_names_are_refused(tmp_path, monke
     out = builders.build_fmus(tmp_path, ["mine"])
     assert out == {"mine": [tmp_path / "Toy.fmu"]} and (tmp_path / "Toy.fmu").read_text() == "toy"
     from cosim.errors import CosimError
+
     with pytest.raises(CosimError, match="no FMU builder named 'nope'"):
         builders.build_fmus(tmp_path, ["nope"])
 
 
 def test_cli_lists_the_builders():
-    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "build-fmus", "--list"],
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "cosim.cli", "build-fmus", "--list"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert re.search(r"^door\s+cosim\.door\.build:build_door_fmus\s+DoorRobot\.fmu", proc.stdout, re.M)
     assert re.search(r"^examples\s.*MassSpringDamper3\.fmu", proc.stdout, re.M)
@@ -117,15 +130,20 @@ def test_one_results_type_for_a_run_and_one_for_a_folder(tmp_path):
     folder = tmp_path / "out" / "base"
     folder.mkdir(parents=True)
     t = np.linspace(0.0, 1.0, 11)
-    write_signals(folder / "signals.csv", t, ["a.x", "a.q[1]", "a.q[2]"],
-                  np.column_stack([t, 2 * t, 3 * t]))
-    (folder / "run.json").write_text(json.dumps({
-        "status": "completed", "time": {"start": 0, "stop": 1.0, "step": 0.1},
-        "signals": {"a.q": {"unit": "rad"}}}))
+    write_signals(folder / "signals.csv", t, ["a.x", "a.q[1]", "a.q[2]"], np.column_stack([t, 2 * t, 3 * t]))
+    (folder / "run.json").write_text(
+        json.dumps(
+            {
+                "status": "completed",
+                "time": {"start": 0, "stop": 1.0, "step": 0.1},
+                "signals": {"a.q": {"unit": "rad"}},
+            }
+        )
+    )
     run = load_run(folder)
     assert isinstance(run, Results) and run.name == "base" and not run.partial
     assert run.port("a.q").shape == (11, 2) and run.unit("a.q[2]") == "rad"
-    assert run.columns["a.q[2]"].flags["C_CONTIGUOUS"]   # column views, no copies
+    assert run.columns["a.q[2]"].flags["C_CONTIGUOUS"]  # column views, no copies
     np.testing.assert_array_equal(run["a.x"], t)
     folder_results = load_results(tmp_path / "out")
     assert isinstance(folder_results, ResultsFolder)
@@ -135,5 +153,5 @@ def test_one_results_type_for_a_run_and_one_for_a_folder(tmp_path):
     (folder / "signals.csv").write_text("time,a.x\n0.0,not-a-number\n")
     with pytest.raises(CosimError, match="signals.csv could not be read"):
         load_run(folder)
-    lenient = load_results(tmp_path / "out").variants[0]   # the report keeps going
+    lenient = load_results(tmp_path / "out").variants[0]  # the report keeps going
     assert lenient.partial and "signals.csv could not be read" in lenient.problems[0]

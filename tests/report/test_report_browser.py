@@ -16,12 +16,21 @@ import pytest
 from cosim.report import write_index, write_report
 
 CHROMIUM = Path("/usr/bin/chromium")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
-pytestmark = pytest.mark.skipif(not CHROMIUM.exists(),
-                                reason="needs Debian's chromium at /usr/bin/chromium "
-                                       "(apt-get install chromium; .ci/run installs it)")
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="needs Debian's chromium at /usr/bin/chromium (apt-get install chromium; .ci/run installs it)",
+)
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +39,12 @@ def browser_page(tmp_path_factory):
     profile = tmp_path_factory.mktemp("chromium-profile")
     with sync_api.sync_playwright() as p:
         context = p.chromium.launch_persistent_context(
-            str(profile), executable_path=str(CHROMIUM), headless=True, args=FLAGS,
-            viewport={"width": 1400, "height": 900})
+            str(profile),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=FLAGS,
+            viewport={"width": 1400, "height": 900},
+        )
         try:
             yield context
         finally:
@@ -42,8 +55,10 @@ def _open(context, path: Path):
     """Open a local page; collect console errors, page errors and any non-local request."""
     page = context.new_page()
     problems: list[str] = []
-    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}")
-            if m.type in ("error", "warning") else None)
+    page.on(
+        "console",
+        lambda m: problems.append(f"console {m.type}: {m.text}") if m.type in ("error", "warning") else None,
+    )
     page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
 
     def route(r):
@@ -119,11 +134,13 @@ def test_index_opens(browser_page, failed_results, tmp_path):
 
 # -- figure fixes (#16), asserted through plotly's layout and the drawn DOM -----------------
 
+
 @pytest.fixture(scope="module")
 def door_page(browser_page, tmp_path_factory):
     """A door-like report (two variants, 40 s at 10 ms, the scenario's plots and the paper
     figures), drawn once for the figure checks."""
     from _synthetic import write_results
+
     root = write_results(tmp_path_factory.mktemp("door_small") / "door", step=0.01)
     page, problems = _open(browser_page, write_report(root))
     page.wait_for_function("window.cosimReportReady === true", timeout=180_000)
@@ -174,8 +191,7 @@ def test_path_plots_have_equal_scale_and_a_note_when_one_extent_is_tiny(door_pag
     assert ratio == pytest.approx(1.0, rel=0.02)
     fig4a = next(f for f in paths if f["anchor"] == "fig4a")
     notes = [a["text"] for a in fig4a["layout"]["annotations"]]
-    assert any(n.startswith("equal scale: y_b spans") and "µm" in n and "cm" in n
-               for n in notes), notes
+    assert any(n.startswith("equal scale: y_b spans") and "µm" in n and "cm" in n for n in notes), notes
     assert "yaxis3" in fig4a["layout"] and any("not to scale" in n for n in notes)
     fig5a = next(f for f in paths if f["anchor"] == "fig5a")
     assert "yaxis3" not in fig5a["layout"]  # comparable extents: no detail panel
@@ -187,9 +203,13 @@ def test_path_plots_have_equal_scale_and_a_note_when_one_extent_is_tiny(door_pag
 def _overlaps(boxes: list[dict]) -> list[tuple[str, str]]:
     bad = []
     for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
-            if (a["x"] < b["x"] + b["w"] - 0.5 and b["x"] < a["x"] + a["w"] - 0.5
-                    and a["y"] < b["y"] + b["h"] - 0.5 and b["y"] < a["y"] + a["h"] - 0.5):
+        for b in boxes[i + 1 :]:
+            if (
+                a["x"] < b["x"] + b["w"] - 0.5
+                and b["x"] < a["x"] + a["w"] - 0.5
+                and a["y"] < b["y"] + b["h"] - 0.5
+                and b["y"] < a["y"] + a["h"] - 0.5
+            ):
                 bad.append((a["text"], b["text"]))
     return bad
 
@@ -252,8 +272,11 @@ def test_references_are_distinguishable_from_axes(door_page):
 BANNER_CASES = {
     "all_completed": ("ok", "Completed: every variant reached the stop time", {}),
     "recorded_nothing": ("warn", "Completed with warnings", {"columns": 0}),
-    "metrics_hook_raised": ("warn", "Completed with warnings",
-                            {"metrics": {"metrics_error": "KeyError: 'osc.y'", "completed": True}}),
+    "metrics_hook_raised": (
+        "warn",
+        "Completed with warnings",
+        {"metrics": {"metrics_error": "KeyError: 'osc.y'", "completed": True}},
+    ),
     "failed_run": ("bad", "Run failed", {"status": "failed", "end": 0.8}),
 }
 
@@ -261,6 +284,7 @@ BANNER_CASES = {
 @pytest.mark.parametrize("case", list(BANNER_CASES))
 def test_banner(browser_page, tmp_path, case):
     from _synthetic import write_small_run
+
     level, head, odd = BANNER_CASES[case]
     write_small_run(tmp_path / case, "reference_run")
     write_small_run(tmp_path / case, "odd_one", **odd)
@@ -270,19 +294,21 @@ def test_banner(browser_page, tmp_path, case):
     assert banner.get_attribute("data-level") == level
     assert head in banner.inner_text()
     colour = banner.evaluate("e => getComputedStyle(e).backgroundColor")
-    assert colour == {"ok": "rgb(231, 245, 233)", "warn": "rgb(255, 244, 220)",
-                      "bad": "rgb(253, 236, 234)"}[level]
+    assert (
+        colour
+        == {"ok": "rgb(231, 245, 233)", "warn": "rgb(255, 244, 220)", "bad": "rgb(253, 236, 234)"}[level]
+    )
     metric_names = page.locator("#metrics td[title]").all_inner_texts()
     assert "metrics_error" not in metric_names
     if case == "metrics_hook_raised":
-        assert "metrics hook failed for odd_one: KeyError" in page.locator(
-            "#metrics .metric-error").inner_text()
+        assert (
+            "metrics hook failed for odd_one: KeyError" in page.locator("#metrics .metric-error").inner_text()
+        )
     if case == "recorded_nothing":
         assert "recorded nothing" in banner.inner_text()
     if case == "failed_run":
         assert "osc: fmi2DoStep returned Error" in banner.inner_text()
     assert page.evaluate("document.querySelectorAll('div.plot .scatterlayer .trace').length") > 0
     assert problems == []
-    _save(page, tmp_path, f"banner_{case}.png", clip={"x": 0, "y": 0, "width": 1400,
-                                                       "height": 520})
+    _save(page, tmp_path, f"banner_{case}.png", clip={"x": 0, "y": 0, "width": 1400, "height": 520})
     page.close()

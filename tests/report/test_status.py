@@ -21,27 +21,59 @@ TIME = {"start": 0.0, "stop": 10.0, "step": 0.01}
 
 
 def _meta(**kw) -> dict:
-    return {"status": "completed", "stop_reason": "reached stop time", "stopped_at": 10.0,
-            "time": TIME, **kw}
+    return {"status": "completed", "stop_reason": "reached stop time", "stopped_at": 10.0, "time": TIME, **kw}
 
 
-@pytest.mark.parametrize("meta, signals, metrics, level, label, why", [
-    (_meta(), 3, {"rms": 1.0}, OK, "completed", None),
-    (_meta(stopped_at=4.2, stop_reason="stopped by the FMU at t = 4.2 s"), 3, {}, OK,
-     "completed early", "stopped by the FMU at t = 4.2 s of 10 s"),
-    (_meta(), 0, {}, WARN, "completed with warnings", "recorded nothing"),
-    (_meta(), 3, {"metrics_error": "ZeroDivisionError: division by zero"}, WARN,
-     "completed with warnings", "metrics hook failed: ZeroDivisionError"),
-    (_meta(warnings=["nothing is recorded: no outputs"]), 3, {}, WARN,
-     "completed with warnings", "nothing is recorded"),
-    (_meta(stopped_at=6.0), 3, {}, WARN, "recording ends early", "ends at t = 6 s of 10 s"),
-    (_meta(status="failed", stop_reason="NaN at t = 3", stopped_at=3.0), 3, {}, BAD, "failed",
-     "NaN at t = 3"),
-    (_meta(status="interrupted", stopped_at=3.0), 3, {}, BAD, "interrupted", "interrupted"),
-    ({"status": "running", "time": TIME}, 3, {}, BAD, "stopped unexpectedly", "killed"),
-    (_meta(status="paused", stop_reason="the moon"), 3, {}, WARN, "unknown status",
-     "unknown status 'paused': the moon"),
-])
+@pytest.mark.parametrize(
+    "meta, signals, metrics, level, label, why",
+    [
+        (_meta(), 3, {"rms": 1.0}, OK, "completed", None),
+        (
+            _meta(stopped_at=4.2, stop_reason="stopped by the FMU at t = 4.2 s"),
+            3,
+            {},
+            OK,
+            "completed early",
+            "stopped by the FMU at t = 4.2 s of 10 s",
+        ),
+        (_meta(), 0, {}, WARN, "completed with warnings", "recorded nothing"),
+        (
+            _meta(),
+            3,
+            {"metrics_error": "ZeroDivisionError: division by zero"},
+            WARN,
+            "completed with warnings",
+            "metrics hook failed: ZeroDivisionError",
+        ),
+        (
+            _meta(warnings=["nothing is recorded: no outputs"]),
+            3,
+            {},
+            WARN,
+            "completed with warnings",
+            "nothing is recorded",
+        ),
+        (_meta(stopped_at=6.0), 3, {}, WARN, "recording ends early", "ends at t = 6 s of 10 s"),
+        (
+            _meta(status="failed", stop_reason="NaN at t = 3", stopped_at=3.0),
+            3,
+            {},
+            BAD,
+            "failed",
+            "NaN at t = 3",
+        ),
+        (_meta(status="interrupted", stopped_at=3.0), 3, {}, BAD, "interrupted", "interrupted"),
+        ({"status": "running", "time": TIME}, 3, {}, BAD, "stopped unexpectedly", "killed"),
+        (
+            _meta(status="paused", stop_reason="the moon"),
+            3,
+            {},
+            WARN,
+            "unknown status",
+            "unknown status 'paused': the moon",
+        ),
+    ],
+)
 def test_classify(meta, signals, metrics, level, label, why):
     verdict = classify(meta, signals=signals, rows=100 * signals, metrics=metrics)
     assert (verdict.level, verdict.label) == (level, label)
@@ -83,16 +115,16 @@ def test_recorded_nothing_is_amber(tmp_path):
 
 def test_metrics_hook_error_is_amber_and_not_a_metric_row(tmp_path):
     write_small_run(tmp_path, "a")
-    write_small_run(tmp_path, "b", metrics={"metrics_error": "KeyError: 'plant.x'",
-                                            "completed": True, "wall_time_s": 0.1})
+    write_small_run(
+        tmp_path, "b", metrics={"metrics_error": "KeyError: 'plant.x'", "completed": True, "wall_time_s": 0.1}
+    )
     html = write_report(tmp_path).read_text(encoding="utf-8")
     assert _banner(html)[0] == "warn"
     assert "metrics hook failed: KeyError: &#x27;plant.x&#x27;" in html
-    table = html[html.index('id="metrics"'):html.index("</section>", html.index('id="metrics"'))]
+    table = html[html.index('id="metrics"') : html.index("</section>", html.index('id="metrics"'))]
     assert 'class="metric-error"' in table
-    assert "<td title=\"metrics_error\">" not in table  # no row, so no "better: lower"
-    assert all(m["name"] != "metrics_error"
-               for m in read_summary(tmp_path / "report.html")["metrics"])
+    assert '<td title="metrics_error">' not in table  # no row, so no "better: lower"
+    assert all(m["name"] != "metrics_error" for m in read_summary(tmp_path / "report.html")["metrics"])
 
 
 def test_failed_and_killed_runs_are_red(tmp_path):
@@ -117,8 +149,7 @@ def test_fmu_requested_stop_is_green_with_a_note(tmp_path):
 
 
 def test_index_uses_the_same_verdicts(tmp_path):
-    for case, kw in {"ok": {}, "empty": {"columns": 0}, "failed": {"status": "failed",
-                                                                  "end": 0.5}}.items():
+    for case, kw in {"ok": {}, "empty": {"columns": 0}, "failed": {"status": "failed", "end": 0.5}}.items():
         write_small_run(tmp_path / case, "base", **kw)
         write_report(tmp_path / case)
     index = write_index(tmp_path).read_text(encoding="utf-8")
@@ -132,16 +163,33 @@ def test_cli_summary_uses_the_same_verdicts(tmp_path, capsys, monkeypatch):
 
     import cosim.api
     from cosim import cli
-    res = Results(np.array([0.0, 1.0]), [], np.zeros((2, 0)),
-                  {"status": "completed", "stop_reason": "reached stop time", "stopped_at": 1.0,
-                   "time": {"start": 0.0, "stop": 1.0, "step": 1.0}})
-    outcome = SimpleNamespace(status="completed", stopped_at=1.0, steps=1, wall_time_s=0.5,
-                              stop_reason="reached stop time")
-    run = SimpleNamespace(variant="base", outcome=outcome, results=res, folder=tmp_path / "base",
-                          metrics={"metrics_error": "ValueError: no"}, ok=True)
+
+    res = Results(
+        np.array([0.0, 1.0]),
+        [],
+        np.zeros((2, 0)),
+        {
+            "status": "completed",
+            "stop_reason": "reached stop time",
+            "stopped_at": 1.0,
+            "time": {"start": 0.0, "stop": 1.0, "step": 1.0},
+        },
+    )
+    outcome = SimpleNamespace(
+        status="completed", stopped_at=1.0, steps=1, wall_time_s=0.5, stop_reason="reached stop time"
+    )
+    run = SimpleNamespace(
+        variant="base",
+        outcome=outcome,
+        results=res,
+        folder=tmp_path / "base",
+        metrics={"metrics_error": "ValueError: no"},
+        ok=True,
+    )
     monkeypatch.setattr(cosim.api, "run_scenario", lambda *a, **k: [run])
-    args = SimpleNamespace(set=None, scenario="x.yaml", variant=None, out=str(tmp_path),
-                           no_progress=True, no_report=True)
+    args = SimpleNamespace(
+        set=None, scenario="x.yaml", variant=None, out=str(tmp_path), no_progress=True, no_report=True
+    )
     assert cli._cmd_run(args) == 0
     err = capsys.readouterr().err
     assert "base: COMPLETED WITH WARNINGS:" in err
@@ -154,10 +202,14 @@ def test_text_columns_are_listed_not_plotted(tmp_path):
     data[:, 0] = np.sin(t)
     data[:, 1] = [f"state {i}" for i in range(11)]
     data[:, 2] = np.arange(11)  # an integer column: plotted
-    meta = {"status": "completed", "stop_reason": "reached stop time", "stopped_at": 1.0,
-            "time": {"start": 0.0, "stop": 1.0, "step": 0.1}, "scenario": {"name": "typed"}}
-    res = Results(t, ["osc.x", "fsm.state", "fsm.count"], data, meta, name="base",
-                  path=tmp_path / "base")
+    meta = {
+        "status": "completed",
+        "stop_reason": "reached stop time",
+        "stopped_at": 1.0,
+        "time": {"start": 0.0, "stop": 1.0, "step": 0.1},
+        "scenario": {"name": "typed"},
+    }
+    res = Results(t, ["osc.x", "fsm.state", "fsm.count"], data, meta, name="base", path=tmp_path / "base")
     folder = ResultsFolder(tmp_path, [res], {"base": {"completed": True}}, {})
     html = build_report(folder)
     assert 'id="text-signals"' in html and "<code>fsm.state</code>" in html
@@ -168,11 +220,15 @@ def test_text_columns_are_listed_not_plotted(tmp_path):
 
 def test_old_summaries_still_read(tmp_path):
     (tmp_path / "old").mkdir()
-    summary = {"status": "partial", "scenario": {"name": "old"}, "variants": [
-        {"name": "a", "partial": True}], "metrics": []}
+    summary = {
+        "status": "partial",
+        "scenario": {"name": "old"},
+        "variants": [{"name": "a", "partial": True}],
+        "metrics": [],
+    }
     (tmp_path / "old" / "report.html").write_text(
-        '<script type="application/json" id="cosim-summary">' + json.dumps(summary)
-        + "</script>")
+        '<script type="application/json" id="cosim-summary">' + json.dumps(summary) + "</script>"
+    )
     index = write_index(tmp_path).read_text(encoding="utf-8")
     assert 'data-level="bad"' in index and ">failed<" in index
     assert load_results is not None and Path(tmp_path).is_dir()
