@@ -42,6 +42,8 @@ def _cmd_run(args) -> int:
         report=not args.no_report,
         overrides=overrides or None,
     )
+    from .report.status import BAD, OK, classify_results
+
     code = 0
     for r in runs:
         o = r.outcome
@@ -51,11 +53,17 @@ def _cmd_run(args) -> int:
             if o.wall_time_s > 0
             else ""
         )
-        if r.ok:
+        verdict = classify_results(r.results, r.metrics)  # the report's banner says the same
+        if verdict.level != BAD:
+            stream = sys.stdout if verdict.level == OK else sys.stderr
+            label = verdict.label if verdict.label == "completed" else f"{verdict.label.upper()}:"
             print(
-                f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
-                f"({rtf}) -> {r.folder}"
+                f"{r.variant}: {label} {o.steps} steps to t={sim:g} s in "
+                f"{o.wall_time_s:.2f} s ({rtf}) -> {r.folder}",
+                file=stream,
             )
+            for reason in verdict.reasons:
+                print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
         else:
             code = 130 if o.status == "interrupted" else 1
             print(

@@ -23,6 +23,15 @@ from .errors import CosimError
 from .ports import split_element
 
 
+def _typed(col: np.ndarray) -> np.ndarray:
+    """A column of a 2-D object array as numbers when every value is a number (else as is)."""
+    if col.dtype != object or not all(
+        isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in col
+    ):
+        return col
+    return np.asarray(col.tolist())
+
+
 class Results:
     """Recorded signals of one run, indexable by name: ``res['plant.q[1]']``, ``res.port('plant.q')``.
 
@@ -51,7 +60,7 @@ class Results:
         self.problems = list(problems or [])
         self._col = {n: i for i, n in enumerate(self.names)}
         if isinstance(data, np.ndarray) and data.ndim == 2:
-            self._cols = [data[:, i] for i in range(data.shape[1])]
+            self._cols = [_typed(data[:, i]) for i in range(data.shape[1])]
         else:
             self._cols = list(data)
         if len(self._cols) != len(self.names):
@@ -164,22 +173,15 @@ class ResultsFolder:
 
     @property
     def names(self) -> list[str]:
-        """Every recorded numeric column name over all variants, in first-seen order (String
-        and Binary columns are not plotted: see :attr:`text_names`)."""
+        """Every recorded column name over all variants, in first-seen order."""
         seen: dict[str, None] = {}
         for v in self.variants:
-            for name in v.numeric_names():
+            for name in v.names:
                 seen.setdefault(name, None)
         return list(seen)
 
-    @property
-    def text_names(self) -> list[str]:
-        """Recorded String / Binary columns (listed by the report, not plotted)."""
-        numeric = set(self.names)
-        return list(dict.fromkeys(n for v in self.variants for n in v.names if n not in numeric))
-
     def has(self, name: str) -> bool:
-        return any(name in v.numeric_names() for v in self.variants)
+        return any(name in v.columns for v in self.variants)
 
     def unit(self, signal: str) -> str | None:
         for v in self.variants:

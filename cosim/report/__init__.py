@@ -2,7 +2,10 @@
 
 ``write_report(results_dir)`` writes ``<results_dir>/report.html``: one self-contained page (no
 network) with what ran, a metrics table comparing the variants, interactive plots of every signal
-group (plotly.js embedded once) and the figures of the scenario's ``report: figures:`` hook.
+group (plotly.js and the figure data gzip'd inside the page, see :mod:`cosim.report.payload`) and
+the figures of the scenario's ``report: figures:`` hook. The banner, the variants table, the index
+and ``cosim run``'s summary share one verdict per run (:mod:`cosim.report.status`); a scenario
+plot that repeats an application figure is left out, with a note.
 
 The hook is ``'module:function'`` (like ``metrics:``), called as ``function(results, colours)``
 with the :class:`~cosim.results.ResultsFolder` and the variant colours; it returns a list of
@@ -30,18 +33,27 @@ MAX_POINTS_PER_TRACE = 2000
 MIN_POINTS_PER_TRACE = 300
 
 
-def _summary(results: ResultsFolder, rows, generated: str) -> dict:
+def _summary(results: ResultsFolder, rows, generated: str, verdicts: dict) -> dict:
+    """What the index reads: the scenario, the page's verdict, each variant's, the metrics."""
+    from cosim.report.status import STATUS_WORD, overall
+
     run = results.first_run
+    level = overall(verdicts, results.problems)
     return {
-        "format": "cosim-report/1",
+        "format": "cosim-report/2",
         "generated": generated,
         "scenario": {k: (run.get("scenario") or {}).get(k) for k in ("name", "description")},
-        "status": "partial" if any(v.partial for v in results.variants) else "completed",
+        "status": STATUS_WORD[level],
+        "level": level,
+        "problems": list(results.problems),
         "variants": [
             {
                 "name": v.name,
                 "status": v.status,
-                "partial": v.partial,
+                "partial": verdicts[v.name].partial,
+                "verdict": verdicts[v.name].label,
+                "level": verdicts[v.name].level,
+                "reasons": list(verdicts[v.name].reasons),
                 "stop_reason": v.meta.get("stop_reason"),
                 "stopped_at": v.stopped_at,
                 "stop": v.stop_time,
@@ -87,27 +99,37 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
-    from plotly.offline import get_plotlyjs
-
     from cosim.report.decimate import pack_figure
-    from cosim.report.figures import plot_specs, spec_figure, variant_colours
+    from cosim.report.figures import plot_specs, repeats, spec_figure, text_columns, variant_colours
     from cosim.report.html import now_text, render_page
     from cosim.report.metrics_table import metric_rows
+    from cosim.report.payload import plotly_payload
+    from cosim.report.status import folder_verdicts
 
     colours = variant_colours(results)
     figures_title, extra = hook_figures(results, colours)
     plots = [b for spec in plot_specs(results) if (b := spec_figure(results, colours, spec))]
+    # A scenario plot showing only what an application figure already shows is not drawn
+    # twice: the application's figure (with its caption) stays, the plot becomes a note.
+    repeated = [(b, f) for b in plots if (f := repeats(b, extra)) is not None]
+    plots = [b for b in plots if all(b is not r for r, _ in repeated)]
+    dedup_note = (
+        ("Not repeated here (shown above): " + "; ".join(f"{b.title} → {f.title}" for b, f in repeated))
+        if repeated
+        else ""
+    )
     blocks = extra + plots
     traces = sum(len(b.figure.get("data", [])) for b in blocks) or 1
     per_trace = max(MIN_POINTS_PER_TRACE, min(MAX_POINTS_PER_TRACE, POINT_BUDGET // traces))
     for block in blocks:
         if block.figure:
             pack_figure(block.figure, per_trace)
+    verdicts = folder_verdicts(results)
     rows = metric_rows(
         results.metrics,
         results.metrics_meta,
         [v.name for v in results.variants],
-        {v.name for v in results.variants if v.partial},
+        {name for name, v in verdicts.items() if v.partial},
     )
     generated = now_text()
     return render_page(
@@ -116,10 +138,13 @@ def build_report(results: ResultsFolder) -> str:
         extra,
         plots,
         rows,
-        _summary(results, rows, generated),
-        get_plotlyjs(),
+        _summary(results, rows, generated, verdicts),
+        plotly_payload(),
         generated,
         figures_title,
+        verdicts,
+        text_columns(results),
+        dedup_note,
     )
 
 

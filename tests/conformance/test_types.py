@@ -476,7 +476,12 @@ def test_report_is_written_for_string_and_int64_signals(tmp_path, types3_fmu):
     )
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     html = (tmp_path / "out" / "report.html").read_text()
-    assert "could not be read" not in html and "a.Int64_out" in html
+    assert "could not be read" not in html
+    from cosim.report.payload import embedded_figures
+
+    plotted = json.dumps(embedded_figures(html))  # the figure data is compressed in the page
+    assert "a.Int64_out" in plotted and "a.String_out" not in plotted
+    assert "<code>a.String_out</code>" in html  # text signals are listed, not plotted
 
 
 def test_typed_rows_can_be_written_in_chunks(tmp_path):

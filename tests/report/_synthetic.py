@@ -79,8 +79,11 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
     )
     for i in range(5):
         ref[f"planner.q_d[{i + 1}]"] = 0.3 * np.sin(0.1 * (i + 1) * t) + 0.1 * i
-    for i, value in enumerate([0.0, 0.0, 0.0]):
-        ref[f"planner.base_d[{i + 1}]"] = np.full_like(t, value) + 0.01 * i * t / 40
+    # the base: one 3 cm backward-and-forward excursion during the approach, then still (as
+    # in paper_numerical); sideways it drifts by micrometres (Fig. 4a's tiny extent)
+    ref["planner.base_d[1]"] = -0.03 * np.sin(np.pi * np.clip(t / 8, 0, 1)) ** 2
+    ref["planner.base_d[2]"] = np.zeros_like(t)
+    ref["planner.base_d[3]"] = np.zeros_like(t)
     force_d = np.where(t < 25, 0.0, 16.5)
     ref["planner.force_d"] = force_d
     cols.update(ref)
@@ -92,7 +95,7 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
     for i in range(3):
         cols[f"plant.ee_pos[{i + 1}]"] = track(f"planner.x_d[{i + 1}]", 0.5)
         cols[f"plant.ee_euler[{i + 1}]"] = track(f"planner.euler_d[{i + 1}]")
-        cols[f"plant.base_pose[{i + 1}]"] = track(f"planner.base_d[{i + 1}]", 0.1)
+        cols[f"plant.base_pose[{i + 1}]"] = track(f"planner.base_d[{i + 1}]", (0.02, 1e-4, 0.1)[i])
     for i in range(5):
         cols[f"plant.q[{i + 1}]"] = track(f"planner.q_d[{i + 1}]")
         cols[f"plant.qd[{i + 1}]"] = np.gradient(cols[f"plant.q[{i + 1}]"], t) * 0.01
@@ -252,3 +255,57 @@ def write_results(
             )
         )
     return root
+
+
+def write_small_run(
+    root: Path,
+    name: str = "base",
+    *,
+    status: str = "completed",
+    stop: float = 2.0,
+    step: float = 0.01,
+    end: float | None = None,
+    columns: int = 1,
+    stop_reason: str | None = None,
+    warnings: list | None = None,
+    metrics: dict | None = None,
+) -> Path:
+    """A small run (``columns`` sine signals ``osc.x[i]``, or none) in ``root/name``, for the
+    banner cases: recorded nothing (``columns=0``), a failed or killed run (``status``), an
+    FMU-requested early stop (``end`` < ``stop``), a metrics hook that raised (``metrics``)."""
+    folder = root / name
+    folder.mkdir(parents=True, exist_ok=True)
+    end = stop if end is None else end
+    t = np.arange(int(round(end / step)) + 1) * step if columns else np.empty(0)
+    table = pa.table({"time": t, **{f"osc.x[{i + 1}]": np.sin(t + i) for i in range(columns)}})
+    if columns:
+        pacsv.write_csv(table, folder / "signals.csv")
+    else:
+        (folder / "signals.csv").write_text('"time"\n')
+    run = {
+        "scenario": {"name": "small", "description": "a small run"},
+        "variant": name,
+        "overrides": {},
+        "algorithm": "jacobi",
+        "time": {"start": 0.0, "stop": stop, "step": step},
+        "status": status,
+        "stop_reason": stop_reason
+        or {"completed": "reached stop time", "failed": "osc: fmi2DoStep returned Error"}.get(status, ""),
+        "stopped_at": float(t[-1]) if t.size else 0.0,
+        "steps": max(0, int(t.size - 1)),
+        "wall_time_s": 0.1,
+        "phases": [],
+        "events": [],
+        "report": {},
+    }
+    if status == "running":
+        for key in ("stop_reason", "stopped_at", "steps", "wall_time_s"):
+            run.pop(key)
+    if warnings is not None:
+        run["warnings"] = warnings
+    (folder / "run.json").write_text(json.dumps(run, indent=1))
+    path = root / "metrics.json"
+    current = json.loads(path.read_text()) if path.exists() else {}
+    current[name] = metrics if metrics is not None else {"rms_x": 0.5, "completed": status == "completed"}
+    path.write_text(json.dumps(current))
+    return folder

@@ -13,7 +13,7 @@ import pytest
 from cosim.door.figures import paper_figures
 from cosim.errors import CosimError
 from cosim.ports import group_ports, match_signals
-from cosim.report import build_report, load_results, write_index, write_report
+from cosim.report import build_report, load_results, payload, write_index, write_report
 from cosim.report.decimate import keep_indices, pack_figure
 from cosim.report.figures import plot_specs, spec_figure, variant_colours
 from cosim.report.index import read_summary
@@ -43,9 +43,11 @@ def failed_report(failed_results) -> Path:
 
 
 def _figures(html: str) -> list[dict]:
-    match = re.search(r"window\.COSIM_FIGURES = (.*?);</script>", html, re.S)
+    match = re.search(
+        r'<script type="application/x-cosim-gz85" id="cosim-figures">(.*?)</script>', html, re.S
+    )
     assert match, "figure data not found"
-    return json.loads(match.group(1))
+    return json.loads(payload.decode(match.group(1)))
 
 
 # -- what ran -------------------------------------------------------------------------------
@@ -81,14 +83,26 @@ def test_report_is_offline(full_report):
     html = full_report.read_text(encoding="utf-8")
     for pattern in ONLINE:
         assert not re.search(pattern, html, re.I), pattern
-    # plotly.js embedded exactly once, every figure drawn with it
-    assert html.count("<script>") == 3
+    # plotly.js embedded exactly once (compressed), every figure drawn with it
+    assert html.count("<script>") == 1  # the bootstrap; the rest is data, not executed
+    assert html.count('id="cosim-plotly"') == 1 and html.count('id="cosim-figures"') == 1
     assert html.count("Plotly.newPlot") == 1
+    plotly_js = payload.decode(re.search(r'id="cosim-plotly">(.*?)</script>', html, re.S).group(1))
+    assert len(plotly_js) > 3_000_000 and b"Plotly" in plotly_js[:5000]
 
 
-def test_full_size_report_under_10_mb(full_results, full_report):
+def test_full_size_report_under_5_mb(full_results, full_report):
     assert len(load_results(full_results).names) >= 59  # ~60 columns, 40 001 rows each
-    assert full_report.stat().st_size < 10 * 1024 * 1024
+    assert full_report.stat().st_size < 5_000_000
+
+
+def test_one_signal_report_under_2_mb(tmp_path):
+    from _synthetic import write_small_run
+
+    write_small_run(tmp_path, "base", stop=10.0)
+    report = write_report(tmp_path)
+    assert report.stat().st_size < 2_000_000
+    assert len(_figures(report.read_text(encoding="utf-8"))) == 1
 
 
 def test_traces_are_thinned_for_display_only(full_results, full_report):
@@ -110,8 +124,6 @@ def test_figures_cover_specs_and_paper(full_report):
     figs = _figures(html)
     titles = [f["layout"]["title"]["text"] for f in figs]
     for expected in [
-        "End-effector position [m]",
-        "End-effector path [m]",
         "Joint angles [rad]",
         "Controller torque [N m]",
         "Fig. 4a",
@@ -123,11 +135,19 @@ def test_figures_cover_specs_and_paper(full_report):
         "Fig. 8c",
     ]:
         assert any(expected in t for t in titles), expected
+    # the scenario's plots of what a paper figure already shows are not drawn twice
+    assert not any("End-effector position" in t or "End-effector path" in t for t in titles)
+    assert "Not repeated here (shown above): End-effector position → Fig. 5b" in html
+    assert len(titles) == len(set(titles))
     for anchor in ["fig4a", "fig4b", "fig5a", "fig5b", "fig6a", "fig6b", "fig7", "fig8c"]:
         assert f'id="{anchor}"' in html
-    ee = next(f for f in figs if "End-effector position" in f["layout"]["title"]["text"])
+    ee = next(f for f in figs if "Joint angles" in f["layout"]["title"]["text"])
     names = {t["name"] for t in ee["data"]}
-    assert {"model_based", "robust_adaptive", "reference"} <= names
+    assert {"model_based · plant.q[1]", "robust_adaptive · plant.q[1]", "reference"} <= names or {
+        "model_based",
+        "robust_adaptive",
+        "reference",
+    } <= names, names
     assert any(t["name"].startswith("error") for t in ee["data"])  # error rows beneath
     # phases shaded and the event marked
     rects = [s for s in ee["layout"]["shapes"] if s["type"] == "rect"]
@@ -186,7 +206,8 @@ def test_failed_run_banner_at_top(failed_report):
     text = body[banner : body.index("</div>", banner)]
     assert "Run failed" in text and "unstable_gain" in text
     assert "31.2 s of 40 s" in text and "ctrl.tau[2]: NaN output at t = 31.2 s" in text
-    assert read_summary(failed_report)["status"] == "partial"
+    summary = read_summary(failed_report)
+    assert summary["status"] == "failed" and summary["level"] == "bad"
     # what was recorded is still drawn, with where it stopped
     figs = _figures(html)
     assert any(t["name"] == "unstable_gain" for f in figs for t in f["data"])
@@ -330,7 +351,7 @@ def test_index_lists_reports_newest_first(tmp_path, small_results, failed_report
     text = write_index(reports).read_text(encoding="utf-8")
     assert text.index('href="paper_numerical/report.html"') < text.index('href="door_opening/report.html"')
     assert "RMS end-effector error" in text and "[m]" in text
-    assert 'class="num best"' in text and "partial" in text
+    assert 'class="num best"' in text and 'data-level="bad"' in text and "failed" in text
     for pattern in ONLINE:
         assert not re.search(pattern, text, re.I)
 
@@ -380,3 +401,24 @@ def test_the_figures_hook_heads_its_section(full_report):
     html = full_report.read_text(encoding="utf-8")
     assert '<section id="figures"><h2>Paper figures (door opening, Figs 4–8)</h2>' in html
     assert '<a href="#figures">paper figures</a>' in html
+
+
+def test_phase_and_event_labels_take_separate_rows_when_they_would_overlap(tmp_path):
+    from cosim.report.figures import CHAR_PX, time_labels
+
+    root = tmp_path / "r"
+    write_variant(root, "base", stop=40.0, step=0.1, plots=[])
+    run = json.loads((root / "base" / "run.json").read_text())
+    run["phases"] = [
+        {"name": "approach", "start": 0, "stop": 8},
+        {"name": "grasp", "start": 8, "stop": 8.2},
+        {"name": "release", "start": 8.2, "stop": 8.5},
+        {"name": "pull", "start": 8.5, "stop": 40},
+    ]
+    run["events"] = [{"at": 8.1, "set": {"plant.k": 2}}]
+    (root / "base" / "run.json").write_text(json.dumps(run))
+    labels = time_labels(load_results(root))
+    rows = {lb["text"].split(" ")[-1]: lb["row"] for lb in labels}
+    assert rows["approach"] == 0 and rows["pull"] == 0
+    assert len({rows["grasp"], rows["release"], rows["2"]}) == 3  # three labels at ~8 s
+    assert all(lb["hover"] for lb in labels) and CHAR_PX > 0
