@@ -1,16 +1,39 @@
 """The files of one variant's run, written by an observer: ``run.log``, ``run.json``, ``signals.csv``.
 
-``run.json`` exists from the start with ``status: running``, and is rewritten at the end with
-how the run ended; ``signals.csv`` holds every row recorded up to the end (or the failure).
+The files reach the disk *during* the run, so a run that is killed (SIGKILL, a segfault,
+``exit()`` in native code) leaves everything up to its last flush readable by ``cosim report``
+and ``cosim.load_run``:
+
+* ``run.json`` exists from the start with ``status: running`` (plus the writer's pid and
+  host), and is rewritten at the end with how the run ended. A folder whose ``run.json``
+  still says ``running`` while its writer is gone is read as ``incomplete`` ("stopped
+  unexpectedly", see :func:`effective_status`).
+* ``signals.csv`` gets its header at the start and the new recorded rows appended at least
+  every ``FLUSH_S`` seconds of wall time, and at the end: whole rows, one ``write`` per chunk
+  (truncated back if the disk fills mid-write). The clock is read only every few steps,
+  chosen from the measured step rate, so the common path pays one counter comparison.
+* The breadcrumb's simulation time (``cosim.breadcrumb``) is set at every communication point,
+  and the run-level wall-clock limit and per-component ``timeout:`` are enforced here with
+  the watchdog thread (``cosim.watchdog``).
+
+A disk that fills or a folder that cannot be written stops the run with a clear message
+(``resource_error`` on the outcome), never a traceback.
 """
 
 from __future__ import annotations
 
+import errno
 import logging
+import os
+import socket
 import time as _time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
+from . import breadcrumb, signals
+from .errors import ComponentError
 from .observers import Observer
 from .results import Results, write_json, write_signals
 from .scenario import scenario_fingerprint
@@ -20,6 +43,55 @@ if TYPE_CHECKING:
     from .recorder import Recorder
     from .scenario import LoadedScenario
     from .system import System
+
+log = logging.getLogger("cosim")
+
+#: seconds of wall time between two flushes of signals.csv (at most)
+FLUSH_S = 1.0
+#: aim for this many clock checks per second
+_CHECKS_PER_S = 20
+RESOURCE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS, errno.EPERM, errno.EIO,
+                   errno.EMFILE, errno.ENFILE, errno.ENOMEM}
+
+
+def is_resource_error(exc: BaseException) -> bool:
+    return isinstance(exc, OSError) and exc.errno in RESOURCE_ERRNOS
+
+
+def describe_os_error(exc: OSError, what: str) -> str:
+    where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+    hint = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+            errno.EACCES: "permission denied", errno.EPERM: "permission denied",
+            errno.EROFS: "the file system is read-only"}.get(exc.errno, exc.strerror or str(exc))
+    return f"cannot {what}{where}: {hint} [{errno.errorcode.get(exc.errno, exc.errno)}]"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def effective_status(meta: dict) -> dict:
+    """``meta`` with a ``running`` status whose writer is gone read as ``incomplete``."""
+    if meta.get("status") != "running":
+        return meta
+    pid, host = meta.get("pid"), meta.get("host")
+    if pid and host == socket.gethostname() and _pid_alive(int(pid)):
+        return meta
+    stopped = meta.get("last_flush_t")
+    out = dict(meta)
+    out["status"] = "incomplete"
+    out.setdefault("stop_reason", "stopped unexpectedly: the process ended without recording how "
+                                  "(killed, or a crash in native code); results up to the last "
+                                  "flush" + (f" (t={stopped:g})" if stopped is not None else ""))
+    if stopped is not None:
+        out.setdefault("stopped_at", stopped)
+    return out
 
 
 class RunFiles(Observer):
@@ -33,42 +105,224 @@ class RunFiles(Observer):
         self.system: System | None = None
         self.meta: dict = {}
         self.results: Results | None = None
+        self.resource_error: str | None = None
+        self._written = 0          # recorder rows already in signals.csv
+        self._next = 1             # next tick at which the clock is read
+        self._stride = 1
+        self._last_flush = 0.0
+        self._last_check = 0.0
+        self._pending: ComponentError | None = None   # set by the watchdog thread
+        self._raised: ComponentError | None = None
+        self._watchdog = None
+        self._csv = self.folder / "signals.csv"
 
+    # -- start ---------------------------------------------------------------------------
     def start(self, system: System) -> None:
         self.system = system
-        self.folder.mkdir(parents=True, exist_ok=True)
-        self.handler = logging.FileHandler(self.folder / "run.log", mode="w", encoding="utf-8")
-        self.handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
-        logging.getLogger("cosim").addHandler(self.handler)
-        self.meta = self._static_meta(system)
-        write_json(self.folder / "run.json", {**self.meta, "status": "running"})
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self.handler = logging.FileHandler(self.folder / "run.log", mode="w", encoding="utf-8")
+            self.handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+            logging.getLogger("cosim").addHandler(self.handler)
+            self.meta = self._static_meta(system)
+            self._write_json({**self.meta, "status": "running"})
+            self._start_csv()
+        except OSError as exc:
+            if not is_resource_error(exc) and not isinstance(exc, (FileNotFoundError, NotADirectoryError)):
+                raise
+            self.resource_error = describe_os_error(exc, "write the results")
+            raise ComponentError(self.resource_error, where=f"results folder {self.folder}") from None
+        breadcrumb.set_info(folder=str(self.folder), variant=self.name,
+                            start=system.scenario.time.start, stop=system.scenario.time.stop)
+        now = _time.monotonic()
+        self._last_flush = self._last_check = now
+        self._t0 = now
+        self._start_watchdog(system)
 
+    def _start_csv(self) -> None:
+        n = len(self.system.record_names)
+        write_signals(self._csv, np.empty(0), self.system.record_names, np.empty((0, n)))
+        self._written = 0
+
+    def _start_watchdog(self, system: System) -> None:
+        sc = system.scenario
+        timeouts = {name: spec.timeout for name, spec in sc.components.items()
+                    if getattr(spec, "timeout", None) and
+                    getattr(spec, "isolation", None) != "process"}
+        wall = getattr(sc, "timeout", None)
+        if not timeouts and not wall:
+            return
+        from .watchdog import Watchdog
+        self._watchdog = Watchdog(timeouts, wall, self._on_flag, self._on_hang)
+        self._watchdog.start()
+
+    # -- during the run ----------------------------------------------------------------
+    def step_complete(self, k: int, t: float, bus: np.ndarray) -> None:
+        breadcrumb.CRUMB[1] = t
+        breadcrumb.CRUMB[0] = 0.0
+        if k >= self._next:
+            self._tick(k)
+
+    def _tick(self, k: int) -> None:
+        now = _time.monotonic()
+        if self._pending is not None:
+            self._raised, self._pending = self._pending, None
+            raise self._raised
+        # read the clock about _CHECKS_PER_S times a second
+        elapsed = now - self._last_check
+        if elapsed > 0:
+            rate = self._stride / elapsed
+            self._stride = max(1, min(10_000, int(rate / _CHECKS_PER_S)))
+        self._last_check = now
+        self._next = k + self._stride
+        if now - self._last_flush >= FLUSH_S:
+            self.flush()
+
+    def _on_flag(self, message: str, where: str) -> None:
+        """From the watchdog thread: fail the run at the next communication point."""
+        self._pending = ComponentError(message, where=where, time=breadcrumb.CRUMB[1])
+        self._hang_where = where
+        self._next = 0
+        log.error("%s: %s", where, message)
+
+    def _on_hang(self, message: str) -> None:
+        """From the watchdog thread: the main thread is stuck in native code for good."""
+        from . import watchdog
+        try:
+            self.flush()
+        except Exception:
+            pass
+        reason = message + "; the call never returned"
+        reason += ", so the process was ended" if watchdog.HARD_STOP else ""
+        where = getattr(self, "_hang_where", "watchdog")
+        reason = f"{where}: {reason}"
+        self.meta.update(self._end_meta("failed", reason, where,
+            float(breadcrumb.CRUMB[1]), _time.monotonic() - self._t0))
+        try:
+            self._write_json(self.meta)
+        except OSError:
+            pass
+        log.error("%s", reason)
+        if watchdog.HARD_STOP:
+            print(f"{self.name}: FAILED: {reason}\n  results up to the last flush written to "
+                  f"{self.folder}", file=__import__("sys").stderr)
+            try:
+                from .api import write_report_safely
+                write_report_safely(self.folder.parent)
+            except Exception:
+                pass
+            watchdog.hard_stop(1)
+
+    def _times(self, ticks: np.ndarray) -> np.ndarray:
+        sysm = self.system
+        tm = sysm.scenario.time
+        times = tm.start + ticks * tm.step
+        if len(times) and ticks[-1] == sysm.n_steps:
+            times[-1] = tm.stop
+        return times
+
+    def flush(self) -> None:
+        """Append the rows recorded since the last flush to signals.csv (whole rows, one write)."""
+        rec = self.recorder
+        lo, hi = self._written, rec.rows
+        self._last_flush = _time.monotonic()
+        if hi <= lo or self.resource_error:
+            return
+        ticks, data = rec.ticks[lo:hi], rec.data[lo:hi]
+        part = self.folder / ".signals.part"
+        try:
+            write_signals(part, self._times(ticks), self.system.record_names, data)
+            blob = part.read_bytes()
+            part.unlink()
+            nl = blob.find(b"\n")
+            blob = blob[nl + 1:]           # the chunk's header line: written once, at the start
+            fd = os.open(self._csv, os.O_WRONLY | os.O_APPEND)
+            try:
+                size = os.fstat(fd).st_size
+                try:
+                    n = os.write(fd, blob)
+                    if n != len(blob):
+                        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self._csv))
+                except OSError:
+                    os.ftruncate(fd, size)  # never leave half a row
+                    raise
+            finally:
+                os.close(fd)
+        except OSError as exc:
+            try:
+                part.unlink()
+            except OSError:
+                pass
+            if not is_resource_error(exc):
+                raise
+            self.resource_error = describe_os_error(exc, "write the results")
+            raise ComponentError(self.resource_error, where=f"results folder {self.folder}") from None
+        self._written = hi
+        self.meta["last_flush_t"] = float(self._times(ticks[-1:])[0])
+
+    def _write_json(self, data: dict) -> None:
+        """run.json replaced atomically (temp file + rename): never half written."""
+        tmp = self.folder / ".run.json.tmp"
+        write_json(tmp, data)
+        os.replace(tmp, self.folder / "run.json")
+
+    # -- end -----------------------------------------------------------------------------
     def finish(self, outcome: Outcome) -> None:
+        if self._watchdog is not None:
+            self._watchdog.stop()
+        breadcrumb.CRUMB[0] = 0.0
         if self.handler is not None:
             logging.getLogger("cosim").removeHandler(self.handler)
             self.handler.close()
             self.handler = None
         sysm = self.system
         assert sysm is not None, "finish before start"
-        tm = sysm.scenario.time
         ticks, data = self.recorder.filled()
-        times = tm.start + ticks * tm.step
-        if len(times) and ticks[-1] == sysm.n_steps:
-            times[-1] = tm.stop
-        write_signals(self.folder / "signals.csv", times, sysm.record_names, data)
-        sim_time = outcome.stopped_at - tm.start
-        self.meta.update({
-            "status": outcome.status,
-            "stop_reason": outcome.stop_reason,
-            "error_where": outcome.error_where,
-            "stopped_at": outcome.stopped_at,
-            "steps": outcome.steps,
-            "wall_time_s": outcome.wall_time_s,
-            "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
-            "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        })
-        write_json(self.folder / "run.json", self.meta)
+        times = self._times(ticks.copy())
+        err = self._raised
+        if err is not None and outcome.status == "failed":
+            outcome.stop_reason, outcome.error_where = str(err), err.where
+        if outcome.status == "interrupted" and signals.received is not None:
+            outcome.stop_reason = outcome.stop_reason.replace("by the user", f"by {signals.name()}")
+        try:
+            if not self.resource_error:
+                self.flush()
+        except ComponentError:
+            pass
+        if self.resource_error:
+            outcome.status = "failed"
+            outcome.stop_reason = self.resource_error
+            outcome.error_where = f"results folder {self.folder}"
+            outcome.resource_error = self.resource_error
+        self.meta.update(self._end_meta(outcome.status, outcome.stop_reason, outcome.error_where,
+                                        outcome.stopped_at, outcome.wall_time_s, outcome.steps))
         self.results = Results(times, sysm.record_names, data, self.meta)
+        if not self.resource_error:
+            try:
+                self._write_json(self.meta)
+            except OSError as exc:
+                if not is_resource_error(exc):
+                    raise
+                self.resource_error = describe_os_error(exc, "write run.json")
+                outcome.status, outcome.stop_reason = "failed", self.resource_error
+                outcome.resource_error = self.resource_error
+                self.meta.update(status="failed", stop_reason=self.resource_error)
+        if self.resource_error:
+            log.error("%s", self.resource_error)
+
+    def _end_meta(self, status, reason, where, stopped_at, wall, steps=None) -> dict:
+        tm = self.system.scenario.time
+        sim_time = stopped_at - tm.start
+        return {
+            "status": status,
+            "stop_reason": reason,
+            "error_where": where,
+            "stopped_at": stopped_at,
+            "steps": steps if steps is not None else int(round(sim_time / tm.step)),
+            "wall_time_s": wall,
+            "real_time_factor": sim_time / wall if wall > 0 else None,
+            "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
 
     def _static_meta(self, system: System) -> dict:
         """What is known before the run: scenario, variant, wiring, recorded signals."""
@@ -88,4 +342,6 @@ class RunFiles(Observer):
             "phases": [p.model_dump() for p in sc.phases],
             "events": [e.model_dump() for e in sc.events],
             "report": sc.report.model_dump(),
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
         }

@@ -63,6 +63,9 @@ class ComponentSpec(BaseModel):
     parameters: dict[str, Any] = Field(default_factory=dict)
     every: int = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
+    isolation: Literal["none", "process"] | None = Field(
+        None, description="'process': run this FMU in its own process (a crash or hang is contained)")
+    timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -132,6 +135,7 @@ class Scenario(BaseModel):
     phases: list[PhaseSpec] = Field(default_factory=list)
     metrics: str | None = Field(None, description="'module:function' computing metrics from the results")
     report: ReportSpec = Field(default_factory=ReportSpec)
+    timeout: float | None = Field(None, gt=0, description="wall-clock limit of one run, in seconds")
     variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
 
     @field_validator("components")

@@ -14,14 +14,16 @@ from ctypes import POINTER, byref, c_uint
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
     fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
+from .. import breadcrumb as _bc
+from ..breadcrumb import CRUMB as _CRUMB
 from ..errors import ComponentError, ScenarioError
 from ..ports import Port
+from . import fmu_cache
 from .base import TYPE_ORDER, Component
 from .fmu_description import closest, fmu_ports, read_description
 
@@ -83,6 +85,9 @@ class FmuComponent(Component):
         self._t = 0.0
         self.fmu = None
         self._unzipdir = None
+        self._crumb_index = _bc.register(name, self.path.name)   # names the FMI call in progress
+        self._crumb_init, self._crumb_push, self._crumb_step, self._crumb_pull, self._crumb_event, \
+            self._crumb_term = (_bc.code(self._crumb_index, c) for c in _bc.fmu_calls(self.fmi3))
 
     # -- build time ---------------------------------------------------------------------
     def _check_parameters(self, parameters: dict) -> list[tuple[object, object]]:
@@ -168,10 +173,11 @@ class FmuComponent(Component):
     def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
         global embedded_python_loaded
-        self._unzipdir = extract(str(self.path))
+        _CRUMB[0] = self._crumb_init
+        unzipdir = fmu_cache.extract(self.path, self)   # one extraction per file, reused (fmu_cache)
         if not self._may_unload():
             embedded_python_loaded = True
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
+        kwargs = dict(guid=self.md.guid, unzipDirectory=unzipdir,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
         if self.fmi3:
             self.fmu = FMU3Slave(**kwargs)
@@ -210,6 +216,7 @@ class FmuComponent(Component):
         self._guard(f"set {var.name}", setter, [var.valueReference], [value])
 
     def set_value(self, name: str, value) -> None:
+        _CRUMB[0] = self._crumb_event
         port = self.parameters.get(name) or self.inputs.get(name)
         if port is not None and port.is_array:
             values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
@@ -253,6 +260,7 @@ class FmuComponent(Component):
         self._inst = inst
 
     def push_inputs(self) -> None:
+        _CRUMB[0] = self._crumb_push
         for tr in self._pushes:
             if not tr.direct:
                 tr.buf[:] = tr.view
@@ -261,6 +269,7 @@ class FmuComponent(Component):
                 self._check(status, tr.name)
 
     def do_step(self, t: float, dt: float) -> None:
+        _CRUMB[0] = self._crumb_step
         self._t = t
         if self.fmi3:
             status = self._do_step_fn(self._inst, t, dt, True, *self._flag_refs)
@@ -275,6 +284,7 @@ class FmuComponent(Component):
                 self._check(status, "fmi2DoStep")
 
     def pull_outputs(self) -> None:
+        _CRUMB[0] = self._crumb_pull
         for tr in self._pulls:
             status = tr.fn(*tr.args)
             if status:
@@ -283,6 +293,7 @@ class FmuComponent(Component):
                 tr.view[:] = tr.buf
 
     def terminate(self) -> None:
+        _CRUMB[0] = self._crumb_term
         if self.fmu is not None:
             try:
                 self.fmu.terminate()
