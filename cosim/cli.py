@@ -1,6 +1,7 @@
 """``cosim`` command line: a thin layer over ``cosim.api``.
 
-Exit codes: 0 success, 1 a run failed part-way (results written), 2 bad input, 130 interrupted.
+Exit codes: 0 success, 1 a run failed part-way (results written; also a crash in an FMU,
+or a full disk), 2 bad input, 128 + signal when interrupted (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 """
 from __future__ import annotations
 
@@ -30,6 +31,11 @@ def _cmd_run(args) -> int:
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
+    if args.timeout is not None:
+        overrides = deep_merge(overrides, {"timeout": args.timeout})
+    if args.isolate:
+        from .components import factory
+        factory.ISOLATE_ALL = True
     runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
                         progress=not args.no_progress, report=not args.no_report,
                         overrides=overrides or None)
@@ -43,7 +49,8 @@ def _cmd_run(args) -> int:
             print(f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
                   f"({rtf}) -> {r.folder}")
         else:
-            code = 130 if o.status == "interrupted" else 1
+            from . import signals
+            code = signals.exit_code() if o.status == "interrupted" else 1
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
                   f"  results up to the failure written to {r.folder}", file=sys.stderr)
     out = runs[0].folder.parent if runs else None
@@ -120,6 +127,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "or --set time.stop=5 (repeatable)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
+    r.add_argument("--isolate", action="store_true",
+                   help="run every FMU in its own process (as 'isolation: process'): a crash or "
+                        "hang of one is contained")
+    r.add_argument("--timeout", type=float, metavar="SECONDS",
+                   help="wall-clock limit of each run (a clean failure, samples kept)")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario file and its wiring without running it")
@@ -166,14 +178,23 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from . import signals, watchdog
+    signals.install()            # SIGTERM / SIGHUP end a run like Ctrl-C
+    watchdog.HARD_STOP = True    # a call hung past its timeout ends the process (results written)
     try:
         return args.func(args)
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        print(f"interrupted by {signals.name()}", file=sys.stderr)
+        return signals.exit_code()
+    except OSError as exc:       # a full disk, an unwritable folder: a message, not a traceback
+        from .run_files import describe_os_error, is_resource_error
+        if not is_resource_error(exc):
+            raise
+        print(f"error: {describe_os_error(exc, 'write the results')}", file=sys.stderr)
+        return 1
 
 
 def _exit_fast_if_embedded_python(code: int) -> None:
@@ -184,8 +205,9 @@ def _exit_fast_if_embedded_python(code: int) -> None:
     were written, turning a good run into a crash. Results, logs and reports are complete and
     flushed at this point, so skipping finalization loses nothing.
     """
-    from .components import fmu
+    from .components import fmu, fmu_cache
     if fmu.embedded_python_loaded:
+        fmu_cache.cleanup()      # os._exit skips atexit
         logging.shutdown()
         sys.stdout.flush()
         sys.stderr.flush()
@@ -193,8 +215,21 @@ def _exit_fast_if_embedded_python(code: int) -> None:
 
 
 def entry_point() -> None:
-    """Console-script entry: run ``main`` and exit with its code."""
+    """Console-script entry: run ``main`` and exit with its code.
+
+    ``cosim run`` runs the scenario in a supervised child process (``cosim.supervise``), so a
+    crash in an FMU's native code is reported with the component, call and time, not suffered.
+    """
+    from . import supervise
+    argv = sys.argv[1:]
+    if supervise.wanted(argv):
+        sys.exit(supervise.run_supervised(argv))
+    child = os.environ.get(supervise.CHILD_ENV) == "child"
+    if child:
+        supervise.child_setup()
     code = main()
+    if child:
+        supervise.child_done(code)
     _exit_fast_if_embedded_python(code)
     sys.exit(code)
 

@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("cosim")
 
 #: seconds of wall time between two flushes of signals.csv (at most)
-FLUSH_S = 1.0
+FLUSH_S = 0.5
 #: aim for this many clock checks per second
 _CHECKS_PER_S = 20
 RESOURCE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS, errno.EPERM, errno.EIO,
@@ -115,6 +115,7 @@ class RunFiles(Observer):
         self._raised: ComponentError | None = None
         self._watchdog = None
         self._csv = self.folder / "signals.csv"
+        import pyarrow.csv  # noqa: F401  (imported here, not inside the timed run)
 
     # -- start ---------------------------------------------------------------------------
     def start(self, system: System) -> None:

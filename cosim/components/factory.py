@@ -7,8 +7,17 @@ from .fmu import FmuComponent
 from .python import PythonComponent
 
 
+#: ``cosim run --isolate``: every FMU without an explicit ``isolation:`` runs in its own process
+ISOLATE_ALL = False
+
+
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
+    isolation = spec.isolation or ("process" if ISOLATE_ALL else "none")
+    if spec.fmu is not None and isolation == "process":
+        from .isolated import IsolatedFmu
+        return IsolatedFmu(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where,
+                           timeout=spec.timeout)
     if spec.fmu is not None:
         return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -1,0 +1,71 @@
+"""A C FMU (FMI 2.0 Co-Simulation) that fails on purpose: segfault, abort, exit(3), hang, Error,
+NaN, leak -- at a chosen time and in a chosen call. Built with gcc at test time, like the
+mass-spring-damper (see ``cosim.testing.cfmu``).
+
+Parameters: ``fault`` (0 none, 1 segfault, 2 abort, 3 exit(3), 4 hang, 5 Error, 6 NaN,
+7 leak ``leak_mb`` MB per step, 8 busy hang), ``fault_at`` (s, default 0.5), ``fault_in``
+(0 doStep, 1 getReal, 2 exitInitializationMode). Input ``u``, output ``y`` (y' = u + 1),
+Integer output ``steps``.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+HERE = Path(__file__).parent
+GUID = "{7f3c1e2a-9b4d-4c8e-a1f0-5d6e7f8a9b01}"
+FAULTS = {"none": 0, "segfault": 1, "abort": 2, "exit": 3, "hang": 4, "error": 5, "nan": 6,
+          "leak": 7, "busy": 8}
+
+_MD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Faulty" guid="{GUID}"
+    description="fails on purpose (cosim fault tests)" generationTool="cosim.testing.faults"
+    variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="Faulty" canHandleVariableCommunicationStepSize="true"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="2" causality="output" variability="continuous" initial="exact"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="fault" valueReference="3" causality="parameter" variability="fixed"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="fault_at" valueReference="4" causality="parameter" variability="fixed"><Real start="0.5"/></ScalarVariable>
+    <ScalarVariable name="leak_mb" valueReference="5" causality="parameter" variability="fixed"><Real start="10"/></ScalarVariable>
+    <ScalarVariable name="fault_in" valueReference="6" causality="parameter" variability="fixed"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="steps" valueReference="7" causality="output" variability="discrete" initial="exact"><Integer start="0"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2" dependencies=""/><Unknown index="7" dependencies=""/></Outputs>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def build_fault_fmu(out_dir) -> Path:
+    """Compile and pack ``Faulty.fmu`` into ``out_dir`` (cached; appears atomically)."""
+    from ..cfmu import fmi_headers_dir
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu = out_dir / "Faulty.fmu"
+    src = HERE / "faulty2.c"
+    if fmu.exists() and fmu.stat().st_mtime > max(src.stat().st_mtime, Path(__file__).stat().st_mtime):
+        return fmu
+    cc = shutil.which(os.environ.get("CC", "gcc"))
+    if cc is None:
+        raise RuntimeError("building the fault test FMU needs gcc (or $CC) on PATH")
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
+        lib = Path(tmp) / "Faulty.so"
+        cmd = [cc, "-shared", "-fPIC", "-O1", "-Wall", f"-I{fmi_headers_dir()}",
+               f'-DFAULTY_GUID="{GUID}"', str(src), "-o", str(lib), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling {src.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        part = Path(tmp) / fmu.name
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr("modelDescription.xml", _MD)
+            zf.write(lib, "binaries/linux64/Faulty.so")
+        os.replace(part, fmu)
+    return fmu
