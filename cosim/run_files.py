@@ -212,6 +212,7 @@ class RunFiles(Observer):
                 write_report_safely(self.folder.parent)
             except Exception:
                 pass
+            breadcrumb.set_info(normal_exit=True, exit_code=1)   # run.json is written: not a crash
             watchdog.hard_stop(1)
 
     def _times(self, ticks: np.ndarray) -> np.ndarray:

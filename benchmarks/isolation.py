@@ -1,0 +1,80 @@
+"""Per-step cost of ``isolation: process``: a chain of mass-spring-damper FMUs at 1 ms.
+
+The same chain (m1.x -> m2.F -> ... , Jacobi, every output recorded) runs with every FMU in
+process and with every FMU in its own host process. Prints the stepping-loop wall time per
+step (results writing excluded; the host start-up is reported apart) and the added cost per
+isolated FMU per step (target: under 20 us).
+
+    python benchmarks/isolation.py [--fmus 3] [--steps 20000] [--repeat 3]
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from cosim.api import run_variant
+from cosim.scenario import load_scenario
+from cosim.testing import build_msd_fmu
+
+
+def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str) -> Path:
+    (folder / "fmus").mkdir(parents=True, exist_ok=True)
+    shutil.copy(fmu, folder / "fmus" / fmu.name)
+    comps = {f"m{i}": {"fmu": f"fmus/{fmu.name}", "isolation": isolation,
+                       "parameters": {"k": 1.0 + i, "c": 0.1}} for i in range(1, n + 1)}
+    data = {"name": f"iso_{isolation}", "time": {"start": 0.0, "stop": steps * 0.001, "step": 0.001},
+            "components": comps,
+            "connections": [f"m{i}.x -> m{i + 1}.F" for i in range(1, n)]}
+    path = folder / f"{isolation}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def timed(path: Path, out: Path) -> tuple[float, float]:
+    """(stepping seconds, start-up seconds): the loop time is wall time minus initialization."""
+    from cosim.observers import Observer
+
+    class Clock(Observer):
+        def step_complete(self, k, t, bus):
+            if k == 0:
+                self.t0 = time.perf_counter()
+
+        def finish(self, outcome):
+            self.t1 = time.perf_counter()
+
+    loaded = load_scenario(path)
+    clock = Clock()
+    t_start = time.perf_counter()
+    r = run_variant(loaded, None, out, progress=False, observers=[clock])
+    assert r.ok, r.outcome.stop_reason
+    return clock.t1 - clock.t0, clock.t0 - t_start
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--fmus", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        fmu = build_msd_fmu(2, tmp / "build")
+        res = {}
+        for iso in ("none", "process"):
+            path = scenario(tmp / iso, fmu, a.fmus, a.steps, iso)
+            runs = [timed(path, tmp / iso / f"out{i}") for i in range(a.repeat)]
+            loop = min(r[0] for r in runs)
+            res[iso] = (loop, min(r[1] for r in runs))
+            print(f"isolation {iso:8s}: {1e6 * loop / a.steps:8.1f} us/step for {a.fmus} FMUs "
+                  f"(start-up {res[iso][1]:.2f} s)")
+        extra = (res["process"][0] - res["none"][0]) / a.steps / a.fmus
+        print(f"added cost per isolated FMU per step: {1e6 * extra:.1f} us (target < 20 us)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,152 @@
+"""The child process of an isolated FMU (``isolation: process``); see ``cosim.components.isolated``.
+
+    python -m cosim.components.fmu_host READ_FD WRITE_FD MEMFD PARENT_PID
+
+Loads the FMU with the ordinary in-process adapter (``FmuComponent``), its outputs and inputs
+bound to the shared memory block, and serves the parent: ``S`` steps (push inputs, doStep,
+pull outputs), framed JSON messages initialize, set a value at an event, terminate. Its
+breadcrumb (``COSIM_CRUMB``, set by the parent to the shared block) names the FMI call in
+progress for the parent when this process dies. It dies with its parent (PR_SET_PDEATHSIG),
+leaves Ctrl-C to it, and ends without interpreter finalization (embedded-Python FMUs).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import mmap
+import os
+import signal
+import struct
+import sys
+
+
+def _die_with_parent(parent: int) -> None:
+    try:
+        import ctypes
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)   # PR_SET_PDEATHSIG
+    except Exception:
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+class _Collect(logging.Handler):
+    """FMU log records, sent to the parent with the next reply."""
+
+    def __init__(self):
+        super().__init__(logging.DEBUG)
+        self.records: list = []
+
+    def emit(self, record):
+        try:
+            self.records.append((record.levelno, record.getMessage()))
+        except Exception:
+            pass
+
+
+def _read_exact(fd: int, n: int) -> bytes:
+    out = b""
+    while len(out) < n:
+        chunk = os.read(fd, n - len(out))
+        if not chunk:
+            os._exit(0)           # the parent is gone
+        out += chunk
+    return out
+
+
+def main() -> None:
+    r, w, memfd, parent = (int(a) for a in sys.argv[1:5])
+    _die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent decides
+    import numpy as np
+
+    from ..breadcrumb import CRUMB
+    from ..errors import ComponentError
+    from .fmu import FmuComponent
+    from .isolated import CTRL_DT, CTRL_T
+
+    size = os.fstat(memfd).st_size
+    mm = mmap.mmap(memfd, size, mmap.MAP_SHARED)
+    page = mmap.PAGESIZE
+    ctrl = np.ndarray((page // 8,), np.float64, mm, 0)
+    collect = _Collect()
+    log = logging.getLogger("cosim")
+    log.addHandler(collect)
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    comp = None
+
+    def send(tag: bytes, payload: dict | None = None) -> None:
+        if payload is None and not collect.records:
+            os.write(w, tag)
+            return
+        payload = dict(payload or {})
+        payload["logs"], collect.records = collect.records, []
+        data = json.dumps(payload).encode()
+        if tag == b"K":
+            os.write(w, b"L" + struct.pack("<I", len(data)) + data + b"K")
+        else:
+            os.write(w, tag + struct.pack("<I", len(data)) + data)
+
+    def error(exc: ComponentError) -> None:
+        msg = str(exc)
+        if exc.where and msg.startswith(f"{exc.where}: "):
+            msg = msg[len(exc.where) + 2:]
+        send(b"E", {"message": msg, "where": exc.where, "time": exc.time})
+
+    while True:
+        tag = _read_exact(r, 1)
+        if tag == b"S":
+            t = ctrl[CTRL_T]
+            CRUMB[1] = t
+            try:
+                comp.push_inputs()
+                comp.do_step(t, ctrl[CTRL_DT])
+                comp.pull_outputs()
+            except ComponentError as exc:
+                error(exc)
+                continue
+            if collect.records:
+                send(b"K")
+            else:
+                os.write(w, b"K")
+            continue
+        (n,) = struct.unpack("<I", _read_exact(r, 4))
+        msg = json.loads(_read_exact(r, n))
+        op = msg["op"]
+        try:
+            if op == "init":
+                comp = FmuComponent(msg["name"], msg["path"], msg["parameters"], msg["every"], msg["where"])
+                n_in, n_out = msg["n_in"], msg["n_out"]
+                outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
+                ins = np.ndarray((n_in,), np.float64, mm, page)
+                comp.bind(outs, 0, ins)
+                CRUMB[1] = msg["t0"]
+                comp.initialize(msg["t0"], msg["t_stop"])
+            elif op == "set":
+                comp.set_value(msg["name"], msg["value"])
+            elif op == "terminate":
+                if comp is not None:
+                    comp.terminate()
+                send(b"K")
+                break
+        except ComponentError as exc:
+            error(exc)
+            continue
+        except Exception as exc:
+            send(b"E", {"message": f"{op} failed: {type(exc).__name__}: {exc}", "where": None,
+                        "time": float(ctrl[CTRL_T])})
+            continue
+        send(b"K")
+    try:
+        from . import fmu_cache
+        fmu_cache.cleanup()
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        os._exit(0)
+
+
+if __name__ == "__main__":
+    main()

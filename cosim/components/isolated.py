@@ -1,0 +1,280 @@
+"""``isolation: process``: an FMU that lives in its own process, behind the same Component interface.
+
+The parent side (:class:`IsolatedFmu`) reads the model description itself (ports, parameters,
+checks: no library is loaded in the parent) and starts ``python -m cosim.components.fmu_host``
+at ``initialize``. The two share one anonymous memory block (``memfd_create``, passed as a file
+descriptor, so nothing is left on disk whatever happens)::
+
+    page 0     the host's breadcrumb (FMI call in progress, time) + [t, dt] of the step
+    page 1..   the component's inputs (n_in float64), then its outputs (n_out float64)
+
+The parent's input buffer *is* the shared input block (the master gathers inputs straight into
+it), so a step costs one byte through a pipe each way -- the host pushes the inputs, calls
+``doStep``, pulls the outputs into the shared block -- plus one small copy of the outputs into
+the bus. Other calls (initialize, events, terminate) are framed JSON messages on the same
+pipes; the host's FMU log messages ride along with the replies into the parent's log.
+
+A crash of the host (segfault, abort, ``exit()``) is seen as the pipe closing: the parent reads
+the host's breadcrumb and raises a ComponentError naming the component, the FMI call, the time
+and the signal, so the run stops cleanly (the other components terminate, the samples are
+written). ``timeout:`` bounds every call: the parent waits that long, then kills the host.
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import logging
+import mmap
+import os
+import select
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import breadcrumb
+from ..errors import ComponentError
+from .base import Component
+from .fmu import FmuComponent
+
+PAGE = mmap.PAGESIZE
+CTRL_T, CTRL_DT = 8, 9           # float64 slots of page 0 (0..3 are the host's breadcrumb)
+TERMINATE_TIMEOUT_S = 5.0
+START_TIMEOUT_S = 60.0
+
+
+def _frame(tag: bytes, payload) -> bytes:
+    data = json.dumps(payload, default=_default).encode()
+    return tag + struct.pack("<I", len(data)) + data
+
+
+def _default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"cannot send {type(obj).__name__}")
+
+
+class IsolatedFmu(Component):
+    """An FMU stepped through a host process; same ports, parameters and metadata as in-process."""
+
+    kind = "fmu"
+
+    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
+                 timeout: float | None = None):
+        super().__init__(name, every)
+        desc = FmuComponent(name, path, parameters, every, where)   # description only, no library
+        self._desc = desc
+        self.path, self.where, self.md, self.fmi3 = desc.path, where, desc.md, desc.fmi3
+        self.inputs, self.outputs, self.parameters = desc.inputs, desc.outputs, desc.parameters
+        self._settable = desc._settable
+        self.direct_feedthrough = desc.direct_feedthrough
+        self._parameters = dict(parameters)
+        self.timeout = timeout
+        self.log = logging.getLogger(f"cosim.fmu.{name}")
+        self.proc: subprocess.Popen | None = None
+        self._mm = None
+        self._fd = -1
+        self._r = self._w = -1
+        self._t = 0.0
+        self._call = "idle"
+        self._dead = False
+        self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
+
+    def output_layout(self):
+        return self._desc.output_layout()
+
+    def input_layout(self):
+        return self._desc.input_layout()
+
+    # -- shared memory -------------------------------------------------------------------
+    def bind(self, bus, out_start, in_buf):
+        n_in, n_out = self.n_in, self.n_out
+        size = PAGE + max(PAGE, -(-8 * (n_in + n_out) // PAGE) * PAGE)
+        if self._mm is None:
+            self._fd = os.memfd_create(f"cosim-{self.name}", 0)
+            os.ftruncate(self._fd, size)
+            self._mm = mmap.mmap(self._fd, size, mmap.MAP_SHARED)
+        self._ctrl = np.ndarray((PAGE // 8,), np.float64, self._mm, 0)
+        self._shm_in = np.ndarray((n_in,), np.float64, self._mm, PAGE)
+        self._shm_out = np.ndarray((n_out,), np.float64, self._mm, PAGE + 8 * n_in)
+        # the master gathers this component's inputs straight into shared memory
+        super().bind(bus, out_start, self._shm_in)
+        self._bus_out = bus[out_start:out_start + n_out]
+
+    # -- the host process ----------------------------------------------------------------
+    def _spawn(self) -> None:
+        p_r, c_w = os.pipe()      # host -> parent
+        c_r, p_w = os.pipe()      # parent -> host
+        env = dict(os.environ)
+        root = str(Path(__file__).resolve().parents[2])
+        env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        env["COSIM_CRUMB"] = f"/proc/self/fd/{self._fd}"
+        try:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "cosim.components.fmu_host", str(c_r), str(c_w), str(self._fd),
+                 str(os.getpid())],
+                pass_fds=(c_r, c_w, self._fd), env=env)
+        finally:
+            os.close(c_r)
+            os.close(c_w)
+        self._r, self._w = p_r, p_w
+        self._poll = select.poll()
+        self._poll.register(self._r, select.POLLIN | select.POLLHUP | select.POLLERR)
+
+    def _crash(self, call: str) -> ComponentError:
+        """The host is gone: say which call it was in, at what time, and how it ended."""
+        self._dead = True
+        rc = None
+        if self.proc is not None:
+            try:
+                rc = self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                rc = self.proc.wait()
+        crumb = (ctypes.c_double * 4).from_buffer_copy(self._mm[:32])
+        _, in_call = breadcrumb.decode(crumb[0], [])
+        if in_call == "idle":
+            in_call = call
+        how = breadcrumb.signal_name(rc) if rc is not None else "ended"
+        t = crumb[1] if call in ("step",) else self._t
+        return ComponentError(f"crashed in {in_call} at t={t:g} ({how}); the FMU ran in its own "
+                              "process (isolation: process), so the run stops cleanly",
+                              where=self._where(), time=t)
+
+    def _where(self) -> str:
+        return f"component {self.name!r} ({self.path.name})"
+
+    def _timed_out(self, call: str, limit: float) -> ComponentError:
+        crumb = (ctypes.c_double * 4).from_buffer_copy(self._mm[:32])
+        _, in_call = breadcrumb.decode(crumb[0], [])
+        self._kill()
+        return ComponentError(f"{in_call if in_call != 'idle' else call} did not return within its "
+                              f"timeout of {limit:g} s at t={self._t:g}; the FMU's process "
+                              "(isolation: process) was killed", where=self._where(), time=self._t)
+
+    def _kill(self) -> None:
+        self._dead = True
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
+
+    def _read(self, n: int, call: str, limit_s: float | None) -> bytes:
+        out = b""
+        deadline = None if limit_s is None else time.monotonic() + limit_s
+        while len(out) < n:
+            if deadline is not None:
+                left = deadline - time.monotonic()
+                if left <= 0 or not self._poll.poll(max(1, int(left * 1000))):
+                    raise self._timed_out(call, limit_s)
+            chunk = os.read(self._r, n - len(out))
+            if not chunk:
+                raise self._crash(call)
+            out += chunk
+        return out
+
+    def _reply(self, call: str, limit_s: float | None, tag: bytes | None = None) -> None:
+        tag = tag or self._read(1, call, limit_s)
+        while tag != b"K":
+            if tag not in (b"L", b"E"):
+                raise self._crash(call)
+            (size,) = struct.unpack("<I", self._read(4, call, limit_s))
+            payload = json.loads(self._read(size, call, limit_s))
+            for level, msg in payload.get("logs", ()):
+                self.log.log(level, "%s", msg)
+            if tag == b"E":
+                raise ComponentError(payload["message"], where=payload.get("where") or self._where(),
+                                     time=payload.get("time"))
+            tag = self._read(1, call, limit_s)
+
+    def _request(self, payload: dict, call: str, limit_s: float | None) -> None:
+        if self._dead:
+            raise ComponentError(f"{call}: the FMU's process is gone", where=self._where(), time=self._t)
+        try:
+            os.write(self._w, _frame(b"M", payload))
+        except BrokenPipeError:
+            raise self._crash(call) from None
+        self._reply(call, limit_s)
+
+    # -- Component protocol ------------------------------------------------------------
+    def initialize(self, t0: float, t_stop: float) -> None:
+        self._t = t0
+        self._spawn()
+        init = {"op": "init", "name": self.name, "path": str(self.path), "parameters": self._parameters,
+                "every": self.every, "where": self.where, "t0": t0, "t_stop": t_stop,
+                "n_in": self.n_in, "n_out": self.n_out, "page": PAGE}
+        # the host's start (Python, numpy, fmpy imports) is not the FMU's fault: a longer bound
+        limit = max(START_TIMEOUT_S, self.timeout or 0) if self.timeout else None
+        self._request(init, "instantiate / initialization", limit)
+        self._bus_out[:] = self._shm_out
+
+    def push_inputs(self) -> None:
+        pass   # the inputs are already in shared memory
+
+    def do_step(self, t: float, dt: float) -> None:
+        self._t = t
+        ctrl = self._ctrl
+        ctrl[CTRL_T] = t
+        ctrl[CTRL_DT] = dt
+        try:
+            os.write(self._w, b"S")
+        except BrokenPipeError:
+            raise self._crash("step") from None
+        if self._wait_ms is not None and not self._poll.poll(self._wait_ms):
+            raise self._timed_out("doStep", self.timeout)
+        tag = os.read(self._r, 1)
+        if tag != b"K":
+            if not tag:
+                raise self._crash("step")
+            self._reply("step", self.timeout, tag)
+
+    def pull_outputs(self) -> None:
+        self._bus_out[:] = self._shm_out
+
+    def set_value(self, name: str, value) -> None:
+        self._request({"op": "set", "name": name, "value": value}, "set (event)", self.timeout)
+
+    def terminate(self) -> None:
+        try:
+            if self.proc is not None and not self._dead and self.proc.poll() is None:
+                try:
+                    self._request({"op": "terminate"}, "terminate",
+                                  min(self.timeout or TERMINATE_TIMEOUT_S, TERMINATE_TIMEOUT_S))
+                except ComponentError as exc:
+                    self.log.warning("terminate: %s", exc)
+                except KeyboardInterrupt:
+                    pass
+            if self.proc is not None:
+                try:
+                    self.proc.wait(timeout=TERMINATE_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    self._kill()
+        finally:
+            for fd in (self._r, self._w):
+                if fd >= 0:
+                    try:
+                        os.close(fd)
+                    except OSError:
+                        pass
+            self._r = self._w = -1
+            self.proc = None
+            self._dead = False
+
+    def metadata(self) -> dict:
+        return self._desc.metadata() | {"isolation": "process"}
+
+    def __del__(self):
+        try:
+            if self.proc is not None and self.proc.poll() is None:
+                self.proc.kill()
+            if self._fd >= 0:
+                os.close(self._fd)
+        except Exception:
+            pass
