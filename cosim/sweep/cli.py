@@ -7,7 +7,7 @@ from ..errors import CosimError
 
 
 def run_sweep_command(args) -> int:
-    """0: every run completed; 1: some run failed; 2: bad input (raised); 130: interrupted."""
+    """0: every run completed; 1: some run failed; 2: bad input (raised); 128 + signal: interrupted (130 Ctrl-C, 143 SIGTERM)."""
     from .run import run_sweep
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers must be at least 1, got {args.workers}")
@@ -33,6 +33,8 @@ def run_sweep_command(args) -> int:
     if result.report is not None:
         print(f"report: {result.report}")
     if result.interrupted:
-        print("interrupted: run the same command again to resume", file=sys.stderr)
-        return 130
+        from .. import signals
+        print(f"interrupted by {signals.name()}: run the same command again to resume "
+              "(the runs in flight are rerun)", file=sys.stderr)
+        return signals.exit_code()
     return 0 if not bad and not c.get("missing") else 1

@@ -41,10 +41,23 @@ def error_row(task: dict, reason: str) -> dict:
 
 
 def _quiet_worker():
-    """Pool workers leave Ctrl-C to the parent (which stops them), and keep run.log at INFO."""
+    """Pool workers leave Ctrl-C to the parent (which stops them), keep run.log at INFO, end
+    their run as interrupted on SIGTERM (how the parent stops them), and get SIGTERM should
+    the sweep's processes above them die (PR_SET_PDEATHSIG: no orphans after a SIGKILL)."""
     import logging
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .. import signals
+    signals.install()
+    try:
+        import ctypes
+        ctypes.CDLL(None).prctl(1, signal.SIGTERM, 0, 0, 0)
+    except Exception:
+        pass
     logging.getLogger("cosim").setLevel(logging.INFO)
+
+
+#: seconds the workers get to end their runs (as interrupted) before they are killed
+STOP_GRACE_S = 3.0
 
 
 class LocalBackend:
@@ -66,14 +79,28 @@ class LocalBackend:
 
     @staticmethod
     def _stop(pool: ProcessPoolExecutor | None, kill: bool = False) -> None:
+        """Shut the pool down; with ``kill``, SIGTERM every worker (its run ends as
+        interrupted), then SIGKILL the ones still there after STOP_GRACE_S, and reap them all."""
         if pool is None:
             return
         if kill:
-            for p in list((getattr(pool, "_processes", None) or {}).values()):
+            import time
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            for p in procs:
                 try:
-                    p.kill()
+                    p.terminate()
                 except Exception:
                     pass
+            deadline = time.monotonic() + STOP_GRACE_S
+            for p in procs:
+                p.join(max(0.0, deadline - time.monotonic()))
+            for p in procs:
+                if p.is_alive():
+                    try:
+                        p.kill()
+                    except Exception:
+                        pass
+                p.join(1.0)
         pool.shutdown(wait=not kill, cancel_futures=True)
 
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
@@ -88,6 +115,7 @@ class LocalBackend:
                 source = suspects if isolated else queue
                 window = 1 if isolated else 2 * self.workers
                 inflight: dict = {}
+                self._inflight = inflight
                 broken: list[dict] = []
                 while (source or inflight) and not broken:
                     while source and len(inflight) < window:
@@ -130,9 +158,17 @@ class LocalBackend:
                             on_row(row)
                         else:
                             suspects.append(task)
-        except BaseException:
+        except BaseException as exc:
             self._stop(pool, kill=True)
             pool = None
+            if isinstance(exc, KeyboardInterrupt):   # journal the runs in flight: rerun on resume
+                for task in list(getattr(self, "_inflight", {}).values()):
+                    row = error_row(task, "interrupted: the sweep was stopped (rerun on resume)")
+                    row["status"] = "interrupted"
+                    try:
+                        on_row(row)
+                    except Exception:
+                        pass
             raise
         finally:
             self._stop(pool)

@@ -2,13 +2,17 @@
 once, so a killed sweep loses nothing) and its tables (``runs.parquet``, ``runs.csv``).
 
 A run is *finished* when its row says "completed" or "failed" (a deterministic failure of the
-run itself); rows saying "error" (its worker kept dying) or "interrupted" are kept for the
-record but the run is tried again when the sweep is rerun.
+run itself); rows saying "error" (its worker kept dying, or a resource ran out: a full disk,
+an unwritable folder) or "interrupted" (SIGTERM / Ctrl-C of the sweep) are kept for the
+record but the run is tried again when the sweep is rerun. A line is appended with one
+``write`` (whole, or cut back), so a kill or a full disk never leaves half a row.
 """
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -54,17 +58,37 @@ class Journal:
         return rows
 
     def append(self, row: dict) -> None:
-        if self._file is None:
-            self._file = self.path.open("a", encoding="utf-8")
-            if self._file.tell() and not self.path.read_bytes().endswith(b"\n"):
-                self._file.write("\n")          # after a torn line
+        """One whole line, or nothing: a single ``write`` on an O_APPEND descriptor, cut back
+        to the previous size if the disk fills part-way (so a journal never holds half a row)."""
+        from ..errors import CosimError
+        from ..run_files import describe_os_error
         row.setdefault("finished_at", time.strftime("%Y-%m-%dT%H:%M:%S"))
-        self._file.write(json.dumps(_clean(row)) + "\n")
-        self._file.flush()
+        line = (json.dumps(_clean(row)) + "\n").encode("utf-8")
+        try:
+            if self._file is None:
+                self._file = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+                size = os.fstat(self._file).st_size
+                if size:
+                    with self.path.open("rb") as f:
+                        f.seek(size - 1)
+                        if f.read(1) != b"\n":
+                            line = b"\n" + line        # after a torn line (an older version, a kill)
+            size = os.fstat(self._file).st_size
+            try:
+                n = os.write(self._file, line)
+                if n != len(line):
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self.path))
+            except OSError:
+                os.ftruncate(self._file, size)
+                raise
+        except OSError as exc:
+            raise CosimError(describe_os_error(exc, "append to the sweep journal")
+                             + "; the runs already journaled are kept, rerun the sweep to "
+                               "resume") from None
 
     def close(self) -> None:
         if self._file is not None:
-            self._file.close()
+            os.close(self._file)
             self._file = None
 
 

@@ -122,6 +122,11 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
         executed += 1
         bar.update(row)
 
+    from .. import signals
+    import signal as _signal
+    saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
+    signals.reset()
+    signals.install()          # SIGTERM / SIGHUP stop the sweep like Ctrl-C (workers stopped)
     try:
         if todo:
             backend.run([make_task(r, plan, out) for r in todo], on_row)
@@ -130,6 +135,11 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
     finally:
         bar.close()
         journal.close()
+        for s, h in saved.items():
+            try:
+                _signal.signal(s, h)
+            except (ValueError, TypeError):
+                pass
     if meta:
         write_json(out / "metrics_meta.json", meta)
     result = finish(out, plan, previous, meta, report=report)

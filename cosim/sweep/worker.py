@@ -7,6 +7,7 @@ is left to the executor.
 """
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -40,6 +41,8 @@ def run_one(task: dict) -> dict:
 
 def _run(task: dict) -> dict:
     t0 = time.perf_counter()
+    from .. import signals
+    signals.reset()
     folder = Path(task["out"]) / "runs" / task["key"]
     row = {"key": task["key"], "variant": task["variant"], "point": task["point"],
            "sample": task["sample"], "status": "failed", "stop_reason": "", "steps": 0,
@@ -57,6 +60,8 @@ def _run(task: dict) -> dict:
         loaded = _scenario(task["scenario"], task["scenario_hash"]).with_overrides(task["overrides"])
         result = run_variant(loaded, task["variant"], folder, progress=False)
         o = result.outcome
+        if getattr(o, "resource_error", None):     # not the model's fault: retried on resume
+            raise OSError(errno.ENOSPC, o.resource_error)
         metrics = dict(result.metrics)
         metrics.pop("completed", None)
         metrics.pop("wall_time_s", None)
@@ -66,6 +71,14 @@ def _run(task: dict) -> dict:
                    metrics_meta=json.loads(meta_path.read_text()) if meta_path.exists() else {})
     except KeyboardInterrupt:
         row.update(status="interrupted", stop_reason="interrupted")
+    except OSError as exc:
+        from ..run_files import describe_os_error, is_resource_error
+        if is_resource_error(exc):
+            msg = exc.strerror if exc.filename is None and exc.strerror and "cannot" in exc.strerror \
+                else describe_os_error(exc, "write the run's results")
+            row.update(status="error", stop_reason=f"resource: {msg} (retried on resume)")
+        else:
+            row.update(status="failed", stop_reason=f"{type(exc).__name__}: {exc}")
     except Exception as exc:       # any failure of this run is recorded, the sweep goes on
         row.update(status="failed", stop_reason=f"{type(exc).__name__}: {exc}")
     row["run_time_s"] = time.perf_counter() - t0
