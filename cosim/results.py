@@ -90,6 +90,8 @@ def load_run(folder: Path) -> Results:
     """Read ``signals.csv`` and ``run.json`` of one variant folder."""
     folder = Path(folder)
     meta = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
+    from .run_files import effective_status
+    meta = effective_status(meta)   # a killed run's 'running' reads as 'incomplete'
     time, names, data = read_signals(folder / "signals.csv")
     return Results(time, names, data, meta)
 

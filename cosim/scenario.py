@@ -63,8 +63,9 @@ class ComponentSpec(BaseModel):
     parameters: dict[str, Any] = Field(default_factory=dict)
     every: int = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
-    isolation: Literal["none", "process"] | None = Field(
-        None, description="'process': run this FMU in its own process (a crash or hang is contained)")
+    isolation: Literal["none", "process", "auto"] | None = Field(
+        None, description="'process': run this FMU in its own process (a crash or hang is "
+                          "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)")
     timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
 
     @model_validator(mode="after")

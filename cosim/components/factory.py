@@ -13,11 +13,14 @@ ISOLATE_ALL = False
 
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
-    isolation = spec.isolation or ("process" if ISOLATE_ALL else "none")
-    if spec.fmu is not None and isolation == "process":
-        from .isolated import IsolatedFmu
-        return IsolatedFmu(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where,
-                           timeout=spec.timeout)
+    isolation = spec.isolation or ("process" if ISOLATE_ALL else "auto")
     if spec.fmu is not None:
-        return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
+        comp = FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
+        # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
+        # segfaults, their library cannot be unloaded and leaks per instance
+        if isolation == "process" or (isolation == "auto" and not comp._may_unload()):
+            from .isolated import IsolatedFmu
+            return IsolatedFmu(name, comp.path, spec.parameters, spec.every, where,
+                               timeout=spec.timeout, desc=comp)
+        return comp
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -125,11 +125,10 @@ def main() -> None:
                 comp.initialize(msg["t0"], msg["t_stop"])
             elif op == "set":
                 comp.set_value(msg["name"], msg["value"])
-            elif op == "terminate":
+            elif op == "terminate":     # then wait for the next run's init (or EOF: exit)
                 if comp is not None:
                     comp.terminate()
-                send(b"K")
-                break
+                    comp = None
         except ComponentError as exc:
             error(exc)
             continue

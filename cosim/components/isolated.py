@@ -44,6 +44,90 @@ PAGE = mmap.PAGESIZE
 CTRL_T, CTRL_DT = 8, 9           # float64 slots of page 0 (0..3 are the host's breadcrumb)
 TERMINATE_TIMEOUT_S = 5.0
 START_TIMEOUT_S = 60.0
+#: a host serves this many runs of its FMU file, then is replaced (bounds what a leaking FMU
+#: -- pythonfmu leaks ~70 kB per instance -- can accumulate)
+MAX_HOST_RUNS = 200
+
+
+class _Host:
+    """One host process and its shared block; idle hosts wait in ``_POOL`` for the next run of
+    the same FMU file (saving the process start, ~0.3-2 s, per run of a sweep)."""
+
+    def __init__(self, size: int, label: str):
+        self.size = size
+        self.fd = os.memfd_create(f"cosim-{label}", 0)
+        os.ftruncate(self.fd, size)
+        self.mm = mmap.mmap(self.fd, size, mmap.MAP_SHARED)
+        self.proc: subprocess.Popen | None = None
+        self.r = self.w = -1
+        self.poll = None
+        self.runs = 0
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def close(self, wait: float = TERMINATE_TIMEOUT_S) -> None:
+        """Close the pipes (an idle host exits on EOF); kill it if it does not."""
+        for fd in (self.r, self.w):
+            if fd >= 0:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        self.r = self.w = -1
+        if self.proc is not None:
+            try:
+                self.proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                try:
+                    self.proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    pass
+            self.proc = None
+
+    def release(self) -> None:
+        self.close()
+        try:
+            self.mm.close()
+        except Exception:
+            pass
+        try:
+            os.close(self.fd)
+        except OSError:
+            pass
+        self.fd = -1
+
+
+_POOL: dict[str, list[_Host]] = {}
+
+
+def _take(path: str, size: int, label: str) -> _Host:
+    idle = _POOL.get(path) or []
+    for i, host in enumerate(idle):
+        if host.size >= size and host.alive():
+            return idle.pop(i)
+    return _Host(size, label)
+
+
+def _give_back(path: str, host: _Host) -> None:
+    if host.alive() and host.runs < MAX_HOST_RUNS:
+        _POOL.setdefault(path, []).append(host)
+    else:
+        host.release()
+
+
+def shutdown_hosts() -> None:
+    """End every idle host (also at exit; hosts die with this process anyway: PDEATHSIG)."""
+    for hosts in _POOL.values():
+        for host in hosts:
+            host.release()
+    _POOL.clear()
+
+
+import atexit  # noqa: E402
+
+atexit.register(shutdown_hosts)
 
 
 def _frame(tag: bytes, payload) -> bytes:
@@ -65,9 +149,10 @@ class IsolatedFmu(Component):
     kind = "fmu"
 
     def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
-                 timeout: float | None = None):
+                 timeout: float | None = None, desc: FmuComponent | None = None):
         super().__init__(name, every)
-        desc = FmuComponent(name, path, parameters, every, where)   # description only, no library
+        # the in-process adapter, for the description only: no library is loaded here
+        desc = desc or FmuComponent(name, path, parameters, every, where)
         self._desc = desc
         self.path, self.where, self.md, self.fmi3 = desc.path, where, desc.md, desc.fmi3
         self.inputs, self.outputs, self.parameters = desc.inputs, desc.outputs, desc.parameters
@@ -76,7 +161,7 @@ class IsolatedFmu(Component):
         self._parameters = dict(parameters)
         self.timeout = timeout
         self.log = logging.getLogger(f"cosim.fmu.{name}")
-        self.proc: subprocess.Popen | None = None
+        self._host: _Host | None = None
         self._mm = None
         self._fd = -1
         self._r = self._w = -1
@@ -95,10 +180,9 @@ class IsolatedFmu(Component):
     def bind(self, bus, out_start, in_buf):
         n_in, n_out = self.n_in, self.n_out
         size = PAGE + max(PAGE, -(-8 * (n_in + n_out) // PAGE) * PAGE)
-        if self._mm is None:
-            self._fd = os.memfd_create(f"cosim-{self.name}", 0)
-            os.ftruncate(self._fd, size)
-            self._mm = mmap.mmap(self._fd, size, mmap.MAP_SHARED)
+        if self._host is None:
+            self._host = _take(str(self.path), size, self.name)
+            self._mm, self._fd = self._host.mm, self._host.fd
         self._ctrl = np.ndarray((PAGE // 8,), np.float64, self._mm, 0)
         self._shm_in = np.ndarray((n_in,), np.float64, self._mm, PAGE)
         self._shm_out = np.ndarray((n_out,), np.float64, self._mm, PAGE + 8 * n_in)
@@ -107,7 +191,15 @@ class IsolatedFmu(Component):
         self._bus_out = bus[out_start:out_start + n_out]
 
     # -- the host process ----------------------------------------------------------------
+    @property
+    def proc(self) -> subprocess.Popen | None:
+        return self._host.proc if self._host is not None else None
+
     def _spawn(self) -> None:
+        host = self._host
+        if host.alive():           # a pooled host, idle since its last run
+            self._r, self._w, self._poll = host.r, host.w, host.poll
+            return
         p_r, c_w = os.pipe()      # host -> parent
         c_r, p_w = os.pipe()      # parent -> host
         env = dict(os.environ)
@@ -115,15 +207,15 @@ class IsolatedFmu(Component):
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env["COSIM_CRUMB"] = f"/proc/self/fd/{self._fd}"
         try:
-            self.proc = subprocess.Popen(
+            host.proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.components.fmu_host", str(c_r), str(c_w), str(self._fd),
                  str(os.getpid())],
                 pass_fds=(c_r, c_w, self._fd), env=env)
         finally:
             os.close(c_r)
             os.close(c_w)
-        self._r, self._w = p_r, p_w
-        self._poll = select.poll()
+        self._r, self._w = host.r, host.w = p_r, p_w
+        self._poll = host.poll = select.poll()
         self._poll.register(self._r, select.POLLIN | select.POLLHUP | select.POLLERR)
 
     def _crash(self, call: str) -> ComponentError:
@@ -242,39 +334,36 @@ class IsolatedFmu(Component):
         self._request({"op": "set", "name": name, "value": value}, "set (event)", self.timeout)
 
     def terminate(self) -> None:
+        """FMU terminated and freed in the host; a healthy host goes back to the pool."""
+        host, ok = self._host, False
+        if host is None:
+            return
         try:
-            if self.proc is not None and not self._dead and self.proc.poll() is None:
+            if host.alive() and not self._dead and self._r >= 0:
                 try:
                     self._request({"op": "terminate"}, "terminate",
                                   min(self.timeout or TERMINATE_TIMEOUT_S, TERMINATE_TIMEOUT_S))
+                    ok = True
                 except ComponentError as exc:
                     self.log.warning("terminate: %s", exc)
                 except KeyboardInterrupt:
                     pass
-            if self.proc is not None:
-                try:
-                    self.proc.wait(timeout=TERMINATE_TIMEOUT_S)
-                except subprocess.TimeoutExpired:
-                    self._kill()
         finally:
-            for fd in (self._r, self._w):
-                if fd >= 0:
-                    try:
-                        os.close(fd)
-                    except OSError:
-                        pass
             self._r = self._w = -1
-            self.proc = None
+            self._host = None
             self._dead = False
+            if ok:
+                host.runs += 1
+                _give_back(str(self.path), host)
+            else:
+                host.release()
 
     def metadata(self) -> dict:
         return self._desc.metadata() | {"isolation": "process"}
 
     def __del__(self):
-        try:
-            if self.proc is not None and self.proc.poll() is None:
-                self.proc.kill()
-            if self._fd >= 0:
-                os.close(self._fd)
+        try:     # built but never run (or never terminated): its block goes back, unused
+            if self._host is not None:
+                _give_back(str(self.path), self._host) if self._host.alive() else self._host.release()
         except Exception:
             pass

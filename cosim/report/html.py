@@ -54,7 +54,7 @@ td.best::before { content:"★ "; color:#1e7d32; }
 .status { display:inline-block; padding:1px 8px; border-radius:10px; font-size:12px;
   font-weight:600; }
 .status.completed { background:var(--okbg); color:var(--ok); }
-.status.failed, .status.partial, .status.unknown { background:var(--badbg); color:var(--bad); }
+.status.failed, .status.partial, .status.unknown, .status.incomplete, .status.interrupted { background:var(--badbg); color:var(--bad); }
 code, pre { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-size:12px; }
 pre { margin:0; white-space:pre-wrap; word-break:break-word; max-width:520px; }
 .muted { color:var(--muted); }

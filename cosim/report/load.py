@@ -147,6 +147,8 @@ def load_variant(path: Path) -> VariantResult:
         if not (path / "run.json").is_file():
             problems.append("run.json is missing")
         run = {}
+    from cosim.run_files import effective_status
+    run = effective_status(run)     # 'running' with its writer gone: incomplete (killed, crashed)
     signals = path / "signals.csv"
     time, columns = np.empty(0), {}
     if signals.is_file():
