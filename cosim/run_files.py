@@ -50,6 +50,8 @@ log = logging.getLogger("cosim")
 FLUSH_S = 0.5
 #: aim for this many clock checks per second
 _CHECKS_PER_S = 20
+#: warn once when the process's RSS grew by more than this during one run (a leaking FMU)
+MEMORY_WARN_MB = 1024.0
 RESOURCE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS, errno.EPERM, errno.EIO,
                    errno.EMFILE, errno.ENFILE, errno.ENOMEM}
 
@@ -64,6 +66,15 @@ def describe_os_error(exc: OSError, what: str) -> str:
             errno.EACCES: "permission denied", errno.EPERM: "permission denied",
             errno.EROFS: "the file system is read-only"}.get(exc.errno, exc.strerror or str(exc))
     return f"cannot {what}{where}: {hint} [{errno.errorcode.get(exc.errno, exc.errno)}]"
+
+
+def rss_mb(pid: int | str = "self") -> float:
+    """Resident set size of a process, from /proc (0 where unavailable)."""
+    try:
+        with open(f"/proc/{pid}/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def _pid_alive(pid: int) -> bool:
@@ -114,6 +125,7 @@ class RunFiles(Observer):
         self._pending: ComponentError | None = None   # set by the watchdog thread
         self._raised: ComponentError | None = None
         self._watchdog = None
+        self._rss_warned = True      # until start
         self._csv = self.folder / "signals.csv"
         import pyarrow.csv  # noqa: F401  (imported here, not inside the timed run)
 
@@ -138,6 +150,8 @@ class RunFiles(Observer):
         now = _time.monotonic()
         self._last_flush = self._last_check = now
         self._t0 = now
+        self._rss0 = rss_mb()
+        self._rss_warned = False
         self._start_watchdog(system)
 
     def _start_csv(self) -> None:
@@ -178,6 +192,21 @@ class RunFiles(Observer):
         self._next = k + self._stride
         if now - self._last_flush >= FLUSH_S:
             self.flush()
+            self._check_memory()
+
+    def _check_memory(self) -> None:
+        """Warn once when this process grew by more than MEMORY_WARN_MB during the run."""
+        if self._rss_warned:
+            return
+        grown = rss_mb() - self._rss0
+        if grown > MEMORY_WARN_MB:
+            self._rss_warned = True
+            t = float(breadcrumb.CRUMB[1])
+            log.warning("memory grew by %.0f MB during this run (now %.0f MB at t=%g): a component "
+                        "may leak (the results are on disk up to the last flush, if the process "
+                        "is killed for it)", grown, self._rss0 + grown, t)
+            self.meta.setdefault("warnings", []).append(
+                f"memory grew by {grown:.0f} MB during the run (by t={t:g})")
 
     def _on_flag(self, message: str, where: str) -> None:
         """From the watchdog thread: fail the run at the next communication point."""
@@ -273,6 +302,8 @@ class RunFiles(Observer):
         if self._watchdog is not None:
             self._watchdog.stop()
         breadcrumb.CRUMB[0] = 0.0
+        if hasattr(self, "_rss0"):
+            self._check_memory()
         if self.handler is not None:
             logging.getLogger("cosim").removeHandler(self.handler)
             self.handler.close()
