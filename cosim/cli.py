@@ -190,9 +190,7 @@ def main(argv=None) -> int:
         print(f"interrupted by {signals.name()}", file=sys.stderr)
         return signals.exit_code()
     except OSError as exc:       # a full disk, an unwritable folder: a message, not a traceback
-        from .run_files import describe_os_error, is_resource_error
-        if not is_resource_error(exc):
-            raise
+        from .run_files import describe_os_error
         print(f"error: {describe_os_error(exc, 'write the results')}", file=sys.stderr)
         return 1
 

@@ -320,8 +320,9 @@ class RunFiles(Observer):
         try:
             if not self.resource_error:
                 self.flush()
-        except ComponentError:
-            pass
+        except (ComponentError, OSError) as exc:
+            if not self.resource_error:
+                self.resource_error = f"cannot write the results: {exc}"
         if self.resource_error:
             outcome.status = "failed"
             outcome.stop_reason = self.resource_error

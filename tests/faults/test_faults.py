@@ -44,11 +44,15 @@ CRASHES = {"segfault": "SIGSEGV", "abort": "SIGABRT", "exit": "exit code 3"}
 @pytest.mark.parametrize("how", ["in-process", "isolation: process", "--isolate"])
 @pytest.mark.parametrize("fault", list(CRASHES))
 def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how):
-    path = scenario(tmp_path, faulty_fmu, fault, fault_at=0.5, stop=0.6, sleep=0.012,
+    full = how == "in-process"      # the slower checks (next variant, report) once per fault
+    path = scenario(tmp_path, faulty_fmu, fault, fault_at=0.5, stop=0.6,
+                    sleep=0.012 if full else 0.0,
                     isolation="process" if how == "isolation: process" else None,
-                    variants={"bad": {}, "good": {"components": {"bad": {"parameters": {"fault": 0}}}}})
+                    variants={"bad": {}, "good": {"components": {"bad": {"parameters": {"fault": 0}}}}}
+                    if full else {"bad": {}})
     out = tmp_path / "out"
-    args = ["run", path, "--out", out, "--no-progress"] + (["--isolate"] if how == "--isolate" else [])
+    args = ["run", path, "--out", out, "--no-progress"] + (["--isolate"] if how == "--isolate" else []) \
+        + ([] if full else ["--no-report"])
     r = run_cli(*args, timeout=90)
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr
@@ -63,8 +67,9 @@ def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how)
         assert rows == 50         # t = 0 .. 0.49: the crash was contained
     res = cosim.load_run(out / "bad")
     np.testing.assert_allclose(res["bad.y"], res.time, atol=1e-9)
-    assert meta(out / "good")["status"] == "completed"   # the next variant still ran
-    assert (out / "report.html").exists() and "crashed in fmi2DoStep" in (out / "report.html").read_text()
+    if full:
+        assert meta(out / "good")["status"] == "completed"   # the next variant still ran
+        assert "crashed in fmi2DoStep" in (out / "report.html").read_text()
 
 
 def test_crash_during_initialization_names_the_call(tmp_path, faulty_fmu):
