@@ -55,6 +55,26 @@ def timed(path: Path, out: Path) -> tuple[float, float]:
     return clock.t1 - clock.t0, clock.t0 - t_start
 
 
+def pipe_round_trip(n: int = 20000) -> float:
+    """Seconds per one-byte ping-pong between two processes: the floor of the channel."""
+    import os
+    r1, w1 = os.pipe()
+    r2, w2 = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        for _ in range(n):
+            os.read(r1, 1)
+            os.write(w2, b"K")
+        os._exit(0)
+    t = time.perf_counter()
+    for _ in range(n):
+        os.write(w1, b"S")
+        os.read(r2, 1)
+    dt = time.perf_counter() - t
+    os.waitpid(pid, 0)
+    return dt / n
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmus", type=int, default=3)
@@ -74,6 +94,9 @@ def main() -> None:
                   f"(start-up {res[iso][1]:.2f} s)")
         extra = (res["process"][0] - res["none"][0]) / a.steps / a.fmus
         print(f"added cost per isolated FMU per step: {1e6 * extra:.1f} us (target < 20 us)")
+        import os
+        print(f"pipe round trip between two processes: {1e6 * pipe_round_trip():.1f} us "
+              f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 
 
 if __name__ == "__main__":

@@ -198,6 +198,10 @@ def main(argv=None) -> int:
 def _exit_fast_if_embedded_python(code: int) -> None:
     """End the process without interpreter finalization after pythonfmu FMUs were loaded.
 
+    Still needed with isolation: by default (``isolation: auto``) pythonfmu FMUs run in a host
+    process (which ends with ``os._exit`` itself), so this triggers only when one ran in this
+    process (``isolation: none``), where the following applies.
+
     Their libraries keep Python objects that point into native code; tearing the interpreter
     down afterwards has been seen (rarely) to abort with heap corruption *after* all results
     were written, turning a good run into a crash. Results, logs and reports are complete and

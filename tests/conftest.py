@@ -33,6 +33,9 @@ def vdp_fmu(fmu_dir):
 
 
 # -- process exit -------------------------------------------------------------------------
+# Still needed after isolation (issue #12): cosim runs now host pythonfmu FMUs in separate
+# processes by default, but the door tests load the pythonfmu plant into *this* process
+# directly (fmpy's FMU2Slave, libcosim) and tests with `isolation: none` do too.
 # pythonfmu FMUs run Python inside native libraries that fmpy / libcosim load and unload in
 # this process; tearing the interpreter down afterwards has been seen (about once in 20 full
 # runs, never reproduced on demand) to abort with "corrupted double-linked list" *after* every
@@ -53,4 +56,6 @@ def pytest_unconfigure(config):
     if _exit_status is not None and not hasattr(config, "workerinput"):
         sys.stdout.flush()
         sys.stderr.flush()
+        from cosim.components import fmu_cache
+        fmu_cache.cleanup()                 # os._exit skips atexit
         os._exit(_exit_status)
