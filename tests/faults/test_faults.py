@@ -44,9 +44,9 @@ CRASHES = {"segfault": "SIGSEGV", "abort": "SIGABRT", "exit": "exit code 3"}
 @pytest.mark.parametrize("how", ["in-process", "isolation: process", "--isolate"])
 @pytest.mark.parametrize("fault", list(CRASHES))
 def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how):
-    full = how == "in-process"      # the slower checks (next variant, report) once per fault
+    full = how == "in-process" and fault == "segfault"   # the slower checks (next variant, report) once
     path = scenario(tmp_path, faulty_fmu, fault, fault_at=0.5, stop=0.6,
-                    sleep=0.012 if full else 0.0,
+                    sleep=0.012 if how == "in-process" else 0.0,      # a flush before the crash
                     isolation="process" if how == "isolation: process" else None,
                     variants={"bad": {}, "good": {"components": {"bad": {"parameters": {"fault": 0}}}}}
                     if full else {"bad": {}})

@@ -36,6 +36,7 @@ static void logerr(Inst *s, const char *msg)
 }
 
 static volatile int *null_ptr = NULL;
+static char *volatile leak_head = NULL;
 
 static fmi2Status do_fault(Inst *s)
 {
@@ -47,10 +48,10 @@ static fmi2Status do_fault(Inst *s)
     case 4: for (;;) sleep(1);
     case 5: logerr(s, "fault=5: the model failed on purpose"); return fmi2Error;
     case 6: s->y = NAN; break;
-    case 7: {
+    case 7: {   /* chained through a volatile global so the compiler cannot drop it */
         size_t n = (size_t)(s->leak_mb * 1024 * 1024);
-        char *p = malloc(n);
-        if (p) memset(p, 1, n);
+        char *p = n >= sizeof(char *) ? malloc(n) : NULL;
+        if (p) { memset(p, 1, n); *(char **)p = leak_head; leak_head = p; }
         break;
     }
     case 8: for (volatile unsigned long i = 0;; i++) {}
