@@ -32,7 +32,7 @@ GRACE_S = 1.0
 def _in_fmi_call(main_ident: int) -> bool:
     frame = sys._current_frames().get(main_ident)
     depth = 0
-    while frame is not None and depth < 3:
+    while frame is not None and depth < 6:   # fmu.py, or fmpy's wrappers called from it
         name = frame.f_code.co_filename.replace("\\", "/")
         if name.endswith("components/fmu.py"):
             return True

@@ -47,6 +47,8 @@ START_TIMEOUT_S = 60.0
 #: a host serves this many runs of its FMU file, then is replaced (bounds what a leaking FMU
 #: -- pythonfmu leaks ~70 kB per instance -- can accumulate)
 MAX_HOST_RUNS = 200
+#: idle hosts kept per FMU file (more are ended)
+MAX_IDLE_HOSTS = 2
 
 
 class _Host:
@@ -111,8 +113,9 @@ def _take(path: str, size: int, label: str) -> _Host:
 
 
 def _give_back(path: str, host: _Host) -> None:
-    if host.alive() and host.runs < MAX_HOST_RUNS:
-        _POOL.setdefault(path, []).append(host)
+    idle = _POOL.setdefault(path, [])
+    if host.alive() and host.runs < MAX_HOST_RUNS and len(idle) < MAX_IDLE_HOSTS:
+        idle.append(host)
     else:
         host.release()
 
