@@ -1,6 +1,8 @@
 """Build the right adapter for a scenario's component entry."""
 from __future__ import annotations
 
+import os
+
 from ..scenario import ComponentSpec, LoadedScenario
 from .base import Component
 from .fmu import FmuComponent
@@ -13,7 +15,8 @@ ISOLATE_ALL = False
 
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
-    isolation = spec.isolation or ("process" if ISOLATE_ALL else "auto")
+    isolation = spec.isolation or ("process" if ISOLATE_ALL else
+                                   os.environ.get("COSIM_ISOLATION", "auto"))
     if spec.fmu is not None:
         comp = FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
         # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
