@@ -74,6 +74,9 @@ class ComponentSpec(BaseModel):
             raise ValueError("give exactly one of 'fmu: path/to/file.fmu' or 'python: module:Class'")
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
+        if self.python is not None and self.isolation == "process":
+            raise ValueError("isolation: process applies to FMUs only (a Python block's failures "
+                             "are exceptions, reported with file and line)")
         return self
 
 
