@@ -178,7 +178,10 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    import signal as _signal
     from . import signals, watchdog
+    saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
+    signals.reset()
     signals.install()            # SIGTERM / SIGHUP end a run like Ctrl-C
     watchdog.HARD_STOP = True    # a call hung past its timeout ends the process (results written)
     try:
@@ -193,6 +196,13 @@ def main(argv=None) -> int:
         from .run_files import describe_os_error
         print(f"error: {describe_os_error(exc, 'write the results')}", file=sys.stderr)
         return 1
+    finally:                     # main() may be called in-process (tests, notebooks)
+        watchdog.HARD_STOP = False
+        for sig, handler in saved.items():
+            try:
+                _signal.signal(sig, handler)
+            except (ValueError, TypeError):
+                pass
 
 
 def _exit_fast_if_embedded_python(code: int) -> None:
