@@ -229,11 +229,12 @@ def test_sigkill_leaves_readable_results(tmp_path, faulty_fmu):
 def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatch, caplog):
     from cosim import run_files
     monkeypatch.setattr(run_files, "MEMORY_WARN_MB", 40.0)
-    path = scenario(tmp_path, faulty_fmu, "leak", fault_at=0.0, leak_mb=2.0, stop=0.4, isolation="none")
+    # 40 MB blocks: above glibc's largest mmap threshold, so fresh pages even in a long session
+    path = scenario(tmp_path, faulty_fmu, "leak", fault_at=0.0, leak_mb=40.0, stop=0.04, isolation="none")
     [r] = run_scenario(path, out=tmp_path / "out", progress=False, report=False)
     assert r.ok
-    assert "memory grew by" in caplog.text
     assert any("memory grew" in w for w in meta(tmp_path / "out" / "base")["warnings"])
+    assert "memory grew by" in (tmp_path / "out" / "base" / "run.log").read_text()
 
 
 def test_many_pythonfmu_runs_do_not_grow(tmp_path):
