@@ -95,11 +95,14 @@ def test_error_and_nan_are_clean_failures(tmp_path, faulty_fmu, isolation, fault
         assert "failed on purpose" in (tmp_path / "out" / "base" / "run.log").read_text()
 
 
-def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu):
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3_fmu, fmi):
+    fmu = msd2_fmu if fmi == 2 else msd3_fmu
+
     def run(iso):
         data = {"name": "iso", "time": {"start": 0.0, "stop": 0.5, "step": 0.01},
-                "components": {"m1": {"fmu": str(msd2_fmu), "isolation": iso, "parameters": {"k": 4.0}},
-                               "m2": {"fmu": str(msd2_fmu), "isolation": iso}},
+                "components": {"m1": {"fmu": str(fmu), "isolation": iso, "parameters": {"k": 4.0}},
+                               "m2": {"fmu": str(fmu), "isolation": iso}},
                 "connections": ["m1.x -> m2.F"],
                 "events": [{"at": 0.2, "set": {"m1.k": 9.0, "m2.c": 0.5}}]}
         import yaml
