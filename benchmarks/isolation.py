@@ -7,6 +7,7 @@ isolated FMU per step (target: under 20 us).
 
     python benchmarks/isolation.py [--fmus 3] [--steps 20000] [--repeat 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,11 +26,16 @@ from cosim.testing import build_msd_fmu
 def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str) -> Path:
     (folder / "fmus").mkdir(parents=True, exist_ok=True)
     shutil.copy(fmu, folder / "fmus" / fmu.name)
-    comps = {f"m{i}": {"fmu": f"fmus/{fmu.name}", "isolation": isolation,
-                       "parameters": {"k": 1.0 + i, "c": 0.1}} for i in range(1, n + 1)}
-    data = {"name": f"iso_{isolation}", "time": {"start": 0.0, "stop": steps * 0.001, "step": 0.001},
-            "components": comps,
-            "connections": [f"m{i}.x -> m{i + 1}.F" for i in range(1, n)]}
+    comps = {
+        f"m{i}": {"fmu": f"fmus/{fmu.name}", "isolation": isolation, "parameters": {"k": 1.0 + i, "c": 0.1}}
+        for i in range(1, n + 1)
+    }
+    data = {
+        "name": f"iso_{isolation}",
+        "time": {"start": 0.0, "stop": steps * 0.001, "step": 0.001},
+        "components": comps,
+        "connections": [f"m{i}.x -> m{i + 1}.F" for i in range(1, n)],
+    }
     path = folder / f"{isolation}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
@@ -58,6 +64,7 @@ def timed(path: Path, out: Path) -> tuple[float, float]:
 def pipe_round_trip(n: int = 20000) -> float:
     """Seconds per one-byte ping-pong between two processes: the floor of the channel."""
     import os
+
     r1, w1 = os.pipe()
     r2, w2 = os.pipe()
     pid = os.fork()
@@ -90,13 +97,18 @@ def main() -> None:
             runs = [timed(path, tmp / iso / f"out{i}") for i in range(a.repeat)]
             loop = min(r[0] for r in runs)
             res[iso] = (loop, min(r[1] for r in runs))
-            print(f"isolation {iso:8s}: {1e6 * loop / a.steps:8.1f} us/step for {a.fmus} FMUs "
-                  f"(start-up {res[iso][1]:.2f} s)")
+            print(
+                f"isolation {iso:8s}: {1e6 * loop / a.steps:8.1f} us/step for {a.fmus} FMUs "
+                f"(start-up {res[iso][1]:.2f} s)"
+            )
         extra = (res["process"][0] - res["none"][0]) / a.steps / a.fmus
         print(f"added cost per isolated FMU per step: {1e6 * extra:.1f} us (target < 20 us)")
         import os
-        print(f"pipe round trip between two processes: {1e6 * pipe_round_trip():.1f} us "
-              f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+
+        print(
+            f"pipe round trip between two processes: {1e6 * pipe_round_trip():.1f} us "
+            f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
+        )
 
 
 if __name__ == "__main__":

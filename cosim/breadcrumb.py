@@ -17,6 +17,7 @@ component table (index -> name, FMU file) and the current run folder go to ``<fi
 written only when they change (never per step). Without it, the slots live in private
 memory and only the in-process watchdog reads them.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -28,18 +29,18 @@ from pathlib import Path
 
 #: Call names by index; the FMU adapter names the one in progress with ``code(comp, call)``.
 CALLS = (
-    "idle",                                   # 0
-    "instantiate / initialization",           # 1
-    "fmi2SetXXX (inputs)",                    # 2
-    "fmi2DoStep",                             # 3
-    "fmi2GetXXX (outputs)",                   # 4
-    "fmi2SetXXX (event)",                     # 5
-    "fmi2Terminate / fmi2FreeInstance",       # 6
-    "fmi3SetXXX (inputs)",                    # 7
-    "fmi3DoStep",                             # 8
-    "fmi3GetXXX (outputs)",                   # 9
-    "fmi3SetXXX (event)",                     # 10
-    "fmi3Terminate / fmi3FreeInstance",       # 11
+    "idle",  # 0
+    "instantiate / initialization",  # 1
+    "fmi2SetXXX (inputs)",  # 2
+    "fmi2DoStep",  # 3
+    "fmi2GetXXX (outputs)",  # 4
+    "fmi2SetXXX (event)",  # 5
+    "fmi2Terminate / fmi2FreeInstance",  # 6
+    "fmi3SetXXX (inputs)",  # 7
+    "fmi3DoStep",  # 8
+    "fmi3GetXXX (outputs)",  # 9
+    "fmi3SetXXX (event)",  # 10
+    "fmi3Terminate / fmi3FreeInstance",  # 11
 )
 CALL_INDEX = {name: i for i, name in enumerate(CALLS)}
 _SIZE = 4 * 8
@@ -136,8 +137,11 @@ def describe(state: dict) -> tuple[str | None, str, float | None]:
         return None, "unknown", None
     entry, call = decode(state["code"], state.get("components") or [])
     name = entry["name"] if entry else None
-    where = f"component {name!r} ({entry['source']})" if entry and entry.get("source") else \
-        (f"component {name!r}" if name else None)
+    where = (
+        f"component {name!r} ({entry['source']})"
+        if entry and entry.get("source")
+        else (f"component {name!r}" if name else None)
+    )
     return where, call, state.get("time")
 
 
@@ -154,5 +158,11 @@ def signal_name(returncode: int) -> str:
 def fmu_calls(fmi3: bool) -> tuple[str, ...]:
     """The call names of an FMU adapter: init, push, step, pull, event, terminate."""
     v = "fmi3" if fmi3 else "fmi2"
-    return ("instantiate / initialization", f"{v}SetXXX (inputs)", f"{v}DoStep",
-            f"{v}GetXXX (outputs)", f"{v}SetXXX (event)", f"{v}Terminate / {v}FreeInstance")
+    return (
+        "instantiate / initialization",
+        f"{v}SetXXX (inputs)",
+        f"{v}DoStep",
+        f"{v}GetXXX (outputs)",
+        f"{v}SetXXX (event)",
+        f"{v}Terminate / {v}FreeInstance",
+    )

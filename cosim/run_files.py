@@ -52,8 +52,17 @@ FLUSH_S = 0.5
 _CHECKS_PER_S = 20
 #: warn once when the process's RSS grew by more than this during one run (a leaking FMU)
 MEMORY_WARN_MB = 1024.0
-RESOURCE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS, errno.EPERM, errno.EIO,
-                   errno.EMFILE, errno.ENFILE, errno.ENOMEM}
+RESOURCE_ERRNOS = {
+    errno.ENOSPC,
+    errno.EDQUOT,
+    errno.EACCES,
+    errno.EROFS,
+    errno.EPERM,
+    errno.EIO,
+    errno.EMFILE,
+    errno.ENFILE,
+    errno.ENOMEM,
+}
 
 
 def is_resource_error(exc: BaseException) -> bool:
@@ -62,9 +71,13 @@ def is_resource_error(exc: BaseException) -> bool:
 
 def describe_os_error(exc: OSError, what: str) -> str:
     where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
-    hint = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
-            errno.EACCES: "permission denied", errno.EPERM: "permission denied",
-            errno.EROFS: "the file system is read-only"}.get(exc.errno, exc.strerror or str(exc))
+    hint = {
+        errno.ENOSPC: "the disk is full",
+        errno.EDQUOT: "the disk quota is exceeded",
+        errno.EACCES: "permission denied",
+        errno.EPERM: "permission denied",
+        errno.EROFS: "the file system is read-only",
+    }.get(exc.errno, exc.strerror or str(exc))
     return f"cannot {what}{where}: {hint} [{errno.errorcode.get(exc.errno, exc.errno)}]"
 
 
@@ -97,9 +110,12 @@ def effective_status(meta: dict) -> dict:
     stopped = meta.get("last_flush_t")
     out = dict(meta)
     out["status"] = "incomplete"
-    out.setdefault("stop_reason", "stopped unexpectedly: the process ended without recording how "
-                                  "(killed, or a crash in native code); results up to the last "
-                                  "flush" + (f" (t={stopped:g})" if stopped is not None else ""))
+    out.setdefault(
+        "stop_reason",
+        "stopped unexpectedly: the process ended without recording how "
+        "(killed, or a crash in native code); results up to the last "
+        "flush" + (f" (t={stopped:g})" if stopped is not None else ""),
+    )
     if stopped is not None:
         out.setdefault("stopped_at", stopped)
     return out
@@ -117,15 +133,15 @@ class RunFiles(Observer):
         self.meta: dict = {}
         self.results: Results | None = None
         self.resource_error: str | None = None
-        self._written = 0          # recorder rows already in signals.csv
-        self._next = 1             # next tick at which the clock is read
+        self._written = 0  # recorder rows already in signals.csv
+        self._next = 1  # next tick at which the clock is read
         self._stride = 1
         self._last_flush = 0.0
         self._last_check = 0.0
-        self._pending: ComponentError | None = None   # set by the watchdog thread
+        self._pending: ComponentError | None = None  # set by the watchdog thread
         self._raised: ComponentError | None = None
         self._watchdog = None
-        self._rss_warned = True      # until start
+        self._rss_warned = True  # until start
         self._csv = self.folder / "signals.csv"
         import pyarrow.csv  # noqa: F401  (imported here, not inside the timed run)
 
@@ -145,8 +161,12 @@ class RunFiles(Observer):
                 raise
             self.resource_error = describe_os_error(exc, "write the results")
             raise ComponentError(self.resource_error, where=f"results folder {self.folder}") from None
-        breadcrumb.set_info(folder=str(self.folder), variant=self.name,
-                            start=system.scenario.time.start, stop=system.scenario.time.stop)
+        breadcrumb.set_info(
+            folder=str(self.folder),
+            variant=self.name,
+            start=system.scenario.time.start,
+            stop=system.scenario.time.stop,
+        )
         now = _time.monotonic()
         self._last_flush = self._last_check = now
         self._t0 = now
@@ -161,13 +181,16 @@ class RunFiles(Observer):
 
     def _start_watchdog(self, system: System) -> None:
         sc = system.scenario
-        timeouts = {name: spec.timeout for name, spec in sc.components.items()
-                    if getattr(spec, "timeout", None) and
-                    getattr(spec, "isolation", None) != "process"}
+        timeouts = {
+            name: spec.timeout
+            for name, spec in sc.components.items()
+            if getattr(spec, "timeout", None) and getattr(spec, "isolation", None) != "process"
+        }
         wall = getattr(sc, "timeout", None)
         if not timeouts and not wall:
             return
         from .watchdog import Watchdog
+
         self._watchdog = Watchdog(timeouts, wall, self._on_flag, self._on_hang)
         self._watchdog.start()
 
@@ -202,11 +225,17 @@ class RunFiles(Observer):
         if grown > MEMORY_WARN_MB:
             self._rss_warned = True
             t = float(breadcrumb.CRUMB[1])
-            log.warning("memory grew by %.0f MB during this run (now %.0f MB at t=%g): a component "
-                        "may leak (the results are on disk up to the last flush, if the process "
-                        "is killed for it)", grown, self._rss0 + grown, t)
+            log.warning(
+                "memory grew by %.0f MB during this run (now %.0f MB at t=%g): a component "
+                "may leak (the results are on disk up to the last flush, if the process "
+                "is killed for it)",
+                grown,
+                self._rss0 + grown,
+                t,
+            )
             self.meta.setdefault("warnings", []).append(
-                f"memory grew by {grown:.0f} MB during the run (by t={t:g})")
+                f"memory grew by {grown:.0f} MB during the run (by t={t:g})"
+            )
 
     def _on_flag(self, message: str, where: str) -> None:
         """From the watchdog thread: fail the run at the next communication point."""
@@ -218,6 +247,7 @@ class RunFiles(Observer):
     def _on_hang(self, message: str) -> None:
         """From the watchdog thread: the main thread is stuck in native code for good."""
         from . import watchdog
+
         try:
             self.flush()
         except Exception:
@@ -226,22 +256,26 @@ class RunFiles(Observer):
         reason += ", so the process was ended" if watchdog.HARD_STOP else ""
         where = getattr(self, "_hang_where", "watchdog")
         reason = f"{where}: {reason}"
-        self.meta.update(self._end_meta("failed", reason, where,
-            float(breadcrumb.CRUMB[1]), _time.monotonic() - self._t0))
+        self.meta.update(
+            self._end_meta("failed", reason, where, float(breadcrumb.CRUMB[1]), _time.monotonic() - self._t0)
+        )
         try:
             self._write_json(self.meta)
         except OSError:
             pass
         log.error("%s", reason)
         if watchdog.HARD_STOP:
-            print(f"{self.name}: FAILED: {reason}\n  results up to the last flush written to "
-                  f"{self.folder}", file=__import__("sys").stderr)
+            print(
+                f"{self.name}: FAILED: {reason}\n  results up to the last flush written to {self.folder}",
+                file=__import__("sys").stderr,
+            )
             try:
                 from .api import write_report_safely
+
                 write_report_safely(self.folder.parent)
             except Exception:
                 pass
-            breadcrumb.set_info(normal_exit=True, exit_code=1)   # run.json is written: not a crash
+            breadcrumb.set_info(normal_exit=True, exit_code=1)  # run.json is written: not a crash
             watchdog.hard_stop(1)
 
     def _times(self, ticks: np.ndarray) -> np.ndarray:
@@ -266,7 +300,7 @@ class RunFiles(Observer):
             blob = part.read_bytes()
             part.unlink()
             nl = blob.find(b"\n")
-            blob = blob[nl + 1:]           # the chunk's header line: written once, at the start
+            blob = blob[nl + 1 :]  # the chunk's header line: written once, at the start
             fd = os.open(self._csv, os.O_WRONLY | os.O_APPEND)
             try:
                 size = os.fstat(fd).st_size
@@ -328,8 +362,16 @@ class RunFiles(Observer):
             outcome.stop_reason = self.resource_error
             outcome.error_where = f"results folder {self.folder}"
             outcome.resource_error = self.resource_error
-        self.meta.update(self._end_meta(outcome.status, outcome.stop_reason, outcome.error_where,
-                                        outcome.stopped_at, outcome.wall_time_s, outcome.steps))
+        self.meta.update(
+            self._end_meta(
+                outcome.status,
+                outcome.stop_reason,
+                outcome.error_where,
+                outcome.stopped_at,
+                outcome.wall_time_s,
+                outcome.steps,
+            )
+        )
         self.results = Results(times, sysm.record_names, data, self.meta)
         if not self.resource_error:
             try:
@@ -362,9 +404,14 @@ class RunFiles(Observer):
         """What is known before the run: scenario, variant, wiring, recorded signals."""
         loaded, sc = self.loaded, system.scenario
         return {
-            "scenario": {"name": loaded.name, "description": loaded.base.description,
-                         "variant_description": sc.description, "file": str(loaded.path),
-                         "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
+            "scenario": {
+                "name": loaded.name,
+                "description": loaded.base.description,
+                "variant_description": sc.description,
+                "file": str(loaded.path),
+                "hash": loaded.hash,
+                "fingerprint": scenario_fingerprint(sc),
+            },
             "variant": self.name,
             "overrides": loaded.overrides(self.variant),
             "algorithm": sc.algorithm,

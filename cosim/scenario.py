@@ -4,6 +4,7 @@ A scenario names components, wires their ports and fixes the communication step;
 are named partial scenarios deep-merged onto the base. Everything a user can get wrong
 is reported with the file, the line and what would be valid.
 """
+
 from __future__ import annotations
 
 import copy
@@ -45,7 +46,8 @@ class TimeSpec(BaseModel):
         n = (self.stop - self.start) / self.step
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ValueError(
-                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}")
+                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}"
+            )
         return self
 
     @property
@@ -64,8 +66,10 @@ class ComponentSpec(BaseModel):
     every: int = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
     isolation: Literal["none", "process", "auto"] | None = Field(
-        None, description="'process': run this FMU in its own process (a crash or hang is "
-                          "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)")
+        None,
+        description="'process': run this FMU in its own process (a crash or hang is "
+        "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)",
+    )
     timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
 
     @model_validator(mode="after")
@@ -75,8 +79,10 @@ class ComponentSpec(BaseModel):
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
         if self.python is not None and self.isolation == "process":
-            raise ValueError("isolation: process applies to FMUs only (a Python block's failures "
-                             "are exceptions, reported with file and line)")
+            raise ValueError(
+                "isolation: process applies to FMUs only (a Python block's failures "
+                "are exceptions, reported with file and line)"
+            )
         return self
 
 
@@ -190,7 +196,7 @@ class LoadedScenario:
         self.base = base
         self.variants = variants
         self.hash = hashlib.sha256(source.text.encode()).hexdigest()
-        self.extra_overrides: dict = {}   # applied on top of every variant (sweeps, --set)
+        self.extra_overrides: dict = {}  # applied on top of every variant (sweeps, --set)
 
     @property
     def name(self) -> str:
@@ -205,8 +211,9 @@ class LoadedScenario:
             return self.base
         if variant not in self.variants:
             valid = ", ".join(["base", *self.variants])
-            raise ScenarioError(f"unknown variant {variant!r}; this scenario has: {valid}",
-                                where=str(self.path))
+            raise ScenarioError(
+                f"unknown variant {variant!r}; this scenario has: {valid}", where=str(self.path)
+            )
         return self.variants[variant]
 
     def overrides(self, variant: str | None) -> dict:
@@ -234,8 +241,10 @@ class LoadedScenario:
             try:
                 models[name] = Scenario.model_validate(scenario)
             except ValidationError as exc:
-                raise ScenarioError(f"with overrides {json.dumps(overrides, sort_keys=True)} "
-                                    f"({name}):\n" + _format_errors(exc, self.source)) from None
+                raise ScenarioError(
+                    f"with overrides {json.dumps(overrides, sort_keys=True)} "
+                    f"({name}):\n" + _format_errors(exc, self.source)
+                ) from None
         new = copy.copy(self)
         new.base = models.pop("base")
         new.variants = models
@@ -264,7 +273,9 @@ def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ())
 
 
 _KEYS = {
-    (): Scenario, ("time",): TimeSpec, ("report",): ReportSpec,
+    (): Scenario,
+    ("time",): TimeSpec,
+    ("report",): ReportSpec,
 }
 
 
@@ -288,8 +299,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
-        raise ScenarioError("a scenario must be a YAML mapping (name:, time:, components:, ...)",
-                            where=str(source.path))
+        raise ScenarioError(
+            "a scenario must be a YAML mapping (name:, time:, components:, ...)", where=str(source.path)
+        )
     try:
         base = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -301,8 +313,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         try:
             variants[name] = Scenario.model_validate(merged)
         except ValidationError as exc:
-            raise ScenarioError(f"in variant {name!r}:\n"
-                                + _format_errors(exc, source, ("variants", name))) from None
+            raise ScenarioError(
+                f"in variant {name!r}:\n" + _format_errors(exc, source, ("variants", name))
+            ) from None
     return LoadedScenario(source, base, variants)
 
 
@@ -313,10 +326,12 @@ def parse_assignment(text: str) -> dict:
     the rest is one parameter name, so FMU names with dots or brackets work.
     """
     import yaml
+
     path, eq, raw = text.partition("=")
     if not eq or not path.strip():
-        raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. "
-                            "components.controller.parameters.model_error=0.0")
+        raise ScenarioError(
+            f"--set {text!r}: expected PATH=VALUE, e.g. components.controller.parameters.model_error=0.0"
+        )
     keys = path.strip().split(".")
     if len(keys) > 4 and keys[0] == "components" and keys[2] == "parameters":
         keys = keys[:3] + [".".join(keys[3:])]

@@ -11,6 +11,7 @@ A Python signal handler runs only between bytecodes of the main thread: while na
 a parent process that forwards the signal and, if the child does not stop within a grace
 period, kills it and records the run as interrupted (see ``cosim.supervise``).
 """
+
 from __future__ import annotations
 
 import signal

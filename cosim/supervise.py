@@ -22,6 +22,7 @@ arguments, and waits for it:
 
 Set ``COSIM_NO_SUPERVISE=1`` to run in-process (then a native crash kills ``cosim`` itself).
 """
+
 from __future__ import annotations
 
 import json
@@ -53,11 +54,12 @@ def child_setup() -> None:
     parent = int(os.environ.get("COSIM_PARENT_PID", "0") or 0)
     try:
         import ctypes
+
         libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGTERM, 0, 0, 0)        # PR_SET_PDEATHSIG
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG
     except Exception:
         pass
-    if parent and os.getppid() != parent:              # the parent died before prctl
+    if parent and os.getppid() != parent:  # the parent died before prctl
         os._exit(143)
 
 
@@ -110,12 +112,18 @@ def _mark(folder: Path, status: str, reason: str, where: str | None) -> dict | N
         return None
     stopped = _last_time(folder / "signals.csv")
     tm = meta.get("time") or {}
-    meta.update(status=status, stop_reason=reason, error_where=where, stopped_at=stopped,
-                written_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    meta.update(
+        status=status,
+        stop_reason=reason,
+        error_where=where,
+        stopped_at=stopped,
+        written_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    )
     if stopped is not None and tm.get("step"):
         meta["steps"] = int(round((stopped - tm.get("start", 0.0)) / tm["step"]))
     try:
         from .results import write_json
+
         tmp = folder / ".run.json.tmp"
         write_json(tmp, meta)
         os.replace(tmp, path)
@@ -133,10 +141,11 @@ def _variants_after(argv: list[str], variant: str | None) -> list[str]:
     try:
         i = argv.index("run")
         from .scenario import load_scenario
+
         names = list(load_scenario(argv[i + 1]).variants)
     except Exception:
         return []
-    return names[names.index(variant) + 1:] if variant in names else []
+    return names[names.index(variant) + 1 :] if variant in names else []
 
 
 class _Forward:
@@ -156,7 +165,7 @@ class _Forward:
                     self.child.send_signal(signum)
                 except OSError:
                     pass
-        elif self.child is not None:       # a second signal: do not wait any longer
+        elif self.child is not None:  # a second signal: do not wait any longer
             self.deadline = 0.0
 
 
@@ -189,9 +198,13 @@ def run_supervised(argv: list[str]) -> int:
             if folder:
                 meta = _mark(Path(folder), "failed", detail, where)
                 stopped = (meta or {}).get("stopped_at")
-                print(f"{info.get('variant', '?')}: FAILED{'' if stopped is None else f' at t={stopped:g} s'}: "
-                      f"{detail}\n  results up to the failure written to {folder}", file=sys.stderr)
+                print(
+                    f"{info.get('variant', '?')}: FAILED{'' if stopped is None else f' at t={stopped:g} s'}: "
+                    f"{detail}\n  results up to the failure written to {folder}",
+                    file=sys.stderr,
+                )
                 from .api import write_report_safely
+
                 out = Path(folder).parent
                 if "--no-report" not in args:
                     write_report_safely(out)
@@ -214,10 +227,16 @@ def _with_variant(argv: list[str], variant: str) -> list[str]:
 
 def _run_child(argv: list[str], tmp: Path, forward: _Forward) -> tuple[int, dict]:
     crumb = tmp / f"crumb-{time.monotonic_ns()}"
-    env = dict(os.environ, **{CHILD_ENV: "child", "COSIM_CRUMB": str(crumb), "TMPDIR": str(tmp),
-                              "COSIM_PARENT_PID": str(os.getpid())})
-    child = subprocess.Popen([sys.executable, "-m", "cosim.cli", *argv], env=env,
-                             start_new_session=True)
+    env = dict(
+        os.environ,
+        **{
+            CHILD_ENV: "child",
+            "COSIM_CRUMB": str(crumb),
+            "TMPDIR": str(tmp),
+            "COSIM_PARENT_PID": str(os.getpid()),
+        },
+    )
+    child = subprocess.Popen([sys.executable, "-m", "cosim.cli", *argv], env=env, start_new_session=True)
     forward.child = child
     killed = False
     while True:
@@ -234,11 +253,16 @@ def _run_child(argv: list[str], tmp: Path, forward: _Forward) -> tuple[int, dict
         folder = info.get("folder")
         where, call, t = breadcrumb.describe(info)
         sig = signal.Signals(forward.signum).name
-        reason = (f"interrupted by {sig}; the run did not stop within {GRACE_S:g} s "
-                  f"(in {call}{'' if t is None else f' at t={t:g}'}"
-                  f"{'' if not where else ', ' + where}), so its process was killed")
+        reason = (
+            f"interrupted by {sig}; the run did not stop within {GRACE_S:g} s "
+            f"(in {call}{'' if t is None else f' at t={t:g}'}"
+            f"{'' if not where else ', ' + where}), so its process was killed"
+        )
         if folder:
             _mark(Path(folder), "interrupted", reason, where)
-            print(f"{info.get('variant', '?')}: INTERRUPTED: {reason}\n  results up to the last "
-                  f"flush written to {folder}", file=sys.stderr)
+            print(
+                f"{info.get('variant', '?')}: INTERRUPTED: {reason}\n  results up to the last "
+                f"flush written to {folder}",
+                file=sys.stderr,
+            )
     return rc, info

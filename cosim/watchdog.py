@@ -12,6 +12,7 @@ as failed with a message saying so and, when ``HARD_STOP`` is set (the CLI sets 
 API does not), ends the process with exit code 1. With ``isolation: process`` the hung FMU
 lives in its own process and is killed instead, and the run goes on to terminate cleanly.
 """
+
 from __future__ import annotations
 
 import logging
@@ -32,7 +33,7 @@ GRACE_S = 1.0
 def _in_fmi_call(main_ident: int) -> bool:
     frame = sys._current_frames().get(main_ident)
     depth = 0
-    while frame is not None and depth < 6:   # fmu.py, or fmpy's wrappers called from it
+    while frame is not None and depth < 6:  # fmu.py, or fmpy's wrappers called from it
         name = frame.f_code.co_filename.replace("\\", "/")
         if name.endswith("components/fmu.py"):
             return True
@@ -75,8 +76,12 @@ class Watchdog(threading.Thread):
                 if found:
                     self.flagged, flagged_at = found[0], now
                     self.on_flag(*found)
-            elif (self._hung_call and key == self._flag_key and now - flagged_at > self._grace
-                  and _in_fmi_call(self.main_ident)):
+            elif (
+                self._hung_call
+                and key == self._flag_key
+                and now - flagged_at > self._grace
+                and _in_fmi_call(self.main_ident)
+            ):
                 self.on_hang(self.flagged)
                 return
 
@@ -85,8 +90,10 @@ class Watchdog(threading.Thread):
         if self.wall_limit and run_s > self.wall_limit:
             self._flag_key, self._hung_call = key, _in_fmi_call(self.main_ident)
             self._grace = GRACE_S
-            return (f"wall-clock limit of {self.wall_limit:g} s reached at t={key[1]:g} "
-                    f"(timeout: of the run)", "run")
+            return (
+                f"wall-clock limit of {self.wall_limit:g} s reached at t={key[1]:g} (timeout: of the run)",
+                "run",
+            )
         if not self.timeouts:
             return None
         comps = breadcrumb._components
@@ -97,10 +104,12 @@ class Watchdog(threading.Thread):
         if limit and in_call_s > limit and _in_fmi_call(self.main_ident):
             self._flag_key, self._hung_call = key, True
             self._grace = max(GRACE_S, limit)
-            return (f"{call} did not return within its timeout of {limit:g} s at t={key[1]:g}; "
-                    "a call that never returns cannot be interrupted inside the process: use "
-                    "'isolation: process' to contain it",
-                    f"component {entry['name']!r} ({entry['source']})")
+            return (
+                f"{call} did not return within its timeout of {limit:g} s at t={key[1]:g}; "
+                "a call that never returns cannot be interrupted inside the process: use "
+                "'isolation: process' to contain it",
+                f"component {entry['name']!r} ({entry['source']})",
+            )
         return None
 
 

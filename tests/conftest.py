@@ -3,6 +3,7 @@
 The test FMUs are built once per session into a temporary directory, so the
 suite needs only gcc and the pip packages, and never reuses stale binaries.
 """
+
 import pytest
 
 from cosim.testing import build_msd_fmu, build_vdp_fmu
@@ -53,9 +54,11 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     import os
     import sys
+
     if _exit_status is not None and not hasattr(config, "workerinput"):
         sys.stdout.flush()
         sys.stderr.flush()
         from cosim.components import fmu_cache
-        fmu_cache.cleanup()                 # os._exit skips atexit
+
+        fmu_cache.cleanup()  # os._exit skips atexit
         os._exit(_exit_status)

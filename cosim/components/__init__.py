@@ -4,6 +4,7 @@
 ``isolated.IsolatedFmu``. Imported lazily, so the isolated-FMU host process
 (``fmu_host``) loads only the FMU adapter, not the scenario schema.
 """
+
 from .base import Component
 
 __all__ = ["Component", "build_component"]
@@ -12,5 +13,6 @@ __all__ = ["Component", "build_component"]
 def __getattr__(name):
     if name == "build_component":
         from .factory import build_component
+
         return build_component
     raise AttributeError(f"module 'cosim.components' has no attribute {name!r}")

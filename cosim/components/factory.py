@@ -1,4 +1,5 @@
 """Build the right adapter for a scenario's component entry."""
+
 from __future__ import annotations
 
 import os
@@ -15,15 +16,16 @@ ISOLATE_ALL = False
 
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
-    isolation = spec.isolation or ("process" if ISOLATE_ALL else
-                                   os.environ.get("COSIM_ISOLATION", "auto"))
+    isolation = spec.isolation or ("process" if ISOLATE_ALL else os.environ.get("COSIM_ISOLATION", "auto"))
     if spec.fmu is not None:
         comp = FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
         # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
         # segfaults, their library cannot be unloaded and leaks per instance
         if isolation == "process" or (isolation == "auto" and not comp._may_unload()):
             from .isolated import IsolatedFmu
-            return IsolatedFmu(name, comp.path, spec.parameters, spec.every, where,
-                               timeout=spec.timeout, desc=comp)
+
+            return IsolatedFmu(
+                name, comp.path, spec.parameters, spec.every, where, timeout=spec.timeout, desc=comp
+            )
         return comp
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -15,6 +15,7 @@ processes that died without cleaning up (SIGKILL, a crash) are removed by the ne
 that uses the cache. ``cosim run``'s supervisor also gives its child a private ``TMPDIR`` and
 removes it whatever happens to the child.
 """
+
 from __future__ import annotations
 
 import atexit
@@ -61,7 +62,7 @@ def clean_stale(tmp: str | None = None) -> None:
 
 def root() -> Path:
     global _ROOT, _ROOT_PID
-    if _ROOT is None or _ROOT_PID != os.getpid():   # a forked child gets its own
+    if _ROOT is None or _ROOT_PID != os.getpid():  # a forked child gets its own
         clean_stale()
         _ROOT = Path(tempfile.gettempdir()) / f"cosim-fmus-{os.getpid()}"
         _ROOT.mkdir(parents=True, exist_ok=True)

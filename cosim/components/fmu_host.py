@@ -9,6 +9,7 @@ breadcrumb (``COSIM_CRUMB``, set by the parent to the shared block) names the FM
 progress for the parent when this process dies. It dies with its parent (PR_SET_PDEATHSIG),
 leaves Ctrl-C to it, and ends without interpreter finalization (embedded-Python FMUs).
 """
+
 from __future__ import annotations
 
 import json
@@ -23,7 +24,8 @@ import sys
 def _die_with_parent(parent: int) -> None:
     try:
         import ctypes
-        ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)   # PR_SET_PDEATHSIG
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
     except Exception:
         pass
     if os.getppid() != parent:
@@ -49,7 +51,7 @@ def _read_exact(fd: int, n: int) -> bytes:
     while len(out) < n:
         chunk = os.read(fd, n - len(out))
         if not chunk:
-            os._exit(0)           # the parent is gone
+            os._exit(0)  # the parent is gone
         out += chunk
     return out
 
@@ -57,7 +59,7 @@ def _read_exact(fd: int, n: int) -> bytes:
 def main() -> None:
     r, w, memfd, parent = (int(a) for a in sys.argv[1:5])
     _die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent decides
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides
     import numpy as np
 
     from ..breadcrumb import CRUMB
@@ -91,7 +93,7 @@ def main() -> None:
     def error(exc: ComponentError) -> None:
         msg = str(exc)
         if exc.where and msg.startswith(f"{exc.where}: "):
-            msg = msg[len(exc.where) + 2:]
+            msg = msg[len(exc.where) + 2 :]
         send(b"E", {"message": msg, "where": exc.where, "time": exc.time})
 
     while True:
@@ -125,7 +127,7 @@ def main() -> None:
                 comp.initialize(msg["t0"], msg["t_stop"])
             elif op == "set":
                 comp.set_value(msg["name"], msg["value"])
-            elif op == "terminate":     # then wait for the next run's init (or EOF: exit)
+            elif op == "terminate":  # then wait for the next run's init (or EOF: exit)
                 if comp is not None:
                     comp.terminate()
                     comp = None
@@ -133,12 +135,19 @@ def main() -> None:
             error(exc)
             continue
         except Exception as exc:
-            send(b"E", {"message": f"{op} failed: {type(exc).__name__}: {exc}", "where": None,
-                        "time": float(ctrl[CTRL_T])})
+            send(
+                b"E",
+                {
+                    "message": f"{op} failed: {type(exc).__name__}: {exc}",
+                    "where": None,
+                    "time": float(ctrl[CTRL_T]),
+                },
+            )
             continue
         send(b"K")
     try:
         from . import fmu_cache
+
         fmu_cache.cleanup()
         logging.shutdown()
         sys.stdout.flush()

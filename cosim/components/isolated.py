@@ -19,6 +19,7 @@ the host's breadcrumb and raises a ComponentError naming the component, the FMI 
 and the signal, so the run stops cleanly (the other components terminate, the samples are
 written). ``timeout:`` bounds every call: the parent waits that long, then kills the host.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -41,7 +42,7 @@ from .base import Component
 from .fmu import FmuComponent
 
 PAGE = mmap.PAGESIZE
-CTRL_T, CTRL_DT = 8, 9           # float64 slots of page 0 (0..3 are the host's breadcrumb)
+CTRL_T, CTRL_DT = 8, 9  # float64 slots of page 0 (0..3 are the host's breadcrumb)
 TERMINATE_TIMEOUT_S = 5.0
 START_TIMEOUT_S = 60.0
 #: a host serves this many runs of its FMU file, then is replaced (bounds what a leaking FMU
@@ -151,8 +152,16 @@ class IsolatedFmu(Component):
 
     kind = "fmu"
 
-    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
-                 timeout: float | None = None, desc: FmuComponent | None = None):
+    def __init__(
+        self,
+        name: str,
+        path: Path,
+        parameters: dict,
+        every: int,
+        where: str,
+        timeout: float | None = None,
+        desc: FmuComponent | None = None,
+    ):
         super().__init__(name, every)
         # the in-process adapter, for the description only: no library is loaded here
         desc = desc or FmuComponent(name, path, parameters, every, where)
@@ -191,7 +200,7 @@ class IsolatedFmu(Component):
         self._shm_out = np.ndarray((n_out,), np.float64, self._mm, PAGE + 8 * n_in)
         # the master gathers this component's inputs straight into shared memory
         super().bind(bus, out_start, self._shm_in)
-        self._bus_out = bus[out_start:out_start + n_out]
+        self._bus_out = bus[out_start : out_start + n_out]
 
     # -- the host process ----------------------------------------------------------------
     @property
@@ -200,20 +209,29 @@ class IsolatedFmu(Component):
 
     def _spawn(self) -> None:
         host = self._host
-        if host.alive():           # a pooled host, idle since its last run
+        if host.alive():  # a pooled host, idle since its last run
             self._r, self._w, self._poll = host.r, host.w, host.poll
             return
-        p_r, c_w = os.pipe()      # host -> parent
-        c_r, p_w = os.pipe()      # parent -> host
+        p_r, c_w = os.pipe()  # host -> parent
+        c_r, p_w = os.pipe()  # parent -> host
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env["COSIM_CRUMB"] = f"/proc/self/fd/{self._fd}"
         try:
             host.proc = subprocess.Popen(
-                [sys.executable, "-m", "cosim.components.fmu_host", str(c_r), str(c_w), str(self._fd),
-                 str(os.getpid())],
-                pass_fds=(c_r, c_w, self._fd), env=env)
+                [
+                    sys.executable,
+                    "-m",
+                    "cosim.components.fmu_host",
+                    str(c_r),
+                    str(c_w),
+                    str(self._fd),
+                    str(os.getpid()),
+                ],
+                pass_fds=(c_r, c_w, self._fd),
+                env=env,
+            )
         finally:
             os.close(c_r)
             os.close(c_w)
@@ -237,9 +255,12 @@ class IsolatedFmu(Component):
             in_call = call
         how = breadcrumb.signal_name(rc) if rc is not None else "ended"
         t = crumb[1] if call in ("step",) else self._t
-        return ComponentError(f"crashed in {in_call} at t={t:g} ({how}); the FMU ran in its own "
-                              "process (isolation: process), so the run stops cleanly",
-                              where=self._where(), time=t)
+        return ComponentError(
+            f"crashed in {in_call} at t={t:g} ({how}); the FMU ran in its own "
+            "process (isolation: process), so the run stops cleanly",
+            where=self._where(),
+            time=t,
+        )
 
     def _where(self) -> str:
         return f"component {self.name!r} ({self.path.name})"
@@ -248,9 +269,13 @@ class IsolatedFmu(Component):
         crumb = (ctypes.c_double * 4).from_buffer_copy(self._mm[:32])
         _, in_call = breadcrumb.decode(crumb[0], [])
         self._kill()
-        return ComponentError(f"{in_call if in_call != 'idle' else call} did not return within its "
-                              f"timeout of {limit:g} s at t={self._t:g}; the FMU's process "
-                              "(isolation: process) was killed", where=self._where(), time=self._t)
+        return ComponentError(
+            f"{in_call if in_call != 'idle' else call} did not return within its "
+            f"timeout of {limit:g} s at t={self._t:g}; the FMU's process "
+            "(isolation: process) was killed",
+            where=self._where(),
+            time=self._t,
+        )
 
     def _kill(self) -> None:
         self._dead = True
@@ -285,8 +310,9 @@ class IsolatedFmu(Component):
             for level, msg in payload.get("logs", ()):
                 self.log.log(level, "%s", msg)
             if tag == b"E":
-                raise ComponentError(payload["message"], where=payload.get("where") or self._where(),
-                                     time=payload.get("time"))
+                raise ComponentError(
+                    payload["message"], where=payload.get("where") or self._where(), time=payload.get("time")
+                )
             tag = self._read(1, call, limit_s)
 
     def _request(self, payload: dict, call: str, limit_s: float | None) -> None:
@@ -302,16 +328,26 @@ class IsolatedFmu(Component):
     def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
         self._spawn()
-        init = {"op": "init", "name": self.name, "path": str(self.path), "parameters": self._parameters,
-                "every": self.every, "where": self.where, "t0": t0, "t_stop": t_stop,
-                "n_in": self.n_in, "n_out": self.n_out, "page": PAGE}
+        init = {
+            "op": "init",
+            "name": self.name,
+            "path": str(self.path),
+            "parameters": self._parameters,
+            "every": self.every,
+            "where": self.where,
+            "t0": t0,
+            "t_stop": t_stop,
+            "n_in": self.n_in,
+            "n_out": self.n_out,
+            "page": PAGE,
+        }
         # the host's start (Python, numpy, fmpy imports) is not the FMU's fault: a longer bound
         limit = max(START_TIMEOUT_S, self.timeout or 0) if self.timeout else None
         self._request(init, "instantiate / initialization", limit)
         self._bus_out[:] = self._shm_out
 
     def push_inputs(self) -> None:
-        pass   # the inputs are already in shared memory
+        pass  # the inputs are already in shared memory
 
     def do_step(self, t: float, dt: float) -> None:
         self._t = t
@@ -344,8 +380,11 @@ class IsolatedFmu(Component):
         try:
             if host.alive() and not self._dead and self._r >= 0:
                 try:
-                    self._request({"op": "terminate"}, "terminate",
-                                  min(self.timeout or TERMINATE_TIMEOUT_S, TERMINATE_TIMEOUT_S))
+                    self._request(
+                        {"op": "terminate"},
+                        "terminate",
+                        min(self.timeout or TERMINATE_TIMEOUT_S, TERMINATE_TIMEOUT_S),
+                    )
                     ok = True
                 except ComponentError as exc:
                     self.log.warning("terminate: %s", exc)
@@ -365,7 +404,7 @@ class IsolatedFmu(Component):
         return self._desc.metadata() | {"isolation": "process"}
 
     def __del__(self):
-        try:     # built but never run (or never terminated): its block goes back, unused
+        try:  # built but never run (or never terminated): its block goes back, unused
             if self._host is not None:
                 _give_back(str(self.path), self._host) if self._host.alive() else self._host.release()
         except Exception:

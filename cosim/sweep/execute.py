@@ -15,6 +15,7 @@ run, in completion order; both survive a worker that dies mid-sweep:
   should run one thread each (``dask worker ... --nthreads 1``; a process runs one
   cosim run at a time anyway).
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -34,10 +35,21 @@ OnRow = Callable[[dict], None]
 
 def error_row(task: dict, reason: str) -> dict:
     """The row of a run that could not be executed (its worker kept dying, say)."""
-    return {"key": task["key"], "variant": task["variant"], "point": task["point"],
-            "sample": task["sample"], "status": "error", "stop_reason": reason, "steps": 0,
-            "stopped_at": None, "wall_time_s": None, "run_time_s": None, "metrics": {},
-            "folder": f"runs/{task['key']}/{task['variant']}", "worker": None}
+    return {
+        "key": task["key"],
+        "variant": task["variant"],
+        "point": task["point"],
+        "sample": task["sample"],
+        "status": "error",
+        "stop_reason": reason,
+        "steps": 0,
+        "stopped_at": None,
+        "wall_time_s": None,
+        "run_time_s": None,
+        "metrics": {},
+        "folder": f"runs/{task['key']}/{task['variant']}",
+        "worker": None,
+    }
 
 
 def _quiet_worker():
@@ -45,11 +57,14 @@ def _quiet_worker():
     their run as interrupted on SIGTERM (how the parent stops them), and get SIGTERM should
     the sweep's processes above them die (PR_SET_PDEATHSIG: no orphans after a SIGKILL)."""
     import logging
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from .. import signals
+
     signals.install()
     try:
         import ctypes
+
         ctypes.CDLL(None).prctl(1, signal.SIGTERM, 0, 0, 0)
     except Exception:
         pass
@@ -85,6 +100,7 @@ class LocalBackend:
             return
         if kill:
             import time
+
             procs = list((getattr(pool, "_processes", None) or {}).values())
             for p in procs:
                 try:
@@ -126,17 +142,17 @@ class LocalBackend:
                             source.appendleft(task)
                             break
                     if not inflight:
-                        broken.append(None)           # the pool broke before anything ran
+                        broken.append(None)  # the pool broke before anything ran
                         break
                     done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                     if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
-                        done, _ = wait(inflight)      # the rest fails at once, or has finished
+                        done, _ = wait(inflight)  # the rest fails at once, or has finished
                     for fut in done:
                         task = inflight.pop(fut)
                         exc = fut.exception()
                         if isinstance(exc, BrokenProcessPool):
                             broken.append(task)
-                        elif exc is not None:         # e.g. a task that cannot be pickled
+                        elif exc is not None:  # e.g. a task that cannot be pickled
                             on_row(error_row(task, f"{type(exc).__name__}: {exc}"))
                         else:
                             row = fut.result()
@@ -152,8 +168,11 @@ class LocalBackend:
                         key = task["key"]
                         lost[key] = lost.get(key, 0) + 1
                         if isolated and lost[key] > self.retries:
-                            row = error_row(task, f"its worker process died {lost[key]} times "
-                                                  "(killed, or crashed in native code)")
+                            row = error_row(
+                                task,
+                                f"its worker process died {lost[key]} times "
+                                "(killed, or crashed in native code)",
+                            )
                             row["attempts"] = lost[key]
                             on_row(row)
                         else:
@@ -161,7 +180,7 @@ class LocalBackend:
         except BaseException as exc:
             self._stop(pool, kill=True)
             pool = None
-            if isinstance(exc, KeyboardInterrupt):   # journal the runs in flight: rerun on resume
+            if isinstance(exc, KeyboardInterrupt):  # journal the runs in flight: rerun on resume
                 for task in list(getattr(self, "_inflight", {}).values()):
                     row = error_row(task, "interrupted: the sweep was stopped (rerun on resume)")
                     row["status"] = "interrupted"
@@ -190,6 +209,7 @@ class DaskBackend:
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
         from distributed import Client, as_completed
         from ..errors import CosimError
+
         try:
             client = Client(self.address, timeout=self.timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
@@ -199,19 +219,21 @@ class DaskBackend:
             try:
                 client.wait_for_workers(1, timeout=self.timeout)
             except TimeoutError:
-                raise CosimError(f"the Dask scheduler {self.address} has no workers "
-                                 f"(waited {self.timeout:g} s)") from None
+                raise CosimError(
+                    f"the Dask scheduler {self.address} has no workers (waited {self.timeout:g} s)"
+                ) from None
             self.n_workers = len(client.scheduler_info().get("workers", {}))
             tag = uuid.uuid4().hex[:8]
             for task in tasks:
-                fut = client.submit(run_one, task, key=f"cosim-run-{task['key']}-{tag}",
-                                    pure=False, retries=self.retries)
+                fut = client.submit(
+                    run_one, task, key=f"cosim-run-{task['key']}-{tag}", pure=False, retries=self.retries
+                )
                 futures[fut] = task
             for fut in as_completed(list(futures), loop=client.loop):
                 task = futures.pop(fut)
                 try:
                     row = fut.result()
-                except Exception as exc:   # KilledWorker: it took down too many workers
+                except Exception as exc:  # KilledWorker: it took down too many workers
                     row = error_row(task, f"{type(exc).__name__}: {exc}")
                 on_row(row)
                 fut.release()

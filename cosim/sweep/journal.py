@@ -7,6 +7,7 @@ an unwritable folder) or "interrupted" (SIGTERM / Ctrl-C of the sweep) are kept 
 record but the run is tried again when the sweep is rerun. A line is appended with one
 ``write`` (whole, or cut back), so a kill or a full disk never leaves half a row.
 """
+
 from __future__ import annotations
 
 import errno
@@ -20,8 +21,18 @@ FINAL = ("completed", "failed")
 #: columns that differ between two executions of the same runs (timing, placement)
 VOLATILE = ("wall_time_s", "run_time_s", "worker", "attempts", "finished_at")
 FIXED = ("key", "variant", "point", "sample")
-STATUS = ("status", "stop_reason", "steps", "stopped_at", "wall_time_s", "run_time_s",
-          "attempts", "worker", "folder", "finished_at")
+STATUS = (
+    "status",
+    "stop_reason",
+    "steps",
+    "stopped_at",
+    "wall_time_s",
+    "run_time_s",
+    "attempts",
+    "worker",
+    "folder",
+    "finished_at",
+)
 
 
 def _clean(value):
@@ -31,7 +42,7 @@ def _clean(value):
         return {k: _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):   # numpy scalars
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
         return _clean(value.item())
     return value
 
@@ -62,6 +73,7 @@ class Journal:
         to the previous size if the disk fills part-way (so a journal never holds half a row)."""
         from ..errors import CosimError
         from ..run_files import describe_os_error
+
         row.setdefault("finished_at", time.strftime("%Y-%m-%dT%H:%M:%S"))
         line = (json.dumps(_clean(row)) + "\n").encode("utf-8")
         try:
@@ -72,7 +84,7 @@ class Journal:
                     with self.path.open("rb") as f:
                         f.seek(size - 1)
                         if f.read(1) != b"\n":
-                            line = b"\n" + line        # after a torn line (an older version, a kill)
+                            line = b"\n" + line  # after a torn line (an older version, a kill)
             size = os.fstat(self._file).st_size
             try:
                 n = os.write(self._file, line)
@@ -82,9 +94,11 @@ class Journal:
                 os.ftruncate(self._file, size)
                 raise
         except OSError as exc:
-            raise CosimError(describe_os_error(exc, "append to the sweep journal")
-                             + "; the runs already journaled are kept, rerun the sweep to "
-                               "resume") from None
+            raise CosimError(
+                describe_os_error(exc, "append to the sweep journal")
+                + "; the runs already journaled are kept, rerun the sweep to "
+                "resume"
+            ) from None
 
     def close(self) -> None:
         if self._file is not None:
@@ -98,8 +112,11 @@ def flatten(row: dict, param_paths: list[str], scale_paths: list[str]) -> dict:
     params = row.get("params") or {}
     for p in param_paths:
         value = params.get(p)
-        flat[p] = value if isinstance(value, (int, float, str, bool)) or value is None \
+        flat[p] = (
+            value
+            if isinstance(value, (int, float, str, bool)) or value is None
             else json.dumps(value, sort_keys=True)
+        )
     scales = row.get("scales") or {}
     for p in scale_paths:
         flat[f"scale({p})"] = scales.get(p)
@@ -113,6 +130,7 @@ def flatten(row: dict, param_paths: list[str], scale_paths: list[str]) -> dict:
 
 def _column(values: list):
     import pyarrow as pa
+
     kinds = {type(v) for v in values if v is not None}
     if kinds <= {bool}:
         return pa.array(values, type=pa.bool_())
@@ -120,8 +138,9 @@ def _column(values: list):
         return pa.array(values, type=pa.int64())
     if kinds <= {int, float}:
         return pa.array([None if v is None else float(v) for v in values], type=pa.float64())
-    return pa.array([None if v is None else v if isinstance(v, str) else json.dumps(v)
-                     for v in values], type=pa.string())
+    return pa.array(
+        [None if v is None else v if isinstance(v, str) else json.dumps(v) for v in values], type=pa.string()
+    )
 
 
 def write_tables(out: Path, rows: list[dict]) -> tuple[Path, Path]:
@@ -129,12 +148,16 @@ def write_tables(out: Path, rows: list[dict]) -> tuple[Path, Path]:
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
+
     columns: dict[str, None] = {}
     for r in rows:
         for k in r:
             columns.setdefault(k, None)
-    table = pa.table({c: _column([r.get(c) for r in rows]) for c in columns}) if rows else \
-        pa.table({c: pa.array([], pa.string()) for c in (*FIXED, *STATUS)})
+    table = (
+        pa.table({c: _column([r.get(c) for r in rows]) for c in columns})
+        if rows
+        else pa.table({c: pa.array([], pa.string()) for c in (*FIXED, *STATUS)})
+    )
     out = Path(out)
     pq.write_table(table, str(out / "runs.parquet.tmp"))
     (out / "runs.parquet.tmp").replace(out / "runs.parquet")

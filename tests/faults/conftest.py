@@ -3,6 +3,7 @@
 Every subprocess runs with a timeout and is killed (with its process group) if it overruns,
 so a regression can fail a test but never hang the suite or leave processes behind.
 """
+
 from __future__ import annotations
 
 import os
@@ -25,10 +26,20 @@ def faulty_fmu(fmu_dir):
     return build_fault_fmu(fmu_dir)
 
 
-def scenario(folder: Path, fmu: Path, fault: str = "none", fault_at: float = 0.5, stop: float = 1.0,
-             step: float = 0.01, isolation: str | None = None, timeout: float | None = None,
-             sleep: float = 0.0, variants: dict | None = None, extra: dict | None = None,
-             **params) -> Path:
+def scenario(
+    folder: Path,
+    fmu: Path,
+    fault: str = "none",
+    fault_at: float = 0.5,
+    stop: float = 1.0,
+    step: float = 0.01,
+    isolation: str | None = None,
+    timeout: float | None = None,
+    sleep: float = 0.0,
+    variants: dict | None = None,
+    extra: dict | None = None,
+    **params,
+) -> Path:
     """bad (Faulty.fmu) -> gain (a Python block); ``sleep`` s of wall time per step (a slow block)."""
     folder.mkdir(parents=True, exist_ok=True)
     bad = {"fmu": str(fmu), "parameters": {"fault": FAULTS[fault], "fault_at": fault_at, **params}}
@@ -36,11 +47,18 @@ def scenario(folder: Path, fmu: Path, fault: str = "none", fault_at: float = 0.5
         bad["isolation"] = isolation
     if timeout:
         bad["timeout"] = timeout
-    data = {"name": "faults", "time": {"start": 0.0, "stop": stop, "step": step},
-            "components": {"bad": bad,
-                           "gain": {"python": f"{HERE / 'fault_blocks.py'}:SlowGain",
-                                    "parameters": {"k": 2.0, "sleep": sleep}}},
-            "connections": ["bad.y -> gain.u"]}
+    data = {
+        "name": "faults",
+        "time": {"start": 0.0, "stop": stop, "step": step},
+        "components": {
+            "bad": bad,
+            "gain": {
+                "python": f"{HERE / 'fault_blocks.py'}:SlowGain",
+                "parameters": {"k": 2.0, "sleep": sleep},
+            },
+        },
+        "connections": ["bad.y -> gain.u"],
+    }
     if variants:
         data["variants"] = variants
     if extra:
@@ -63,8 +81,14 @@ def env(**extra) -> dict:
 def cosim(*args, timeout: float = 60, **env_extra) -> subprocess.CompletedProcess:
     """``cosim ARGS`` as a user runs it (the console entry point), bounded in time."""
     cmd = [sys.executable, "-m", "cosim.cli", *map(str, args)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env(**env_extra), start_new_session=True)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env(**env_extra),
+        start_new_session=True,
+    )
     try:
         out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -76,8 +100,14 @@ def cosim(*args, timeout: float = 60, **env_extra) -> subprocess.CompletedProces
 
 def spawn(*args, **env_extra) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "cosim.cli", *map(str, args)]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env(**env_extra), start_new_session=True)
+    return subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env(**env_extra),
+        start_new_session=True,
+    )
 
 
 def descendants(pid: int) -> set[int]:
@@ -105,7 +135,7 @@ def alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    try:   # a zombie is not alive
+    try:  # a zombie is not alive
         return (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]) != "Z"
     except OSError:
         return False

@@ -1,4 +1,5 @@
 """Python blocks for the fault tests."""
+
 import time
 
 from cosim.block import Block, Input, Output, Parameter

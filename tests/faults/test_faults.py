@@ -2,6 +2,7 @@
 
 The FMU is ``cosim.testing.faults`` (C, FMI 2.0): fault at t=0.5 in doStep unless said otherwise.
 """
+
 from __future__ import annotations
 
 import json
@@ -44,15 +45,25 @@ CRASHES = {"segfault": "SIGSEGV", "abort": "SIGABRT", "exit": "exit code 3"}
 @pytest.mark.parametrize("how", ["in-process", "isolation: process", "--isolate"])
 @pytest.mark.parametrize("fault", list(CRASHES))
 def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how):
-    full = how == "in-process" and fault == "segfault"   # the slower checks (next variant, report) once
-    path = scenario(tmp_path, faulty_fmu, fault, fault_at=0.5, stop=0.6,
-                    sleep=0.012 if how == "in-process" else 0.0,      # a flush before the crash
-                    isolation="process" if how == "isolation: process" else None,
-                    variants={"bad": {}, "good": {"components": {"bad": {"parameters": {"fault": 0}}}}}
-                    if full else {"bad": {}})
+    full = how == "in-process" and fault == "segfault"  # the slower checks (next variant, report) once
+    path = scenario(
+        tmp_path,
+        faulty_fmu,
+        fault,
+        fault_at=0.5,
+        stop=0.6,
+        sleep=0.012 if how == "in-process" else 0.0,  # a flush before the crash
+        isolation="process" if how == "isolation: process" else None,
+        variants={"bad": {}, "good": {"components": {"bad": {"parameters": {"fault": 0}}}}}
+        if full
+        else {"bad": {}},
+    )
     out = tmp_path / "out"
-    args = ["run", path, "--out", out, "--no-progress"] + (["--isolate"] if how == "--isolate" else []) \
+    args = (
+        ["run", path, "--out", out, "--no-progress"]
+        + (["--isolate"] if how == "--isolate" else [])
         + ([] if full else ["--no-report"])
+    )
     r = run_cli(*args, timeout=90)
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr
@@ -62,13 +73,13 @@ def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how)
     assert m["status"] == "failed" and "crashed in fmi2DoStep" in m["stop_reason"]
     rows = whole_rows(out / "bad" / "signals.csv")
     if how == "in-process":
-        assert rows >= 1          # up to the last flush (every 0.5 s of wall time)
+        assert rows >= 1  # up to the last flush (every 0.5 s of wall time)
     else:
-        assert rows == 50         # t = 0 .. 0.49: the crash was contained
+        assert rows == 50  # t = 0 .. 0.49: the crash was contained
     res = cosim.load_run(out / "bad")
     np.testing.assert_allclose(res["bad.y"], res.time, atol=1e-9)
     if full:
-        assert meta(out / "good")["status"] == "completed"   # the next variant still ran
+        assert meta(out / "good")["status"] == "completed"  # the next variant still ran
         assert "crashed in fmi2DoStep" in (out / "report.html").read_text()
 
 
@@ -81,9 +92,12 @@ def test_crash_during_initialization_names_the_call(tmp_path, faulty_fmu):
 
 # -- status errors and NaN: unchanged, also isolated --------------------------------------------
 
+
 @pytest.mark.parametrize("isolation", ["none", "process"])
-@pytest.mark.parametrize("fault,message,rows", [("error", "fmi2DoStep returned Error at t=0.49", 50),
-                                               ("nan", "output bad.y is nan at t=0.5", 51)])
+@pytest.mark.parametrize(
+    "fault,message,rows",
+    [("error", "fmi2DoStep returned Error at t=0.49", 50), ("nan", "output bad.y is nan at t=0.5", 51)],
+)
 def test_error_and_nan_are_clean_failures(tmp_path, faulty_fmu, isolation, fault, message, rows):
     path = scenario(tmp_path, faulty_fmu, fault, isolation=isolation)
     [r] = run_scenario(path, out=tmp_path / "out", progress=False, report=False)
@@ -91,7 +105,7 @@ def test_error_and_nan_are_clean_failures(tmp_path, faulty_fmu, isolation, fault
     assert "component 'bad'" in r.outcome.stop_reason
     assert len(r.results.time) == rows == whole_rows(tmp_path / "out" / "base" / "signals.csv")
     if fault == "error":
-        assert "failed on purpose" in r.outcome.stop_reason      # the FMU's own log message
+        assert "failed on purpose" in r.outcome.stop_reason  # the FMU's own log message
         assert "failed on purpose" in (tmp_path / "out" / "base" / "run.log").read_text()
 
 
@@ -100,17 +114,24 @@ def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3
     fmu = msd2_fmu if fmi == 2 else msd3_fmu
 
     def run(iso):
-        data = {"name": "iso", "time": {"start": 0.0, "stop": 0.5, "step": 0.01},
-                "components": {"m1": {"fmu": str(fmu), "isolation": iso, "parameters": {"k": 4.0}},
-                               "m2": {"fmu": str(fmu), "isolation": iso}},
-                "connections": ["m1.x -> m2.F"],
-                "events": [{"at": 0.2, "set": {"m1.k": 9.0, "m2.c": 0.5}}]}
+        data = {
+            "name": "iso",
+            "time": {"start": 0.0, "stop": 0.5, "step": 0.01},
+            "components": {
+                "m1": {"fmu": str(fmu), "isolation": iso, "parameters": {"k": 4.0}},
+                "m2": {"fmu": str(fmu), "isolation": iso},
+            },
+            "connections": ["m1.x -> m2.F"],
+            "events": [{"at": 0.2, "set": {"m1.k": 9.0, "m2.c": 0.5}}],
+        }
         import yaml
+
         p = tmp_path / f"{iso}.yaml"
         p.write_text(yaml.safe_dump(data))
         [r] = run_scenario(p, out=tmp_path / iso, progress=False, report=False)
         assert r.ok, r.outcome.stop_reason
         return r
+
     a, b = run("none"), run("process")
     np.testing.assert_array_equal(a.results.data, b.results.data)
     assert a.results.names == b.results.names
@@ -119,6 +140,7 @@ def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3
 
 
 # -- hangs and timeouts --------------------------------------------------------------------------
+
 
 def test_hang_with_timeout_isolated_is_a_clean_failure(tmp_path, faulty_fmu):
     path = scenario(tmp_path, faulty_fmu, "hang", isolation="process", timeout=0.5)
@@ -149,12 +171,21 @@ def test_run_wall_clock_limit(tmp_path, faulty_fmu):
     assert "wall-clock limit of 0.5 s reached" in r.outcome.stop_reason
     assert 0 < len(r.results.time) < 500
     assert whole_rows(tmp_path / "out" / "base" / "signals.csv") == len(r.results.time)
-    r2 = run_cli("run", scenario(tmp_path / "cli", faulty_fmu, "none", sleep=0.01, stop=5.0),
-                 "--timeout", "0.5", "--out", tmp_path / "o2", "--no-progress", "--no-report")
+    r2 = run_cli(
+        "run",
+        scenario(tmp_path / "cli", faulty_fmu, "none", sleep=0.01, stop=5.0),
+        "--timeout",
+        "0.5",
+        "--out",
+        tmp_path / "o2",
+        "--no-progress",
+        "--no-report",
+    )
     assert r2.returncode == 1 and "wall-clock limit of 0.5 s" in r2.stderr
 
 
 # -- signals ---------------------------------------------------------------------------------------
+
 
 def _wait_for_rows(csv: Path, n: int = 1, limit: float = 30.0) -> None:
     t0 = time.monotonic()
@@ -229,8 +260,10 @@ def test_sigkill_leaves_readable_results(tmp_path, faulty_fmu):
 
 # -- memory ------------------------------------------------------------------------------------------
 
+
 def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatch, caplog):
     from cosim import run_files
+
     monkeypatch.setattr(run_files, "MEMORY_WARN_MB", 40.0)
     # 40 MB blocks: above glibc's largest mmap threshold, so fresh pages even in a long session
     path = scenario(tmp_path, faulty_fmu, "leak", fault_at=0.0, leak_mb=40.0, stop=0.04, isolation="none")
@@ -243,8 +276,10 @@ def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatc
 def test_many_pythonfmu_runs_do_not_grow(tmp_path):
     """A short version of benchmarks/memory.py (10,000 runs: see the README)."""
     import sys
+
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
     from memory import measure
+
     m = measure(runs=140, warmup=40, folder=tmp_path)
     assert m["mb_at_10000"] < 50, m
     assert m["maps_end"] - m["maps_warm"] < 10, m

@@ -1,4 +1,5 @@
 """Full disks, unwritable folders, torn journal lines; SIGTERM on a sweep."""
+
 from __future__ import annotations
 
 import errno
@@ -20,8 +21,9 @@ def tiny_disk(tmp_path):
     """A 64 kB tmpfs (needs root and mount); skipped where it cannot be mounted."""
     mnt = tmp_path / "disk"
     mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
-                       capture_output=True, timeout=10)
+    r = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True, timeout=10
+    )
     if r.returncode != 0:
         pytest.skip("cannot mount a small tmpfs here")
     yield mnt
@@ -29,13 +31,13 @@ def tiny_disk(tmp_path):
 
 
 def test_full_disk_is_a_message_not_a_traceback(tmp_path, faulty_fmu, tiny_disk):
-    path = scenario(tmp_path, faulty_fmu, "none", stop=3.0, step=0.001)   # ~150 kB of samples
+    path = scenario(tmp_path, faulty_fmu, "none", stop=3.0, step=0.001)  # ~150 kB of samples
     r = run_cli("run", path, "--out", tiny_disk / "out", "--no-progress", timeout=60)
     assert r.returncode == 1, (r.stdout, r.stderr)
     assert "Traceback" not in r.stderr
     assert "the disk is full" in r.stderr and "ENOSPC" in r.stderr, r.stderr
     csv = tiny_disk / "out" / "base" / "signals.csv"
-    if csv.exists():   # whatever is there is whole rows
+    if csv.exists():  # whatever is there is whole rows
         lines = csv.read_text().splitlines()
         assert len({line.count(",") for line in lines}) == 1
 
@@ -51,11 +53,12 @@ def test_unwritable_output_folder(tmp_path, faulty_fmu, tiny_disk):
 def test_journal_line_is_whole_or_absent(tmp_path, monkeypatch):
     from cosim.errors import CosimError
     from cosim.sweep import journal as jmod
+
     j = jmod.Journal(tmp_path)
     j.append({"key": "a", "status": "completed"})
     real_write = os.write
 
-    def half_then_full(fd, data):         # the disk fills in the middle of the line
+    def half_then_full(fd, data):  # the disk fills in the middle of the line
         real_write(fd, data[: len(data) // 2])
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
@@ -73,20 +76,31 @@ def test_resource_failure_of_a_run_is_retried_on_resume(tmp_path, faulty_fmu, mo
     from cosim import run_files
     from cosim.sweep.journal import FINAL
     from cosim.sweep.worker import run_one
+
     path = scenario(tmp_path, faulty_fmu, "none", stop=0.1)
 
     real = run_files.write_signals
 
-    def full(path, *args):                 # the header fits, the samples do not
+    def full(path, *args):  # the header fits, the samples do not
         if Path(path).name == ".signals.part":
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
         return real(path, *args)
 
     monkeypatch.setattr(run_files, "write_signals", full)
     from cosim.scenario import load_scenario
+
     loaded = load_scenario(path)
-    task = {"key": "k1", "variant": None, "point": 0, "sample": 0, "params": {}, "overrides": {},
-            "scenario": str(path), "scenario_hash": loaded.hash, "out": str(tmp_path / "sw")}
+    task = {
+        "key": "k1",
+        "variant": None,
+        "point": 0,
+        "sample": 0,
+        "params": {},
+        "overrides": {},
+        "scenario": str(path),
+        "scenario_hash": loaded.hash,
+        "out": str(tmp_path / "sw"),
+    }
     row = run_one(task)
     assert row["status"] == "error" and row["status"] not in FINAL
     assert row["stop_reason"].startswith("resource:") and "disk is full" in row["stop_reason"]
@@ -94,17 +108,24 @@ def test_resource_failure_of_a_run_is_retried_on_resume(tmp_path, faulty_fmu, mo
 
 def test_sigterm_on_a_sweep_stops_its_workers(tmp_path, faulty_fmu):
     scen = scenario(tmp_path, faulty_fmu, "none", sleep=0.01, stop=20.0)
-    sweep = {"name": "term", "scenario": scen.name,
-             "grid": {"components.gain.parameters.k": [1.0, 2.0, 3.0, 4.0]}}
+    sweep = {
+        "name": "term",
+        "scenario": scen.name,
+        "grid": {"components.gain.parameters.k": [1.0, 2.0, 3.0, 4.0]},
+    }
     (tmp_path / "sweep.yaml").write_text(yaml.safe_dump(sweep))
     out = tmp_path / "sw"
-    proc = spawn("sweep", tmp_path / "sweep.yaml", "--workers", "2", "--out", out, "--no-progress",
-                 "--no-report")
+    proc = spawn(
+        "sweep", tmp_path / "sweep.yaml", "--workers", "2", "--out", out, "--no-progress", "--no-report"
+    )
     try:
         t0 = time.monotonic()
-        while time.monotonic() - t0 < 60:   # both workers are running a run
-            running = [p for p in (out / "runs").glob("*/base/signals.csv")
-                       if len(p.read_text().splitlines()) > 1] if (out / "runs").exists() else []
+        while time.monotonic() - t0 < 60:  # both workers are running a run
+            running = (
+                [p for p in (out / "runs").glob("*/base/signals.csv") if len(p.read_text().splitlines()) > 1]
+                if (out / "runs").exists()
+                else []
+            )
             if len(running) >= 2:
                 break
             time.sleep(0.1)
@@ -123,4 +144,5 @@ def test_sigterm_on_a_sweep_stops_its_workers(tmp_path, faulty_fmu):
     interrupted = [r for r in rows if r["status"] == "interrupted"]
     assert len(interrupted) >= 2, rows
     from cosim.sweep.journal import FINAL
-    assert all(r["status"] not in FINAL for r in interrupted)      # rerun on resume
+
+    assert all(r["status"] not in FINAL for r in interrupted)  # rerun on resume

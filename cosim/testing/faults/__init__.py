@@ -7,6 +7,7 @@ Parameters: ``fault`` (0 none, 1 segfault, 2 abort, 3 exit(3), 4 hang, 5 Error, 
 (0 doStep, 1 getReal, 2 exitInitializationMode). Input ``u``, output ``y`` (y' = u + 1),
 Integer output ``steps``.
 """
+
 from __future__ import annotations
 
 import os
@@ -18,8 +19,17 @@ from pathlib import Path
 
 HERE = Path(__file__).parent
 GUID = "{7f3c1e2a-9b4d-4c8e-a1f0-5d6e7f8a9b01}"
-FAULTS = {"none": 0, "segfault": 1, "abort": 2, "exit": 3, "hang": 4, "error": 5, "nan": 6,
-          "leak": 7, "busy": 8}
+FAULTS = {
+    "none": 0,
+    "segfault": 1,
+    "abort": 2,
+    "exit": 3,
+    "hang": 4,
+    "error": 5,
+    "nan": 6,
+    "leak": 7,
+    "busy": 8,
+}
 
 _MD = f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="Faulty" guid="{GUID}"
@@ -58,8 +68,19 @@ def build_fault_fmu(out_dir) -> Path:
         raise RuntimeError("building the fault test FMU needs gcc (or $CC) on PATH")
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / "Faulty.so"
-        cmd = [cc, "-shared", "-fPIC", "-O1", "-Wall", f"-I{fmi_headers_dir()}",
-               f'-DFAULTY_GUID="{GUID}"', str(src), "-o", str(lib), "-lm"]
+        cmd = [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O1",
+            "-Wall",
+            f"-I{fmi_headers_dir()}",
+            f'-DFAULTY_GUID="{GUID}"',
+            str(src),
+            "-o",
+            str(lib),
+            "-lm",
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling {src.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
