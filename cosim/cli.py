@@ -1,7 +1,8 @@
 """``cosim`` command line: a thin layer over ``cosim.api``.
 
-Exit codes: 0 success, 1 a run failed part-way (results written) or its results could not be
-written (disk full...), 2 bad input (nothing written), 3 internal error (a bug), 130 interrupted.
+Exit codes: 0 success, 1 a run failed part-way (results written; also a crash in an FMU, or
+results that could not be written: disk full...), 2 bad input (nothing written), 3 internal
+error (a bug), 128 + signal when interrupted (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 """
 
 from __future__ import annotations
@@ -34,6 +35,12 @@ def _cmd_run(args) -> int:
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
+    if args.timeout is not None:
+        overrides = deep_merge(overrides, {"timeout": args.timeout})
+    if args.isolate:
+        from .components import factory
+
+        factory.ISOLATE_ALL = True
     runs = run_scenario(
         args.scenario,
         variant=args.variant,
@@ -65,7 +72,9 @@ def _cmd_run(args) -> int:
             for reason in verdict.reasons:
                 print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
         else:
-            code = 130 if o.status == "interrupted" else 1
+            from . import signals
+
+            code = signals.exit_code() if o.status == "interrupted" else 1
             print(
                 f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
                 f"  results up to the failure written to {r.folder}",
@@ -174,6 +183,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
+    r.add_argument(
+        "--isolate",
+        action="store_true",
+        help="run every FMU in its own process (as 'isolation: process'): a crash or "
+        "hang of one is contained",
+    )
+    r.add_argument(
+        "--timeout",
+        type=float,
+        metavar="SECONDS",
+        help="wall-clock limit of each run (a clean failure, samples kept)",
+    )
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario file and its wiring without running it")
@@ -233,14 +254,22 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    import signal as _signal
+
+    from . import signals, watchdog
+
+    saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
+    signals.reset()
+    signals.install()  # SIGTERM / SIGHUP end a run like Ctrl-C
+    watchdog.HARD_STOP = True  # a call hung past its timeout ends the process (results written)
     try:
         return args.func(args)
     except CosimError as exc:
         print(f"error: {screenful(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        print(f"interrupted by {signals.name()}", file=sys.stderr)
+        return signals.exit_code()
     except OSError as exc:  # writing results failed part-way (disk full, folder removed...)
         from .outdir import write_error_message
 
@@ -261,6 +290,13 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 3
+    finally:  # main() may be called in-process (tests, notebooks)
+        watchdog.HARD_STOP = False
+        for sig, handler in saved.items():
+            try:
+                _signal.signal(sig, handler)
+            except (ValueError, TypeError):
+                pass
 
 
 def screenful(text: str, max_lines: int = 20, width: int = 300) -> str:
@@ -274,14 +310,19 @@ def screenful(text: str, max_lines: int = 20, width: int = 300) -> str:
 def _exit_fast_if_embedded_python(code: int) -> None:
     """End the process without interpreter finalization after pythonfmu FMUs were loaded.
 
+    Still needed with isolation: by default (``isolation: auto``) pythonfmu FMUs run in a host
+    process (which ends with ``os._exit`` itself), so this triggers only when one ran in this
+    process (``isolation: none``), where the following applies.
+
     Their libraries keep Python objects that point into native code; tearing the interpreter
     down afterwards has been seen (rarely) to abort with heap corruption *after* all results
     were written, turning a good run into a crash. Results, logs and reports are complete and
     flushed at this point, so skipping finalization loses nothing.
     """
-    from .components import fmu
+    from .components import fmu, fmu_cache
 
     if fmu.embedded_python_loaded:
+        fmu_cache.cleanup()  # os._exit skips atexit
         logging.shutdown()
         sys.stdout.flush()
         sys.stderr.flush()
@@ -289,8 +330,22 @@ def _exit_fast_if_embedded_python(code: int) -> None:
 
 
 def entry_point() -> None:
-    """Console-script entry: run ``main`` and exit with its code."""
+    """Console-script entry: run ``main`` and exit with its code.
+
+    ``cosim run`` runs the scenario in a supervised child process (``cosim.supervise``), so a
+    crash in an FMU's native code is reported with the component, call and time, not suffered.
+    """
+    from . import supervise
+
+    argv = sys.argv[1:]
+    if supervise.wanted(argv):
+        sys.exit(supervise.run_supervised(argv))
+    child = os.environ.get(supervise.CHILD_ENV) == "child"
+    if child:
+        supervise.child_setup()
     code = main()
+    if child:
+        supervise.child_done(code)
     _exit_fast_if_embedded_python(code)
     sys.exit(code)
 

@@ -367,6 +367,10 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
         if not (path / "run.json").is_file():
             problems.append("run.json is missing")
         meta = {}
+    from .run_files import effective_status
+
+    meta = effective_status(meta)  # a killed run's 'running' reads as 'incomplete'
+
     signals = path / "signals.csv"
     time, data = np.empty(0), []
     names: list[str] = []

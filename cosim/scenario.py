@@ -93,6 +93,12 @@ class ComponentSpec(BaseModel):
     parameters: dict[str, Any] = Field(default_factory=dict)
     every: StrictInt = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
+    isolation: Literal["none", "process", "auto"] | None = Field(
+        None,
+        description="'process': run this FMU in its own process (a crash or hang is "
+        "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)",
+    )
+    timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -100,6 +106,11 @@ class ComponentSpec(BaseModel):
             raise ValueError("give exactly one of 'fmu: path/to/file.fmu' or 'python: module:Class'")
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
+        if self.python is not None and self.isolation == "process":
+            raise ValueError(
+                "isolation: process applies to FMUs only (a Python block's failures "
+                "are exceptions, reported with file and line)"
+            )
         return self
 
 
@@ -176,6 +187,7 @@ class Scenario(BaseModel):
     phases: list[PhaseSpec] = Field(default_factory=list)
     metrics: str | None = Field(None, description="'module:function' computing metrics from the results")
     report: ReportSpec = Field(default_factory=ReportSpec)
+    timeout: float | None = Field(None, gt=0, description="wall-clock limit of one run, in seconds")
     variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
 
     @field_validator("name")

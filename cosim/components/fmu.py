@@ -15,7 +15,6 @@ from ctypes import POINTER, byref, c_uint
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackFunctions,
@@ -27,6 +26,8 @@ from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
 from ..checks import value_problem
+from .. import breadcrumb as _bc
+from ..breadcrumb import CRUMB as _CRUMB
 from ..errors import ComponentError, ScenarioError
 from ..ports import (
     BINARY,
@@ -40,6 +41,7 @@ from ..ports import (
     coerce_value,
     split_element,
 )
+from . import fmu_cache
 from .base import TYPE_ORDER, Component
 from .fmu_description import closest, fmu_interface, read_description
 
@@ -199,6 +201,15 @@ class FmuComponent(Component):
         self._t = 0.0
         self.fmu = None
         self._unzipdir = None
+        self._crumb_index = _bc.register(name, self.path.name)  # names the FMI call in progress
+        (
+            self._crumb_init,
+            self._crumb_push,
+            self._crumb_step,
+            self._crumb_pull,
+            self._crumb_event,
+            self._crumb_term,
+        ) = (_bc.code(self._crumb_index, c) for c in _bc.fmu_calls(self.fmi3))
 
     # -- build time ---------------------------------------------------------------------
     def _resolve(self, key: str, value, where: str, label: str = "") -> tuple[Port, list]:
@@ -339,12 +350,13 @@ class FmuComponent(Component):
     def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
         global embedded_python_loaded
-        self._unzipdir = extract(str(self.path))
+        _CRUMB[0] = self._crumb_init
+        unzipdir = fmu_cache.extract(self.path, self)  # one extraction per file, reused (fmu_cache)
         if not self._may_unload():
             embedded_python_loaded = True
         kwargs = dict(
             guid=self.md.guid,
-            unzipDirectory=self._unzipdir,
+            unzipDirectory=unzipdir,
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
@@ -396,6 +408,7 @@ class FmuComponent(Component):
     def set_value(self, name: str, value) -> None:
         """A scenario event: set a tunable parameter or an unconnected input now (one set call),
         and show an input's new value in its bus slots so that it is recorded."""
+        _CRUMB[0] = self._crumb_event
         port, values = self._resolve(name, value, self.where)
         self._current[port.name] = values
         self._set_port(port, values)
@@ -492,6 +505,7 @@ class FmuComponent(Component):
         pass
 
     def push_inputs(self) -> None:
+        _CRUMB[0] = self._crumb_push
         if self._side_in:
             self.gather_side_inputs()
         for fn, args, copy, name in self._push_plan:
@@ -502,6 +516,7 @@ class FmuComponent(Component):
                 self._check(status, name)
 
     def do_step(self, t: float, dt: float) -> None:
+        _CRUMB[0] = self._crumb_step
         self._t = t
         if self.fmi3:
             status = self._do_step_fn(self._inst, t, dt, True, *self._flag_refs)
@@ -519,6 +534,7 @@ class FmuComponent(Component):
                 self._check(status, "fmi2DoStep")
 
     def pull_outputs(self) -> None:
+        _CRUMB[0] = self._crumb_pull
         for fn, args, copy, name in self._pull_plan:
             status = fn(*args)
             if status:
@@ -527,6 +543,7 @@ class FmuComponent(Component):
                 copy.scatter()
 
     def terminate(self) -> None:
+        _CRUMB[0] = self._crumb_term
         if self.fmu is not None:
             try:
                 self.fmu.terminate()

@@ -152,6 +152,13 @@ def run_sweep(
         executed += 1
         bar.update(row)
 
+    import signal as _signal
+
+    from .. import signals
+
+    saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
+    signals.reset()
+    signals.install()  # SIGTERM / SIGHUP stop the sweep like Ctrl-C (workers stopped)
     try:
         if todo:
             backend.run([make_task(r, plan, out) for r in todo], on_row)
@@ -160,6 +167,11 @@ def run_sweep(
     finally:
         bar.close()
         journal.close()
+        for s, h in saved.items():
+            try:
+                _signal.signal(s, h)
+            except (ValueError, TypeError):
+                pass
     if meta:
         write_json(out / "metrics_meta.json", meta)
     result = finish(out, plan, previous, meta, report=report)

@@ -230,7 +230,7 @@ def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
     check_error(
         capsys,
         main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")]),
-        "signals.csv: the disk is full",
+        "signals.csv): the disk is full [ENOSPC]",
         exit_code=1,
     )
 
