@@ -220,19 +220,18 @@ def test_disk_full_before_the_run(good, tmp_path, capsys, monkeypatch):
 
 
 def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
-    """ENOSPC in the middle of writing results: a clean message and exit code 1."""
+    """ENOSPC in the middle of writing results: the run fails cleanly (exit 1), saying why."""
     import cosim.run_files
 
     def full(path, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
     monkeypatch.setattr(cosim.run_files, "write_signals", full)
-    check_error(
-        capsys,
-        main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")]),
-        "signals.csv): the disk is full [ENOSPC]",
-        exit_code=1,
-    )
+    code = main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 1, err
+    assert "FAILED" in err and "the disk is full [ENOSPC]" in err and "signals.csv" in err, err
+    assert "Traceback" not in err and len(err.splitlines()) <= 20
 
 
 # -- command lines --------------------------------------------------------------------------------
