@@ -27,7 +27,7 @@ class Outcome:
     """How a run ended."""
 
     status: str  # "completed" | "failed" | "interrupted"
-    stop_reason: str
+    stop_reason: str  # "reached stop time", "stopped by the FMU at t = ..." (completed early), ...
     steps: int  # communication steps completed
     stopped_at: float  # simulated time reached
     wall_time_s: float
@@ -57,7 +57,9 @@ class Master:
         try:
             self._notify("start", sysm)
             self._initialize()
-            self._loop()
+            stopped_by = self._loop()
+            if stopped_by:
+                reason = stopped_by
         except ComponentError as exc:
             status, reason, where = "failed", str(exc), exc.where
             self._notify_failure(exc)
@@ -90,11 +92,12 @@ class Master:
             c.start(tm.start)
         self._after_step(0, tm.start)
 
-    def _loop(self) -> None:
-        """Step from tick ``self.k`` to the stop time."""
+    def _loop(self) -> str | None:
+        """Step from tick ``self.k`` to the stop time, or until a component ends the simulation
+        itself (its reason is returned; the step it completed is recorded)."""
         tm, n = self.system.scenario.time, self.system.n_steps
         events = {e.tick: e for e in self.system.events if e.tick > 0}
-        step = self.algorithm.step
+        step, comps = self.algorithm.step, self.system.components
         while self.k < n:
             k = self.k
             if k in events:
@@ -102,6 +105,10 @@ class Master:
             step(k, tm.start + k * tm.step)
             self.k = k + 1
             self._after_step(self.k, self.time(self.k))
+            for c in comps:
+                if c.stop_request:
+                    return c.stop_request
+        return None
 
     def _after_step(self, k: int, t: float) -> None:
         """Observers see the values at tick ``k`` (a NaN row is recorded before the check)."""

@@ -4,12 +4,15 @@ Call order, once per run (owned by the master):
 
 1. ``bind(bus, out_slot, in_buf)`` -- the system gives the component a slice of the shared
    signal bus for its outputs and a buffer for its inputs (both preallocated float64).
-2. ``initialize(t0, t_stop)`` -- parameters applied, initialization done, outputs at t0
-   written into the bus.
-3. ``start(t0)`` -- after every component is initialized and the inputs hold the values
-   at t0 (Python blocks compute initial outputs here).
+2. ``initialize(t0, t_stop)`` -- for every component: parameters applied, initialization
+   started (an FMU is in initialization mode), outputs known so far written into the bus.
+3. ``start(t0)`` -- one component after the other in dependency order (sources first), once
+   its inputs hold their t0 values: an FMU sets them and leaves initialization mode, a Python
+   block runs ``setup``; then its outputs at t0 are in the bus.
 4. Per step: ``push_inputs()`` (inputs -> component), ``do_step(t, dt)``,
-   ``pull_outputs()`` (component -> bus).
+   ``pull_outputs()`` (component -> bus). A component that ends the simulation itself (an
+   FMU's terminate request) sets ``stop_request`` to the reason; the master ends the run
+   after that step, as completed.
 5. ``terminate()`` -- always, also after a failure.
 """
 from __future__ import annotations
@@ -25,6 +28,8 @@ class Component:
     """Base class of the adapters; holds ports and the buffer layout."""
 
     kind = ""
+    #: the reason, once the component asked to end the simulation (checked after every step)
+    stop_request: str | None = None
 
     def __init__(self, name: str, every: int = 1):
         self.name = name

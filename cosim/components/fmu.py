@@ -83,6 +83,9 @@ class FmuComponent(Component):
         self._t = 0.0
         self.fmu = None
         self._unzipdir = None
+        self._state = "none"    # none | instantiated | initialization | step | failed | fatal
+        self._instantiate_log: list[str] | None = None
+        self.stop_request: str | None = None   # set when the FMU ends the simulation itself
 
     # -- build time ---------------------------------------------------------------------
     def _check_parameters(self, parameters: dict) -> list[tuple[object, object]]:
@@ -124,6 +127,8 @@ class FmuComponent(Component):
         level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
         if status >= 1:
             self._last_message = text
+        if self._instantiate_log is not None:
+            self._instantiate_log.append(f"[{STATUS[status] if 0 <= status < 6 else status}] {text}")
         self.log.log(level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status,
                      f"{cat}: " if cat else "", text)
 
@@ -149,6 +154,7 @@ class FmuComponent(Component):
             self.log.warning("%s returned Warning at t=%g%s", call, self._t, detail)
             self._last_message = ""
             return
+        self._state = "fatal" if status == 4 else "failed"
         raise ComponentError(f"{call} returned {label} at t={self._t:g}{detail}",
                              where=f"component {self.name!r} ({self.path.name})", time=self._t)
 
@@ -166,29 +172,87 @@ class FmuComponent(Component):
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
+        """Instantiate, apply parameters, enter initialization mode; outputs (init-mode values)
+        go into the bus. ``start`` sets the inputs, leaves initialization mode, reads outputs."""
         self._t = t0
+        self.stop_request = None
         global embedded_python_loaded
         self._unzipdir = extract(str(self.path))
         if not self._may_unload():
             embedded_python_loaded = True
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        self._instantiate()
+        self._apply_parameters()
         if self.fmi3:
-            self.fmu = FMU3Slave(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, True, False, False,
-                        lambda env, status, category, message: self._on_log(status, category, message))
-            self._apply_parameters()
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode, None, t0, t_stop)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
         else:
-            self.fmu = FMU2Slave(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, self._fmi2_callbacks(), True)
-            self._apply_parameters()
             self._guard("setupExperiment", self.fmu.setupExperiment, None, t0, t_stop)
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._state = "initialization"
         self._prepare_transfers()
+        self._pull_initial()
+
+    def start(self, t0: float) -> None:
+        """The inputs hold their t0 values (sources before targets): set them while still in
+        initialization mode, so direct-feedthrough outputs at t0 reflect them, then leave it."""
+        self.push_inputs()
+        self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._state = "step"
         self.pull_outputs()
+
+    def _instantiate(self) -> None:
+        """Create the instance with a logger that keeps every message; a failure names the
+        FMU's own log lines (a Python-hosted FMU explains a failed import only there)."""
+        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
+                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        self._instantiate_log = []
+        try:
+            if self.fmi3:
+                self.fmu = FMU3Slave(**kwargs)
+                self.fmu.instantiate(False, True, False, False,
+                                     lambda env, status, category, message: self._on_log(status, category, message))
+            else:
+                self.fmu = FMU2Slave(**kwargs)
+                self.fmu.instantiate(False, self._fmi2_callbacks(), True)
+        except Exception as exc:
+            self._state = "none"
+            raise ComponentError(self._instantiate_failure(exc), where=f"component {self.name!r} "
+                                 f"({self.path.name})", time=self._t) from None
+        self._state = "instantiated"
+        self._instantiate_log = None
+        self._debug_logging()
+
+    def _instantiate_failure(self, exc: Exception) -> str:
+        lines = self._instantiate_log or []
+        msg = f"instantiating the FMU failed ({exc})"
+        if lines:
+            msg += "; the FMU logged:\n    " + "\n    ".join(
+                ln.replace("\n", "\n    ") for ln in lines[-20:])
+        else:
+            msg += "; it logged nothing"
+        if self._python_hosted():
+            msg += ("\n  (a Python-hosted FMU: it runs in this Python interpreter, which must "
+                    "provide every module its code imports)")
+        return msg
+
+    def _debug_logging(self) -> None:
+        """With debug logging (``-vv``) ask for every log category; otherwise the FMU keeps
+        its defaults (loggingOn was given at instantiation; errors are always logged)."""
+        if not self.log.isEnabledFor(logging.DEBUG):
+            return
+        try:
+            self.fmu.setDebugLogging(True, [])
+        except Exception as exc:  # optional for the FMU; its refusal is not an error
+            self.log.debug("setDebugLogging refused: %s", exc)
+
+    def _pull_initial(self) -> None:
+        """Outputs in initialization mode (FMI allows getting initial unknowns); an FMU that
+        refuses keeps its start values until it leaves initialization mode."""
+        for tr in self._pulls:
+            if tr.fn(*tr.args) > 1:
+                self.log.debug("%s refused in initialization mode", tr.name)
+                continue
+            if not tr.direct:
+                tr.view[:] = tr.buf
 
     def _apply_parameters(self):
         for var, value in self._params:
@@ -264,15 +328,46 @@ class FmuComponent(Component):
         self._t = t
         if self.fmi3:
             status = self._do_step_fn(self._inst, t, dt, True, *self._flag_refs)
+            if self._flags[1].value:    # terminateSimulation (with OK, Warning or Discard)
+                if status <= 2:
+                    return self._stopped_by_fmu(t, dt, self._flags[3].value if status == 2 else t + dt)
             if status:
                 self._check(status, "fmi3DoStep")
-            if self._flags[1].value:
-                raise ComponentError(f"the FMU asked to terminate the simulation at t={t + dt:g}",
-                                     where=f"component {self.name!r} ({self.path.name})", time=t + dt)
         else:
             status = self._do_step_fn(self._inst, t, dt, 1)
+            if status == 2 and self._fmi2_terminated():
+                return self._stopped_by_fmu(t, dt, self._fmi2_last_successful_time(t + dt))
             if status:
                 self._check(status, "fmi2DoStep")
+
+    def _fmi2_terminated(self) -> bool:
+        """fmi2GetBooleanStatus(fmi2Terminated) after a Discard: the FMU ends the simulation."""
+        value = ctypes.c_int(0)
+        fn = self.fmu._functions.get("fmi2GetBooleanStatus")
+        try:
+            status = fn(self._inst, 3, byref(value)) if fn else 3
+        except Exception:
+            return False
+        return status == 0 and bool(value.value)
+
+    def _fmi2_last_successful_time(self, default: float) -> float:
+        value = ctypes.c_double(default)
+        fn = self.fmu._functions.get("fmi2GetRealStatus")
+        try:
+            if fn is None or fn(self._inst, 2, byref(value)) != 0:
+                return default
+        except Exception:
+            return default
+        return value.value
+
+    def _stopped_by_fmu(self, t: float, dt: float, t_end: float) -> None:
+        """Keep the outputs of the step the FMU completed; the master ends the run after it."""
+        self._state = "stopped"
+        self._t = t_end
+        detail = f": {self._last_message}" if self._last_message else ""
+        self.stop_request = (f"stopped by the FMU at t = {t_end:g} s (component {self.name!r}, "
+                             f"{self.path.name}){detail}")
+        self.log.info("%s", self.stop_request)
 
     def pull_outputs(self) -> None:
         for tr in self._pulls:
@@ -283,28 +378,37 @@ class FmuComponent(Component):
                 tr.view[:] = tr.buf
 
     def terminate(self) -> None:
-        if self.fmu is not None:
+        """Terminate and free the instance as far as its state allows: never call an FMU
+        that was not instantiated or that returned Fatal (FMI forbids it; some crash)."""
+        fmu, state = self.fmu, self._state
+        if fmu is not None and state not in ("none", "fatal"):
+            if state in ("step", "stopped"):
+                try:
+                    fmu.terminate()
+                except Exception as exc:   # a failed FMU may refuse; free it regardless
+                    self.log.debug("terminate failed: %s", exc)
             try:
-                self.fmu.terminate()
-            except Exception as exc:   # a failed FMU may refuse; free it regardless
-                self.log.debug("terminate failed: %s", exc)
-            try:
-                free = self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance
-                free(self.fmu.component)
+                free = fmu.fmi3FreeInstance if self.fmi3 else fmu.fmi2FreeInstance
+                free(fmu.component)
                 if self._may_unload():
-                    self.fmu.freeLibrary()
+                    fmu.freeLibrary()
             except Exception as exc:
                 self.log.debug("freeInstance failed: %s", exc)
-            self.fmu = None
+        self.fmu = None
+        self._state = "none"
         if self._unzipdir:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
+
+    def _python_hosted(self) -> bool:
+        tool = (self.md.generationTool or "").lower()
+        return "pythonfmu" in tool
 
     def _may_unload(self) -> bool:
         """FMUs that embed a Python interpreter (pythonfmu, pythonfmu3) stay loaded: unloading
         their library leaves Python objects pointing into freed code, which can crash the host
         at exit. The cost is one loaded library per instance for the life of the process."""
-        return "pythonfmu" not in (self.md.generationTool or "").lower()
+        return not self._python_hosted()
 
     def metadata(self) -> dict:
         return {"name": self.name, "kind": "fmu", "source": str(self.path),
