@@ -86,6 +86,12 @@ class Component:
     def all_ports(self) -> dict[str, Port]:
         return {**self.parameters, **self.inputs, **self.outputs}
 
+    def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
+        """Output port -> (input ports it depends on within a step, declared?). A Python block
+        declares it with ``direct_feedthrough``: every output on every input, or none."""
+        deps = set(self.inputs) if self.direct_feedthrough else set()
+        return {name: (deps, True) for name in self.outputs}
+
     # -- protocol ----------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
         raise NotImplementedError

@@ -23,7 +23,7 @@ from fmpy import calloc, free
 from ..errors import ComponentError, ScenarioError
 from ..ports import Port
 from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_ports, read_description
+from .fmu_description import closest, fmu_ports, output_dependencies, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -77,6 +77,8 @@ class FmuComponent(Component):
         self.md = read_description(self.path, where)
         self.fmi3 = self.md.fmiVersion.startswith("3")
         self.inputs, self.outputs, self.parameters, self._settable = fmu_ports(self.md)
+        self._dependencies = output_dependencies(self.md, self.inputs, self.outputs)
+        self.direct_feedthrough = any(deps for deps, _ in self._dependencies.values())
         self._params = self._check_parameters(parameters)
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
@@ -86,6 +88,10 @@ class FmuComponent(Component):
         self._state = "none"    # none | instantiated | initialization | step | failed | fatal
         self._instantiate_log: list[str] | None = None
         self.stop_request: str | None = None   # set when the FMU ends the simulation itself
+
+    def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
+        """From the model description's ModelStructure (an output it omits may depend on all)."""
+        return {name: self._dependencies.get(name, (set(self.inputs), False)) for name in self.outputs}
 
     # -- build time ---------------------------------------------------------------------
     def _check_parameters(self, parameters: dict) -> list[tuple[object, object]]:

@@ -45,10 +45,64 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     if md.fmiVersion not in ("2.0", "3.0"):
         raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
                             where=where)
-    if md.coSimulation is None:
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange only); "
-                            "export it as a Co-Simulation FMU", where=where)
+    _check_interface(md, path, where)
+    _check_binary(md, path, where)
     return md
+
+
+def _check_interface(md, path: Path, where: str) -> None:
+    """Co-Simulation is the one interface cosim drives; say what the FMU has instead."""
+    if md.coSimulation is not None:
+        return
+    se = getattr(md, "scheduledExecution", None) is not None
+    me = md.modelExchange is not None
+    if se and not me:
+        raise ScenarioError(f"{path} implements only Scheduled Execution (FMI 3.0 clocks); cosim "
+                            "drives Co-Simulation FMUs only: export it with a Co-Simulation interface",
+                            where=where)
+    if me:
+        also = " and Scheduled Execution" if se else ""
+        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange{also} only); "
+                            "cosim does not integrate Model Exchange FMUs yet: export it as a "
+                            "Co-Simulation FMU", where=where)
+    raise ScenarioError(f"{path} declares no interface at all (no <CoSimulation>, <ModelExchange> "
+                        "or <ScheduledExecution> element): it cannot be simulated", where=where)
+
+
+def binary_platform(fmi_version: str) -> str:
+    """The binaries/ folder this machine needs: FMI 2 ``linux64``, FMI 3 ``x86_64-linux``."""
+    import fmpy
+
+    return fmpy.platform_tuple if fmi_version.startswith("3") else fmpy.platform
+
+
+def _check_binary(md, path: Path, where: str) -> None:
+    """The shared library for this platform must be in the archive; otherwise name the
+    platforms (and sources) the FMU does have."""
+    import fmpy
+
+    ident = md.coSimulation.modelIdentifier
+    platform = binary_platform(md.fmiVersion)
+    wanted = f"binaries/{platform}/{ident}{fmpy.sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as zf:
+        names = zf.namelist()
+    if wanted in names:
+        return
+    platforms = sorted({n.split("/")[1] for n in names
+                        if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]})
+    here = [n for n in names if n.startswith(f"binaries/{platform}/") and not n.endswith("/")]
+    has_sources = any(n.startswith("sources/") and not n.endswith("/") for n in names)
+    if here:
+        detail = (f"binaries/{platform}/ holds {', '.join(Path(n).name for n in here)} but not "
+                  f"{ident}{fmpy.sharedLibraryExtension} (the modelIdentifier)")
+    elif platforms:
+        detail = f"it has binaries for {', '.join(platforms)} only"
+    else:
+        detail = "it has no binaries at all"
+    if has_sources:
+        detail += ("; it ships C sources (sources/), but cosim does not compile FMUs: build a "
+                   f"binary for {platform} first (e.g. with fmpy's 'compile platform binary')")
+    raise ScenarioError(f"{path} cannot run on this machine ({platform}): {detail}", where=where)
 
 
 def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool) -> Port:
@@ -103,6 +157,32 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     outputs = {n: p for n, p in ports.items() if p.causality == "output"}
     params = {n: p for n, p in ports.items() if p.causality == "parameter"}
     return inputs, outputs, params, settable
+
+
+def output_dependencies(md, inputs: dict[str, Port], outputs: dict[str, Port]) -> dict:
+    """Direct feedthrough from ModelStructure: output port -> (input ports it depends on,
+    declared). FMI 2 ``<Outputs><Unknown dependencies=...>``, FMI 3 ``<Output dependencies=...>``:
+    an empty list means none; no ``dependencies`` attribute means "may depend on every input"
+    (``declared`` False: pythonfmu writes no dependencies at all)."""
+    def port_of(var, ports):
+        if var.name in ports:
+            return var.name
+        base, index = split_element(var.name)
+        return base if index is not None and base in ports else None
+
+    result: dict[str, tuple[set[str], bool]] = {}
+    for unknown in md.outputs:
+        out = port_of(unknown.variable, outputs)
+        if out is None:
+            continue
+        if unknown.dependencies is None:
+            deps, declared = set(inputs), False
+        else:
+            deps = {n for n in (port_of(v, inputs) for v in unknown.dependencies) if n}
+            declared = True
+        old_deps, old_declared = result.get(out, (set(), True))
+        result[out] = (old_deps | deps, old_declared and declared)
+    return result
 
 
 def closest(name: str, candidates) -> str:
