@@ -98,7 +98,11 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
     is written to ``out/report.html`` afterwards, even when a run failed part-way.
     ``overrides`` (a partial scenario) applies on top of every variant and is recorded in
     each run.json. ``observers`` watch every variant's run (see ``cosim.observers``).
+    An ``.fmu`` file instead of a scenario runs that FMU on its own (see :func:`run_fmu`).
     """
+    if is_fmu_file(path):
+        return run_fmu(path, out=out, progress=progress, report=report, overrides=overrides)
+    check_scenario_text(path)
     loaded = load_scenario(path)
     if overrides:
         loaded = loaded.with_overrides(overrides)
@@ -151,3 +155,107 @@ def write_report_safely(out: Path) -> Path | None:
     except Exception as exc:
         log.error("writing the report in %s failed: %s: %s", out, type(exc).__name__, exc)
         return None
+
+
+# -- one FMU on its own: ``cosim run model.fmu`` ------------------------------------------------
+
+#: without a default experiment: stop = start + DEFAULT_SPAN, and the span is cut into
+#: DEFAULT_STEPS communication steps when the FMU suggests no step size
+DEFAULT_SPAN = 1.0
+DEFAULT_STEPS = 500
+
+
+def is_fmu_file(path: str | Path) -> bool:
+    """True for a zip archive (an FMU), whatever its name: ``cosim run`` takes both."""
+    p = Path(path)
+    if p.suffix.lower() == ".fmu":
+        return True
+    try:
+        with open(p, "rb") as fh:
+            return fh.read(4) == b"PK\x03\x04"
+    except OSError:
+        return False
+
+
+def check_scenario_text(path: str | Path) -> None:
+    """A scenario must be UTF-8 text; say so (instead of a decode traceback) when it is not."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError:
+        return   # the loader reports missing or unreadable files
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"not a scenario file: byte {exc.start} (0x{data[exc.start]:02x}) is not "
+                            "UTF-8 text. A scenario is a YAML text file; to simulate an FMU, give the "
+                            ".fmu file itself", where=str(p)) from None
+
+
+def _identifier(text: str) -> str:
+    import re
+    name = re.sub(r"\W", "_", text or "model").strip("_") or "model"
+    return name if re.match(r"[A-Za-z_]", name) else f"m_{name}"
+
+
+def fmu_experiment(md, start: float | None = None, stop: float | None = None,
+                   step: float | None = None) -> dict:
+    """The run's time: given values, else the FMU's default experiment, else start 0, stop
+    start + 1 s, step (stop - start) / 500. The step is shortened to divide the span."""
+    import math
+    de = md.defaultExperiment
+
+    def pick(given, attr):
+        if given is not None:
+            return float(given)
+        value = getattr(de, attr, None) if de is not None else None
+        return float(value) if value not in (None, "") else None
+
+    t0 = pick(start, "startTime")
+    t0 = 0.0 if t0 is None else t0
+    t1 = pick(stop, "stopTime")
+    t1 = t0 + DEFAULT_SPAN if t1 is None else t1
+    if not t1 > t0:
+        raise ScenarioError(f"stop time {t1:g} must be after the start time {t0:g}")
+    h = pick(step, "stepSize")
+    h = (t1 - t0) / DEFAULT_STEPS if h is None else h
+    if not h > 0:
+        raise ScenarioError(f"step {h:g} must be positive")
+    n = max(1, math.ceil((t1 - t0) / h - 1e-9))
+    if abs(n * h - (t1 - t0)) > 1e-9 * max(1.0, t1 - t0):
+        h = (t1 - t0) / n
+    return {"start": t0, "stop": t1, "step": h}
+
+
+def fmu_scenario(fmu: str | Path, folder: str | Path, start: float | None = None,
+                 stop: float | None = None, step: float | None = None) -> Path:
+    """Write ``folder/scenario.yaml`` running one FMU on its default experiment, recording
+    every output; return its path (it reruns with ``cosim run``)."""
+    import yaml
+    from .components.fmu_description import read_description
+    path = Path(fmu).resolve()
+    md = read_description(path, where=str(fmu))
+    name = _identifier(md.modelName)
+    data = {"name": name,
+            "description": f"{md.modelName} ({path.name}) on its own, as 'cosim run {path.name}'",
+            "time": fmu_experiment(md, start, stop, step),
+            "algorithm": "jacobi",
+            "components": {name: {"fmu": str(path)}}}
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / "scenario.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return out
+
+
+def run_fmu(fmu: str | Path, out: str | Path | None = None, start: float | None = None,
+            stop: float | None = None, step: float | None = None, progress: bool = True,
+            report: bool = True, overrides: dict | None = None) -> list[RunResult]:
+    """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
+    ``step``), inputs at their start values, every output recorded. Results, the generated
+    ``scenario.yaml`` and the report go to ``out`` (default ``results/<model name>/``)."""
+    from .components.fmu_description import read_description
+    md = read_description(Path(fmu).resolve(), where=str(fmu))
+    out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)
+    scenario = fmu_scenario(fmu, out, start, stop, step)
+    return run_scenario(scenario, out=out, progress=progress, report=report, overrides=overrides)

@@ -14,6 +14,7 @@ from .errors import CosimError
 
 EPILOG = """examples:
   cosim run examples/two_masses.yaml                   run every variant, write results + report
+  cosim run some.fmu --stop 2                          one FMU on its default experiment (results/<model>/)
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
   cosim inspect fmus/DoorRobot.fmu                     list an FMU's ports and parameters
@@ -25,14 +26,24 @@ EPILOG = """examples:
 
 
 def _cmd_run(args) -> int:
-    from .api import run_scenario
+    from .api import is_fmu_file, run_fmu, run_scenario
     from .scenario import deep_merge, parse_assignment
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
-    runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
-                        progress=not args.no_progress, report=not args.no_report,
-                        overrides=overrides or None)
+    if is_fmu_file(args.scenario):
+        if args.variant:
+            raise CosimError("--variant needs a scenario file; an FMU runs on its own as 'base'")
+        runs = run_fmu(args.scenario, out=args.out, stop=args.stop, step=args.step,
+                       progress=not args.no_progress, report=not args.no_report,
+                       overrides=overrides or None)
+    else:
+        for key, value in (("stop", args.stop), ("step", args.step)):
+            if value is not None:
+                overrides = deep_merge(overrides, {"time": {key: value}})
+        runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
+                            progress=not args.no_progress, report=not args.no_report,
+                            overrides=overrides or None)
     code = 0
     for r in runs:
         o = r.outcome
@@ -40,8 +51,9 @@ def _cmd_run(args) -> int:
         rtf = f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time" \
             if o.wall_time_s > 0 else ""
         if r.ok:
+            early = "" if o.stop_reason == "reached stop time" else f" ({o.stop_reason})"
             print(f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
-                  f"({rtf}) -> {r.folder}")
+                  f"({rtf}){early} -> {r.folder}")
         else:
             code = 130 if o.status == "interrupted" else 1
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
@@ -53,8 +65,17 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from .api import check_scenario
+    import tempfile
+    from .api import check_scenario, check_scenario_text, fmu_scenario, is_fmu_file
     from .scenario import load_scenario
+    if is_fmu_file(args.scenario):   # the FMU on its own, as 'cosim run model.fmu' would run it
+        with tempfile.TemporaryDirectory(prefix="cosim-validate-") as tmp:
+            loaded = load_scenario(fmu_scenario(args.scenario, tmp))
+            for line in check_scenario(loaded):
+                print(f"ok  {line}")
+        print(f"{args.scenario}: valid (an FMU; 'cosim run {args.scenario}' simulates it on its own)")
+        return 0
+    check_scenario_text(args.scenario)
     loaded = load_scenario(args.scenario)
     variants = [args.variant] if args.variant else None
     for line in check_scenario(loaded, variants):
@@ -110,8 +131,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="more log output (-v: FMU info messages, -vv: debug)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    r = sub.add_parser("run", help="run a scenario (every variant, or one) and write results + report")
-    r.add_argument("scenario", help="scenario YAML file")
+    r = sub.add_parser("run", help="run a scenario (every variant, or one), or one FMU on its own; "
+                                   "write results + report")
+    r.add_argument("scenario", help="scenario YAML file, or an .fmu (simulated on its default "
+                                    "experiment, every output recorded, like 'fmpy simulate')")
+    r.add_argument("--stop", type=float, metavar="T", help="stop time (same as --set time.stop=T)")
+    r.add_argument("--step", type=float, metavar="H",
+                   help="communication step (same as --set time.step=H)")
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
     r.add_argument("--set", action="append", metavar="PATH=VALUE",
@@ -122,8 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
     r.set_defaults(func=_cmd_run)
 
-    v = sub.add_parser("validate", help="check a scenario file and its wiring without running it")
-    v.add_argument("scenario")
+    v = sub.add_parser("validate", help="check a scenario file (or an FMU) and its wiring without running it")
+    v.add_argument("scenario", help="scenario YAML file, or an .fmu")
     v.add_argument("--variant", help="check only this variant")
     v.set_defaults(func=_cmd_validate)
 
