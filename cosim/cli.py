@@ -55,7 +55,7 @@ def _cmd_run(args) -> int:
             print(f"{r.variant}: completed {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s "
                   f"({rtf}){early} -> {r.folder}")
         else:
-            code = 130 if o.status == "interrupted" else 1
+            code = 130 if o.status == "interrupted" else 2 if o.refused else max(code, 1)
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
                   f"  results up to the failure written to {r.folder}", file=sys.stderr)
     out = runs[0].folder.parent if runs else None

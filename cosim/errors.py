@@ -23,3 +23,7 @@ class ComponentError(CosimError):
     def __init__(self, message: str, where: str | None = None, time: float | None = None):
         self.time = time
         super().__init__(message, where)
+
+
+class FmuRefused(ComponentError):
+    """An FMU that cannot run here at all (it fails to instantiate): bad input, exit code 2."""

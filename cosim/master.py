@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .algorithms import Algorithm, make_algorithm
-from .errors import ComponentError
+from .errors import ComponentError, FmuRefused
 from .observers import Observer, Progress
 from .recorder import Recorder
 from .system import Event, System
@@ -32,6 +32,7 @@ class Outcome:
     stopped_at: float  # simulated time reached
     wall_time_s: float
     error_where: str | None = None
+    refused: bool = False  # failed because a component cannot run here (bad input: exit 2)
 
 
 class Master:
@@ -53,7 +54,7 @@ class Master:
     # -- one run -------------------------------------------------------------------------
     def run(self) -> Outcome:
         sysm, t0_wall = self.system, _time.perf_counter()
-        status, reason, where = "completed", "reached stop time", None
+        status, reason, where, refused = "completed", "reached stop time", None, False
         try:
             self._notify("start", sysm)
             self._initialize()
@@ -62,13 +63,15 @@ class Master:
                 reason = stopped_by
         except ComponentError as exc:
             status, reason, where = "failed", str(exc), exc.where
+            refused = isinstance(exc, FmuRefused)
             self._notify_failure(exc)
         except KeyboardInterrupt:
             status, reason = "interrupted", f"interrupted by the user at t={self.time(self.k):g}"
         finally:
             for c in sysm.components:
                 c.terminate()
-        outcome = Outcome(status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall, where)
+        outcome = Outcome(status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall,
+                          where, refused)
         self._notify_finish(outcome)
         return outcome
 

@@ -20,7 +20,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, 
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
-from ..errors import ComponentError, ScenarioError
+from ..errors import ComponentError, FmuRefused, ScenarioError
 from ..ports import Port
 from .base import TYPE_ORDER, Component
 from .fmu_description import closest, fmu_ports, output_dependencies, read_description
@@ -130,7 +130,7 @@ class FmuComponent(Component):
     def _on_log(self, status: int, category: bytes, message: bytes):
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
-        level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
+        level = logging.INFO if status == 0 else logging.WARNING if status <= 2 else logging.ERROR
         if status >= 1:
             self._last_message = text
         if self._instantiate_log is not None:
@@ -221,7 +221,7 @@ class FmuComponent(Component):
                 self.fmu.instantiate(False, self._fmi2_callbacks(), True)
         except Exception as exc:
             self._state = "none"
-            raise ComponentError(self._instantiate_failure(exc), where=f"component {self.name!r} "
+            raise FmuRefused(self._instantiate_failure(exc), where=f"component {self.name!r} "
                                  f"({self.path.name})", time=self._t) from None
         self._state = "instantiated"
         self._instantiate_log = None

@@ -125,6 +125,8 @@ def _fmt(value, spec: str = "g", suffix: str = "") -> str:
 
 
 def variant_status(v: VariantResult) -> str:
+    if v.stopped_by_component and not v.problems:
+        return "completed early"
     if v.status == "completed" and v.partial:
         return "partial"
     return v.status
@@ -152,10 +154,13 @@ def _header(results: Results, generated: str) -> str:
 
 
 def _banner(results: Results) -> str:
-    bad = [v for v in results.variants if v.partial]
+    early = [v for v in results.variants if v.stopped_by_component and not v.problems]
+    bad = [v for v in results.variants if v.partial and v not in early]
     notes = list(results.problems)
     for v in results.variants:
         notes.extend(f"{v.name}: {p}" for p in v.problems)
+    notes.extend(f"{v.name} completed early at t = {_fmt(v.stopped_at)} s of {_fmt(v.stop_time)} s: "
+                 f"{v.run.get('stop_reason')}" for v in early)
     if bad:
         items = []
         for v in bad:
@@ -173,7 +178,9 @@ def _banner(results: Results) -> str:
                 f'<div class="small">The report shows everything that was recorded up to the '
                 f'stop; metrics of a partial variant cover only the recorded span.</div></div>')
     ok = ('<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop '
-          'time</h2>')
+          'time</h2>') if not early else (
+        '<div class="banner ok" id="status"><h2>✓ Completed: '
+        f'{len(early)} of {len(results.variants)} variant(s) stopped early by the FMU</h2>')
     if notes:
         ok += "</div>" + (f'<div class="banner warn"><b>Notes</b><ul>'
                           f'{"".join(f"<li>{esc(n)}</li>" for n in notes)}</ul>')

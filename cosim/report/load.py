@@ -47,6 +47,11 @@ class VariantResult:
         return value
 
     @property
+    def stopped_by_component(self) -> bool:
+        """Completed early: a component (an FMU's terminate request) ended the simulation."""
+        return self.status == "completed" and str(self.run.get("stop_reason") or "").startswith("stopped by")
+
+    @property
     def partial(self) -> bool:
         """True when the run failed, or ended (or its recording ends) before the stop time."""
         if self.status != "completed" or self.problems:

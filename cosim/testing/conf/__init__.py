@@ -1,0 +1,198 @@
+"""FMI conformance test FMUs, built at test time (like the mass-spring-damper).
+
+* :func:`build_feedthrough_fmu` -- ``FeedThrough`` (FMI 2.0) / ``FeedThrough3`` (FMI 3.0),
+  C, compiled with gcc against fmpy's FMI headers: ``y = k u + b`` (direct feedthrough,
+  declared in ModelStructure), ``integral`` of ``u`` (not feedthrough), and ``stop_at``:
+  the step reaching it completes and the FMU ends the simulation itself (FMI 2: Discard +
+  ``fmi2Terminated``; FMI 3: ``terminateSimulation``).
+* :func:`build_refused_fmu` -- archives cosim must refuse with a clear message: Scheduled
+  Execution only, Model Exchange only, no interface, binaries for other platforms only,
+  C sources only, a binary not named after the modelIdentifier.
+* :func:`build_broken_python_fmu` -- a pythonfmu FMU whose code imports a module that
+  exists when it is built but not where it runs: instantiation fails inside the FMU.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from ..cfmu import Var, _fmt, _is_fresh, fmi_headers_dir
+
+CONF_DIR = Path(__file__).parent
+
+FT_VARIABLES: tuple[Var, ...] = (
+    Var("u", 1, "real", "input", "continuous", start=0.0, description="input"),
+    Var("y", 2, "real", "output", "continuous", description="k u + b (direct feedthrough)",
+        depends_on=("u",), initial_depends_on=("u", "k", "b")),
+    Var("integral", 3, "real", "output", "continuous", description="integral of u dt"),
+    Var("k", 4, "real", "parameter", "tunable", "exact", 2.0, description="gain"),
+    Var("b", 5, "real", "parameter", "tunable", "exact", 0.0, description="offset"),
+    Var("stop_at", 6, "real", "parameter", "fixed", "exact", -1.0,
+        description="the FMU ends the simulation after the step reaching this time (< 0: never)"),
+    Var("steps", 7, "int", "output", "discrete", description="doStep calls"),
+    Var("stopped", 8, "bool", "output", "discrete", description="the FMU has ended the simulation"),
+)
+
+FT_TOKENS = {2: "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c21}", 3: "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c31}"}
+PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
+
+
+def model_description(fmi_version: int, name: str, token: str, variables=FT_VARIABLES,
+                      interfaces=("CoSimulation",), stop: float = 2.0, step: float = 0.1) -> bytes:
+    """modelDescription.xml for a variable table, with ModelStructure dependencies."""
+    fmi3 = fmi_version == 3
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0" if fmi3 else "2.0", "modelName": name,
+        ("instantiationToken" if fmi3 else "guid"): token,
+        "description": f"{name}: cosim FMI conformance test FMU",
+        "generationTool": "cosim.testing.conf", "variableNamingConvention": "structured"})
+    for kind in interfaces:
+        ET.SubElement(root, kind, {"modelIdentifier": name,
+                                   **({"canHandleVariableCommunicationStepSize": "true"}
+                                      if kind == "CoSimulation" else {})})
+    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": _fmt(float(stop)),
+                                              "stepSize": _fmt(float(step))})
+    mv = ET.SubElement(root, "ModelVariables")
+    if fmi3:
+        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
+                                      "variability": "continuous"})
+    index = {}
+    for pos, v in enumerate(variables, start=1):
+        index[v.name] = pos
+        attrs = {"name": v.name, "valueReference": str(v.vr), "description": v.description,
+                 "causality": v.causality, "variability": v.variability}
+        if v.initial:
+            attrs["initial"] = v.initial
+        type_attrs = {"start": _fmt(v.start)} if v.start is not None else {}
+        if fmi3:
+            tag = {"real": "Float64", "int": "Int32", "bool": "Boolean"}[v.kind]
+            ET.SubElement(mv, tag, {**attrs, **type_attrs})
+        else:
+            sv = ET.SubElement(mv, "ScalarVariable", attrs)
+            ET.SubElement(sv, {"real": "Real", "int": "Integer", "bool": "Boolean"}[v.kind], type_attrs)
+    vrs = {v.name: v.vr for v in variables}
+
+    def deps(names) -> str:
+        return " ".join(str(r) for r in sorted((vrs if fmi3 else index)[n] for n in names))
+
+    outputs = [v for v in variables if v.causality == "output"]
+    ms = ET.SubElement(root, "ModelStructure")
+    if fmi3:
+        for v in outputs:
+            ET.SubElement(ms, "Output", {"valueReference": str(v.vr), "dependencies": deps(v.depends_on)})
+        for v in outputs:
+            ET.SubElement(ms, "InitialUnknown", {"valueReference": str(v.vr),
+                                                 "dependencies": deps(v.initial_depends_on)})
+    else:
+        outs = ET.SubElement(ms, "Outputs")
+        for v in outputs:
+            ET.SubElement(outs, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.depends_on)})
+        inits = ET.SubElement(ms, "InitialUnknowns")
+        for v in outputs:
+            ET.SubElement(inits, "Unknown", {"index": str(index[v.name]),
+                                             "dependencies": deps(v.initial_depends_on)})
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _pack(fmu: Path, tmp: Path, files: dict[str, bytes | Path]) -> Path:
+    part = tmp / fmu.name
+    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+        for arcname, content in files.items():
+            if isinstance(content, Path):
+                zf.write(content, arcname)
+            else:
+                zf.writestr(arcname, content)
+    os.replace(part, fmu)
+    return fmu
+
+
+def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
+    """Compile and pack ``FeedThrough.fmu`` (FMI 2.0) or ``FeedThrough3.fmu`` (FMI 3.0)."""
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, not {fmi_version!r}")
+    name = "FeedThrough" if fmi_version == 2 else "FeedThrough3"
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu = out_dir / f"{name}.fmu"
+    source = CONF_DIR / f"ft{fmi_version}.c"
+    if _is_fresh(fmu, [source, CONF_DIR / "ft_model.h", Path(__file__)]):
+        return fmu
+    cc = shutil.which(os.environ.get("CC", "gcc"))
+    if cc is None:
+        raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
+    define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
+        lib = Path(tmp) / f"{name}.so"
+        cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-fvisibility=hidden",
+               f"-I{fmi_headers_dir()}", f"-I{CONF_DIR}", f'-D{define}="{FT_TOKENS[fmi_version]}"',
+               str(source), "-o", str(lib), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling {source.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        return _pack(fmu, Path(tmp), {
+            "modelDescription.xml": model_description(fmi_version, name, FT_TOKENS[fmi_version]),
+            f"binaries/{PLATFORMS[fmi_version]}/{lib.name}": lib})
+
+
+#: name -> (FMI version, interfaces, files besides modelDescription.xml)
+REFUSED = {
+    "ScheduledOnly": (3, ("ScheduledExecution",), {"binaries/x86_64-linux/ScheduledOnly.so": b"\0"}),
+    "ModelExchangeOnly": (2, ("ModelExchange",), {"binaries/linux64/ModelExchangeOnly.so": b"\0"}),
+    "NoInterface": (2, (), {}),
+    "OtherPlatforms": (2, ("CoSimulation",), {"binaries/win64/OtherPlatforms.dll": b"\0",
+                                              "binaries/darwin64/OtherPlatforms.dylib": b"\0"}),
+    "OtherPlatforms3": (3, ("CoSimulation",), {"binaries/x86_64-windows/OtherPlatforms3.dll": b"\0",
+                                               "binaries/aarch64-darwin/OtherPlatforms3.dylib": b"\0"}),
+    "SourcesOnly": (2, ("CoSimulation",), {"sources/model.c": b"/* source code FMU */\n"}),
+    "WrongBinaryName": (2, ("CoSimulation",), {"binaries/linux64/SomethingElse.so": b"\0"}),
+}
+
+
+def build_refused_fmu(kind: str, out_dir) -> Path:
+    """An archive cosim must refuse (see :data:`REFUSED`); never loaded, so no real binary."""
+    version, interfaces, files = REFUSED[kind]
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu = out_dir / f"{kind}.fmu"
+    token = "{00000000-0000-0000-0000-%012d}" % (abs(hash(kind)) % 10**12)
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
+        return _pack(fmu, Path(tmp), {"modelDescription.xml": model_description(
+            version, kind, token, interfaces=interfaces), **files})
+
+
+BROKEN_SCRIPT = CONF_DIR / "broken_python_fmu.py"
+MISSING_MODULE = "cosim_conf_vanishing_helper"
+
+
+def build_broken_python_fmu(out_dir) -> Path:
+    """``BrokenPython.fmu`` (pythonfmu, FMI 2.0): its class imports ``MISSING_MODULE``,
+    which exists only while it is built, so instantiating it in a test process fails."""
+    from pythonfmu import FmuBuilder
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu = out_dir / "BrokenPython.fmu"
+    if _is_fresh(fmu, [BROKEN_SCRIPT, Path(__file__)]):
+        return fmu
+    saved_path = list(sys.path)
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
+        helper_dir = Path(tmp) / "helper"
+        helper_dir.mkdir()
+        (helper_dir / f"{MISSING_MODULE}.py").write_text("GAIN = 1.0\n")
+        script = Path(shutil.copy2(BROKEN_SCRIPT, tmp))
+        sys.path.insert(0, str(helper_dir))
+        try:
+            built = FmuBuilder.build_FMU(script, dest=tmp)
+        finally:
+            sys.path[:] = saved_path
+            sys.modules.pop(MISSING_MODULE, None)
+            sys.modules.pop(BROKEN_SCRIPT.stem, None)
+        os.replace(built, fmu)
+    return fmu
