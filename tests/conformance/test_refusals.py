@@ -18,6 +18,7 @@ EXPECTED = {
     "ScheduledOnly": "implements only Scheduled Execution",
     "ModelExchangeOnly": "no Co-Simulation interface (Model Exchange only)",
     "NoInterface": "declares no interface at all",
+    "Fmi1": "is an FMI 1.0 FMU; cosim supports FMI 2.0 and 3.0",
     "OtherPlatforms": "cannot run on this machine (linux64): it has binaries for darwin64, win64 only",
     "OtherPlatforms3": "(x86_64-linux): it has binaries for aarch64-darwin, x86_64-windows only",
     "SourcesOnly": "ships C sources (sources/), but cosim does not compile FMUs",

@@ -48,7 +48,7 @@ def model_description(fmi_version: int, name: str, token: str, variables=FT_VARI
     """modelDescription.xml for a variable table, with ModelStructure dependencies."""
     fmi3 = fmi_version == 3
     root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0" if fmi3 else "2.0", "modelName": name,
+        "fmiVersion": {1: "1.0", 2: "2.0", 3: "3.0"}[fmi_version], "modelName": name,
         ("instantiationToken" if fmi3 else "guid"): token,
         "description": f"{name}: cosim FMI conformance test FMU",
         "generationTool": "cosim.testing.conf", "variableNamingConvention": "structured"})
@@ -146,6 +146,7 @@ REFUSED = {
     "ScheduledOnly": (3, ("ScheduledExecution",), {"binaries/x86_64-linux/ScheduledOnly.so": b"\0"}),
     "ModelExchangeOnly": (2, ("ModelExchange",), {"binaries/linux64/ModelExchangeOnly.so": b"\0"}),
     "NoInterface": (2, (), {}),
+    "Fmi1": (1, (), {"binaries/linux64/Fmi1.so": b"\0"}),
     "OtherPlatforms": (2, ("CoSimulation",), {"binaries/win64/OtherPlatforms.dll": b"\0",
                                               "binaries/darwin64/OtherPlatforms.dylib": b"\0"}),
     "OtherPlatforms3": (3, ("CoSimulation",), {"binaries/x86_64-windows/OtherPlatforms3.dll": b"\0",
