@@ -63,11 +63,15 @@ class ComponentSpec(BaseModel):
     parameters: dict[str, Any] = Field(default_factory=dict)
     every: int = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
+    #: which FMI interface to use (FMUs only); cosim drives co-simulation
+    interface: Literal["co-simulation", "model-exchange", "scheduled-execution"] | None = None
 
     @model_validator(mode="after")
     def _one_kind(self):
         if (self.fmu is None) == (self.python is None):
             raise ValueError("give exactly one of 'fmu: path/to/file.fmu' or 'python: module:Class'")
+        if self.interface is not None and self.fmu is None:
+            raise ValueError("'interface:' applies to FMUs only")
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
         return self

@@ -10,5 +10,6 @@ from .python import PythonComponent
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
     if spec.fmu is not None:
-        return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
+        return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where,
+                            interface=getattr(spec, "interface", None))
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

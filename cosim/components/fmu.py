@@ -70,11 +70,12 @@ class FmuComponent(Component):
 
     kind = "fmu"
 
-    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str):
+    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
+                 interface: str | None = None):
         super().__init__(name, every)
         self.path = Path(path).resolve()
         self.where = where
-        self.md = read_description(self.path, where)
+        self.md = read_description(self.path, where, interface)
         self.fmi3 = self.md.fmiVersion.startswith("3")
         self.inputs, self.outputs, self.parameters, self._settable = fmu_ports(self.md)
         self._dependencies = output_dependencies(self.md, self.inputs, self.outputs)

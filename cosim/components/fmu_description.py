@@ -18,17 +18,40 @@ SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Floa
                    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
 
 
-def read_description(path: Path, where: str):
+INTERFACES = {"co-simulation": ("coSimulation", "Co-Simulation"),
+              "model-exchange": ("modelExchange", "Model Exchange"),
+              "scheduled-execution": ("scheduledExecution", "Scheduled Execution")}
+
+
+def read_description(path: Path, where: str, interface: str | None = None):
     """Model description of a co-simulation FMU; clear errors for everything else.
 
-    Parsed once per file version: validating and then running a scenario, or running
-    several variants, reuse the same parsed description.
+    ``interface`` is the scenario's ``interface:`` (None: co-simulation). Parsed once per
+    file version: validating and then running a scenario, or running several variants,
+    reuse the same parsed description.
     """
     if not path.exists():
         hint = " (build it with 'cosim build-fmus')" if path.name in BUILT_BY_COSIM else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
-    return _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+    md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+    if interface not in (None, "co-simulation"):
+        _refuse_interface(md, path, interface, where)
+    _check_interface(md, path, where)
+    _check_binary(md, path, where)
+    return md
+
+
+def _refuse_interface(md, path: Path, interface: str, where: str) -> None:
+    """The scenario asks for an interface cosim does not drive (or the FMU does not have)."""
+    attr, label = INTERFACES[interface]
+    has = [lab for a, lab in INTERFACES.values() if getattr(md, a, None) is not None]
+    if getattr(md, attr, None) is None:
+        raise ScenarioError(f"interface: {interface}: {path.name} has no {label} interface; it has "
+                            f"{', '.join(has) or 'none'}", where=where)
+    hint = (" (it also has Co-Simulation: drop 'interface:')" if md.coSimulation is not None else "")
+    raise ScenarioError(f"interface: {interface}: cosim drives Co-Simulation FMUs only; {label} "
+                        f"is not supported{hint}", where=where)
 
 
 @functools.lru_cache(maxsize=64)
@@ -45,8 +68,6 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     if md.fmiVersion not in ("2.0", "3.0"):
         raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
                             where=where)
-    _check_interface(md, path, where)
-    _check_binary(md, path, where)
     return md
 
 

@@ -65,3 +65,33 @@ def test_python_hosted_fmu_whose_instantiation_fails(tmp_path_factory, tmp_path)
     assert f"No module named '{MISSING_MODULE}'" in proc.stderr
     assert "instantiating the FMU failed" in proc.stderr and "Traceback" not in proc.stderr
     assert (tmp_path / "base" / "run.json").exists()
+
+
+@pytest.mark.parametrize("interface, expected", [
+    ("model-exchange", "has no Model Exchange interface; it has Co-Simulation"),
+    ("scheduled-execution", "has no Scheduled Execution interface; it has Co-Simulation"),
+    ("co-simulator", "interface"),
+])
+def test_scenario_asking_for_an_interface_the_fmu_does_not_have(msd2_fmu, interface, expected,
+                                                                 tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1},
+                                    "components": {"m": {"fmu": str(msd2_fmu), "interface": interface}}}))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err
+
+
+def test_model_exchange_is_refused_even_when_asked_for(refused_dir, tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1}, "components": {
+        "m": {"fmu": str(refused_dir / "ModelExchangeOnly.fmu"), "interface": "model-exchange"}}}))
+    assert main(["validate", str(path)]) == 2
+    assert "cosim drives Co-Simulation FMUs only; Model Exchange is not supported" in capsys.readouterr().err
+
+
+def test_interface_co_simulation_is_accepted(msd2_fmu, tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1}, "components": {
+        "m": {"fmu": str(msd2_fmu), "interface": "co-simulation"}}}))
+    assert main(["validate", str(path)]) == 0
