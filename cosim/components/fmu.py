@@ -257,6 +257,7 @@ class FmuComponent(Component):
         for tr in self._pulls:
             if tr.fn(*tr.args) > 1:
                 self.log.debug("%s refused in initialization mode", tr.name)
+                self._last_message = ""
                 continue
             if not tr.direct:
                 tr.view[:] = tr.buf
