@@ -61,6 +61,10 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
         raise ScenarioError(f"FMU file not found: {path}", where=where)
     if not zipfile.is_zipfile(path):
         raise ScenarioError(f"{path} is not an FMU (not a zip archive)", where=where)
+    version = _declared_version(path)
+    if version is not None and version not in ("2.0", "3.0"):
+        raise ScenarioError(f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0",
+                            where=where)
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
@@ -69,6 +73,19 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
         raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
                             where=where)
     return md
+
+
+def _declared_version(path: Path) -> str | None:
+    """``fmiVersion`` of modelDescription.xml, read before fmpy parses the rest (an FMI 1.0
+    description can fail fmpy's parser with an unrelated message)."""
+    from xml.etree import ElementTree as ET
+    try:
+        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
+            for _, elem in ET.iterparse(fh, events=("start",)):
+                return elem.get("fmiVersion")
+    except Exception:   # fmpy reports a missing or malformed description
+        return None
+    return None
 
 
 def _check_interface(md, path: Path, where: str) -> None:
