@@ -8,6 +8,7 @@ FMI 2.0 Co-Simulation, their Python code in resources/). What works here and wha
   set the angle of a wire"), status Fatal; cosim ends the run as failed, without crashing.
 """
 import importlib.metadata
+import json
 import os
 import subprocess
 import sys
@@ -31,6 +32,18 @@ def crane_fmu(name: str) -> Path:
     pytest.skip(f"crane-fmu ships no {name}.fmu")
 
 
+def fmpy_reference(fmu: Path, out: Path, **kwargs) -> np.ndarray:
+    """fmpy.simulate_fmu in a child process: these FMUs ship their own (older) pythonfmu and
+    component_model in resources/ and import them into the hosting Python, which would
+    shadow the installed pythonfmu for every pythonfmu FMU loaded later in this process."""
+    code = ("import sys, json, numpy as np; from fmpy import simulate_fmu; "
+            "r = simulate_fmu(sys.argv[1], **json.loads(sys.argv[2])); np.save(sys.argv[3], r)")
+    proc = subprocess.run([sys.executable, "-c", code, str(fmu), json.dumps(kwargs), str(out)],
+                          capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr
+    return np.load(out)
+
+
 def cosim_cli(*args, cwd=None):
     """In a child process: pythonfmu FMUs import their own modules into the hosting Python."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -40,7 +53,7 @@ def cosim_cli(*args, cwd=None):
 
 @pytest.mark.parametrize("name", ["HarmonicOscillator6D", "DrivingForce", "MobileCrane",
                                   "MobileCraneStraight"])
-def test_inspect_lists_variables(name):
+def test_inspect_lists_variables(name):   # reads modelDescription.xml only: nothing is loaded
     from cosim.components.fmu_description import describe_fmu
     text = describe_fmu(crane_fmu(name))
     assert "FMI version:  2.0" in text and "PythonFMU" in text
@@ -52,7 +65,6 @@ def test_inspect_lists_variables(name):
     ("DrivingForce", {}, ["f[0]", "f[1]", "f[2]"]),
 ])
 def test_run_agrees_with_fmpy(name, inputs, outputs, tmp_path):
-    from fmpy import simulate_fmu
     fmu = crane_fmu(name)
     data = {"name": name, "time": {"start": 0.0, "stop": 1.0, "step": 0.01},
             "components": {"m": {"fmu": str(fmu)}},
@@ -63,8 +75,8 @@ def test_run_agrees_with_fmpy(name, inputs, outputs, tmp_path):
     assert proc.returncode == 0, proc.stderr
     from cosim.results import load_run
     res = load_run(tmp_path / "out" / "base")
-    ref = simulate_fmu(str(fmu), stop_time=1.0, step_size=0.01, output_interval=0.01,
-                       start_values=inputs, output=outputs)
+    ref = fmpy_reference(fmu, tmp_path / "ref.npy", stop_time=1.0, step_size=0.01,
+                         output_interval=0.01, start_values=inputs, output=outputs)
     assert len(ref) == len(res.time)
     for out in outputs:
         np.testing.assert_allclose(res[f"m.{out}"], ref[out], rtol=1e-9, atol=1e-12, err_msg=out)
