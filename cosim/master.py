@@ -81,7 +81,10 @@ class Master:
         return tm.stop if k == self.system.n_steps else tm.start + k * tm.step
 
     def _initialize(self) -> None:
-        """Instantiate and initialize in dependency order, apply t0 events, exchange initial values."""
+        """Every component enters initialization (FMUs: instantiated, parameters set,
+        initialization mode), t0 events apply, then one after the other in dependency order
+        each gets its inputs at t0 and starts (FMUs leave initialization mode), so a
+        direct-feedthrough output at t0 reflects its connected input."""
         sysm = self.system
         tm = sysm.scenario.time
         gather = {c.name: idx for c, idx in sysm.gathers}
@@ -109,7 +112,7 @@ class Master:
             self.k = k + 1
             self._after_step(self.k, self.time(self.k))
             for c in comps:
-                if c.stop_request:
+                if c.stop_request and self.k < n:   # at the stop time it changes nothing
                     return c.stop_request
         return None
 
