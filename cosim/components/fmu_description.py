@@ -23,10 +23,11 @@ INTERFACES = {"co-simulation": ("coSimulation", "Co-Simulation"),
               "scheduled-execution": ("scheduledExecution", "Scheduled Execution")}
 
 
-def read_description(path: Path, where: str, interface: str | None = None):
+def read_description(path: Path, where: str, interface: str | None = None, runnable: bool = True):
     """Model description of a co-simulation FMU; clear errors for everything else.
 
-    ``interface`` is the scenario's ``interface:`` (None: co-simulation). Parsed once per
+    ``interface`` is the scenario's ``interface:`` (None: co-simulation); ``runnable=False``
+    skips the interface and binary checks (``inspect`` describes any FMU). Parsed once per
     file version: validating and then running a scenario, or running several variants,
     reuse the same parsed description.
     """
@@ -35,6 +36,8 @@ def read_description(path: Path, where: str, interface: str | None = None):
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
     md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
+    if not runnable:
+        return md
     if interface not in (None, "co-simulation"):
         _refuse_interface(md, path, interface, where)
     _check_interface(md, path, where)
@@ -229,9 +232,29 @@ def closest(name: str, candidates) -> str:
     return f"; did you mean {match[0]!r}?" if match else ""
 
 
+def _feedthrough_text(md, inputs, outputs) -> str:
+    """'y <- u; z <- u, w' from ModelStructure, or what is assumed without it."""
+    deps = output_dependencies(md, inputs, outputs)
+    if not inputs:
+        return "none (no inputs)"
+    if deps and not any(declared for _, declared in deps.values()):
+        return "not declared (ModelStructure lists no dependencies): every output may depend on every input"
+    pairs = [f"{o} <- {', '.join(sorted(d))}" + ("" if declared else " (assumed)")
+             for o, (d, declared) in deps.items() if d]
+    return "; ".join(pairs) or "none (no output depends on an input within a step)"
+
+
 def describe_fmu(path: Path) -> str:
     """A human-readable summary of an FMU for ``cosim inspect``."""
-    md = read_description(path, where=str(path))
+    md = read_description(path, where=str(path), runnable=False)
+    try:
+        read_description(path, where=str(path))
+        runs = "yes"
+    except ScenarioError as exc:   # describe it anyway, and say why it cannot run
+        runs = f"no: {str(exc).removeprefix(f'{path}: ').removeprefix(f'{path} ')}"
+    if md.coSimulation is None:
+        return "\n".join([f"{path}", f"  model:        {md.modelName}",
+                          f"  FMI version:  {md.fmiVersion}", f"  runs here:    {runs}"])
     inputs, outputs, params, _ = fmu_ports(md)
     lines = [
         f"{path}",
@@ -239,10 +262,12 @@ def describe_fmu(path: Path) -> str:
         f"  FMI version:  {md.fmiVersion}",
         f"  GUID/token:   {md.guid}",
         f"  generator:    {md.generationTool or '-'}",
+        f"  runs here:    {runs}",
         f"  description:  {md.description or '-'}",
         f"  co-simulation: canHandleVariableCommunicationStepSize="
         f"{md.coSimulation.canHandleVariableCommunicationStepSize}",
     ]
+    lines.append(f"  direct feedthrough: {_feedthrough_text(md, inputs, outputs)}")
     if md.defaultExperiment is not None:
         de = md.defaultExperiment
         lines.append(f"  default experiment: start={de.startTime} stop={de.stopTime} step={de.stepSize}")

@@ -35,13 +35,20 @@ def refused_dir(tmp_path_factory):
 
 
 @pytest.mark.parametrize("kind", list(EXPECTED))
-@pytest.mark.parametrize("command", ["validate", "run", "inspect"])
+@pytest.mark.parametrize("command", ["validate", "run"])
 def test_refused_fmu(kind, command, refused_dir, tmp_path, capsys):
     fmu = refused_dir / f"{kind}.fmu"
     args = [command, str(fmu)] + (["--out", str(tmp_path), "--no-progress"] if command == "run" else [])
     assert main(args) == 2
     err = capsys.readouterr().err
     assert EXPECTED[kind] in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", [k for k in EXPECTED if k != "Fmi1"])
+def test_inspect_describes_a_refused_fmu_and_says_why(kind, refused_dir, capsys):
+    assert main(["inspect", str(refused_dir / f"{kind}.fmu")]) == 0
+    out = capsys.readouterr().out
+    assert f"model:        {kind}" in out and "runs here:    no: " in out and EXPECTED[kind] in out
 
 
 def test_refused_fmu_in_a_scenario_names_the_component(refused_dir, tmp_path, capsys):
