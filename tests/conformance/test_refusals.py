@@ -60,10 +60,11 @@ def test_refused_fmu_in_a_scenario_names_the_component(refused_dir, tmp_path, ca
     assert "components.plant" in err and "darwin64, win64" in err
 
 
-def test_python_hosted_fmu_whose_instantiation_fails(tmp_path_factory, tmp_path):
+@pytest.mark.parametrize("fmi_version", [2, 3], ids=["pythonfmu", "pythonfmu3"])
+def test_python_hosted_fmu_whose_instantiation_fails(fmi_version, tmp_path_factory, tmp_path):
     """Run in a child process: it must end with exit 2 and the FMU's own log (the missing
     module), not a segfault (exit 139) or a traceback."""
-    fmu = build_broken_python_fmu(tmp_path_factory.mktemp("broken"))
+    fmu = build_broken_python_fmu(tmp_path_factory.mktemp("broken"), fmi_version)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, "-c", "from cosim.cli import entry_point; entry_point()",
                            "run", str(fmu), "--out", str(tmp_path), "--no-progress", "--no-report"],

@@ -168,32 +168,37 @@ def build_refused_fmu(kind: str, out_dir) -> Path:
             version, kind, token, interfaces=interfaces), **files})
 
 
-BROKEN_SCRIPT = CONF_DIR / "broken_python_fmu.py"
+BROKEN_SCRIPTS = {2: CONF_DIR / "broken_python_fmu.py", 3: CONF_DIR / "broken_python_fmu3.py"}
 MISSING_MODULE = "cosim_conf_vanishing_helper"
 
 
-def build_broken_python_fmu(out_dir) -> Path:
-    """``BrokenPython.fmu`` (pythonfmu, FMI 2.0): its class imports ``MISSING_MODULE``,
-    which exists only while it is built, so instantiating it in a test process fails."""
-    from pythonfmu import FmuBuilder
+def build_broken_python_fmu(out_dir, fmi_version: int = 2) -> Path:
+    """``BrokenPython.fmu`` (pythonfmu, FMI 2.0) or ``BrokenPython3.fmu`` (pythonfmu3, FMI 3.0):
+    its class imports ``MISSING_MODULE``, which exists only while it is built, so
+    instantiating it in a test process fails inside the FMU."""
+    if fmi_version == 3:
+        from pythonfmu3 import FmuBuilder
+    else:
+        from pythonfmu import FmuBuilder
 
+    script_src = BROKEN_SCRIPTS[fmi_version]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = out_dir / "BrokenPython.fmu"
-    if _is_fresh(fmu, [BROKEN_SCRIPT, Path(__file__)]):
+    fmu = out_dir / ("BrokenPython3.fmu" if fmi_version == 3 else "BrokenPython.fmu")
+    if _is_fresh(fmu, [script_src, Path(__file__)]):
         return fmu
     saved_path = list(sys.path)
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         helper_dir = Path(tmp) / "helper"
         helper_dir.mkdir()
         (helper_dir / f"{MISSING_MODULE}.py").write_text("GAIN = 1.0\n")
-        script = Path(shutil.copy2(BROKEN_SCRIPT, tmp))
+        script = Path(shutil.copy2(script_src, tmp))
         sys.path.insert(0, str(helper_dir))
         try:
             built = FmuBuilder.build_FMU(script, dest=tmp)
         finally:
             sys.path[:] = saved_path
             sys.modules.pop(MISSING_MODULE, None)
-            sys.modules.pop(BROKEN_SCRIPT.stem, None)
+            sys.modules.pop(script_src.stem, None)
         os.replace(built, fmu)
     return fmu
