@@ -56,6 +56,10 @@ def _cmd_run(args) -> int:
                   f"({rtf}){early} -> {r.folder}")
         else:
             code = 130 if o.status == "interrupted" else 2 if o.refused else max(code, 1)
+            if o.refused:   # the FMU cannot run here: bad input, nothing was simulated
+                print(f"{r.variant}: cannot run: {o.stop_reason}\n  (recorded in {r.folder})",
+                      file=sys.stderr)
+                continue
             print(f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
                   f"  results up to the failure written to {r.folder}", file=sys.stderr)
     out = runs[0].folder.parent if runs else None
