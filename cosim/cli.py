@@ -70,6 +70,7 @@ def _cmd_run(args) -> int:
 
 def _cmd_validate(args) -> int:
     import tempfile
+
     from .api import check_scenario, check_scenario_text, fmu_scenario, is_fmu_file
     from .scenario import load_scenario
     if is_fmu_file(args.scenario):   # the FMU on its own, as 'cosim run model.fmu' would run it

@@ -205,22 +205,22 @@ def _order(components: list[Component], connections: list[Connection], loaded) -
     is only assumed (an FMU without ModelStructure dependencies, e.g. pythonfmu); a loop of
     declared direct-feedthrough paths is an algebraic loop and refused."""
     feedthrough = {c.name: c.feedthrough() for c in components}
-    preds = {c.name: set() for c in components}
+    preds: dict[str, set[str]] = {c.name: set() for c in components}
     leaving: dict[str, list[Connection]] = {c.name: [] for c in components}
     for conn in connections:
-        s, d = conn.src.component, conn.dst.component
-        if s is not d:
-            preds[d.name].add(s.name)
-        leaving[s.name].append(conn)
+        src, dst = conn.src.component, conn.dst.component
+        if src is not dst:
+            preds[dst.name].add(src.name)
+        leaving[src.name].append(conn)
     level = {c.name: 0 for c in components}   # 0 none, 1 assumed, 2 declared feedthrough
     declared_next: dict[int, list[Connection]] = {}
     for conn in connections:
-        d = conn.dst.component.name
+        target = conn.dst.component.name
         declared_next[id(conn)] = []
-        for out in leaving[d]:
+        for out in leaving[target]:
             kind = _through(conn, out, feedthrough)
             if kind is not False:
-                level[d] = max(level[d], 2 if kind else 1)
+                level[target] = max(level[target], 2 if kind else 1)
             if kind:
                 declared_next[id(conn)].append(out)
     _check_algebraic_loops(connections, declared_next, loaded)

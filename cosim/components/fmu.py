@@ -12,6 +12,7 @@ import logging
 import shutil
 from ctypes import POINTER, byref, c_uint
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fmpy import extract
@@ -84,7 +85,7 @@ class FmuComponent(Component):
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
         self._t = 0.0
-        self.fmu = None
+        self.fmu: Any = None   # FMU2Slave | FMU3Slave once instantiated
         self._unzipdir = None
         self._state = "none"    # none | instantiated | initialization | step | failed | fatal
         self._instantiate_log: list[str] | None = None

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -162,7 +163,7 @@ def build_refused_fmu(kind: str, out_dir) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / f"{kind}.fmu"
-    token = "{00000000-0000-0000-0000-%012d}" % (abs(hash(kind)) % 10**12)
+    token = f"{{00000000-0000-0000-0000-{zlib.crc32(kind.encode()):012d}}}"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         return _pack(fmu, Path(tmp), {"modelDescription.xml": model_description(
             version, kind, token, interfaces=interfaces), **files})
