@@ -1,4 +1,5 @@
 """The library API behind the CLI: load, run variants, write results, metrics and report."""
+
 from __future__ import annotations
 
 import importlib
@@ -46,9 +47,14 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
         raise ScenarioError(f"metrics: cannot load {spec!r}: {exc}", where=str(loaded.path)) from None
 
 
-def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True, system: System | None = None,
-                observers: Iterable[Observer] = ()) -> RunResult:
+def run_variant(
+    loaded: LoadedScenario,
+    variant: str | None,
+    out: Path,
+    progress: bool = True,
+    system: System | None = None,
+    observers: Iterable[Observer] = (),
+) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
@@ -62,7 +68,7 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
     files = RunFiles(Path(out) / name, loaded, variant, master.recorder)
-    master.observers[1:1] = [files, *observers]   # files right after the recorder
+    master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
     results = files.results
     assert results is not None
@@ -88,10 +94,15 @@ def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> t
     return metrics, metrics_meta
 
 
-def run_scenario(path: str | Path, variant: str | None = None, out: str | Path | None = None,
-                 progress: bool = True, report: bool = True,
-                 overrides: dict | None = None,
-                 observers: Iterable[Observer] = ()) -> list[RunResult]:
+def run_scenario(
+    path: str | Path,
+    variant: str | None = None,
+    out: str | Path | None = None,
+    progress: bool = True,
+    report: bool = True,
+    overrides: dict | None = None,
+    observers: Iterable[Observer] = (),
+) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
@@ -108,11 +119,10 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
-    systems = build_systems(loaded, names)   # fail on bad input before anything runs
+    systems = build_systems(loaded, names)  # fail on bad input before anything runs
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v],
-                                observers=observers))
+        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v], observers=observers))
         if runs[-1].outcome.status == "interrupted":
             break
     if report:
@@ -137,10 +147,12 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
     names = variants if variants is not None else (list(loaded.variants) or [None])
     summaries = []
     for v, system in build_systems(loaded, names).items():
-        summaries.append(f"{v or 'base'}: {len(system.components)} components, "
-                         f"{len(system.connections)} connections, {len(system.record_names)} recorded "
-                         f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
-                         f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})")
+        summaries.append(
+            f"{v or 'base'}: {len(system.components)} components, "
+            f"{len(system.connections)} connections, {len(system.record_names)} recorded "
+            f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
+            f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})"
+        )
     return summaries
 
 
@@ -183,26 +195,32 @@ def check_scenario_text(path: str | Path) -> None:
     try:
         data = p.read_bytes()
     except OSError:
-        return   # the loader reports missing or unreadable files
+        return  # the loader reports missing or unreadable files
     try:
         data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f"not a scenario file: byte {exc.start} (0x{data[exc.start]:02x}) is not "
-                            "UTF-8 text. A scenario is a YAML text file; to simulate an FMU, give the "
-                            ".fmu file itself", where=str(p)) from None
+        raise ScenarioError(
+            f"not a scenario file: byte {exc.start} (0x{data[exc.start]:02x}) is not "
+            "UTF-8 text. A scenario is a YAML text file; to simulate an FMU, give the "
+            ".fmu file itself",
+            where=str(p),
+        ) from None
 
 
 def _identifier(text: str) -> str:
     import re
+
     name = re.sub(r"\W", "_", text or "model").strip("_") or "model"
     return name if re.match(r"[A-Za-z_]", name) else f"m_{name}"
 
 
-def fmu_experiment(md, start: float | None = None, stop: float | None = None,
-                   step: float | None = None) -> dict:
+def fmu_experiment(
+    md, start: float | None = None, stop: float | None = None, step: float | None = None
+) -> dict:
     """The run's time: given values, else the FMU's default experiment, else start 0, stop
     start + 1 s, step (stop - start) / 500. The step is shortened to divide the span."""
     import math
+
     de = md.defaultExperiment
 
     def pick(given, attr):
@@ -227,20 +245,28 @@ def fmu_experiment(md, start: float | None = None, stop: float | None = None,
     return {"start": t0, "stop": t1, "step": h}
 
 
-def fmu_scenario(fmu: str | Path, folder: str | Path, start: float | None = None,
-                 stop: float | None = None, step: float | None = None) -> Path:
+def fmu_scenario(
+    fmu: str | Path,
+    folder: str | Path,
+    start: float | None = None,
+    stop: float | None = None,
+    step: float | None = None,
+) -> Path:
     """Write ``folder/scenario.yaml`` running one FMU on its default experiment, recording
     every output; return its path (it reruns with ``cosim run``)."""
     import yaml
     from .components.fmu_description import read_description
+
     path = Path(fmu).resolve()
     md = read_description(path, where=str(fmu))
     name = _identifier(md.modelName)
-    data = {"name": name,
-            "description": f"{md.modelName} ({path.name}) on its own, as 'cosim run {path.name}'",
-            "time": fmu_experiment(md, start, stop, step),
-            "algorithm": "jacobi",
-            "components": {name: {"fmu": str(path)}}}
+    data = {
+        "name": name,
+        "description": f"{md.modelName} ({path.name}) on its own, as 'cosim run {path.name}'",
+        "time": fmu_experiment(md, start, stop, step),
+        "algorithm": "jacobi",
+        "components": {name: {"fmu": str(path)}},
+    }
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / "scenario.yaml"
@@ -248,13 +274,21 @@ def fmu_scenario(fmu: str | Path, folder: str | Path, start: float | None = None
     return out
 
 
-def run_fmu(fmu: str | Path, out: str | Path | None = None, start: float | None = None,
-            stop: float | None = None, step: float | None = None, progress: bool = True,
-            report: bool = True, overrides: dict | None = None) -> list[RunResult]:
+def run_fmu(
+    fmu: str | Path,
+    out: str | Path | None = None,
+    start: float | None = None,
+    stop: float | None = None,
+    step: float | None = None,
+    progress: bool = True,
+    report: bool = True,
+    overrides: dict | None = None,
+) -> list[RunResult]:
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
     ``scenario.yaml`` and the report go to ``out`` (default ``results/<model name>/``)."""
     from .components.fmu_description import read_description
+
     md = read_description(Path(fmu).resolve(), where=str(fmu))
     out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)
     scenario = fmu_scenario(fmu, out, start, stop, step)

@@ -41,8 +41,14 @@ class Master:
     ``recorder`` (always present) and ``progress`` are observers like any in ``observers``.
     """
 
-    def __init__(self, system: System, progress: bool = True, label: str = "",
-                 observers: Iterable[Observer] = (), algorithm: Algorithm | None = None):
+    def __init__(
+        self,
+        system: System,
+        progress: bool = True,
+        label: str = "",
+        observers: Iterable[Observer] = (),
+        algorithm: Algorithm | None = None,
+    ):
         self.system = system
         self.recorder = Recorder.for_system(system)
         self.algorithm = algorithm or make_algorithm(system)
@@ -70,8 +76,9 @@ class Master:
         finally:
             for c in sysm.components:
                 c.terminate()
-        outcome = Outcome(status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall,
-                          where, refused)
+        outcome = Outcome(
+            status, reason, self.k, self.time(self.k), _time.perf_counter() - t0_wall, where, refused
+        )
         self._notify_finish(outcome)
         return outcome
 
@@ -112,7 +119,7 @@ class Master:
             self.k = k + 1
             self._after_step(self.k, self.time(self.k))
             for c in comps:
-                if c.stop_request and self.k < n:   # at the stop time it changes nothing
+                if c.stop_request and self.k < n:  # at the stop time it changes nothing
                     return c.stop_request
         return None
 
@@ -149,8 +156,9 @@ class Master:
 
     @staticmethod
     def _observer_error(ob: Observer, hook: str, exc: Exception, t: float) -> ComponentError:
-        return ComponentError(f"{hook} raised {type(exc).__name__}: {exc}",
-                              where=f"observer {type(ob).__name__}", time=t)
+        return ComponentError(
+            f"{hook} raised {type(exc).__name__}: {exc}", where=f"observer {type(ob).__name__}", time=t
+        )
 
     def _notify(self, hook: str, *args) -> None:
         for ob in self.observers:
@@ -175,5 +183,6 @@ class Master:
             except Exception as exc:
                 import logging
 
-                logging.getLogger("cosim").error("observer %s finish failed: %s: %s",
-                                                 type(ob).__name__, type(exc).__name__, exc)
+                logging.getLogger("cosim").error(
+                    "observer %s finish failed: %s: %s", type(ob).__name__, type(exc).__name__, exc
+                )

@@ -15,6 +15,7 @@ Call order, once per run (owned by the master):
    after that step, as completed.
 5. ``terminate()`` -- always, also after a failure.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """Build the right adapter for a scenario's component entry."""
+
 from __future__ import annotations
 
 from ..scenario import ComponentSpec, LoadedScenario
@@ -10,6 +11,12 @@ from .python import PythonComponent
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
     if spec.fmu is not None:
-        return FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where,
-                            interface=getattr(spec, "interface", None))
+        return FmuComponent(
+            name,
+            loaded.resolve(spec.fmu),
+            spec.parameters,
+            spec.every,
+            where,
+            interface=getattr(spec, "interface", None),
+        )
     return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)

@@ -5,6 +5,7 @@ step there is one get call and one set call per FMI data type, straight into the
 signal bus. Status codes are checked on every call: Warning is logged, anything worse
 stops the run with the component, the call, the time and the FMU's last log message.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -16,8 +17,13 @@ from typing import Any
 
 import numpy as np
 from fmpy import extract
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-    fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+)
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
@@ -42,10 +48,14 @@ FMI2_TYPES = {
 FMI3_TYPES = {
     "Float64": (ctypes.c_double, np.float64, "Float64"),
     "Float32": (ctypes.c_float, np.float32, "Float32"),
-    "Int8": (ctypes.c_int8, np.int8, "Int8"), "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
-    "Int16": (ctypes.c_int16, np.int16, "Int16"), "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
-    "Int32": (ctypes.c_int32, np.int32, "Int32"), "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
-    "Int64": (ctypes.c_int64, np.int64, "Int64"), "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
+    "Int8": (ctypes.c_int8, np.int8, "Int8"),
+    "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
+    "Int16": (ctypes.c_int16, np.int16, "Int16"),
+    "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
+    "Int32": (ctypes.c_int32, np.int32, "Int32"),
+    "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
+    "Int64": (ctypes.c_int64, np.int64, "Int64"),
+    "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
     "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
     "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
 }
@@ -71,8 +81,9 @@ class FmuComponent(Component):
 
     kind = "fmu"
 
-    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
-                 interface: str | None = None):
+    def __init__(
+        self, name: str, path: Path, parameters: dict, every: int, where: str, interface: str | None = None
+    ):
         super().__init__(name, every)
         self.path = Path(path).resolve()
         self.where = where
@@ -85,11 +96,11 @@ class FmuComponent(Component):
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
         self._t = 0.0
-        self.fmu: Any = None   # FMU2Slave | FMU3Slave once instantiated
+        self.fmu: Any = None  # FMU2Slave | FMU3Slave once instantiated
         self._unzipdir = None
-        self._state = "none"    # none | instantiated | initialization | step | failed | fatal
+        self._state = "none"  # none | instantiated | initialization | step | failed | fatal
         self._instantiate_log: list[str] | None = None
-        self.stop_request: str | None = None   # set when the FMU ends the simulation itself
+        self.stop_request: str | None = None  # set when the FMU ends the simulation itself
 
     def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
         """From the model description's ModelStructure (an output it omits may depend on all)."""
@@ -104,8 +115,10 @@ class FmuComponent(Component):
             if port is not None and port.is_array:
                 values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
                 if len(values) != port.size:
-                    raise ScenarioError(f"parameter {key!r} has {port.size} elements, got {len(values)}",
-                                        where=f"{self.where}.parameters")
+                    raise ScenarioError(
+                        f"parameter {key!r} has {port.size} elements, got {len(values)}",
+                        where=f"{self.where}.parameters",
+                    )
                 for i, v in enumerate(values, 1):
                     resolved.append((self._settable[f"{key}[{i}]"], v))
             elif key in self._settable:
@@ -118,7 +131,9 @@ class FmuComponent(Component):
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
             raise ScenarioError(
                 f"{self.md.modelName} has no parameter or input {names}{hint}; "
-                f"valid: {', '.join(valid) or '(none)'}", where=f"{self.where}.parameters")
+                f"valid: {', '.join(valid) or '(none)'}",
+                where=f"{self.where}.parameters",
+            )
         return resolved
 
     def output_layout(self) -> list[Port]:
@@ -137,17 +152,20 @@ class FmuComponent(Component):
             self._last_message = text
         if self._instantiate_log is not None:
             self._instantiate_log.append(f"[{STATUS[status] if 0 <= status < 6 else status}] {text}")
-        self.log.log(level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status,
-                     f"{cat}: " if cat else "", text)
+        self.log.log(
+            level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status, f"{cat}: " if cat else "", text
+        )
 
     def _fmi2_callbacks(self):
         def logger(env, instance, status, category, message):
             self._on_log(status, category, message)
+
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         from fmpy.logging import addLoggerProxy
+
         addLoggerProxy(byref(cb))
         self._callbacks = cb  # keep alive
         return cb
@@ -163,8 +181,11 @@ class FmuComponent(Component):
             self._last_message = ""
             return
         self._state = "fatal" if status == 4 else "failed"
-        raise ComponentError(f"{call} returned {label} at t={self._t:g}{detail}",
-                             where=f"component {self.name!r} ({self.path.name})", time=self._t)
+        raise ComponentError(
+            f"{call} returned {label} at t={self._t:g}{detail}",
+            where=f"component {self.name!r} ({self.path.name})",
+            time=self._t,
+        )
 
     def _guard(self, call: str, fn, *args):
         """Run an fmpy high-level call, turning its exceptions into ComponentError."""
@@ -174,9 +195,11 @@ class FmuComponent(Component):
             raise
         except Exception as exc:
             detail = f": {self._last_message}" if self._last_message else ""
-            raise ComponentError(f"{call} failed at t={self._t:g}: {exc}{detail}",
-                                 where=f"component {self.name!r} ({self.path.name})",
-                                 time=self._t) from None
+            raise ComponentError(
+                f"{call} failed at t={self._t:g}: {exc}{detail}",
+                where=f"component {self.name!r} ({self.path.name})",
+                time=self._t,
+            ) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
@@ -210,21 +233,33 @@ class FmuComponent(Component):
     def _instantiate(self) -> None:
         """Create the instance with a logger that keeps every message; a failure names the
         FMU's own log lines (a Python-hosted FMU explains a failed import only there)."""
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        kwargs = dict(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         self._instantiate_log = []
         try:
             if self.fmi3:
                 self.fmu = FMU3Slave(**kwargs)
-                self.fmu.instantiate(False, True, False, False,
-                                     lambda env, status, category, message: self._on_log(status, category, message))
+                self.fmu.instantiate(
+                    False,
+                    True,
+                    False,
+                    False,
+                    lambda env, status, category, message: self._on_log(status, category, message),
+                )
             else:
                 self.fmu = FMU2Slave(**kwargs)
                 self.fmu.instantiate(False, self._fmi2_callbacks(), True)
         except Exception as exc:
             self._state = "none"
-            raise FmuRefused(self._instantiate_failure(exc), where=f"component {self.name!r} "
-                                 f"({self.path.name})", time=self._t) from None
+            raise FmuRefused(
+                self._instantiate_failure(exc),
+                where=f"component {self.name!r} ({self.path.name})",
+                time=self._t,
+            ) from None
         self._state = "instantiated"
         self._instantiate_log = None
         self._debug_logging()
@@ -233,13 +268,14 @@ class FmuComponent(Component):
         lines = self._instantiate_log or []
         msg = f"instantiating the FMU failed ({exc})"
         if lines:
-            msg += "; the FMU logged:\n    " + "\n    ".join(
-                ln.replace("\n", "\n    ") for ln in lines[-20:])
+            msg += "; the FMU logged:\n    " + "\n    ".join(ln.replace("\n", "\n    ") for ln in lines[-20:])
         else:
             msg += "; it logged nothing"
         if self._python_hosted():
-            msg += ("\n  (a Python-hosted FMU: it runs in this Python interpreter, which must "
-                    "provide every module its code imports)")
+            msg += (
+                "\n  (a Python-hosted FMU: it runs in this Python interpreter, which must "
+                "provide every module its code imports)"
+            )
         return msg
 
     def _debug_logging(self) -> None:
@@ -308,13 +344,13 @@ class FmuComponent(Component):
         self._pulls = []
         for fmi_type, vrs, start in groups(self.output_layout(), self.out_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            view = self.bus[start:start + len(vrs)]
+            view = self.bus[start : start + len(vrs)]
             name = f"{prefix}Get{suffix}"
             self._pulls.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
         self._pushes = []
         for fmi_type, vrs, start in groups(self.input_layout(), self.in_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            view = self.in_buf[start:start + len(vrs)]
+            view = self.in_buf[start : start + len(vrs)]
             name = f"{prefix}Set{suffix}"
             self._pushes.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
         if self.fmi3:
@@ -337,7 +373,7 @@ class FmuComponent(Component):
         self._t = t
         if self.fmi3:
             status = self._do_step_fn(self._inst, t, dt, True, *self._flag_refs)
-            if self._flags[1].value:    # terminateSimulation (with OK, Warning or Discard)
+            if self._flags[1].value:  # terminateSimulation (with OK, Warning or Discard)
                 if status <= 2:
                     return self._stopped_by_fmu(t, dt, self._flags[3].value if status == 2 else t + dt)
             if status:
@@ -374,8 +410,9 @@ class FmuComponent(Component):
         self._state = "stopped"
         self._t = t_end
         detail = f": {self._last_message}" if self._last_message else ""
-        self.stop_request = (f"stopped by the FMU at t = {t_end:g} s (component {self.name!r}, "
-                             f"{self.path.name}){detail}")
+        self.stop_request = (
+            f"stopped by the FMU at t = {t_end:g} s (component {self.name!r}, {self.path.name}){detail}"
+        )
         self.log.info("%s", self.stop_request)
 
     def pull_outputs(self) -> None:
@@ -394,7 +431,7 @@ class FmuComponent(Component):
             if state in ("step", "stopped"):
                 try:
                     fmu.terminate()
-                except Exception as exc:   # a failed FMU may refuse; free it regardless
+                except Exception as exc:  # a failed FMU may refuse; free it regardless
                     self.log.debug("terminate failed: %s", exc)
             try:
                 free = fmu.fmi3FreeInstance if self.fmi3 else fmu.fmi2FreeInstance
@@ -420,6 +457,12 @@ class FmuComponent(Component):
         return not self._python_hosted()
 
     def metadata(self) -> dict:
-        return {"name": self.name, "kind": "fmu", "source": str(self.path),
-                "model_name": self.md.modelName, "guid": self.md.guid,
-                "fmi_version": self.md.fmiVersion, "generation_tool": self.md.generationTool}
+        return {
+            "name": self.name,
+            "kind": "fmu",
+            "source": str(self.path),
+            "model_name": self.md.modelName,
+            "guid": self.md.guid,
+            "fmi_version": self.md.fmiVersion,
+            "generation_tool": self.md.generationTool,
+        }

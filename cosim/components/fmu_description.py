@@ -1,4 +1,5 @@
 """Read an FMU's model description once and turn its variables into ports."""
+
 from __future__ import annotations
 
 import difflib
@@ -14,13 +15,29 @@ from ..ports import Port, canonical_type, split_element
 #: FMUs that ``cosim build-fmus`` writes into fmus/
 BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
 
-SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
-                   "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
+SUPPORTED_TYPES = {
+    "Real",
+    "Integer",
+    "Enumeration",
+    "Boolean",
+    "Float64",
+    "Float32",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+}
 
 
-INTERFACES = {"co-simulation": ("coSimulation", "Co-Simulation"),
-              "model-exchange": ("modelExchange", "Model Exchange"),
-              "scheduled-execution": ("scheduledExecution", "Scheduled Execution")}
+INTERFACES = {
+    "co-simulation": ("coSimulation", "Co-Simulation"),
+    "model-exchange": ("modelExchange", "Model Exchange"),
+    "scheduled-execution": ("scheduledExecution", "Scheduled Execution"),
+}
 
 
 def read_description(path: Path, where: str, interface: str | None = None, runnable: bool = True):
@@ -50,11 +67,16 @@ def _refuse_interface(md, path: Path, interface: str, where: str) -> None:
     attr, label = INTERFACES[interface]
     has = [lab for a, lab in INTERFACES.values() if getattr(md, a, None) is not None]
     if getattr(md, attr, None) is None:
-        raise ScenarioError(f"interface: {interface}: {path.name} has no {label} interface; it has "
-                            f"{', '.join(has) or 'none'}", where=where)
-    hint = (" (it also has Co-Simulation: drop 'interface:')" if md.coSimulation is not None else "")
-    raise ScenarioError(f"interface: {interface}: cosim drives Co-Simulation FMUs only; {label} "
-                        f"is not supported{hint}", where=where)
+        raise ScenarioError(
+            f"interface: {interface}: {path.name} has no {label} interface; it has "
+            f"{', '.join(has) or 'none'}",
+            where=where,
+        )
+    hint = " (it also has Co-Simulation: drop 'interface:')" if md.coSimulation is not None else ""
+    raise ScenarioError(
+        f"interface: {interface}: cosim drives Co-Simulation FMUs only; {label} is not supported{hint}",
+        where=where,
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -66,15 +88,15 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
         raise ScenarioError(f"{path} is not an FMU (not a zip archive)", where=where)
     version = _declared_version(path)
     if version is not None and version not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0", where=where)
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(
+            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+        )
     return md
 
 
@@ -82,11 +104,12 @@ def _declared_version(path: Path) -> str | None:
     """``fmiVersion`` of modelDescription.xml, read before fmpy parses the rest (an FMI 1.0
     description can fail fmpy's parser with an unrelated message)."""
     from xml.etree import ElementTree as ET
+
     try:
         with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
             for _, elem in ET.iterparse(fh, events=("start",)):
                 return elem.get("fmiVersion")
-    except Exception:   # fmpy reports a missing or malformed description
+    except Exception:  # fmpy reports a missing or malformed description
         return None
     return None
 
@@ -98,16 +121,24 @@ def _check_interface(md, path: Path, where: str) -> None:
     se = getattr(md, "scheduledExecution", None) is not None
     me = md.modelExchange is not None
     if se and not me:
-        raise ScenarioError(f"{path} implements only Scheduled Execution (FMI 3.0 clocks); cosim "
-                            "drives Co-Simulation FMUs only: export it with a Co-Simulation interface",
-                            where=where)
+        raise ScenarioError(
+            f"{path} implements only Scheduled Execution (FMI 3.0 clocks); cosim "
+            "drives Co-Simulation FMUs only: export it with a Co-Simulation interface",
+            where=where,
+        )
     if me:
         also = " and Scheduled Execution" if se else ""
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange{also} only); "
-                            "cosim does not integrate Model Exchange FMUs yet: export it as a "
-                            "Co-Simulation FMU", where=where)
-    raise ScenarioError(f"{path} declares no interface at all (no <CoSimulation>, <ModelExchange> "
-                        "or <ScheduledExecution> element): it cannot be simulated", where=where)
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange{also} only); "
+            "cosim does not integrate Model Exchange FMUs yet: export it as a "
+            "Co-Simulation FMU",
+            where=where,
+        )
+    raise ScenarioError(
+        f"{path} declares no interface at all (no <CoSimulation>, <ModelExchange> "
+        "or <ScheduledExecution> element): it cannot be simulated",
+        where=where,
+    )
 
 
 def binary_platform(fmi_version: str) -> str:
@@ -129,20 +160,29 @@ def _check_binary(md, path: Path, where: str) -> None:
         names = zf.namelist()
     if wanted in names:
         return
-    platforms = sorted({n.split("/")[1] for n in names
-                        if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]})
+    platforms = sorted(
+        {
+            n.split("/")[1]
+            for n in names
+            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]
+        }
+    )
     here = [n for n in names if n.startswith(f"binaries/{platform}/") and not n.endswith("/")]
     has_sources = any(n.startswith("sources/") and not n.endswith("/") for n in names)
     if here:
-        detail = (f"binaries/{platform}/ holds {', '.join(Path(n).name for n in here)} but not "
-                  f"{ident}{fmpy.sharedLibraryExtension} (the modelIdentifier)")
+        detail = (
+            f"binaries/{platform}/ holds {', '.join(Path(n).name for n in here)} but not "
+            f"{ident}{fmpy.sharedLibraryExtension} (the modelIdentifier)"
+        )
     elif platforms:
         detail = f"it has binaries for {', '.join(platforms)} only"
     else:
         detail = "it has no binaries at all"
     if has_sources:
-        detail += ("; it ships C sources (sources/), but cosim does not compile FMUs: build a "
-                   f"binary for {platform} first (e.g. with fmpy's 'compile platform binary')")
+        detail += (
+            "; it ships C sources (sources/), but cosim does not compile FMUs: build a "
+            f"binary for {platform} first (e.g. with fmpy's 'compile platform binary')"
+        )
     raise ScenarioError(f"{path} cannot run on this machine ({platform}): {detail}", where=where)
 
 
@@ -150,11 +190,23 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
     causality = var.causality
     if causality == "parameter" or (causality == "local" and var.variability in ("tunable", "fixed")):
         causality = "parameter"
-    unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
-                        and getattr(var.declaredType, "unit", None) else "")
-    return Port(name=name, dtype=canonical_type(var.type), causality=causality, size=size,
-                unit=unit or "", description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array)
+    unit = var.unit or (
+        var.declaredType.unit
+        if getattr(var, "declaredType", None) is not None and getattr(var.declaredType, "unit", None)
+        else ""
+    )
+    return Port(
+        name=name,
+        dtype=canonical_type(var.type),
+        causality=causality,
+        size=size,
+        unit=unit or "",
+        description=var.description or "",
+        refs=refs,
+        start=starts,
+        fmi_type=var.type,
+        is_array=is_array,
+    )
 
 
 def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
@@ -183,14 +235,17 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
-        uniform = (indices == list(range(1, len(indices) + 1)) and base not in ports
-                   and all(v.type == first.type and v.causality == first.causality
-                           for v in elements.values()))
+        uniform = (
+            indices == list(range(1, len(indices) + 1))
+            and base not in ports
+            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        )
         if uniform:
             vs = [elements[i] for i in indices]
-            ports[base] = _port_of(first, base, len(vs), [v.valueReference for v in vs],
-                                   [v.start for v in vs], True)
-        else:   # irregular: keep each element as a scalar port under its own name
+            ports[base] = _port_of(
+                first, base, len(vs), [v.valueReference for v in vs], [v.start for v in vs], True
+            )
+        else:  # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
                 ports[v.name] = _port_of(v, v.name, 1, [v.valueReference], [v.start], False)
@@ -205,6 +260,7 @@ def output_dependencies(md, inputs: dict[str, Port], outputs: dict[str, Port]) -
     declared). FMI 2 ``<Outputs><Unknown dependencies=...>``, FMI 3 ``<Output dependencies=...>``:
     an empty list means none; no ``dependencies`` attribute means "may depend on every input"
     (``declared`` False: pythonfmu writes no dependencies at all)."""
+
     def port_of(var, ports):
         if var.name in ports:
             return var.name
@@ -239,8 +295,11 @@ def _feedthrough_text(md, inputs, outputs) -> str:
         return "none (no inputs)"
     if deps and not any(declared for _, declared in deps.values()):
         return "not declared (ModelStructure lists no dependencies): every output may depend on every input"
-    pairs = [f"{o} <- {', '.join(sorted(d))}" + ("" if declared else " (assumed)")
-             for o, (d, declared) in deps.items() if d]
+    pairs = [
+        f"{o} <- {', '.join(sorted(d))}" + ("" if declared else " (assumed)")
+        for o, (d, declared) in deps.items()
+        if d
+    ]
     return "; ".join(pairs) or "none (no output depends on an input within a step)"
 
 
@@ -250,11 +309,17 @@ def describe_fmu(path: Path) -> str:
     try:
         read_description(path, where=str(path))
         runs = "yes"
-    except ScenarioError as exc:   # describe it anyway, and say why it cannot run
+    except ScenarioError as exc:  # describe it anyway, and say why it cannot run
         runs = f"no: {str(exc).removeprefix(f'{path}: ').removeprefix(f'{path} ')}"
     if md.coSimulation is None:
-        return "\n".join([f"{path}", f"  model:        {md.modelName}",
-                          f"  FMI version:  {md.fmiVersion}", f"  runs here:    {runs}"])
+        return "\n".join(
+            [
+                f"{path}",
+                f"  model:        {md.modelName}",
+                f"  FMI version:  {md.fmiVersion}",
+                f"  runs here:    {runs}",
+            ]
+        )
     inputs, outputs, params, _ = fmu_ports(md)
     lines = [
         f"{path}",

@@ -1,6 +1,7 @@
 """Clear refusals, exit 2, no traceback: no binary for this platform (naming the platforms it
 has), C sources only, Scheduled Execution only, Model Exchange only, no interface, and a
 Python-hosted FMU whose instantiation fails (showing the FMU's own log lines)."""
+
 import os
 import subprocess
 import sys
@@ -53,8 +54,15 @@ def test_inspect_describes_a_refused_fmu_and_says_why(kind, refused_dir, capsys)
 
 def test_refused_fmu_in_a_scenario_names_the_component(refused_dir, tmp_path, capsys):
     path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1},
-                                    "components": {"plant": {"fmu": str(refused_dir / "OtherPlatforms.fmu")}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "s",
+                "time": {"stop": 1, "step": 0.1},
+                "components": {"plant": {"fmu": str(refused_dir / "OtherPlatforms.fmu")}},
+            }
+        )
+    )
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert "components.plant" in err and "darwin64, win64" in err
@@ -66,25 +74,50 @@ def test_python_hosted_fmu_whose_instantiation_fails(fmi_version, tmp_path_facto
     module), not a segfault (exit 139) or a traceback."""
     fmu = build_broken_python_fmu(tmp_path_factory.mktemp("broken"), fmi_version)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-c", "from cosim.cli import entry_point; entry_point()",
-                           "run", str(fmu), "--out", str(tmp_path), "--no-progress", "--no-report"],
-                          capture_output=True, text=True, env=env, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from cosim.cli import entry_point; entry_point()",
+            "run",
+            str(fmu),
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--no-report",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert proc.returncode == 2, proc.stderr
     assert f"No module named '{MISSING_MODULE}'" in proc.stderr
     assert "instantiating the FMU failed" in proc.stderr and "Traceback" not in proc.stderr
     assert (tmp_path / "base" / "run.json").exists()
 
 
-@pytest.mark.parametrize("interface, expected", [
-    ("model-exchange", "has no Model Exchange interface; it has Co-Simulation"),
-    ("scheduled-execution", "has no Scheduled Execution interface; it has Co-Simulation"),
-    ("co-simulator", "interface"),
-])
-def test_scenario_asking_for_an_interface_the_fmu_does_not_have(msd2_fmu, interface, expected,
-                                                                 tmp_path, capsys):
+@pytest.mark.parametrize(
+    "interface, expected",
+    [
+        ("model-exchange", "has no Model Exchange interface; it has Co-Simulation"),
+        ("scheduled-execution", "has no Scheduled Execution interface; it has Co-Simulation"),
+        ("co-simulator", "interface"),
+    ],
+)
+def test_scenario_asking_for_an_interface_the_fmu_does_not_have(
+    msd2_fmu, interface, expected, tmp_path, capsys
+):
     path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1},
-                                    "components": {"m": {"fmu": str(msd2_fmu), "interface": interface}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "s",
+                "time": {"stop": 1, "step": 0.1},
+                "components": {"m": {"fmu": str(msd2_fmu), "interface": interface}},
+            }
+        )
+    )
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert expected in err and "Traceback" not in err
@@ -92,14 +125,30 @@ def test_scenario_asking_for_an_interface_the_fmu_does_not_have(msd2_fmu, interf
 
 def test_model_exchange_is_refused_even_when_asked_for(refused_dir, tmp_path, capsys):
     path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1}, "components": {
-        "m": {"fmu": str(refused_dir / "ModelExchangeOnly.fmu"), "interface": "model-exchange"}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "s",
+                "time": {"stop": 1, "step": 0.1},
+                "components": {
+                    "m": {"fmu": str(refused_dir / "ModelExchangeOnly.fmu"), "interface": "model-exchange"}
+                },
+            }
+        )
+    )
     assert main(["validate", str(path)]) == 2
     assert "cosim drives Co-Simulation FMUs only; Model Exchange is not supported" in capsys.readouterr().err
 
 
 def test_interface_co_simulation_is_accepted(msd2_fmu, tmp_path):
     path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump({"name": "s", "time": {"stop": 1, "step": 0.1}, "components": {
-        "m": {"fmu": str(msd2_fmu), "interface": "co-simulation"}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "s",
+                "time": {"stop": 1, "step": 0.1},
+                "components": {"m": {"fmu": str(msd2_fmu), "interface": "co-simulation"}},
+            }
+        )
+    )
     assert main(["validate", str(path)]) == 0

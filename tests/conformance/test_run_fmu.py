@@ -1,5 +1,6 @@
 """``cosim run model.fmu [--stop T] [--step H]``: one FMU on its default experiment, like
 ``fmpy simulate``; ``cosim validate model.fmu``; a non-UTF-8 scenario file is a clear error."""
+
 import types
 
 import numpy as np
@@ -24,16 +25,43 @@ def test_run_fmu_on_its_default_experiment(ft, tmp_path, capsys):
         assert (tmp_path / f).exists(), f
     res = load_run(tmp_path / "base")
     assert len(res.time) == 21 and res.time[-1] == pytest.approx(2.0)
-    assert {"FeedThrough.y", "FeedThrough.integral", "FeedThrough.steps",
-            "FeedThrough.stopped"} <= set(res.names)
+    assert {"FeedThrough.y", "FeedThrough.integral", "FeedThrough.steps", "FeedThrough.stopped"} <= set(
+        res.names
+    )
     # the written scenario reruns as it is
-    assert main(["run", str(tmp_path / "scenario.yaml"), "--out", str(tmp_path / "again"),
-                 "--no-progress", "--no-report"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "scenario.yaml"),
+                "--out",
+                str(tmp_path / "again"),
+                "--no-progress",
+                "--no-report",
+            ]
+        )
+        == 0
+    )
 
 
 def test_stop_and_step_options(ft, tmp_path):
-    assert main(["run", str(ft), "--out", str(tmp_path), "--stop", "0.5", "--step", "0.05",
-                 "--no-progress", "--no-report"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(ft),
+                "--out",
+                str(tmp_path),
+                "--stop",
+                "0.5",
+                "--step",
+                "0.05",
+                "--no-progress",
+                "--no-report",
+            ]
+        )
+        == 0
+    )
     res = load_run(tmp_path / "base")
     assert len(res.time) == 11 and res.time[-1] == pytest.approx(0.5)
 
@@ -41,15 +69,18 @@ def test_stop_and_step_options(ft, tmp_path):
 def test_default_results_folder_is_named_after_the_model(ft, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     [run] = run_fmu(ft, stop=0.2, progress=False, report=False)
-    assert run.folder == tmp_path / "results" / "FeedThrough" / "base" or \
-        run.folder.resolve() == (tmp_path / "results" / "FeedThrough" / "base").resolve()
+    assert (
+        run.folder == tmp_path / "results" / "FeedThrough" / "base"
+        or run.folder.resolve() == (tmp_path / "results" / "FeedThrough" / "base").resolve()
+    )
 
 
 def test_experiment_defaults():
     none = types.SimpleNamespace(defaultExperiment=None)
     assert fmu_experiment(none) == {"start": 0.0, "stop": 1.0, "step": 1.0 / DEFAULT_STEPS}
-    de = types.SimpleNamespace(defaultExperiment=types.SimpleNamespace(
-        startTime="1.0", stopTime="2.0", stepSize=None))
+    de = types.SimpleNamespace(
+        defaultExperiment=types.SimpleNamespace(startTime="1.0", stopTime="2.0", stepSize=None)
+    )
     assert fmu_experiment(de) == {"start": 1.0, "stop": 2.0, "step": pytest.approx(1.0 / DEFAULT_STEPS)}
     # a step that does not divide the span is shortened to one that does
     t = fmu_experiment(none, stop=1.0, step=0.3)
@@ -80,6 +111,7 @@ def test_non_utf8_scenario_is_a_clear_error(tmp_path, capsys):
 
 def test_a_zip_that_is_not_an_fmu(tmp_path, capsys):
     import zipfile
+
     z = tmp_path / "thing.fmu"
     with zipfile.ZipFile(z, "w") as zf:
         zf.writestr("readme.txt", "hello")

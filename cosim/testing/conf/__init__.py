@@ -11,6 +11,7 @@
 * :func:`build_broken_python_fmu` -- a pythonfmu FMU whose code imports a module that
   exists when it is built but not where it runs: instantiation fails inside the FMU.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,13 +30,29 @@ CONF_DIR = Path(__file__).parent
 
 FT_VARIABLES: tuple[Var, ...] = (
     Var("u", 1, "real", "input", "continuous", start=0.0, description="input"),
-    Var("y", 2, "real", "output", "continuous", description="k u + b (direct feedthrough)",
-        depends_on=("u",), initial_depends_on=("u", "k", "b")),
+    Var(
+        "y",
+        2,
+        "real",
+        "output",
+        "continuous",
+        description="k u + b (direct feedthrough)",
+        depends_on=("u",),
+        initial_depends_on=("u", "k", "b"),
+    ),
     Var("integral", 3, "real", "output", "continuous", description="integral of u dt"),
     Var("k", 4, "real", "parameter", "tunable", "exact", 2.0, description="gain"),
     Var("b", 5, "real", "parameter", "tunable", "exact", 0.0, description="offset"),
-    Var("stop_at", 6, "real", "parameter", "fixed", "exact", -1.0,
-        description="the FMU ends the simulation after the step reaching this time (< 0: never)"),
+    Var(
+        "stop_at",
+        6,
+        "real",
+        "parameter",
+        "fixed",
+        "exact",
+        -1.0,
+        description="the FMU ends the simulation after the step reaching this time (< 0: never)",
+    ),
     Var("steps", 7, "int", "output", "discrete", description="doStep calls"),
     Var("stopped", 8, "bool", "output", "discrete", description="the FMU has ended the simulation"),
 )
@@ -44,30 +61,59 @@ FT_TOKENS = {2: "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c21}", 3: "{8d2c6a51-3f0e-4b7
 PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 
 
-def model_description(fmi_version: int, name: str, token: str, variables=FT_VARIABLES,
-                      interfaces=("CoSimulation",), stop: float = 2.0, step: float = 0.1) -> bytes:
+def model_description(
+    fmi_version: int,
+    name: str,
+    token: str,
+    variables=FT_VARIABLES,
+    interfaces=("CoSimulation",),
+    stop: float = 2.0,
+    step: float = 0.1,
+) -> bytes:
     """modelDescription.xml for a variable table, with ModelStructure dependencies."""
     fmi3 = fmi_version == 3
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": {1: "1.0", 2: "2.0", 3: "3.0"}[fmi_version], "modelName": name,
-        ("instantiationToken" if fmi3 else "guid"): token,
-        "description": f"{name}: cosim FMI conformance test FMU",
-        "generationTool": "cosim.testing.conf", "variableNamingConvention": "structured"})
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": {1: "1.0", 2: "2.0", 3: "3.0"}[fmi_version],
+            "modelName": name,
+            ("instantiationToken" if fmi3 else "guid"): token,
+            "description": f"{name}: cosim FMI conformance test FMU",
+            "generationTool": "cosim.testing.conf",
+            "variableNamingConvention": "structured",
+        },
+    )
     for kind in interfaces:
-        ET.SubElement(root, kind, {"modelIdentifier": name,
-                                   **({"canHandleVariableCommunicationStepSize": "true"}
-                                      if kind == "CoSimulation" else {})})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": _fmt(float(stop)),
-                                              "stepSize": _fmt(float(step))})
+        ET.SubElement(
+            root,
+            kind,
+            {
+                "modelIdentifier": name,
+                **({"canHandleVariableCommunicationStepSize": "true"} if kind == "CoSimulation" else {}),
+            },
+        )
+    ET.SubElement(
+        root,
+        "DefaultExperiment",
+        {"startTime": "0.0", "stopTime": _fmt(float(stop)), "stepSize": _fmt(float(step))},
+    )
     mv = ET.SubElement(root, "ModelVariables")
     if fmi3:
-        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
-                                      "variability": "continuous"})
+        ET.SubElement(
+            mv,
+            "Float64",
+            {"name": "time", "valueReference": "0", "causality": "independent", "variability": "continuous"},
+        )
     index = {}
     for pos, v in enumerate(variables, start=1):
         index[v.name] = pos
-        attrs = {"name": v.name, "valueReference": str(v.vr), "description": v.description,
-                 "causality": v.causality, "variability": v.variability}
+        attrs = {
+            "name": v.name,
+            "valueReference": str(v.vr),
+            "description": v.description,
+            "causality": v.causality,
+            "variability": v.variability,
+        }
         if v.initial:
             attrs["initial"] = v.initial
         type_attrs = {"start": _fmt(v.start)} if v.start is not None else {}
@@ -88,16 +134,20 @@ def model_description(fmi_version: int, name: str, token: str, variables=FT_VARI
         for v in outputs:
             ET.SubElement(ms, "Output", {"valueReference": str(v.vr), "dependencies": deps(v.depends_on)})
         for v in outputs:
-            ET.SubElement(ms, "InitialUnknown", {"valueReference": str(v.vr),
-                                                 "dependencies": deps(v.initial_depends_on)})
+            ET.SubElement(
+                ms,
+                "InitialUnknown",
+                {"valueReference": str(v.vr), "dependencies": deps(v.initial_depends_on)},
+            )
     else:
         outs = ET.SubElement(ms, "Outputs")
         for v in outputs:
             ET.SubElement(outs, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.depends_on)})
         inits = ET.SubElement(ms, "InitialUnknowns")
         for v in outputs:
-            ET.SubElement(inits, "Unknown", {"index": str(index[v.name]),
-                                             "dependencies": deps(v.initial_depends_on)})
+            ET.SubElement(
+                inits, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.initial_depends_on)}
+            )
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -131,15 +181,32 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / f"{name}.so"
-        cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-fvisibility=hidden",
-               f"-I{fmi_headers_dir()}", f"-I{CONF_DIR}", f'-D{define}="{FT_TOKENS[fmi_version]}"',
-               str(source), "-o", str(lib), "-lm"]
+        cmd = [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O2",
+            "-Wall",
+            "-fvisibility=hidden",
+            f"-I{fmi_headers_dir()}",
+            f"-I{CONF_DIR}",
+            f'-D{define}="{FT_TOKENS[fmi_version]}"',
+            str(source),
+            "-o",
+            str(lib),
+            "-lm",
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling {source.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-        return _pack(fmu, Path(tmp), {
-            "modelDescription.xml": model_description(fmi_version, name, FT_TOKENS[fmi_version]),
-            f"binaries/{PLATFORMS[fmi_version]}/{lib.name}": lib})
+        return _pack(
+            fmu,
+            Path(tmp),
+            {
+                "modelDescription.xml": model_description(fmi_version, name, FT_TOKENS[fmi_version]),
+                f"binaries/{PLATFORMS[fmi_version]}/{lib.name}": lib,
+            },
+        )
 
 
 #: name -> (FMI version, interfaces, files besides modelDescription.xml)
@@ -148,10 +215,19 @@ REFUSED = {
     "ModelExchangeOnly": (2, ("ModelExchange",), {"binaries/linux64/ModelExchangeOnly.so": b"\0"}),
     "NoInterface": (2, (), {}),
     "Fmi1": (1, (), {"binaries/linux64/Fmi1.so": b"\0"}),
-    "OtherPlatforms": (2, ("CoSimulation",), {"binaries/win64/OtherPlatforms.dll": b"\0",
-                                              "binaries/darwin64/OtherPlatforms.dylib": b"\0"}),
-    "OtherPlatforms3": (3, ("CoSimulation",), {"binaries/x86_64-windows/OtherPlatforms3.dll": b"\0",
-                                               "binaries/aarch64-darwin/OtherPlatforms3.dylib": b"\0"}),
+    "OtherPlatforms": (
+        2,
+        ("CoSimulation",),
+        {"binaries/win64/OtherPlatforms.dll": b"\0", "binaries/darwin64/OtherPlatforms.dylib": b"\0"},
+    ),
+    "OtherPlatforms3": (
+        3,
+        ("CoSimulation",),
+        {
+            "binaries/x86_64-windows/OtherPlatforms3.dll": b"\0",
+            "binaries/aarch64-darwin/OtherPlatforms3.dylib": b"\0",
+        },
+    ),
     "SourcesOnly": (2, ("CoSimulation",), {"sources/model.c": b"/* source code FMU */\n"}),
     "WrongBinaryName": (2, ("CoSimulation",), {"binaries/linux64/SomethingElse.so": b"\0"}),
 }
@@ -165,8 +241,11 @@ def build_refused_fmu(kind: str, out_dir) -> Path:
     fmu = out_dir / f"{kind}.fmu"
     token = f"{{00000000-0000-0000-0000-{zlib.crc32(kind.encode()):012d}}}"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
-        return _pack(fmu, Path(tmp), {"modelDescription.xml": model_description(
-            version, kind, token, interfaces=interfaces), **files})
+        return _pack(
+            fmu,
+            Path(tmp),
+            {"modelDescription.xml": model_description(version, kind, token, interfaces=interfaces), **files},
+        )
 
 
 BROKEN_SCRIPTS = {2: CONF_DIR / "broken_python_fmu.py", 3: CONF_DIR / "broken_python_fmu3.py"}

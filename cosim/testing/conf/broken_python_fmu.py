@@ -3,6 +3,7 @@
 Built by ``cosim.testing.conf.build_broken_python_fmu`` with the helper module on the path;
 where it runs, the import in ``__init__`` fails, so ``fmi2Instantiate`` fails inside the FMU.
 """
+
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
 
 

@@ -1,5 +1,6 @@
 """The FMI 3.0 (pythonfmu3) twin of ``broken_python_fmu.py``: its class imports a module that
 exists only while the FMU is built, so ``fmi3InstantiateCoSimulation`` fails where it runs."""
+
 from pythonfmu3 import Float64, Fmi3Causality, Fmi3Slave
 
 
