@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .algorithms import Algorithm, make_algorithm
-from .errors import ComponentError
+from .errors import ComponentError, FmuRefused
 from .observers import Observer, Progress
 from .recorder import Recorder
 from .system import Event, System
@@ -27,11 +27,12 @@ class Outcome:
     """How a run ended."""
 
     status: str  # "completed" | "failed" | "interrupted"
-    stop_reason: str
+    stop_reason: str  # "reached stop time", "stopped by the FMU at t = ..." (completed early), ...
     steps: int  # communication steps completed
     stopped_at: float  # simulated time reached
     wall_time_s: float
     error_where: str | None = None
+    refused: bool = False  # failed because a component cannot run here (bad input: exit 2)
 
 
 class Master:
@@ -59,6 +60,8 @@ class Master:
         self._ending: tuple[str, str, str | None] = ("completed", "reached stop time", None)
         self._events = {e.tick: e for e in system.events if e.tick > 0}
         self._t0_wall = _time.perf_counter()
+        self.stopped_by: str | None = None  # a component ended the simulation itself
+        self._refused = False
 
     # -- one run ---------------------------------------------------------------------------
     def run(self) -> Outcome:
@@ -79,12 +82,18 @@ class Master:
         self._initialize()
 
     def advance(self, steps: int = 1) -> None:
-        """Step ``steps`` communication steps (fewer at the stop time); raises ComponentError."""
-        self._loop(min(self.system.n_steps, self.k + steps))
+        """Step ``steps`` communication steps (fewer at the stop time, or when a component ends
+        the simulation itself: then the run is completed early); raises ComponentError."""
+        if self.stopped_by is not None:
+            return
+        self.stopped_by = self._loop(min(self.system.n_steps, self.k + steps))
+        if self.stopped_by is not None:
+            self._ending = ("completed", self.stopped_by, None)
 
     def fail(self, error: ComponentError) -> None:
         """Record that the run stops on ``error`` and tell the observers."""
         self._ending = ("failed", str(error), error.where)
+        self._refused = isinstance(error, FmuRefused)
         self._notify_failure(error)
 
     def interrupt(self) -> None:
@@ -98,7 +107,7 @@ class Master:
             c.terminate()
         status, reason, where = self._ending
         wall = _time.perf_counter() - self._t0_wall
-        self.outcome = Outcome(status, reason, self.k, self.time(self.k), wall, where)
+        self.outcome = Outcome(status, reason, self.k, self.time(self.k), wall, where, self._refused)
         self._notify_finish(self.outcome)
         return self.outcome
 
@@ -108,7 +117,10 @@ class Master:
         return tm.stop if k == self.system.n_steps else tm.start + k * tm.step
 
     def _initialize(self) -> None:
-        """Instantiate and initialize in dependency order, apply t0 events, exchange initial values."""
+        """Every component enters initialization (FMUs: instantiated, parameters set,
+        initialization mode), t0 events apply, then one after the other in dependency order
+        each gets its inputs at t0 and starts (FMUs leave initialization mode), so a
+        direct-feedthrough output at t0 reflects its connected input."""
         sysm = self.system
         tm = sysm.scenario.time
         gather = {c.name: idx for c, idx in sysm.gathers}
@@ -122,10 +134,11 @@ class Master:
             c.start(tm.start)
         self._after_step(0, tm.start)
 
-    def _loop(self, until: int) -> None:
-        """Step from tick ``self.k`` to tick ``until``."""
-        tm = self.system.scenario.time
-        events, step = self._events, self.algorithm.step
+    def _loop(self, until: int) -> str | None:
+        """Step from tick ``self.k`` to tick ``until``, or until a component ends the simulation
+        itself (its reason is returned; the step it completed is recorded)."""
+        tm, n = self.system.scenario.time, self.system.n_steps
+        events, step, comps = self._events, self.algorithm.step, self.system.components
         while self.k < until:
             k = self.k
             if k in events:
@@ -133,6 +146,10 @@ class Master:
             step(k, tm.start + k * tm.step)
             self.k = k + 1
             self._after_step(self.k, self.time(self.k))
+            for c in comps:
+                if c.stop_request and self.k < n:  # at the stop time it changes nothing
+                    return c.stop_request
+        return None
 
     def _after_step(self, k: int, t: float) -> None:
         """Observers see the values at tick ``k`` (a NaN row is recorded before the check)."""

@@ -99,11 +99,15 @@ class ComponentSpec(BaseModel):
         "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)",
     )
     timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
+    #: which FMI interface to use (FMUs only); cosim drives co-simulation
+    interface: Literal["co-simulation", "model-exchange", "scheduled-execution"] | None = None
 
     @model_validator(mode="after")
     def _one_kind(self):
         if (self.fmu is None) == (self.python is None):
             raise ValueError("give exactly one of 'fmu: path/to/file.fmu' or 'python: module:Class'")
+        if self.interface is not None and self.fmu is None:
+            raise ValueError("'interface:' applies to FMUs only")
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
         if self.python is not None and self.isolation == "process":

@@ -17,7 +17,9 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
     where = f"{loaded.path}: components.{name}"
     isolation = spec.isolation or ("process" if ISOLATE_ALL else os.environ.get("COSIM_ISOLATION", "auto"))
     if spec.fmu is not None:
-        comp = FmuComponent(name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where)
+        comp = FmuComponent(
+            name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where, interface=spec.interface
+        )
         # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
         # segfaults, their library cannot be unloaded and leaks per instance
         if isolation == "process" or (isolation == "auto" and not comp._may_unload()):

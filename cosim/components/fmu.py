@@ -13,6 +13,7 @@ import logging
 import shutil
 from ctypes import POINTER, byref, c_uint
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fmpy.fmi2 import (
@@ -28,7 +29,7 @@ from fmpy import calloc, free
 from ..checks import value_problem
 from .. import breadcrumb as _bc
 from ..breadcrumb import CRUMB as _CRUMB
-from ..errors import ComponentError, ScenarioError
+from ..errors import ComponentError, FmuRefused, ScenarioError
 from ..ports import (
     BINARY,
     BOOLEAN,
@@ -43,7 +44,7 @@ from ..ports import (
 )
 from . import fmu_cache
 from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_interface, read_description
+from .fmu_description import closest, fmu_interface, output_dependencies, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -179,11 +180,13 @@ class FmuComponent(Component):
 
     kind = "fmu"
 
-    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str):
+    def __init__(
+        self, name: str, path: Path, parameters: dict, every: int, where: str, interface: str | None = None
+    ):
         super().__init__(name, every)
         self.path = Path(path).resolve()
         self.where = where
-        self.md = read_description(self.path, where)
+        self.md = read_description(self.path, where, interface)
         self.fmi3 = self.md.fmiVersion.startswith("3")
         iface = fmu_interface(self.md)
         self.inputs, self.outputs, self.parameters = iface.inputs, iface.outputs, iface.parameters
@@ -195,11 +198,13 @@ class FmuComponent(Component):
             for n, p in self._settable.items()
         }
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
+        self._dependencies = output_dependencies(self.md, self.inputs, self.outputs)
+        self.direct_feedthrough = any(deps for deps, _ in self._dependencies.values())
         self._params = self._check_parameters(parameters)
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
         self._t = 0.0
-        self.fmu = None
+        self.fmu: Any = None  # FMU2Slave | FMU3Slave once instantiated
         self._unzipdir = None
         self._crumb_index = _bc.register(name, self.path.name)  # names the FMI call in progress
         (
@@ -210,6 +215,13 @@ class FmuComponent(Component):
             self._crumb_event,
             self._crumb_term,
         ) = (_bc.code(self._crumb_index, c) for c in _bc.fmu_calls(self.fmi3))
+        self._state = "none"  # none | instantiated | initialization | step | failed | fatal
+        self._instantiate_log: list[str] | None = None
+        self.stop_request: str | None = None  # set when the FMU ends the simulation itself
+
+    def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
+        """From the model description's ModelStructure (an output it omits may depend on all)."""
+        return {name: self._dependencies.get(name, (set(self.inputs), False)) for name in self.outputs}
 
     # -- build time ---------------------------------------------------------------------
     def _resolve(self, key: str, value, where: str, label: str = "") -> tuple[Port, list]:
@@ -295,9 +307,11 @@ class FmuComponent(Component):
     def _on_log(self, status: int, category: bytes, message: bytes):
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
-        level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
+        level = logging.INFO if status == 0 else logging.WARNING if status <= 2 else logging.ERROR
         if status >= 1:
             self._last_message = text
+        if self._instantiate_log is not None:
+            self._instantiate_log.append(f"[{STATUS[status] if 0 <= status < 6 else status}] {text}")
         self.log.log(
             level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status, f"{cat}: " if cat else "", text
         )
@@ -326,6 +340,7 @@ class FmuComponent(Component):
             self.log.warning("%s returned Warning at t=%g%s", call, self._t, detail)
             self._last_message = ""
             return
+        self._state = "fatal" if status == 4 else "failed"
         raise ComponentError(
             f"{call} returned {label} at t={self._t:g}{detail}",
             where=f"component {self.name!r} ({self.path.name})",
@@ -348,41 +363,103 @@ class FmuComponent(Component):
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
+        """Instantiate, apply parameters, enter initialization mode; outputs (init-mode values)
+        go into the bus. ``start`` sets the inputs, leaves initialization mode, reads outputs."""
         self._t = t0
+        self.stop_request = None
         global embedded_python_loaded
         _CRUMB[0] = self._crumb_init
         unzipdir = fmu_cache.extract(self.path, self)  # one extraction per file, reused (fmu_cache)
         if not self._may_unload():
             embedded_python_loaded = True
+        self._extracted = unzipdir  # owned by fmu_cache (shared by instances): never removed here
+        self._instantiate()
+        self._apply_parameters()
+        if self.fmi3:
+            self._guard("enterInitializationMode", self.fmu.enterInitializationMode, None, t0, t_stop)
+        else:
+            self._guard("setupExperiment", self.fmu.setupExperiment, None, t0, t_stop)
+            self._guard("enterInitializationMode", self.fmu.enterInitializationMode)
+        self._state = "initialization"
+        self._prepare_transfers()
+        self._pull_initial()
+
+    def start(self, t0: float) -> None:
+        """The inputs hold their t0 values (sources before targets): set them while still in
+        initialization mode, so direct-feedthrough outputs at t0 reflect them, then leave it."""
+        self.push_inputs()
+        self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._state = "step"
+        self.pull_outputs()
+
+    def _instantiate(self) -> None:
+        """Create the instance with a logger that keeps every message; a failure names the
+        FMU's own log lines (a Python-hosted FMU explains a failed import only there)."""
         kwargs = dict(
             guid=self.md.guid,
-            unzipDirectory=unzipdir,
+            unzipDirectory=self._extracted,
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
-        if self.fmi3:
-            self.fmu = FMU3Slave(**kwargs)
-            self._guard(
-                "instantiate",
-                self.fmu.instantiate,
-                False,
-                True,
-                False,
-                False,
-                lambda env, status, category, message: self._on_log(status, category, message),
-            )
-            self._apply_parameters()
-            self._guard("enterInitializationMode", self.fmu.enterInitializationMode, None, t0, t_stop)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._instantiate_log = []
+        try:
+            if self.fmi3:
+                self.fmu = FMU3Slave(**kwargs)
+                self.fmu.instantiate(
+                    False,
+                    True,
+                    False,
+                    False,
+                    lambda env, status, category, message: self._on_log(status, category, message),
+                )
+            else:
+                self.fmu = FMU2Slave(**kwargs)
+                self.fmu.instantiate(False, self._fmi2_callbacks(), True)
+        except Exception as exc:
+            self._state = "none"
+            raise FmuRefused(
+                self._instantiate_failure(exc),
+                where=f"component {self.name!r} ({self.path.name})",
+                time=self._t,
+            ) from None
+        self._state = "instantiated"
+        self._instantiate_log = None
+        self._debug_logging()
+
+    def _instantiate_failure(self, exc: Exception) -> str:
+        lines = self._instantiate_log or []
+        msg = f"instantiating the FMU failed ({exc})"
+        if lines:
+            msg += "; the FMU logged:\n    " + "\n    ".join(ln.replace("\n", "\n    ") for ln in lines[-20:])
         else:
-            self.fmu = FMU2Slave(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, self._fmi2_callbacks(), True)
-            self._apply_parameters()
-            self._guard("setupExperiment", self.fmu.setupExperiment, None, t0, t_stop)
-            self._guard("enterInitializationMode", self.fmu.enterInitializationMode)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
-        self._prepare_transfers()
-        self.pull_outputs()
+            msg += "; it logged nothing"
+        if self._python_hosted():
+            msg += (
+                "\n  (a Python-hosted FMU: it runs in this Python interpreter, which must "
+                "provide every module its code imports)"
+            )
+        return msg
+
+    def _debug_logging(self) -> None:
+        """With debug logging (``-vv``) ask for every log category; otherwise the FMU keeps
+        its defaults (loggingOn was given at instantiation; errors are always logged)."""
+        if not self.log.isEnabledFor(logging.DEBUG):
+            return
+        try:
+            self.fmu.setDebugLogging(True, [])
+        except Exception as exc:  # optional for the FMU; its refusal is not an error
+            self.log.debug("setDebugLogging refused: %s", exc)
+
+    def _pull_initial(self) -> None:
+        """Outputs in initialization mode (FMI allows getting initial unknowns); an FMU that
+        refuses keeps its start values until it leaves initialization mode."""
+        for fn, args, copy, name in self._pull_plan:
+            if fn(*args) > 1:
+                self.log.debug("%s refused in initialization mode", name)
+                self._last_message = ""
+                continue
+            if copy is not None:
+                copy.scatter()
 
     def _apply_parameters(self):
         for port, values in self._params:
@@ -520,18 +597,47 @@ class FmuComponent(Component):
         self._t = t
         if self.fmi3:
             status = self._do_step_fn(self._inst, t, dt, True, *self._flag_refs)
+            if self._flags[1].value:  # terminateSimulation (with OK, Warning or Discard)
+                if status <= 2:
+                    return self._stopped_by_fmu(t, dt, self._flags[3].value if status == 2 else t + dt)
             if status:
                 self._check(status, "fmi3DoStep")
-            if self._flags[1].value:
-                raise ComponentError(
-                    f"the FMU asked to terminate the simulation at t={t + dt:g}",
-                    where=f"component {self.name!r} ({self.path.name})",
-                    time=t + dt,
-                )
         else:
             status = self._do_step_fn(self._inst, t, dt, 1)
+            if status == 2 and self._fmi2_terminated():
+                return self._stopped_by_fmu(t, dt, self._fmi2_last_successful_time(t + dt))
             if status:
                 self._check(status, "fmi2DoStep")
+
+    def _fmi2_terminated(self) -> bool:
+        """fmi2GetBooleanStatus(fmi2Terminated) after a Discard: the FMU ends the simulation."""
+        value = ctypes.c_int(0)
+        fn = self.fmu._functions.get("fmi2GetBooleanStatus")
+        try:
+            status = fn(self._inst, 3, byref(value)) if fn else 3
+        except Exception:
+            return False
+        return status == 0 and bool(value.value)
+
+    def _fmi2_last_successful_time(self, default: float) -> float:
+        value = ctypes.c_double(default)
+        fn = self.fmu._functions.get("fmi2GetRealStatus")
+        try:
+            if fn is None or fn(self._inst, 2, byref(value)) != 0:
+                return default
+        except Exception:
+            return default
+        return value.value
+
+    def _stopped_by_fmu(self, t: float, dt: float, t_end: float) -> None:
+        """Keep the outputs of the step the FMU completed; the master ends the run after it."""
+        self._state = "stopped"
+        self._t = t_end
+        detail = f": {self._last_message}" if self._last_message else ""
+        self.stop_request = (
+            f"stopped by the FMU at t = {t_end:g} s (component {self.name!r}, {self.path.name}){detail}"
+        )
+        self.log.info("%s", self.stop_request)
 
     def pull_outputs(self) -> None:
         _CRUMB[0] = self._crumb_pull
@@ -543,29 +649,38 @@ class FmuComponent(Component):
                 copy.scatter()
 
     def terminate(self) -> None:
+        """Terminate and free the instance as far as its state allows: never call an FMU
+        that was not instantiated or that returned Fatal (FMI forbids it; some crash)."""
         _CRUMB[0] = self._crumb_term
-        if self.fmu is not None:
+        fmu, state = self.fmu, self._state
+        if fmu is not None and state not in ("none", "fatal"):
+            if state in ("step", "stopped"):
+                try:
+                    fmu.terminate()
+                except Exception as exc:  # a failed FMU may refuse; free it regardless
+                    self.log.debug("terminate failed: %s", exc)
             try:
-                self.fmu.terminate()
-            except Exception as exc:  # a failed FMU may refuse; free it regardless
-                self.log.debug("terminate failed: %s", exc)
-            try:
-                free = self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance
-                free(self.fmu.component)
+                free = fmu.fmi3FreeInstance if self.fmi3 else fmu.fmi2FreeInstance
+                free(fmu.component)
                 if self._may_unload():
-                    self.fmu.freeLibrary()
+                    fmu.freeLibrary()
             except Exception as exc:
                 self.log.debug("freeInstance failed: %s", exc)
-            self.fmu = None
+        self.fmu = None
+        self._state = "none"
         if self._unzipdir:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
+
+    def _python_hosted(self) -> bool:
+        tool = (self.md.generationTool or "").lower()
+        return "pythonfmu" in tool
 
     def _may_unload(self) -> bool:
         """FMUs that embed a Python interpreter (pythonfmu, pythonfmu3) stay loaded: unloading
         their library leaves Python objects pointing into freed code, which can crash the host
         at exit. The cost is one loaded library per instance for the life of the process."""
-        return "pythonfmu" not in (self.md.generationTool or "").lower()
+        return not self._python_hosted()
 
     def metadata(self) -> dict:
         return {

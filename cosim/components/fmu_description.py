@@ -20,12 +20,22 @@ from ..ports import TYPES, Port, parse_start, split_element
 #: every variable type cosim carries (see cosim.ports.TYPES for the bus each one travels on)
 SUPPORTED_TYPES = set(TYPES)
 
+INTERFACES = {
+    "co-simulation": ("coSimulation", "Co-Simulation"),
+    "model-exchange": ("modelExchange", "Model Exchange"),
+    "scheduled-execution": ("scheduledExecution", "Scheduled Execution"),
+}
 
-def read_description(path: Path, where: str, binary: bool = True) -> Any:
+
+def read_description(
+    path: Path, where: str, interface: str | None = None, runnable: bool = True, binary: bool = True
+) -> Any:
     """Model description of a co-simulation FMU; clear errors for everything else.
 
-    Parsed once per file version: validating and then running a scenario, or running
-    several variants, reuse the same parsed description.
+    ``interface`` is the scenario's ``interface:`` (None: co-simulation); ``runnable=False``
+    skips the interface and binary checks (``inspect`` describes any FMU). Parsed once per
+    file version: validating and then running a scenario, or running several variants,
+    reuse the same parsed description.
     """
     if not path.exists():
         from ..builders import built_file_names  # only on this error path: loads the builders
@@ -36,39 +46,29 @@ def read_description(path: Path, where: str, binary: bool = True) -> Any:
     if not S_ISREG(stat.st_mode):
         raise ScenarioError(f"{path} is not an FMU file (a folder, device or pipe)", where=where)
     md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
-    if binary:
-        _check_binary(path, md, where)
+    if not (runnable and binary):
+        return md
+    if interface not in (None, "co-simulation"):
+        _refuse_interface(md, path, interface, where)
+    _check_interface(md, path, where)
+    _check_binary(md, path, where)
     return md
 
 
-def _check_binary(path: Path, md, where: str) -> None:
-    """The FMU must carry a shared library for this platform (fmpy cannot load it otherwise)."""
-    import fmpy
-
-    folder = fmpy.platform_tuple if md.fmiVersion.startswith("3") else fmpy.platform
-    wanted = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = [n.removeprefix("./") for n in z.namelist()]
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise ScenarioError(f"cannot read {path}: {exc}", where=where) from None
-    if wanted in names:
-        return
-    platforms = sorted(
-        {
-            n.split("/")[1]
-            for n in names
-            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]
-        }
-    )
-    has = f"it has binaries for: {', '.join(platforms)}" if platforms else "it has no binaries"
-    src = (
-        " (only C sources: compile it for this platform first)"
-        if not platforms and any(n.startswith("sources/") for n in names)
-        else ""
-    )
+def _refuse_interface(md, path: Path, interface: str, where: str) -> None:
+    """The scenario asks for an interface cosim does not drive (or the FMU does not have)."""
+    attr, label = INTERFACES[interface]
+    has = [lab for a, lab in INTERFACES.values() if getattr(md, a, None) is not None]
+    if getattr(md, attr, None) is None:
+        raise ScenarioError(
+            f"interface: {interface}: {path.name} has no {label} interface; it has "
+            f"{', '.join(has) or 'none'}",
+            where=where,
+        )
+    hint = " (it also has Co-Simulation: drop 'interface:')" if md.coSimulation is not None else ""
     raise ScenarioError(
-        f"{path.name} has no binary for this platform ({wanted} is missing); {has}{src}", where=where
+        f"interface: {interface}: cosim drives Co-Simulation FMUs only; {label} is not supported{hint}",
+        where=where,
     )
 
 
@@ -79,6 +79,9 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
         raise ScenarioError(f"FMU file not found: {path}", where=where)
     if not zipfile.is_zipfile(path):
         raise ScenarioError(f"{path} is not an FMU (not a zip archive)", where=where)
+    version = _declared_version(path)
+    if version is not None and version not in ("2.0", "3.0"):
+        raise ScenarioError(f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0", where=where)
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
@@ -87,12 +90,93 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
         raise ScenarioError(
             f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
         )
-    if md.coSimulation is None:
+    return md
+
+
+def _declared_version(path: Path) -> str | None:
+    """``fmiVersion`` of modelDescription.xml, read before fmpy parses the rest (an FMI 1.0
+    description can fail fmpy's parser with an unrelated message)."""
+    from xml.etree import ElementTree as ET
+
+    try:
+        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
+            for _, elem in ET.iterparse(fh, events=("start",)):
+                return elem.get("fmiVersion")
+    except Exception:  # fmpy reports a missing or malformed description
+        return None
+    return None
+
+
+def _check_interface(md, path: Path, where: str) -> None:
+    """Co-Simulation is the one interface cosim drives; say what the FMU has instead."""
+    if md.coSimulation is not None:
+        return
+    se = getattr(md, "scheduledExecution", None) is not None
+    me = md.modelExchange is not None
+    if se and not me:
         raise ScenarioError(
-            f"{path} has no Co-Simulation interface (Model Exchange only); export it as a Co-Simulation FMU",
+            f"{path} implements only Scheduled Execution (FMI 3.0 clocks); cosim "
+            "drives Co-Simulation FMUs only: export it with a Co-Simulation interface",
             where=where,
         )
-    return md
+    if me:
+        also = " and Scheduled Execution" if se else ""
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange{also} only); "
+            "cosim does not integrate Model Exchange FMUs yet: export it as a "
+            "Co-Simulation FMU",
+            where=where,
+        )
+    raise ScenarioError(
+        f"{path} declares no interface at all (no <CoSimulation>, <ModelExchange> "
+        "or <ScheduledExecution> element): it cannot be simulated",
+        where=where,
+    )
+
+
+def binary_platform(fmi_version: str) -> str:
+    """The binaries/ folder this machine needs: FMI 2 ``linux64``, FMI 3 ``x86_64-linux``."""
+    import fmpy
+
+    return fmpy.platform_tuple if fmi_version.startswith("3") else fmpy.platform
+
+
+def _check_binary(md, path: Path, where: str) -> None:
+    """The shared library for this platform must be in the archive; otherwise name the
+    platforms (and sources) the FMU does have."""
+    import fmpy
+
+    ident = md.coSimulation.modelIdentifier
+    platform = binary_platform(md.fmiVersion)
+    wanted = f"binaries/{platform}/{ident}{fmpy.sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as zf:
+        names = zf.namelist()
+    if wanted in names:
+        return
+    platforms = sorted(
+        {
+            n.split("/")[1]
+            for n in names
+            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]
+        }
+    )
+    here = [n for n in names if n.startswith(f"binaries/{platform}/") and not n.endswith("/")]
+    has_sources = any(n.startswith("sources/") and not n.endswith("/") for n in names)
+    if here:
+        detail = (
+            f"binaries/{platform}/ holds {', '.join(Path(n).name for n in here)} but not "
+            f"{ident}{fmpy.sharedLibraryExtension} (the modelIdentifier)"
+        )
+    elif platforms:
+        detail = f"it has binaries for {', '.join(platforms)} only"
+    else:
+        detail = "it has no binaries at all"
+    if has_sources:
+        detail += (
+            "; it ships C sources (sources/), but cosim does not compile FMUs: build a "
+            f"binary for {platform} first (e.g. with fmpy's 'compile platform binary')"
+        )
+    raise ScenarioError(f"{path} cannot run on this machine ({platform}): {detail}", where=where)
 
 
 @dataclass
@@ -274,6 +358,33 @@ def not_carried_lines(md) -> list[str]:
     return [f"{n.name} ({n.type}, {n.causality}): {n.reason}" for n in fmu_interface(md).not_carried]
 
 
+def output_dependencies(md, inputs: dict[str, Port], outputs: dict[str, Port]) -> dict:
+    """Direct feedthrough from ModelStructure: output port -> (input ports it depends on,
+    declared). FMI 2 ``<Outputs><Unknown dependencies=...>``, FMI 3 ``<Output dependencies=...>``:
+    an empty list means none; no ``dependencies`` attribute means "may depend on every input"
+    (``declared`` False: pythonfmu writes no dependencies at all)."""
+
+    def port_of(var, ports):
+        if var.name in ports:
+            return var.name
+        base, index = split_element(var.name)
+        return base if index is not None and base in ports else None
+
+    result: dict[str, tuple[set[str], bool]] = {}
+    for unknown in md.outputs:
+        out = port_of(unknown.variable, outputs)
+        if out is None:
+            continue
+        if unknown.dependencies is None:
+            deps, declared = set(inputs), False
+        else:
+            deps = {n for n in (port_of(v, inputs) for v in unknown.dependencies) if n}
+            declared = True
+        old_deps, old_declared = result.get(out, (set(), True))
+        result[out] = (old_deps | deps, old_declared and declared)
+    return result
+
+
 def closest(name: str, candidates: Iterable[str]) -> str:
     """'; did you mean X?' for the nearest candidate, or ''."""
     match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.5)
@@ -299,10 +410,38 @@ def _fmt_start(p: Port) -> str:
     return f" = [{', '.join(vals)}{', ...' if p.size > 8 else ''}]"
 
 
+def _feedthrough_text(md, inputs, outputs) -> str:
+    """'y <- u; z <- u, w' from ModelStructure, or what is assumed without it."""
+    deps = output_dependencies(md, inputs, outputs)
+    if not inputs:
+        return "none (no inputs)"
+    if deps and not any(declared for _, declared in deps.values()):
+        return "not declared (ModelStructure lists no dependencies): every output may depend on every input"
+    pairs = [
+        f"{o} <- {', '.join(sorted(d))}" + ("" if declared else " (assumed)")
+        for o, (d, declared) in deps.items()
+        if d
+    ]
+    return "; ".join(pairs) or "none (no output depends on an input within a step)"
+
+
 def describe_fmu(path: Path) -> str:
-    """A human-readable summary of an FMU for ``cosim inspect``: every port with type, size,
-    causality (the section), variability, unit and start; then what cosim does not carry."""
-    md = read_description(path, where=str(path), binary=False)
+    """A human-readable summary of an FMU for ``cosim inspect``."""
+    md = read_description(path, where=str(path), runnable=False)
+    try:
+        read_description(path, where=str(path))
+        runs = "yes"
+    except ScenarioError as exc:  # describe it anyway, and say why it cannot run
+        runs = f"no: {str(exc).removeprefix(f'{path}: ').removeprefix(f'{path} ')}"
+    if md.coSimulation is None:
+        return "\n".join(
+            [
+                f"{path}",
+                f"  model:        {md.modelName}",
+                f"  FMI version:  {md.fmiVersion}",
+                f"  runs here:    {runs}",
+            ]
+        )
     iface = fmu_interface(md)
     lines = [
         f"{path}",
@@ -310,10 +449,12 @@ def describe_fmu(path: Path) -> str:
         f"  FMI version:  {md.fmiVersion}",
         f"  GUID/token:   {md.guid}",
         f"  generator:    {md.generationTool or '-'}",
+        f"  runs here:    {runs}",
         f"  description:  {md.description or '-'}",
         f"  co-simulation: canHandleVariableCommunicationStepSize="
         f"{md.coSimulation.canHandleVariableCommunicationStepSize}",
     ]
+    lines.append(f"  direct feedthrough: {_feedthrough_text(md, iface.inputs, iface.outputs)}")
     if md.defaultExperiment is not None:
         de = md.defaultExperiment
         lines.append(f"  default experiment: start={de.startTime} stop={de.stopTime} step={de.stepSize}")

@@ -94,7 +94,10 @@ def main() -> None:
         msg = str(exc)
         if exc.where and msg.startswith(f"{exc.where}: "):
             msg = msg[len(exc.where) + 2 :]
-        send(b"E", {"message": msg, "where": exc.where, "time": exc.time})
+        from ..errors import FmuRefused
+
+        refused = isinstance(exc, FmuRefused)
+        send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
 
     while True:
         tag = _read_exact(r, 1)
@@ -108,6 +111,8 @@ def main() -> None:
             except ComponentError as exc:
                 error(exc)
                 continue
+            if comp.stop_request:  # the FMU ended the simulation itself: tell the parent
+                send(b"T", {"reason": comp.stop_request})
             if collect.records:
                 send(b"K")
             else:
@@ -129,6 +134,8 @@ def main() -> None:
                     comp.read_outputs = set(msg["read"])
                 CRUMB[1] = msg["t0"]
                 comp.initialize(msg["t0"], msg["t_stop"])
+            elif op == "start":
+                comp.start(msg["t0"])
             elif op == "set":
                 comp.set_value(msg["name"], msg["value"])
             elif op == "terminate":  # then wait for the next run's init (or EOF: exit)

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import breadcrumb
-from ..errors import ComponentError, ScenarioError
+from ..errors import ComponentError, FmuRefused, ScenarioError
 from ..ports import FLOAT_BUS
 from .base import Component
 from .fmu import FmuComponent
@@ -183,6 +183,7 @@ class IsolatedFmu(Component):
         self._dead = False
         self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
+        self.stop_request: str | None = None  # an FMU-requested stop is not relayed (yet)
         wide = [p.name for p in [*self.inputs.values(), *self.outputs.values()] if p.bus != FLOAT_BUS]
         if wide:
             raise ScenarioError(
@@ -313,14 +314,17 @@ class IsolatedFmu(Component):
     def _reply(self, call: str, limit_s: float | None, tag: bytes | None = None) -> None:
         tag = tag or self._read(1, call, limit_s)
         while tag != b"K":
-            if tag not in (b"L", b"E"):
+            if tag not in (b"L", b"E", b"T"):
                 raise self._crash(call)
             (size,) = struct.unpack("<I", self._read(4, call, limit_s))
             payload = json.loads(self._read(size, call, limit_s))
             for level, msg in payload.get("logs", ()):
                 self.log.log(level, "%s", msg)
+            if tag == b"T":
+                self.stop_request = payload.get("reason") or "stopped by the FMU"
             if tag == b"E":
-                raise ComponentError(
+                kind = FmuRefused if payload.get("refused") else ComponentError
+                raise kind(
                     payload["message"], where=payload.get("where") or self._where(), time=payload.get("time")
                 )
             tag = self._read(1, call, limit_s)
@@ -360,6 +364,14 @@ class IsolatedFmu(Component):
         limit = max(START_TIMEOUT_S, self.timeout or 0) if self.timeout else None
         self._request(init, "instantiate / initialization", limit)
         self._bus_out[:] = self._shm_out
+
+    def start(self, t0: float) -> None:
+        """The inputs at t0 are in shared memory: the host sets them and leaves initialization."""
+        self._request({"op": "start", "t0": t0}, "exitInitializationMode", self.timeout)
+        self._bus_out[:] = self._shm_out
+
+    def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
+        return self._desc.feedthrough()
 
     def push_inputs(self) -> None:
         pass  # the inputs are already in shared memory

@@ -258,8 +258,9 @@ def test_every_type_travels_exactly_between_fmus(tmp_path, version, types2_fmu, 
         n = 3 if by[out].dims == ("n",) else int(np.prod(by[out].dims)) if by[out].dims else 1
         starts_ = start if isinstance(start, list) else [start]
         for col_a, col_b, s in zip(columns_of(res, f"a.{out}", n), columns_of(res, f"b.{out}", n), starts_):
-            # b's input at tick j is a's output at tick j (Jacobi); b adds its own k
-            want_b = [expected_output(t, s, 0)] + [
+            # b's input at tick j is a's output at tick j (Jacobi; at t0 too: initialization
+            # exchanges values in dependency order); b adds its own k
+            want_b = [expected_output(t, expected_output(t, s, 0), 0)] + [
                 expected_output(t, expected_output(t, s, k - 1), k) for k in range(1, N + 1)
             ]
             assert col_b.tolist() == (want_b if t != "Boolean" else [float(w) for w in want_b]), out

@@ -143,8 +143,8 @@ def test_fmu_without_binary(msd2_fmu, tmp_path, capsys):
     check_error(
         capsys,
         main(["run", str(path), "--out", str(out)]),
-        "NoBinary.fmu has no binary for this platform",
-        "binaries/linux64/",
+        "NoBinary.fmu cannot run on this machine (linux64)",
+        "it has no binaries",
         "components.m1",
     )
     assert not out.exists()
