@@ -9,8 +9,10 @@ stops the run with the component, the call, the time and the FMU's last log mess
 from __future__ import annotations
 
 import ctypes
+import itertools
 import logging
 import shutil
+import weakref
 from ctypes import POINTER, byref, c_uint
 from pathlib import Path
 from typing import Any
@@ -47,6 +49,26 @@ from .base import TYPE_ORDER, Component
 from .fmu_description import closest, fmu_interface, output_dependencies, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+# fmpy's FMI 2 logger proxy (it formats the varargs in C) keeps ONE logger for the whole
+# process: the last one registered. Every FmuComponent therefore registers the same module-level
+# dispatcher, which lives as long as the process and routes each message by its
+# componentEnvironment; a message for a component that is gone goes to "cosim.fmu".
+_LOG_TARGETS: dict[int, weakref.ref] = {}
+_ENV_IDS = itertools.count(1)
+
+
+def _dispatch_log(env, instance, status, category, message) -> None:
+    ref = _LOG_TARGETS.get(env or 0)
+    comp = ref() if ref is not None else None
+    if comp is not None:
+        comp._on_log(status, category, message)
+        return
+    text = message.decode("utf-8", "replace") if message else ""
+    logging.getLogger("cosim.fmu").log(logging.INFO if status == 0 else logging.WARNING, "%s", text)
+
+
+_DISPATCH_LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
 
 #: Set once an FMU that embeds Python (pythonfmu) has been loaded into this process; the CLI
 #: then ends the process without interpreter finalization (see ``cosim.cli.main``).
@@ -317,13 +339,15 @@ class FmuComponent(Component):
         )
 
     def _fmi2_callbacks(self):
-        def logger(env, instance, status, category, message):
-            self._on_log(status, category, message)
-
+        """FMI 2 callbacks whose logger is the process-wide dispatcher (see ``_dispatch_log``);
+        ``componentEnvironment`` says which component a message belongs to."""
+        env = next(_ENV_IDS)
+        _LOG_TARGETS[env] = weakref.ref(self)
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.logger = _DISPATCH_LOGGER
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        cb.componentEnvironment = env
         from fmpy.logging import addLoggerProxy
 
         addLoggerProxy(byref(cb))

@@ -89,7 +89,8 @@ def test_a_failing_component_ends_the_interactive_run(tmp_path, msd2_fmu):
     data["components"]["m1"]["parameters"]["fail_at"] = 0.05
     path = write_scenario(tmp_path, data, {"MassSpringDamper.fmu": msd2_fmu})
     with cosim.open_system(path) as sim:
-        with pytest.raises(CosimError, match="fmi2DoStep returned Error"):
+        # m2 is instantiated after m1 from the same FMU: the log message is still m1's own
+        with pytest.raises(CosimError, match="component .m1.*fail_at reached"):
             sim.step(10)
         assert sim.master.outcome.status == "failed"
 
