@@ -63,6 +63,13 @@ class ComponentSpec(BaseModel):
     parameters: dict[str, Any] = Field(default_factory=dict)
     every: int = Field(1, ge=1, description="step once every N communication steps")
     description: str = ""
+    # FMUs: which interface, and for Model Exchange the solver (cosim/components/fmu_me.py)
+    interface: Literal["co-simulation", "model-exchange"] | None = None
+    solver: Literal["cvode", "rk4", "euler"] | None = None
+    tolerance: float | None = Field(None, gt=0, lt=1, description="CVode relative tolerance")
+    solver_step: float | None = Field(None, gt=0, description="fixed step of rk4/euler (default: the step)")
+    # port aliases: scenario name -> the component's own name (cosim/aliases.py)
+    ports: dict[str, str] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -70,6 +77,11 @@ class ComponentSpec(BaseModel):
             raise ValueError("give exactly one of 'fmu: path/to/file.fmu' or 'python: module:Class'")
         if self.python is not None and ":" not in self.python:
             raise ValueError(f"python: {self.python!r} must look like 'package.module:ClassName'")
+        if self.fmu is None and (self.interface or self.solver or self.tolerance or self.solver_step):
+            raise ValueError("interface, solver, tolerance and solver_step apply to FMUs only")
+        if (self.solver or self.tolerance or self.solver_step) and self.interface == "co-simulation":
+            raise ValueError("solver, tolerance and solver_step need interface: model-exchange "
+                             "(a co-simulation FMU integrates itself)")
         return self
 
 
