@@ -85,6 +85,24 @@ class ComponentSpec(BaseModel):
         return self
 
 
+class ConnectionSpec(BaseModel):
+    """The mapping form of a connection: ``{from: a.x, to: b.u, factor: 2.0, offset: 1.0}``.
+
+    ``b.u = factor * a.x + offset`` (SSP's LinearTransformation), after converting ``a.x`` to
+    ``b.u``'s unit when both declare convertible units (``unit_conversion: false`` turns that off).
+    """
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    src: str = Field(alias="from")
+    dst: str = Field(alias="to")
+    factor: float = 1.0
+    offset: float = 0.0
+    unit_conversion: bool = True
+
+    def text(self) -> str:
+        return f"{self.src} -> {self.dst}"
+
+
 class EventSpec(BaseModel):
     """At time ``at``, set tunable parameters or unconnected inputs (``component.name: value``)."""
 
@@ -138,7 +156,8 @@ class Scenario(BaseModel):
     time: TimeSpec
     algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
     components: dict[str, ComponentSpec]
-    connections: list[str] = Field(default_factory=list)
+    connections: list[str | dict[str, Any]] = Field(default_factory=list)
+    ssp: str | None = Field(None, description="an SSP file (.ssp or .ssd) whose system this scenario imports")
     record: list[str] | None = None
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)
@@ -155,6 +174,13 @@ class Scenario(BaseModel):
             if not re.match(NAME, name):
                 raise ValueError(f"component name {name!r} must be an identifier (letters, digits, _)")
         return v
+
+    @field_validator("connections")
+    @classmethod
+    def _mapping_connections(cls, v):
+        # the mapping form is checked here and kept as a plain dict (JSON-friendly run files)
+        return [c if isinstance(c, str) else ConnectionSpec.model_validate(c).model_dump(by_alias=True)
+                for c in v]
 
     @field_validator("variants")
     @classmethod

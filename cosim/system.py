@@ -43,6 +43,9 @@ class Connection:
     src: Endpoint
     dst: Endpoint
     where: str
+    factor: float = 1.0          # dst = factor * convert_units(src) + offset (cosim/transforms.py)
+    offset: float = 0.0
+    unit_conversion: bool = True
 
 
 @dataclass
@@ -153,8 +156,12 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     driven: dict[tuple[str, str, int], Connection] = {}
     problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
     parsed = []
-    for i, text in enumerate(sc.connections):
+    for i, item in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
+        if not isinstance(item, str):
+            from .scenario import ConnectionSpec
+            item = ConnectionSpec.model_validate(item)
+        text = item if isinstance(item, str) else item.text()
         m = CONNECTION.match(text)
         if not m:
             raise ScenarioError(f"connection {text!r} must look like 'comp.output -> comp.input'",
@@ -166,10 +173,10 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
             except PortNotFound as exc:
                 problems.append(exc)
         if len(ends) == 2:
-            parsed.append((where, *ends))
+            parsed.append((where, *ends, item))
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
-    for where, src, dst in parsed:
+    for where, src, dst, item in parsed:
         if src.port.dtype != dst.port.dtype:
             raise ScenarioError(f"type mismatch: {src.text} is {src.port.dtype} but {dst.text} is "
                                 f"{dst.port.dtype}", where=where)
@@ -177,6 +184,8 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
             raise ScenarioError(f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} "
                                 f"has {dst.size}", where=where)
         conn = Connection(src, dst, where)
+        if not isinstance(item, str):
+            conn.factor, conn.offset, conn.unit_conversion = item.factor, item.offset, item.unit_conversion
         elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
         for e in elements:
             key = (dst.component.name, dst.port.name, e)
@@ -393,4 +402,6 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
                     connections=connections, bus=bus, gathers=gathers, record_names=record_names,
                     record_index=record_index, record_units={n: units.get(n, "") for n in record_names},
                     events=events, n_steps=sc.time.n_steps, slot_names=slot_names)
+    from .transforms import install as install_transforms
+    install_transforms(system)
     return system
