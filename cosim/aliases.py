@@ -64,6 +64,12 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
         raise ScenarioError(f"alias target {own!r} is not a port of {comp.name}{closest(own, valid)}; "
                             f"ports: {', '.join(valid)}", where=where)
 
+    seen: dict[str, str] = {}
+    for alias, own in ports.items():
+        if own in seen:
+            raise ScenarioError(f"{own!r} is aliased twice ({seen[own]!r} and {alias!r}); one name per port",
+                                where=where)
+        seen[own] = alias
     whole, elements = _split_map(ports)
     renames = []   # (kind, own name(s), new Port)
     for alias, own in whole.items():
