@@ -79,6 +79,8 @@ def _cmd_build_fmus(args) -> int:
     from .door.build import build_door_fmus
     from .testing import build_msd_fmu
     paths = build_door_fmus(args.out, force=args.force)
+    from .door.thirdparty import build_thirdparty_plant   # scenarios/swap_plant.yaml's plant
+    paths.append(build_thirdparty_plant(Path(paths[0]), Path(args.out) / "ThirdPartyDoorRobot.fmu"))
     paths += [build_msd_fmu(2, args.out), build_msd_fmu(3, args.out)]
     for path in paths:
         print(f"ready: {path}")

@@ -1,15 +1,14 @@
-# The section 4.1 study with the plant swapped for another FMU with the same ports: the FMI 3.0
-# build of the door-and-robot plant (pythonfmu3), DoorRobot3.fmu. Compared with
-# paper_numerical.yaml the one line that differs is the plant's `fmu:`
-#     fmu: ../fmus/DoorRobot.fmu    ->    fmu: ../fmus/DoorRobot3.fmu
-# Any FMU exposing the same inputs (tau[1..5], tau_wheel[1..2], grasp) and outputs (q, qd,
-# base_pose, base_vel, ee_pos, ee_euler, contact_force, contact_force_norm, door_angle, grasped, ...)
-# with the same parameter names can be swapped in the same way; a plant whose ports do not match
-# is rejected when the scenario is checked, with the offending port and the plant's ports listed
-# (tests/door/test_scenarios.py). The variant `fmi2` switches back to the FMI 2.0 build.
+# The section 4.1 study with the plant swapped for a "third-party" FMU whose ports have other
+# names: ThirdPartyDoorRobot.fmu (built by `cosim build-fmus` from the door plant with its
+# variables renamed, see cosim/door/thirdparty.py) calls the joint angles joint_position[1..5],
+# the base pose the scalars base_x, base_y, base_yaw, the torques joint_torque[1..5], ...
+# Compared with paper_numerical.yaml only the plant entry differs: its `fmu:` and the `ports:`
+# aliases mapping the names this scenario uses onto the FMU's own. Connections, records, events,
+# metrics (cosim.door.metrics) and the report's paper figures keep using plant.q,
+# plant.base_pose, ... unchanged. (The FMI 3.0 swap with identical names is swap_plant_fmi3.yaml.)
 name: swap_plant
 description: >-
-  Paper section 4.1 with the plant replaced by its FMI 3.0 build (same ports): a 5-DOF mobile manipulator approaches, turns and pulls a door handle under 10 %
+  Paper section 4.1 with a third-party plant swapped in by port aliases: a 5-DOF mobile manipulator approaches, turns and pulls a door handle under 10 %
   model error, joint friction and a sin(3t) disturbance; model-based vs robust adaptive control.
 time: {start: 0.0, stop: 24.0, step: 0.001}
 algorithm: gauss-seidel
@@ -24,7 +23,20 @@ components:
       base_excursion: 0.03
       base_excursion_time: [0.0, 3.5]
   plant:
-    fmu: ../fmus/DoorRobot3.fmu
+    fmu: ../fmus/ThirdPartyDoorRobot.fmu
+    ports:                         # scenario name: the FMU's own name
+      q: joint_position
+      qd: joint_velocity
+      tau: joint_torque
+      tau_wheel: wheel_torque
+      "base_pose[1]": base_x       # three scalars of the FMU form the array port base_pose
+      "base_pose[2]": base_y
+      "base_pose[3]": base_yaw
+      contact_force: handle_force
+      grasp: grip_command
+      grasped: gripping
+      door_angle: door_hinge_angle
+      friction_viscous: joint_viscous_friction
     parameters:
       friction_viscous: 1.0
       friction_coulomb: 0.5
@@ -112,8 +124,3 @@ variants:
     components:
       controller:
         python: cosim.door.controllers:RobustAdaptive
-  fmi2:
-    description: the FMI 2.0 build of the same plant, model-based control
-    components:
-      plant:
-        fmu: ../fmus/DoorRobot.fmu

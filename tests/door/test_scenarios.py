@@ -117,14 +117,14 @@ def test_model_error_friction_and_disturbance_reach_plant_and_controller(door_fm
 
 
 def test_swap_plant_fmi3_gives_the_fmi2_results(door_fmus, tmp_path):
-    src = yaml.safe_load((SCEN / "swap_plant.yaml").read_text())
+    src = yaml.safe_load((SCEN / "swap_plant_fmi3.yaml").read_text())
     assert src["components"]["plant"]["fmu"] == "../fmus/DoorRobot3.fmu"
     d = yaml.safe_load((SCEN / "paper_numerical.yaml").read_text())
     # the swap is the plant's fmu line (and the name/description/comment); components are otherwise equal
     d["components"]["plant"]["fmu"] = "../fmus/DoorRobot3.fmu"
     assert d["components"] == src["components"] and d["connections"] == src["connections"]
-    p3 = short_copy(tmp_path, "swap_plant", 5.0, fmu=door_fmus["fmi3"], tag="fmi3")
-    p2 = short_copy(tmp_path, "swap_plant", 5.0, fmu=door_fmus["fmi2"], tag="fmi2")
+    p3 = short_copy(tmp_path, "swap_plant_fmi3", 5.0, fmu=door_fmus["fmi3"], tag="fmi3")
+    p2 = short_copy(tmp_path, "swap_plant_fmi3", 5.0, fmu=door_fmus["fmi2"], tag="fmi2")
     m3 = run(p3, "model_based", tmp_path / "fmi3")
     m2 = run(p2, "model_based", tmp_path / "fmi2")
     assert m3["grasp_held"] and m2["grasp_held"]
