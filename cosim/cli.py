@@ -15,6 +15,7 @@ from .errors import CosimError
 EPILOG = """examples:
   cosim run examples/two_masses.yaml                   run every variant, write results + report
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
+  cosim run system.ssp --step 0.001                    run an SSP file on its default experiment
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
   cosim inspect fmus/DoorRobot.fmu                     list an FMU's ports and parameters
   cosim inspect cosim.door.controllers:ModelBased      the same for a Python block
@@ -30,6 +31,8 @@ def _cmd_run(args) -> int:
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
+    if getattr(args, "step", None) is not None:          # communication step (SSP files have none)
+        overrides = deep_merge(overrides, {"time": {"step": args.step}})
     runs = run_scenario(args.scenario, variant=args.variant, out=args.out,
                         progress=not args.no_progress, report=not args.no_report,
                         overrides=overrides or None)
@@ -113,7 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser("run", help="run a scenario (every variant, or one) and write results + report")
-    r.add_argument("scenario", help="scenario YAML file")
+    r.add_argument("scenario", help="scenario YAML file, or an SSP file (system.ssp) run on its default experiment")
+    r.add_argument("--step", type=float, metavar="SECONDS",
+                   help="communication step (default: the scenario's; for an SSP the FMUs' smallest default step)")
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
     r.add_argument("--set", action="append", metavar="PATH=VALUE",

@@ -315,11 +315,17 @@ def _valid_keys_hint(parent: tuple) -> str:
 
 def load_scenario(path: str | Path) -> LoadedScenario:
     """Read, validate and merge a scenario file; raise ScenarioError with file:line on problems."""
+    if Path(path).suffix.lower() in (".ssp", ".ssd"):     # an SSP file run on its own
+        from .ssp import load_ssp_scenario
+        return load_ssp_scenario(path)
     source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
         raise ScenarioError("a scenario must be a YAML mapping (name:, time:, components:, ...)",
                             where=str(source.path))
+    if data.get("ssp"):                                    # import an SSP's system, YAML on top
+        from .ssp import merge_into_scenario
+        source.data = data = merge_into_scenario(data, source.path.parent)
     try:
         base = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -1,0 +1,474 @@
+"""SSP 1.0 import: an ``.ssp`` archive (or a bare ``.ssd``) -> the scenario's neutral dict form.
+
+What is read (with lxml; every error names the file, the line and the element):
+
+* ``ssd:System`` and its ``ssd:Elements/ssd:Component`` (FMUs; ``implementation=
+  "ModelExchange"`` -> ``interface: model-exchange``), nested ``ssd:System`` elements
+  (flattened: ``sub.comp`` becomes the component ``sub_comp``; connections through a
+  sub-system's connectors are followed to the components on both sides);
+* ``ssd:Connections/ssd:Connection`` with an optional ``ssc:LinearTransformation``
+  (factor, offset) and ``suppressUnitConversion``; connector units (``ssc:Real unit=``) with
+  the SSD's ``ssd:Units`` definitions (else cosim's unit table) give the unit conversion,
+  which the linear transformation follows ("in addition to any unit conversions", SSP 1.0);
+* ``ssd:ParameterBindings``: inline ``ssv:ParameterSet`` or ``source="....ssv"``, with
+  ``prefix``, an optional ``ssd:ParameterMapping`` (``.ssm``: renames, linear transformations),
+  parameter units converted to the FMU variable's unit; bindings on a system name
+  ``component.parameter``;
+* ``ssd:DefaultExperiment`` (start, stop) -> ``time``; the step is ``--step``, else the
+  smallest default step of the FMUs, else (stop - start) / 1000.
+
+The result is a partial scenario: ``{"name", "description", "time", "components",
+"connections"}``. A scenario YAML with ``ssp: system.ssp`` is merged on top of it
+(components deep-merged, connections appended), so Python blocks, records, events and
+variants can be added, naming ports ``component.connector`` as usual.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+from .errors import ScenarioError
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
+    "ssb": "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary",
+}
+_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+
+
+class SspError(ScenarioError):
+    """A problem in an SSP file, with the file, line and element."""
+
+
+def _where(file: str, el) -> str:
+    tag = el.tag.split("}")[-1] if isinstance(el.tag, str) else "?"
+    name = el.get("name")
+    label = f"<{tag}{f' name={name!r}' if name else ''}>"
+    return f"{file}:{el.sourceline} {label}"
+
+
+def _parse(data: bytes, file: str):
+    from lxml import etree
+    try:
+        return etree.fromstring(data, parser=etree.XMLParser(remove_comments=True, resolve_entities=False))
+    except etree.XMLSyntaxError as exc:
+        raise SspError(f"not well-formed XML: {exc.msg}", where=f"{file}:{exc.lineno}") from None
+
+
+def _float(el, attr, file, default=None):
+    text = el.get(attr)
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise SspError(f"attribute {attr}={text!r} is not a number", where=_where(file, el)) from None
+
+
+class _Archive:
+    """The files of an SSP: a zip (extracted once into a cache folder) or a folder with an .ssd."""
+
+    def __init__(self, path: Path):
+        self.path = path.resolve()
+        if not self.path.exists():
+            raise SspError("SSP file not found", where=str(self.path))
+        if self.path.suffix.lower() == ".ssd":
+            self.root, self.ssd = self.path.parent, self.path
+            return
+        if not zipfile.is_zipfile(self.path):
+            raise SspError("not an SSP archive (not a zip file)", where=str(self.path))
+        st = self.path.stat()
+        key = hashlib.sha256(f"{self.path}:{st.st_mtime_ns}:{st.st_size}".encode()).hexdigest()[:16]
+        self.root = Path(tempfile.gettempdir()) / f"cosim-ssp-{key}"
+        if not (self.root / ".complete").exists():
+            part = Path(tempfile.mkdtemp(prefix="cosim-ssp-part-"))
+            with zipfile.ZipFile(self.path) as zf:
+                for name in zf.namelist():
+                    target = (part / name).resolve()
+                    if not str(target).startswith(str(part.resolve())):
+                        raise SspError(f"archive member {name!r} points outside the archive", where=str(self.path))
+                zf.extractall(part)
+            (part / ".complete").write_text("")
+            try:
+                part.rename(self.root)
+            except OSError:            # extracted concurrently by another process
+                shutil.rmtree(part, ignore_errors=True)
+        self.ssd = self.root / "SystemStructure.ssd"
+        if not self.ssd.exists():
+            raise SspError("the archive has no SystemStructure.ssd", where=str(self.path))
+
+    def label(self, file: Path) -> str:
+        """How to name a file of the SSP in messages: archive!member or the file itself."""
+        if self.path.suffix.lower() == ".ssd":
+            return str(file)
+        return f"{self.path}!{file.relative_to(self.root).as_posix()}"
+
+    def resolve(self, uri: str, where: str, base: Path | None = None) -> Path:
+        if re.match(r"^[a-z][a-z0-9+.-]*:", uri) and not uri.startswith("file:"):
+            raise SspError(f"only relative references are supported, not {uri!r}", where=where)
+        uri = uri.removeprefix("file:").removeprefix("./")
+        p = ((base or self.root) / uri).resolve()
+        if not p.exists():
+            raise SspError(f"referenced file {uri!r} is not in the SSP", where=where)
+        return p
+
+
+def _units(root, file) -> dict:
+    from .transforms import Unit, _DIMS
+    units = {}
+    for u in root.findall("ssd:Units/ssc:Unit", NS):
+        b = u.find("ssc:BaseUnit", NS)
+        if b is None:
+            raise SspError("a unit needs a ssc:BaseUnit", where=_where(file, u))
+        dims = tuple(int(b.get(d, 0)) for d in _DIMS)
+        units[u.get("name")] = Unit(dims, _float(b, "factor", file, 1.0), _float(b, "offset", file, 0.0))
+    return units
+
+
+def _typed_value(p, file, ns: str):
+    for t in _TYPES:
+        e = p.find(f"{ns}:{t}", NS)
+        if e is not None:
+            if t in ("String", "Binary"):
+                return t, e.get("value"), None, e
+            raw = e.get("value")
+            if raw is None:
+                raise SspError(f"{t} value missing", where=_where(file, e))
+            if t == "Real":
+                return t, _float(e, "value", file), e.get("unit"), e
+            if t == "Boolean":
+                if raw not in ("true", "false", "1", "0"):
+                    raise SspError(f"Boolean value {raw!r} must be true or false", where=_where(file, e))
+                return t, raw in ("true", "1"), None, e
+            try:
+                return t, int(raw), None, e
+            except ValueError:
+                raise SspError(f"{t} value {raw!r} is not an integer", where=_where(file, e)) from None
+    raise SspError("a parameter needs a typed value (ssv:Real, ssv:Integer, ssv:Boolean, ...)",
+                   where=_where(file, p))
+
+
+class SspReader:
+    def __init__(self, path: Path):
+        self.archive = _Archive(Path(path))
+        self.file = self.archive.label(self.archive.ssd)
+        self.root = _parse(self.archive.ssd.read_bytes(), self.file)
+        tag = self.root.tag
+        if tag != f"{{{NS['ssd']}}}SystemStructureDescription":
+            raise SspError("the root element must be ssd:SystemStructureDescription "
+                           f"(namespace {NS['ssd']}), got {tag}", where=_where(self.file, self.root))
+        self.units = _units(self.root, self.file)
+        self.components: dict[str, dict] = {}
+        self.meta: dict[str, tuple] = {}      # component -> (model description, where)
+        self.connections: list = []
+        self._path_to_name: dict[str, str] = {}          # element path (sub.comp) -> component name
+        self._connectors: dict[str, dict] = {}           # element path -> {connector: (kind, unit)}
+
+    # -- the whole file ----------------------------------------------------------------------
+    def read(self) -> dict:
+        system = self.root.find("ssd:System", NS)
+        if system is None:
+            raise SspError("no ssd:System element", where=_where(self.file, self.root))
+        edges: list[tuple] = []
+        self._system(system, "", edges)
+        self._resolve_connections(edges)
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", self.root.get("name") or system.get("name") or "ssp")
+        out = {"name": name, "description": system.get("description") or self.root.get("description") or "",
+               "components": self.components, "connections": self.connections}
+        de = self.root.find("ssd:DefaultExperiment", NS)
+        start = _float(de, "startTime", self.file, 0.0) if de is not None else 0.0
+        stop = _float(de, "stopTime", self.file) if de is not None else None
+        steps = [m.defaultExperiment.stepSize for m, _ in self.meta.values()
+                 if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize]
+        if stop is None:
+            stops = [m.defaultExperiment.stopTime for m, _ in self.meta.values()
+                     if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime]
+            stop = max(stops) if stops else start + 1.0
+        span = stop - start
+        step = min(float(s) for s in steps) if steps else span / 1000
+        if span > 0:
+            step = span / math.ceil(span / step - 1e-9)     # a whole number of steps
+        out["time"] = {"start": start, "stop": stop, "step": step}
+        return out
+
+    def _system(self, system, prefix: str, edges: list) -> None:
+        """Components of ``system`` (flattened under ``prefix``) and its connections as edges."""
+        where_sys = _where(self.file, system)
+        bindings = self._bindings(system)
+        local: set[str] = set()
+        for el in system.findall("ssd:Elements/*", NS):
+            tag = el.tag.split("}")[-1]
+            name = el.get("name")
+            if not name:
+                raise SspError("an element needs a name", where=_where(self.file, el))
+            local.add(name)
+            path = f"{prefix}{name}"
+            if tag == "System" and bindings.get(name):
+                raise SspError(f"parameter bindings on the sub-system {name!r} from its parent are not "
+                               "supported; bind them inside the sub-system", where=_where(self.file, el))
+            if tag == "Component":
+                self._component(el, path, bindings.get(name, []))
+            elif tag == "System":
+                self._system(el, f"{path}.", edges)
+            elif tag == "SignalDictionaryReference":
+                raise SspError("signal dictionaries are not supported", where=_where(self.file, el))
+            else:
+                raise SspError(f"unknown element {tag}", where=_where(self.file, el))
+        for p in bindings:
+            if p != "" and p not in local:
+                raise SspError(f"parameter binding for {p!r}, which is no element of this system",
+                               where=where_sys)
+        for c in system.findall("ssd:Connections/ssd:Connection", NS):
+            w = _where(self.file, c)
+            for attr in ("startConnector", "endConnector"):
+                if not c.get(attr):
+                    raise SspError(f"a connection needs {attr}", where=w)
+            s_el, e_el = c.get("startElement"), c.get("endElement")
+            for el in (s_el, e_el):
+                if el is not None and el not in local:
+                    raise SspError(f"connection names element {el!r}, which is not in this system "
+                                   f"(elements: {', '.join(sorted(local)) or '(none)'})", where=w)
+            # a connector of this system itself is addressed by the system's own path
+            src = (f"{prefix}{s_el}" if s_el else prefix.rstrip("."), c.get("startConnector"))
+            dst = (f"{prefix}{e_el}" if e_el else prefix.rstrip("."), c.get("endConnector"))
+            factor, offset = 1.0, 0.0
+            lt = c.find("ssc:LinearTransformation", NS)
+            if lt is None:
+                lt = c.find("ssd:LinearTransformation", NS)
+            if lt is not None:
+                factor, offset = _float(lt, "factor", self.file, 1.0), _float(lt, "offset", self.file, 0.0)
+            for other in ("BooleanMappingTransformation", "IntegerMappingTransformation",
+                          "EnumerationMappingTransformation"):
+                if c.find(f"ssc:{other}", NS) is not None:
+                    raise SspError(f"ssc:{other} is not supported", where=w)
+            suppress = c.get("suppressUnitConversion", "false") in ("true", "1")
+            edges.append((src, dst, factor, offset, suppress, w))
+
+    # -- components and parameters -------------------------------------------------------------
+    def _component(self, el, path: str, system_params: list) -> None:
+        w = _where(self.file, el)
+        kind = el.get("type", "application/x-fmu-sharedlibrary")
+        if kind != "application/x-fmu-sharedlibrary":
+            raise SspError(f"component type {kind!r} is not supported (only FMUs)", where=w)
+        if not el.get("source"):
+            raise SspError("a component needs a source (the FMU)", where=w)
+        fmu = self.archive.resolve(el.get("source"), w, self.archive.ssd.parent)
+        name = re.sub(r"\W", "_", path.replace(".", "_"))
+        if not re.match(r"^[A-Za-z_]", name):
+            name = f"c_{name}"
+        if name in self.components:
+            raise SspError(f"two components map to the name {name!r}", where=w)
+        spec: dict = {"fmu": str(fmu), "description": f"SSP component {path}"}
+        impl = el.get("implementation", "any")
+        if impl == "ModelExchange":
+            spec["interface"] = "model-exchange"
+        elif impl == "CoSimulation":
+            spec["interface"] = "co-simulation"
+        from .components.fmu_me import peek_description
+        md = peek_description(fmu)
+        self.meta[name] = (md, w)
+        params = {}
+        for pname, value, unit, pw in [*system_params, *self._bindings(el).get("", [])]:
+            params[pname] = self._param_value(md, pname, value, unit, pw)
+        if params:
+            spec["parameters"] = params
+        self.components[name] = spec
+        self._path_to_name[path] = name
+        self._connectors[path] = {c.get("name"): (c.get("kind"), self._connector_unit(c))
+                                  for c in el.findall("ssd:Connectors/ssd:Connector", NS)}
+
+    def _connector_unit(self, c):
+        real = c.find("ssc:Real", NS)
+        return real.get("unit") if real is not None else None
+
+    def _param_value(self, md, pname, value, unit, where):
+        if unit is None or md is None:
+            return value
+        var = next((v for v in md.modelVariables if v.name == pname), None)
+        target = getattr(var, "unit", None) if var is not None else None
+        if not target or target == unit:
+            return value
+        f, o = self._conversion(unit, target, md, where)
+        return f * value + o
+
+    def _conversion(self, src_unit, dst_unit, md_dst, where, md_src=None):
+        from .transforms import _unit_of, parse_unit
+
+        class _Holder:   # unit lookup: SSD definitions first, then the FMU's, then the table
+            pass
+
+        def unit(name, md):
+            if name in self.units:
+                return self.units[name]
+            h = _Holder()
+            h.md = md
+            return _unit_of(h, name) if md is not None else parse_unit(name)
+        a, b = unit(src_unit, md_src), unit(dst_unit, md_dst)
+        if a is None or b is None:
+            return 1.0, 0.0
+        if a.dims != b.dims:
+            raise SspError(f"incompatible units: {src_unit!r} cannot be converted to {dst_unit!r}", where=where)
+        return a.factor / b.factor, (a.offset - b.offset) / b.factor
+
+    def _bindings(self, el) -> dict[str, list]:
+        """{element name ('' = this element): [(parameter, value, unit, where)]} of ``el``'s bindings."""
+        out: dict[str, list] = {}
+        for b in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
+            w = _where(self.file, b)
+            btype = b.get("type", "application/x-ssp-parameter-set")
+            if btype != "application/x-ssp-parameter-set":
+                raise SspError(f"parameter binding type {btype!r} is not supported", where=w)
+            if b.get("sourceBase", "SSD") != "SSD":
+                raise SspError("sourceBase='component' is not supported", where=w)
+            prefix = b.get("prefix", "")
+            sets = []
+            if b.get("source"):
+                f = self.archive.resolve(b.get("source"), w, self.archive.ssd.parent)
+                label = self.archive.label(f)
+                root = _parse(f.read_bytes(), label)
+                if root.tag != f"{{{NS['ssv']}}}ParameterSet":
+                    raise SspError("an .ssv file's root must be ssv:ParameterSet", where=_where(label, root))
+                sets.append((root, label))
+            for s in b.findall("ssd:ParameterValues/ssv:ParameterSet", NS):
+                sets.append((s, self.file))
+            mapping = self._mapping(b)
+            for s, label in sets:
+                for p in s.findall("ssv:Parameters/ssv:Parameter", NS):
+                    pw = _where(label, p)
+                    name = p.get("name")
+                    if not name:
+                        raise SspError("a parameter needs a name", where=pw)
+                    _, value, unit, _ = _typed_value(p, label, "ssv")
+                    if name in mapping:
+                        name, (f, o) = mapping[name]
+                        if isinstance(value, float):
+                            value = f * value + o
+                    if prefix and name.startswith(prefix):
+                        name = name[len(prefix):]
+                    owner, dot, rest = name.partition(".")
+                    if el.tag.endswith("}System") and dot:
+                        out.setdefault(owner, []).append((rest, value, unit, pw))
+                    else:
+                        out.setdefault("", []).append((name, value, unit, pw))
+        return out
+
+    def _mapping(self, binding) -> dict:
+        """ssm: source name -> (target name, (factor, offset))."""
+        result = {}
+        for m in binding.findall("ssd:ParameterMapping", NS):
+            w = _where(self.file, m)
+            if m.get("source"):
+                f = self.archive.resolve(m.get("source"), w, self.archive.ssd.parent)
+                label = self.archive.label(f)
+                root = _parse(f.read_bytes(), label)
+            else:
+                root, label = m.find("ssm:ParameterMapping", NS), self.file
+                if root is None:
+                    continue
+            for e in root.findall("ssm:MappingEntry", NS):
+                lt = e.find("ssc:LinearTransformation", NS)
+                tr = (1.0, 0.0) if lt is None else (_float(lt, "factor", label, 1.0), _float(lt, "offset", label, 0.0))
+                if not e.get("source") or not e.get("target"):
+                    raise SspError("a mapping entry needs source and target", where=_where(label, e))
+                result[e.get("source")] = (e.get("target"), tr)
+        return result
+
+    # -- connections ----------------------------------------------------------------------------
+    def _resolve_connections(self, edges) -> None:
+        """Follow connections through system connectors: component output -> component input."""
+        names = self._path_to_name
+        for src, dst, factor, offset, suppress, w in edges:
+            if src[0] not in names:
+                continue                            # starts at a system connector: reached via others
+            chain = [(dst, factor, offset, suppress, w)]
+            while chain:
+                end, f, o, sup, ww = chain.pop()
+                if end[0] in names:
+                    self._emit(src, end, f, o, sup, ww)
+                    continue
+                nexts = [e for e in edges if e[0] == end]     # none: an output of the system
+                for _, d2, f2, o2, s2, w2 in nexts:
+                    chain.append((d2, f2 * f, f2 * o + o2, sup or s2, w2))
+
+    def _emit(self, src, dst, factor, offset, suppress, where) -> None:
+        names = self._path_to_name
+        a, b = names[src[0]], names[dst[0]]
+        conn: dict = {"from": f"{a}.{src[1]}", "to": f"{b}.{dst[1]}"}
+        su = self._connectors.get(src[0], {}).get(src[1], (None, None))[1]
+        du = self._connectors.get(dst[0], {}).get(dst[1], (None, None))[1]
+        if suppress:
+            conn["unit_conversion"] = False
+        elif su and du and su != du:
+            f, o = self._conversion(su, du, self.meta[b][0], where, self.meta[a][0])
+            factor, offset = factor * f, factor * o + offset
+            conn["unit_conversion"] = False       # resolved here with the SSD's units
+        if factor != 1.0:
+            conn["factor"] = factor
+        if offset != 0.0:
+            conn["offset"] = offset
+        self.connections.append(conn if len(conn) > 2 else f"{conn['from']} -> {conn['to']}")
+
+
+def read_ssp(path) -> dict:
+    """The SSP's system as a partial scenario dict (see the module docstring)."""
+    return SspReader(Path(path)).read()
+
+
+def merge_into_scenario(data: dict, folder: Path) -> dict:
+    """A scenario dict with ``ssp:`` -> the SSP's system with the YAML merged on top."""
+    from .scenario import deep_merge
+    ref = Path(data["ssp"]).expanduser()
+    ssp = read_ssp(ref if ref.is_absolute() else folder / ref)
+    merged = dict(data)
+    merged["components"] = deep_merge(ssp["components"], data.get("components") or {})
+    merged["connections"] = list(ssp["connections"]) + list(data.get("connections") or [])
+    merged["time"] = deep_merge(ssp["time"], data.get("time") or {})
+    merged.setdefault("name", ssp["name"])
+    if not merged.get("description"):
+        merged["description"] = ssp["description"]
+    return merged
+
+
+def load_ssp_scenario(path, step: float | None = None):
+    """``cosim run system.ssp``: a LoadedScenario running the SSP alone on its default experiment."""
+    from pydantic import ValidationError
+
+    from .scenario import LoadedScenario, Scenario, _format_errors
+
+    path = Path(path)
+    ssp = read_ssp(path)
+    data = {"name": ssp["name"], "description": ssp["description"], "ssp": str(path.resolve()),
+            "time": dict(ssp["time"])}
+    if step is not None:
+        data["time"]["step"] = step
+    source = _SspSource(path, data)
+    source.data = merge_into_scenario(data, path.parent)
+    try:
+        base = Scenario.model_validate(source.data)
+    except ValidationError as exc:
+        raise ScenarioError(_format_errors(exc, source)) from None
+    return LoadedScenario(source, base, {})
+
+
+class _SspSource:
+    """Stands in for a YamlSource when the scenario is an SSP file itself."""
+
+    def __init__(self, path: Path, data: dict):
+        import yaml
+        self.path = Path(path)
+        self.text = yaml.safe_dump(data, sort_keys=False) + f"# {hashlib.sha256(self.path.read_bytes()).hexdigest()}\n"
+        self.data = data
+
+    def line(self, path):
+        return None
+
+    def where(self, path) -> str:
+        return str(self.path)
