@@ -406,10 +406,11 @@ class SspReader:
         du = self._connectors.get(dst[0], {}).get(dst[1], (None, None))[1]
         if suppress:
             conn["unit_conversion"] = False
-        elif su and du and su != du:
-            f, o = self._conversion(su, du, self.meta[b][0], where, self.meta[a][0])
-            factor, offset = factor * f, factor * o + offset
-            conn["unit_conversion"] = False       # resolved here with the SSD's units
+        elif su and du:                           # the SSD's connector units decide, not the FMUs'
+            if su != du:
+                f, o = self._conversion(su, du, self.meta[b][0], where, self.meta[a][0])
+                factor, offset = factor * f, factor * o + offset
+            conn["unit_conversion"] = False
         if factor != 1.0:
             conn["factor"] = factor
         if offset != 0.0:
