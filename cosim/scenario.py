@@ -315,7 +315,8 @@ def _valid_keys_hint(parent: tuple) -> str:
 
 def load_scenario(path: str | Path) -> LoadedScenario:
     """Read, validate and merge a scenario file; raise ScenarioError with file:line on problems."""
-    if Path(path).suffix.lower() in (".ssp", ".ssd"):     # an SSP file run on its own
+    from .osp import is_osp
+    if Path(path).suffix.lower() in (".ssp", ".ssd") or is_osp(Path(path)):   # SSP / OSP run on its own
         from .ssp import load_ssp_scenario
         return load_ssp_scenario(path)
     source = YamlSource(Path(path))

@@ -419,7 +419,13 @@ class SspReader:
 
 
 def read_ssp(path) -> dict:
-    """The SSP's system as a partial scenario dict (see the module docstring)."""
+    """The SSP's system as a partial scenario dict (see the module docstring).
+
+    An OSP system structure file (``OspSystemStructure.xml``) is read the same way (cosim/osp.py).
+    """
+    from .osp import is_osp, read_osp
+    if is_osp(Path(path)):
+        return read_osp(path)
     return SspReader(Path(path)).read()
 
 

@@ -6,7 +6,8 @@ ends declare units that differ (``unit_conversion: false`` turns that off). Unit
 compared through their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) with a factor
 and offset: an FMU's ``<UnitDefinitions>`` when it defines the unit, else the table below
 (SI prefixes, common derived and non-SI units). Units of different dimensions are refused
-with a message naming both; a unit that cannot be interpreted is left alone.
+with a message naming both; a unit that cannot be interpreted, and a dimensionless end
+(``"1"``, which many exporters write for "no unit"), are left alone.
 
 Nothing changes on the common path: a connection without a transform stays a plain
 ``np.take`` into the input buffer. For a component with transformed inputs, index, factor
@@ -49,7 +50,7 @@ def _u(factor=1.0, offset=0.0, **exps) -> Unit:
 
 ONE = _u()
 _BASE: dict[str, Unit] = {
-    "1": ONE, "": ONE, "-": ONE, "%": _u(0.01),
+    "1": ONE, "": ONE, "-": ONE, "dimensionless": ONE, "%": _u(0.01),
     "kg": _u(kg=1), "g": _u(1e-3, kg=1), "t": _u(1e3, kg=1),
     "m": _u(m=1), "s": _u(s=1), "A": _u(A=1), "K": _u(K=1), "mol": _u(mol=1), "cd": _u(cd=1),
     "rad": _u(rad=1), "deg": _u(np.pi / 180, rad=1), "rev": _u(2 * np.pi, rad=1),
@@ -129,6 +130,8 @@ def unit_conversion(src_comp, src_unit: str, dst_comp, dst_unit: str, where: str
     a, b = _unit_of(src_comp, src_unit), _unit_of(dst_comp, dst_unit)
     if a is None or b is None:
         log.debug("no conversion %s -> %s (unit not known)", src_unit, dst_unit)
+        return 1.0, 0.0
+    if a == ONE or b == ONE:          # a dimensionless end ("1") declares no quantity: as is
         return 1.0, 0.0
     if a.dims != b.dims:
         raise ScenarioError(f"incompatible units: {src_unit!r} cannot be converted to {dst_unit!r} "
