@@ -24,6 +24,7 @@ test: fmus
 bench: fmus
 	$(BIN)/python benchmarks/overhead.py
 	$(BIN)/python benchmarks/plant.py
+	$(BIN)/python benchmarks/model_exchange.py
 
 clean:
 	rm -rf $(VENV) results build
