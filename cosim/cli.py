@@ -73,7 +73,12 @@ def _cmd_inspect(args) -> int:
     if ":" in target and not Path(target).exists():     # a Python block: module:Class
         print(describe_block(target, Path.cwd()))
     else:
-        print(describe_fmu(Path(target)))
+        from .components.fmu_me import describe_me_fmu, peek_description
+        md = peek_description(Path(target))
+        if md is not None and md.coSimulation is None and md.modelExchange is not None:
+            print(describe_me_fmu(Path(target)))        # Model Exchange only
+        else:
+            print(describe_fmu(Path(target)))
     return 0
 
 

@@ -423,3 +423,24 @@ class FmuMEComponent(Component):
                 "generation_tool": self.md.generationTool, "interface": "model-exchange",
                 "solver": self.solver_name, "tolerance": self.tolerance if self.solver_name == "cvode" else None,
                 "solver_step": self.solver_step}
+
+
+def describe_me_fmu(path: Path) -> str:
+    """``cosim inspect`` for an FMU without a Co-Simulation interface."""
+    md = peek_description(Path(path))
+    if md is None:
+        raise ScenarioError(f"cannot read the model description of {path}", where=str(path))
+    inputs, outputs, params, _ = fmu_ports(md)
+    me = md.modelExchange
+    lines = [f"{path}", f"  model:        {md.modelName}", f"  FMI version:  {md.fmiVersion}",
+             f"  GUID/token:   {md.guid}", f"  generator:    {md.generationTool or '-'}",
+             f"  model exchange: {md.numberOfContinuousStates} states, {md.numberOfEventIndicators} event "
+             f"indicators, needsCompletedIntegratorStep={me.needsCompletedIntegratorStep} "
+             "(cosim integrates it: solver cvode | rk4 | euler)"]
+    for title, group in (("inputs", inputs), ("outputs", outputs), ("parameters", params)):
+        lines.append(f"  {title} ({len(group)}):")
+        for p in group.values():
+            size = f"[{p.size}]" if p.is_array else ""
+            unit = f" [{p.unit}]" if p.unit else ""
+            lines.append(f"    {p.name}{size}: {p.fmi_type}{unit}")
+    return "\n".join(lines)
