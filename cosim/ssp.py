@@ -178,7 +178,7 @@ class SspReader:
         if system is None:
             raise SspError("no ssd:System element", where=_where(self.file, self.root))
         edges: list[tuple] = []
-        self._system(system, "", edges)
+        self._system(system, "", edges, [])
         self._resolve_connections(edges)
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", self.root.get("name") or system.get("name") or "ssp")
         out = {"name": name, "description": system.get("description") or self.root.get("description") or "",
@@ -199,10 +199,17 @@ class SspReader:
         out["time"] = {"start": start, "stop": stop, "step": step}
         return out
 
-    def _system(self, system, prefix: str, edges: list) -> None:
-        """Components of ``system`` (flattened under ``prefix``) and its connections as edges."""
+    def _system(self, system, prefix: str, edges: list, inherited: list) -> None:
+        """Components of ``system`` (flattened under ``prefix``) and its connections as edges.
+
+        ``inherited``: parameters bound by enclosing systems, named relative to this one.
+        """
         where_sys = _where(self.file, system)
         bindings = self._bindings(system)
+        for pname, value, unit, pw in inherited:
+            owner, dot, rest = pname.partition(".")
+            if dot:
+                bindings.setdefault(owner, []).insert(0, (rest, value, unit, pw))
         local: set[str] = set()
         for el in system.findall("ssd:Elements/*", NS):
             tag = el.tag.split("}")[-1]
@@ -211,13 +218,10 @@ class SspReader:
                 raise SspError("an element needs a name", where=_where(self.file, el))
             local.add(name)
             path = f"{prefix}{name}"
-            if tag == "System" and bindings.get(name):
-                raise SspError(f"parameter bindings on the sub-system {name!r} from its parent are not "
-                               "supported; bind them inside the sub-system", where=_where(self.file, el))
             if tag == "Component":
                 self._component(el, path, bindings.get(name, []))
             elif tag == "System":
-                self._system(el, f"{path}.", edges)
+                self._system(el, f"{path}.", edges, bindings.get(name, []))
             elif tag == "SignalDictionaryReference":
                 raise SspError("signal dictionaries are not supported", where=_where(self.file, el))
             else:

@@ -229,3 +229,48 @@ def test_fmpy_simulate_ssp_agrees(tmp_path, msd2_fmu):
     n = len(ref)
     for name in ("m1.x", "m2.x"):
         np.testing.assert_allclose(run.results[name][1:n + 1], ref[name], rtol=1e-12, atol=1e-14, err_msg=name)
+
+
+NESTED = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="nested">
+  <ssd:System name="root">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+      <ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+        <ssv:Parameter name="sub.m2.c"><ssv:Real value="0.7"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet>
+    </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="m1" source="resources/MassSpringDamper.fmu"/>
+      <ssd:System name="sub">
+        <ssd:Connectors><ssd:Connector name="F_in" kind="input"/><ssd:Connector name="x_out" kind="output"/></ssd:Connectors>
+        <ssd:Elements><ssd:Component name="m2" source="resources/MassSpringDamper.fmu"/></ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="F_in" endElement="m2" endConnector="F">
+            <ssc:LinearTransformation factor="2.0"/>
+          </ssd:Connection>
+          <ssd:Connection startElement="m2" startConnector="x" endConnector="x_out"/>
+        </ssd:Connections>
+      </ssd:System>
+      <ssd:Component name="m3" source="resources/MassSpringDamper.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="m1" startConnector="x" endElement="sub" endConnector="F_in" suppressUnitConversion="true">
+        <ssc:LinearTransformation factor="3.0" offset="1.0"/>
+      </ssd:Connection>
+      <ssd:Connection startElement="sub" startConnector="x_out" endElement="m3" endConnector="F" suppressUnitConversion="true"/>
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"""
+
+
+def test_nested_systems_are_flattened(tmp_path, msd2_fmu):
+    d = read_ssp(make_ssp(tmp_path, {"MassSpringDamper.fmu": msd2_fmu}, NESTED, "nested.ssp"))
+    assert set(d["components"]) == {"m1", "sub_m2", "m3"}
+    assert d["components"]["sub_m2"]["parameters"] == {"c": 0.7}
+    conns = sorted(d["connections"], key=str)
+    # m1.x -> (3 x + 1) -> sub.F_in -> (2 u) -> m2.F: factor 6, offset 2
+    assert {"from": "m1.x", "to": "sub_m2.F", "unit_conversion": False, "factor": 6.0, "offset": 2.0} in conns
+    assert {"from": "sub_m2.x", "to": "m3.F", "unit_conversion": False} in conns
