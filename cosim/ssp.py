@@ -191,7 +191,9 @@ class SspReader:
         if stop is None:
             stops = [m.defaultExperiment.stopTime for m, _ in self.meta.values()
                      if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime]
-            stop = max(stops) if stops else start + 1.0
+            stop = max(float(x) for x in stops) if stops else start + 1.0
+            if stop <= start:
+                stop = start + 1.0
         span = stop - start
         step = min(float(s) for s in steps) if steps else span / 1000
         if span > 0:
