@@ -113,6 +113,11 @@ class CVodeSolver:
         self._tret_ref = byref(self._tret)
         self._roots_found = np.zeros(max(nz, 1), dtype=np.int32)
         self._cvode, self._normal = sd.CVode, sd.CV_NORMAL
+        from fmpy.sundials.libraries import sundials_cvode
+        self._set_stop = sundials_cvode.CVodeSetStopTime       # not wrapped by fmpy: bind it here
+        self._set_stop.argtypes = [ctypes.c_void_p, sd.realtype]
+        self._set_stop.restype = ctypes.c_int
+        self.stop_at_targets = False
         self._sd_data = sd.NV_DATA_S
         self._last_error = ""
 
@@ -183,6 +188,8 @@ class CVodeSolver:
         self._ok(self._sd.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
 
     def advance(self, t_stop: float) -> tuple[float, bool]:
+        if self.stop_at_targets:      # never step past t_stop (the inputs may change there)
+            self._set_stop(self.mem, t_stop)
         flag = self._cvode(self.mem, t_stop, self.y, self._tret_ref, self._normal)
         if flag < 0:
             err, self.error = self.error, None
@@ -190,6 +197,8 @@ class CVodeSolver:
                 raise SolverError(f"CVode failed at t={self._tret.value:g}: {err}") from None
             raise SolverError(f"CVode failed at t={self._tret.value:g} (flag {flag}){self._detail()}")
         t = self._tret.value
+        if flag == 1:                 # CV_TSTOP_RETURN: returned exactly at t_stop
+            flag = 0
         c = self.calls
         c.check(c.set_time(t), "setTime")
         if not self.discrete:

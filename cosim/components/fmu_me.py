@@ -309,6 +309,14 @@ class FmuMEComponent(Component):
                                       step=self.solver_step)
         except SolverError as exc:
             raise self._error(f"solver setup failed: {exc}", t0) from None
+        if self.inputs and hasattr(self.solver, "stop_at_targets"):
+            # CVode with inputs: stop exactly at each communication point (no overshoot with the
+            # old inputs) and keep its history across an input change -- its error test absorbs
+            # the jump of the right-hand side, far cheaper than a restart every step
+            self.solver.stop_at_targets = True
+            self._restart_on_input_change = False
+        else:
+            self._restart_on_input_change = True
 
     def push_inputs(self) -> None:
         buf = self.in_buf
@@ -334,7 +342,8 @@ class FmuMEComponent(Component):
         self._t = t
         if self._inputs_changed:
             self._inputs_changed = False
-            solver.reset(t)
+            if self._restart_on_input_change:
+                solver.reset(t)
         t_now, events = solver.t, 0
         while t_now < t_end - eps:
             te = self._next_event
