@@ -120,17 +120,21 @@ def test_read_ssp(ssp):
 def test_ssp_run_equals_yaml(tmp_path, ssp, msd2_fmu, me_fmus):
     [a] = cosim.run_scenario(ssp, out=tmp_path / "a", progress=False, report=False)
     assert a.ok, a.outcome.stop_reason
+    d = read_ssp(ssp)          # the converted values, to the last bit (CVode's step choice is sensitive)
+    x0, m, kmh = d["components"]["m1"]["parameters"]["x0"], d["components"]["m2"]["parameters"]["m"], \
+        d["connections"][1]["factor"]
+    assert (x0, m, kmh) == pytest.approx((0.5, 2.0, 3.6))
     yml = write_scenario(tmp_path / "y", {
         "name": "coupled", "time": {"start": 0.0, "stop": 2.0, "step": 0.01},
-        "components": {"m1": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0, "x0": 0.5}},
-                       "m2": {"fmu": str(msd2_fmu), "parameters": {"m": 2.0, "c": 0.3}},
+        "components": {"m1": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0, "x0": x0}},
+                       "m2": {"fmu": str(msd2_fmu), "parameters": {"m": m, "c": 0.3}},
                        "lag": {"fmu": str(me_fmus[("stair", 2)]), "interface": "model-exchange"}},
         "connections": [{"from": "m1.x", "to": "m2.F", "factor": 5.0, "offset": 0.5, "unit_conversion": False},
-                        {"from": "m1.v", "to": "lag.u", "factor": 3.6}]})
+                        {"from": "m1.v", "to": "lag.u", "factor": kmh}]})
     [b] = cosim.run_scenario(yml, out=tmp_path / "b", progress=False, report=False)
     assert b.ok
     assert a.results.names == b.results.names
-    np.testing.assert_allclose(a.results.data, b.results.data, rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(a.results.data, b.results.data)
 
 
 def test_yaml_on_top_of_ssp(tmp_path, ssp):
