@@ -291,7 +291,7 @@ class FmuMEComponent(Component):
             ctype, dtype, suffix = table[fmi_type]
             self._pushes.append(_Transfer(f[f"{p}Set{suffix}"], f"{p}Set{suffix}", inst, vrs, ctype, dtype,
                                           self.fmi3, self.in_buf[start:start + len(vrs)]))
-        self._last_in = np.full(len(self.in_buf), np.nan)
+        self._last_in = None
         self._discrete_inputs = any(q.dtype != REAL for q in self.inputs.values())
         self._inputs_changed = False
         self._completed = f[f"{p}CompletedIntegratorStep"] if self.md.modelExchange.needsCompletedIntegratorStep \
@@ -309,20 +309,15 @@ class FmuMEComponent(Component):
                                       step=self.solver_step)
         except SolverError as exc:
             raise self._error(f"solver setup failed: {exc}", t0) from None
-        if self.inputs and hasattr(self.solver, "stop_at_targets"):
-            # CVode with inputs: stop exactly at each communication point (no overshoot with the
-            # old inputs) and keep its history across an input change -- its error test absorbs
-            # the jump of the right-hand side, far cheaper than a restart every step
-            self.solver.stop_at_targets = True
-            self._restart_on_input_change = False
-        else:
-            self._restart_on_input_change = True
+        self._input_sets = 0
 
     def push_inputs(self) -> None:
-        buf = self.in_buf
-        if np.array_equal(buf, self._last_in):
+        if not self._pushes:
             return
-        self._last_in[:] = buf
+        snapshot = self.in_buf.tobytes()          # cheaper than array_equal for a few values
+        if snapshot == self._last_in:
+            return
+        self._last_in = snapshot
         if self._discrete_inputs:         # discrete inputs change only in event mode
             self._guard("enterEventMode", self.fmu.enterEventMode)
         for tr in self._pushes:
@@ -341,9 +336,17 @@ class FmuMEComponent(Component):
         eps = 1e-12 * max(1.0, abs(t_end))
         self._t = t
         if self._inputs_changed:
+            # The first set (at t0) and the first change restart the solver at t (CVode may have
+            # stepped past t with the old inputs). From the first change on, CVode stops exactly
+            # at every communication point and keeps its history across input changes: its error
+            # test absorbs the jump of the right-hand side, far cheaper than restarting every step.
             self._inputs_changed = False
-            if self._restart_on_input_change:
-                solver.reset(t)
+            self._input_sets += 1
+            cvode = hasattr(solver, "stop_at_targets")
+            if not cvode or self._input_sets <= 2:
+                solver.reset(t)           # fixed-step: no history, but re-read the event indicators
+            if cvode and self._input_sets >= 2:
+                solver.stop_at_targets = True
         t_now, events = solver.t, 0
         while t_now < t_end - eps:
             te = self._next_event
