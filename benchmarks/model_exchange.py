@@ -9,6 +9,7 @@ microseconds per step and the ratio a / b (target <= 1.5). Also the RK4 solver p
 
     python benchmarks/model_exchange.py [--stop 20] [--step 0.001] [--repeat 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,15 @@ from cosim.testing.mefmu import build_me_fmu
 
 def cosim_run(fmu: Path, folder: Path, stop: float, step: float, **spec) -> float:
     sc = folder / f"{fmu.stem}-{spec.get('solver', 'cvode')}.yaml"
-    sc.write_text(yaml.safe_dump({"name": "bench", "time": {"start": 0.0, "stop": stop, "step": step},
-                                  "components": {"m": {"fmu": str(fmu), "interface": "model-exchange", **spec}}}))
+    sc.write_text(
+        yaml.safe_dump(
+            {
+                "name": "bench",
+                "time": {"start": 0.0, "stop": stop, "step": step},
+                "components": {"m": {"fmu": str(fmu), "interface": "model-exchange", **spec}},
+            }
+        )
+    )
     system = build_system(load_scenario(sc))
     t0 = time.perf_counter()
     outcome = Master(system, progress=False).run()
@@ -39,8 +47,15 @@ def cosim_run(fmu: Path, folder: Path, stop: float, step: float, **spec) -> floa
 
 def fmpy_run(fmu: Path, stop: float, step: float, rtol: float) -> float:
     t0 = time.perf_counter()
-    fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=stop, relative_tolerance=rtol,
-                      output_interval=step, record_events=False, validate=False)
+    fmpy.simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        stop_time=stop,
+        relative_tolerance=rtol,
+        output_interval=step,
+        record_events=False,
+        validate=False,
+    )
     return time.perf_counter() - t0
 
 
@@ -57,11 +72,15 @@ def main() -> None:
         print(f"{n} communication steps of {args.step} s, CVode rtol {args.rtol}; best of {args.repeat}")
         for model in ("vdp", "ball", "stair"):
             fmu = build_me_fmu(model, 2, folder, cs=False)
-            a = min(cosim_run(fmu, folder, args.stop, args.step, tolerance=args.rtol) for _ in range(args.repeat))
+            a = min(
+                cosim_run(fmu, folder, args.stop, args.step, tolerance=args.rtol) for _ in range(args.repeat)
+            )
             b = min(fmpy_run(fmu, args.stop, args.step, args.rtol) for _ in range(args.repeat))
             r = min(cosim_run(fmu, folder, args.stop, args.step, solver="rk4") for _ in range(args.repeat))
-            print(f"{model:6s} cosim CVode {a / n * 1e6:7.1f} us/step   fmpy CVode {b / n * 1e6:7.1f} us/step   "
-                  f"ratio {a / b:.2f} (target <= 1.5)   cosim RK4 {r / n * 1e6:6.1f} us/step")
+            print(
+                f"{model:6s} cosim CVode {a / n * 1e6:7.1f} us/step   fmpy CVode {b / n * 1e6:7.1f} us/step   "
+                f"ratio {a / b:.2f} (target <= 1.5)   cosim RK4 {r / n * 1e6:6.1f} us/step"
+            )
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ events, parameters, metrics and report figures then use the scenario's names; a 
 without an alias keeps its own name. Resolved once at build time; nothing changes on the
 hot path (a renamed port keeps its value references).
 """
+
 from __future__ import annotations
 
 import copy
@@ -50,8 +51,9 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
     """Rename ``comp``'s ports in place (FMU components: CS and ME)."""
     where = f"{where}.ports"
     if comp.kind != "fmu":
-        raise ScenarioError("ports: aliases apply to FMU components (a Python block names its own ports)",
-                            where=where)
+        raise ScenarioError(
+            "ports: aliases apply to FMU components (a Python block names its own ports)", where=where
+        )
     groups = {"input": comp.inputs, "output": comp.outputs, "parameter": comp.parameters}
     settable = getattr(comp, "_settable", {})
 
@@ -61,17 +63,22 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
                 return kind, group[own]
         valid = sorted(set(comp.inputs) | set(comp.outputs) | set(comp.parameters))
         from .components.fmu_description import closest
-        raise ScenarioError(f"alias target {own!r} is not a port of {comp.name}{closest(own, valid)}; "
-                            f"ports: {', '.join(valid)}", where=where)
+
+        raise ScenarioError(
+            f"alias target {own!r} is not a port of {comp.name}{closest(own, valid)}; "
+            f"ports: {', '.join(valid)}",
+            where=where,
+        )
 
     seen: dict[str, str] = {}
     for alias, own in ports.items():
         if own in seen:
-            raise ScenarioError(f"{own!r} is aliased twice ({seen[own]!r} and {alias!r}); one name per port",
-                                where=where)
+            raise ScenarioError(
+                f"{own!r} is aliased twice ({seen[own]!r} and {alias!r}); one name per port", where=where
+            )
         seen[own] = alias
     whole, elements = _split_map(ports)
-    renames = []   # (kind, own name(s), new Port)
+    renames = []  # (kind, own name(s), new Port)
     for alias, own in whole.items():
         kind, port = find(own)
         new = copy.copy(port)
@@ -88,19 +95,27 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
             raise ScenarioError(f"{base!r} is aliased both as a whole port and element-wise", where=where)
         indices = sorted(els)
         if indices != list(range(1, len(indices) + 1)):
-            raise ScenarioError(f"element aliases of {base!r} must cover {base}[1]..{base}[{len(indices)}] "
-                                f"without gaps, got {indices}", where=where)
+            raise ScenarioError(
+                f"element aliases of {base!r} must cover {base}[1]..{base}[{len(indices)}] "
+                f"without gaps, got {indices}",
+                where=where,
+            )
         found = [find(els[i]) for i in indices]
         kinds = {k for k, _ in found}
         types = {p.fmi_type or p.dtype for _, p in found}
         if len(kinds) > 1 or len(types) > 1:
-            raise ScenarioError(f"the elements of {base!r} must all be {found[0][0]}s of one type; got "
-                                + ", ".join(f"{els[i]} ({k}, {p.fmi_type or p.dtype})"
-                                            for i, (k, p) in zip(indices, found)), where=where)
+            raise ScenarioError(
+                f"the elements of {base!r} must all be {found[0][0]}s of one type; got "
+                + ", ".join(f"{els[i]} ({k}, {p.fmi_type or p.dtype})" for i, (k, p) in zip(indices, found)),
+                where=where,
+            )
         for i, (_, p) in zip(indices, found):
             if p.size != 1:
-                raise ScenarioError(f"{base}[{i}] -> {els[i]}: {els[i]} has {p.size} elements; an element "
-                                    "alias names one scalar", where=where)
+                raise ScenarioError(
+                    f"{base}[{i}] -> {els[i]}: {els[i]} has {p.size} elements; an element "
+                    "alias names one scalar",
+                    where=where,
+                )
         first = found[0][1]
         new = copy.copy(first)
         new.name, new.size, new.is_array = base, len(indices), True

@@ -15,6 +15,7 @@ The mapping onto a scenario is direct:
 
 Errors name the file, the line and the element.
 """
+
 from __future__ import annotations
 
 import logging
@@ -81,9 +82,13 @@ def read_osp(path) -> dict:
     base = _text_float(_child(root, "BaseStepSize"), file)
     algo = _child(root, "Algorithm")
     if algo is not None and (algo.text or "").strip() not in ("", "fixedStep"):
-        log.warning("%s: algorithm %r is not available; running fixed steps of BaseStepSize",
-                    file, (algo.text or "").strip())
+        log.warning(
+            "%s: algorithm %r is not available; running fixed steps of BaseStepSize",
+            file,
+            (algo.text or "").strip(),
+        )
     from .components.fmu_me import peek_description
+
     components, mds, steps = {}, {}, {}
     sims = _child(root, "Simulators")
     if sims is None or not _children(sims, "Simulator"):
@@ -111,31 +116,46 @@ def read_osp(path) -> dict:
                 raise SspError(f"stepSize {step!r} is not a number", where=w) from None
         ivs = _child(s, "InitialValues")
         if ivs is not None:
-            spec["parameters"] = {iv.get("variable"): _value(iv, file) for iv in _children(ivs, "InitialValue")}
+            spec["parameters"] = {
+                iv.get("variable"): _value(iv, file) for iv in _children(ivs, "InitialValue")
+            }
         components[name] = spec
     if base is None:
         base = min(steps.values()) if steps else None
     if base is None:
-        fmu_steps = [m.defaultExperiment.stepSize for m in mds.values()
-                     if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize]
+        fmu_steps = [
+            m.defaultExperiment.stepSize
+            for m in mds.values()
+            if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize
+        ]
         base = min(float(x) for x in fmu_steps) if fmu_steps else 0.01
     for name, step in steps.items():
         every = step / base
         if abs(every - round(every)) > 1e-9 * max(1.0, every) or round(every) < 1:
-            raise SspError(f"simulator {name}: stepSize {step} is not a whole multiple of BaseStepSize {base}",
-                           where=file)
+            raise SspError(
+                f"simulator {name}: stepSize {step} is not a whole multiple of BaseStepSize {base}",
+                where=file,
+            )
         if round(every) > 1:
             components[name]["every"] = int(round(every))
     connections = _connections(root, file, components, mds)
-    stops = [m.defaultExperiment.stopTime for m in mds.values()
-             if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime]
+    stops = [
+        m.defaultExperiment.stopTime
+        for m in mds.values()
+        if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime
+    ]
     stop = max(float(x) for x in stops) if stops else start + 1.0
     if stop <= start:
         stop = start + 1.0
     n = max(1, math.ceil((stop - start) / base - 1e-9))
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", path.stem)
-    return {"name": name, "description": f"OSP system structure {path.name}", "components": components,
-            "connections": connections, "time": {"start": start, "stop": start + n * base, "step": base}}
+    return {
+        "name": name,
+        "description": f"OSP system structure {path.name}",
+        "components": components,
+        "connections": connections,
+        "time": {"start": start, "stop": start + n * base, "step": base},
+    }
 
 
 def _causality(mds, sim, var):
@@ -158,7 +178,9 @@ def _connections(root, file, components, mds) -> list:
                 continue
             tag = f.tag.split("}")[-1]
             if tag != "LinearTransformation":
-                raise SspError(f"function {tag} is not supported (only LinearTransformation)", where=_where(file, f))
+                raise SspError(
+                    f"function {tag} is not supported (only LinearTransformation)", where=_where(file, f)
+                )
             functions[f.get("name")] = (float(f.get("factor", 1.0)), float(f.get("offset", 0.0)))
     out = []
     fin, fout = {}, {}
@@ -175,8 +197,10 @@ def _connections(root, file, components, mds) -> list:
             for v in vs:
                 sim, var = v.get("simulator"), v.get("name")
                 if sim not in components:
-                    raise SspError(f"unknown simulator {sim!r}; simulators: {', '.join(components)}",
-                                   where=_where(file, v))
+                    raise SspError(
+                        f"unknown simulator {sim!r}; simulators: {', '.join(components)}",
+                        where=_where(file, v),
+                    )
                 ends.append((sim, var, v.get("causality") or _causality(mds, sim, var)))
             a, b = ends
             if a[2] == "input" or b[2] == "output":
@@ -195,10 +219,15 @@ def _connections(root, file, components, mds) -> list:
             caus = _causality(mds, var.get("simulator"), var.get("name"))
             (fin if caus == "output" or sig.get("name") == "in" else fout).setdefault(fn, []).append(end)
         else:
-            raise SspError(f"{tag} is not supported (VariableConnection and SignalConnection through a "
-                           "LinearTransformation are)", where=w)
+            raise SspError(
+                f"{tag} is not supported (VariableConnection and SignalConnection through a "
+                "LinearTransformation are)",
+                where=w,
+            )
     for fn, (factor, offset) in functions.items():
         for src in fin.get(fn, []):
             for dst in fout.get(fn, []):
-                out.append({"from": src, "to": dst, "factor": factor, "offset": offset, "unit_conversion": False})
+                out.append(
+                    {"from": src, "to": dst, "factor": factor, "offset": offset, "unit_conversion": False}
+                )
     return out

@@ -16,6 +16,7 @@ CVode uses BDF with a dense linear solver and root finding on the event indicato
 steps of ``step`` (the last one clipped) and locate a state event by bisection on the step
 length to ``1e-12`` s.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -39,8 +40,14 @@ class OdeCalls:
 
     def __init__(self, inst, set_time, set_x, get_x, get_dx, get_z, get_nominals, check):
         self.inst = inst
-        self._st, self._sx, self._gx, self._gdx, self._gz, self._gn = \
-            set_time, set_x, get_x, get_dx, get_z, get_nominals
+        self._st, self._sx, self._gx, self._gdx, self._gz, self._gn = (
+            set_time,
+            set_x,
+            get_x,
+            get_dx,
+            get_z,
+            get_nominals,
+        )
         self.check = check
 
     def set_time(self, t):
@@ -62,8 +69,17 @@ class OdeCalls:
         return self._gn(self.inst, p, n)
 
 
-def make_solver(name: str, calls: OdeCalls, nx: int, nz: int, t0: float, *, rtol: float = 1e-6,
-                step: float | None = None, max_step: float = float("inf")):
+def make_solver(
+    name: str,
+    calls: OdeCalls,
+    nx: int,
+    nz: int,
+    t0: float,
+    *,
+    rtol: float = 1e-6,
+    step: float | None = None,
+    max_step: float = float("inf"),
+):
     if name == "cvode":
         return CVodeSolver(calls, nx, nz, t0, rtol=rtol, max_step=max_step)
     if name in ("rk4", "euler"):
@@ -74,13 +90,21 @@ def make_solver(name: str, calls: OdeCalls, nx: int, nz: int, t0: float, *, rtol
 class CVodeSolver:
     """SUNDIALS CVode (BDF, dense Newton) with root finding on the event indicators."""
 
-    def __init__(self, calls: OdeCalls, nx: int, nz: int, t0: float, rtol: float = 1e-6,
-                 max_step: float = float("inf"), max_num_steps: int = 100000):
+    def __init__(
+        self,
+        calls: OdeCalls,
+        nx: int,
+        nz: int,
+        t0: float,
+        rtol: float = 1e-6,
+        max_step: float = float("inf"),
+        max_num_steps: int = 100000,
+    ):
         from fmpy import sundials as sd
 
         self._sd = sd
         self.calls, self.nz = calls, nz
-        self.discrete = nx == 0          # CVode needs a state: integrate a dummy one
+        self.discrete = nx == 0  # CVode needs a state: integrate a dummy one
         self.nx = nx if nx else 1
         self.t = t0
         self.error: Exception | None = None
@@ -114,7 +138,8 @@ class CVodeSolver:
         self._roots_found = np.zeros(max(nz, 1), dtype=np.int32)
         self._cvode, self._normal = sd.CVode, sd.CV_NORMAL
         from fmpy.sundials.libraries import sundials_cvode
-        self._set_stop = sundials_cvode.CVodeSetStopTime       # not wrapped by fmpy: bind it here
+
+        self._set_stop = sundials_cvode.CVodeSetStopTime  # not wrapped by fmpy: bind it here
         self._set_stop.argtypes = [ctypes.c_void_p, sd.realtype]
         self._set_stop.restype = ctypes.c_int
         self.stop_at_targets = False
@@ -138,8 +163,10 @@ class CVodeSolver:
             self.atol[:] = self.rtol
             return
         c.check(c.get_x(self.py, self.nx), "getContinuousStates")
-        c.check(c.get_nominals(self.atol.ctypes.data_as(POINTER(c_double)), self.nx),
-                "getNominalsOfContinuousStates")
+        c.check(
+            c.get_nominals(self.atol.ctypes.data_as(POINTER(c_double)), self.nx),
+            "getNominalsOfContinuousStates",
+        )
         np.abs(self.atol, out=self.atol)
         self.atol[self.atol == 0] = 1.0
         self.atol *= self.rtol
@@ -154,10 +181,12 @@ class CVodeSolver:
             if st < 2:
                 st = c.get_dx(self._sd_data(ydot), self.nx)
             if st >= 2:
-                self.error = SolverError(f"an FMI call in the right-hand side returned status {st} at t={t:g}")
+                self.error = SolverError(
+                    f"an FMI call in the right-hand side returned status {st} at t={t:g}"
+                )
                 return -1
             return 0
-        except Exception as exc:   # noqa: BLE001 -- reported after CVode returns
+        except Exception as exc:  # noqa: BLE001 -- reported after CVode returns
             self.error = exc
             return -1
 
@@ -177,7 +206,7 @@ class CVodeSolver:
                 self.error = SolverError(f"an FMI call in the root function returned status {st} at t={t:g}")
                 return -1
             return 0
-        except Exception as exc:   # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001
             self.error = exc
             return -1
 
@@ -188,7 +217,7 @@ class CVodeSolver:
         self._ok(self._sd.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
 
     def advance(self, t_stop: float) -> tuple[float, bool]:
-        if self.stop_at_targets:      # never step past t_stop (the inputs may change there)
+        if self.stop_at_targets:  # never step past t_stop (the inputs may change there)
             self._set_stop(self.mem, t_stop)
         flag = self._cvode(self.mem, t_stop, self.y, self._tret_ref, self._normal)
         if flag < 0:
@@ -197,14 +226,14 @@ class CVodeSolver:
                 raise SolverError(f"CVode failed at t={self._tret.value:g}: {err}") from None
             raise SolverError(f"CVode failed at t={self._tret.value:g} (flag {flag}){self._detail()}")
         t = self._tret.value
-        if flag == 1:                 # CV_TSTOP_RETURN: returned exactly at t_stop
+        if flag == 1:  # CV_TSTOP_RETURN: returned exactly at t_stop
             flag = 0
         c = self.calls
         c.check(c.set_time(t), "setTime")
         if not self.discrete:
             c.check(c.set_x(self.py, self.nx), "setContinuousStates")
         self.t = t
-        return t, flag == 2                       # CV_ROOT_RETURN
+        return t, flag == 2  # CV_ROOT_RETURN
 
     def free(self) -> None:
         sd = self._sd
@@ -216,8 +245,9 @@ class CVodeSolver:
 class FixedStepSolver:
     """Classical RK4 or explicit Euler with fixed steps; state events located by bisection."""
 
-    def __init__(self, calls: OdeCalls, nx: int, nz: int, t0: float, method: str = "rk4",
-                 step: float | None = None):
+    def __init__(
+        self, calls: OdeCalls, nx: int, nz: int, t0: float, method: str = "rk4", step: float | None = None
+    ):
         self.calls, self.nx, self.nz = calls, nx, nz
         self.method, self.h = method, step
         self.t = t0
@@ -262,11 +292,14 @@ class FixedStepSolver:
             self.xn += x0
             return
         self._f(t, self._px, self._pk[0])
-        np.multiply(k[0], 0.5 * h, out=s); s += x0
+        np.multiply(k[0], 0.5 * h, out=s)
+        s += x0
         self._f(t + 0.5 * h, self._pstage, self._pk[1])
-        np.multiply(k[1], 0.5 * h, out=s); s += x0
+        np.multiply(k[1], 0.5 * h, out=s)
+        s += x0
         self._f(t + 0.5 * h, self._pstage, self._pk[2])
-        np.multiply(k[2], h, out=s); s += x0
+        np.multiply(k[2], h, out=s)
+        s += x0
         self._f(t + h, self._pstage, self._pk[3])
         self.xn[:] = x0 + (h / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
 

@@ -22,6 +22,7 @@ The result is a partial scenario: ``{"name", "description", "time", "components"
 (components deep-merged, connections appended), so Python blocks, records, events and
 variants can be added, naming ports ``component.connector`` as usual.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -57,6 +58,7 @@ def _where(file: str, el) -> str:
 
 def _parse(data: bytes, file: str):
     from lxml import etree
+
     try:
         return etree.fromstring(data, parser=etree.XMLParser(remove_comments=True, resolve_entities=False))
     except etree.XMLSyntaxError as exc:
@@ -94,12 +96,14 @@ class _Archive:
                 for name in zf.namelist():
                     target = (part / name).resolve()
                     if not str(target).startswith(str(part.resolve())):
-                        raise SspError(f"archive member {name!r} points outside the archive", where=str(self.path))
+                        raise SspError(
+                            f"archive member {name!r} points outside the archive", where=str(self.path)
+                        )
                 zf.extractall(part)
             (part / ".complete").write_text("")
             try:
                 part.rename(self.root)
-            except OSError:            # extracted concurrently by another process
+            except OSError:  # extracted concurrently by another process
                 shutil.rmtree(part, ignore_errors=True)
         self.ssd = self.root / "SystemStructure.ssd"
         if not self.ssd.exists():
@@ -123,6 +127,7 @@ class _Archive:
 
 def _units(root, file) -> dict:
     from .transforms import Unit, _DIMS
+
     units = {}
     for u in root.findall("ssd:Units/ssc:Unit", NS):
         b = u.find("ssc:BaseUnit", NS)
@@ -152,8 +157,9 @@ def _typed_value(p, file, ns: str):
                 return t, int(raw), None, e
             except ValueError:
                 raise SspError(f"{t} value {raw!r} is not an integer", where=_where(file, e)) from None
-    raise SspError("a parameter needs a typed value (ssv:Real, ssv:Integer, ssv:Boolean, ...)",
-                   where=_where(file, p))
+    raise SspError(
+        "a parameter needs a typed value (ssv:Real, ssv:Integer, ssv:Boolean, ...)", where=_where(file, p)
+    )
 
 
 class SspReader:
@@ -163,14 +169,16 @@ class SspReader:
         self.root = _parse(self.archive.ssd.read_bytes(), self.file)
         tag = self.root.tag
         if tag != f"{{{NS['ssd']}}}SystemStructureDescription":
-            raise SspError("the root element must be ssd:SystemStructureDescription "
-                           f"(namespace {NS['ssd']}), got {tag}", where=_where(self.file, self.root))
+            raise SspError(
+                f"the root element must be ssd:SystemStructureDescription (namespace {NS['ssd']}), got {tag}",
+                where=_where(self.file, self.root),
+            )
         self.units = _units(self.root, self.file)
         self.components: dict[str, dict] = {}
-        self.meta: dict[str, tuple] = {}      # component -> (model description, where)
+        self.meta: dict[str, tuple] = {}  # component -> (model description, where)
         self.connections: list = []
-        self._path_to_name: dict[str, str] = {}          # element path (sub.comp) -> component name
-        self._connectors: dict[str, dict] = {}           # element path -> {connector: (kind, unit)}
+        self._path_to_name: dict[str, str] = {}  # element path (sub.comp) -> component name
+        self._connectors: dict[str, dict] = {}  # element path -> {connector: (kind, unit)}
 
     # -- the whole file ----------------------------------------------------------------------
     def read(self) -> dict:
@@ -181,23 +189,33 @@ class SspReader:
         self._system(system, "", edges, [])
         self._resolve_connections(edges)
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", self.root.get("name") or system.get("name") or "ssp")
-        out = {"name": name, "description": system.get("description") or self.root.get("description") or "",
-               "components": self.components, "connections": self.connections}
+        out = {
+            "name": name,
+            "description": system.get("description") or self.root.get("description") or "",
+            "components": self.components,
+            "connections": self.connections,
+        }
         de = self.root.find("ssd:DefaultExperiment", NS)
         start = _float(de, "startTime", self.file, 0.0) if de is not None else 0.0
         stop = _float(de, "stopTime", self.file) if de is not None else None
-        steps = [m.defaultExperiment.stepSize for m, _ in self.meta.values()
-                 if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize]
+        steps = [
+            m.defaultExperiment.stepSize
+            for m, _ in self.meta.values()
+            if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize
+        ]
         if stop is None:
-            stops = [m.defaultExperiment.stopTime for m, _ in self.meta.values()
-                     if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime]
+            stops = [
+                m.defaultExperiment.stopTime
+                for m, _ in self.meta.values()
+                if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stopTime
+            ]
             stop = max(float(x) for x in stops) if stops else start + 1.0
             if stop <= start:
                 stop = start + 1.0
         span = stop - start
         step = min(float(s) for s in steps) if steps else span / 1000
         if span > 0:
-            step = span / math.ceil(span / step - 1e-9)     # a whole number of steps
+            step = span / math.ceil(span / step - 1e-9)  # a whole number of steps
         out["time"] = {"start": start, "stop": stop, "step": step}
         return out
 
@@ -230,8 +248,9 @@ class SspReader:
                 raise SspError(f"unknown element {tag}", where=_where(self.file, el))
         for p in bindings:
             if p != "" and p not in local:
-                raise SspError(f"parameter binding for {p!r}, which is no element of this system",
-                               where=where_sys)
+                raise SspError(
+                    f"parameter binding for {p!r}, which is no element of this system", where=where_sys
+                )
         for c in system.findall("ssd:Connections/ssd:Connection", NS):
             w = _where(self.file, c)
             for attr in ("startConnector", "endConnector"):
@@ -240,8 +259,11 @@ class SspReader:
             s_el, e_el = c.get("startElement"), c.get("endElement")
             for el in (s_el, e_el):
                 if el is not None and el not in local:
-                    raise SspError(f"connection names element {el!r}, which is not in this system "
-                                   f"(elements: {', '.join(sorted(local)) or '(none)'})", where=w)
+                    raise SspError(
+                        f"connection names element {el!r}, which is not in this system "
+                        f"(elements: {', '.join(sorted(local)) or '(none)'})",
+                        where=w,
+                    )
             # a connector of this system itself is addressed by the system's own path
             src = (f"{prefix}{s_el}" if s_el else prefix.rstrip("."), c.get("startConnector"))
             dst = (f"{prefix}{e_el}" if e_el else prefix.rstrip("."), c.get("endConnector"))
@@ -251,8 +273,11 @@ class SspReader:
                 lt = c.find("ssd:LinearTransformation", NS)
             if lt is not None:
                 factor, offset = _float(lt, "factor", self.file, 1.0), _float(lt, "offset", self.file, 0.0)
-            for other in ("BooleanMappingTransformation", "IntegerMappingTransformation",
-                          "EnumerationMappingTransformation"):
+            for other in (
+                "BooleanMappingTransformation",
+                "IntegerMappingTransformation",
+                "EnumerationMappingTransformation",
+            ):
                 if c.find(f"ssc:{other}", NS) is not None:
                     raise SspError(f"ssc:{other} is not supported", where=w)
             suppress = c.get("suppressUnitConversion", "false") in ("true", "1")
@@ -279,6 +304,7 @@ class SspReader:
         elif impl == "CoSimulation":
             spec["interface"] = "co-simulation"
         from .components.fmu_me import peek_description
+
         md = peek_description(fmu)
         self.meta[name] = (md, w)
         params = {}
@@ -288,8 +314,10 @@ class SspReader:
             spec["parameters"] = params
         self.components[name] = spec
         self._path_to_name[path] = name
-        self._connectors[path] = {c.get("name"): (c.get("kind"), self._connector_unit(c))
-                                  for c in el.findall("ssd:Connectors/ssd:Connector", NS)}
+        self._connectors[path] = {
+            c.get("name"): (c.get("kind"), self._connector_unit(c))
+            for c in el.findall("ssd:Connectors/ssd:Connector", NS)
+        }
 
     def _connector_unit(self, c):
         real = c.find("ssc:Real", NS)
@@ -308,7 +336,7 @@ class SspReader:
     def _conversion(self, src_unit, dst_unit, md_dst, where, md_src=None):
         from .transforms import _unit_of, parse_unit
 
-        class _Holder:   # unit lookup: SSD definitions first, then the FMU's, then the table
+        class _Holder:  # unit lookup: SSD definitions first, then the FMU's, then the table
             pass
 
         def unit(name, md):
@@ -317,11 +345,14 @@ class SspReader:
             h = _Holder()
             h.md = md
             return _unit_of(h, name) if md is not None else parse_unit(name)
+
         a, b = unit(src_unit, md_src), unit(dst_unit, md_dst)
         if a is None or b is None:
             return 1.0, 0.0
         if a.dims != b.dims:
-            raise SspError(f"incompatible units: {src_unit!r} cannot be converted to {dst_unit!r}", where=where)
+            raise SspError(
+                f"incompatible units: {src_unit!r} cannot be converted to {dst_unit!r}", where=where
+            )
         return a.factor / b.factor, (a.offset - b.offset) / b.factor
 
     def _bindings(self, el) -> dict[str, list]:
@@ -358,7 +389,7 @@ class SspReader:
                         if isinstance(value, float):
                             value = f * value + o
                     if prefix and name.startswith(prefix):
-                        name = name[len(prefix):]
+                        name = name[len(prefix) :]
                     owner, dot, rest = name.partition(".")
                     if el.tag.endswith("}System") and dot:
                         out.setdefault(owner, []).append((rest, value, unit, pw))
@@ -381,7 +412,11 @@ class SspReader:
                     continue
             for e in root.findall("ssm:MappingEntry", NS):
                 lt = e.find("ssc:LinearTransformation", NS)
-                tr = (1.0, 0.0) if lt is None else (_float(lt, "factor", label, 1.0), _float(lt, "offset", label, 0.0))
+                tr = (
+                    (1.0, 0.0)
+                    if lt is None
+                    else (_float(lt, "factor", label, 1.0), _float(lt, "offset", label, 0.0))
+                )
                 if not e.get("source") or not e.get("target"):
                     raise SspError("a mapping entry needs source and target", where=_where(label, e))
                 result[e.get("source")] = (e.get("target"), tr)
@@ -393,14 +428,14 @@ class SspReader:
         names = self._path_to_name
         for src, dst, factor, offset, suppress, w in edges:
             if src[0] not in names:
-                continue                            # starts at a system connector: reached via others
+                continue  # starts at a system connector: reached via others
             chain = [(dst, factor, offset, suppress, w)]
             while chain:
                 end, f, o, sup, ww = chain.pop()
                 if end[0] in names:
                     self._emit(src, end, f, o, sup, ww)
                     continue
-                nexts = [e for e in edges if e[0] == end]     # none: an output of the system
+                nexts = [e for e in edges if e[0] == end]  # none: an output of the system
                 for _, d2, f2, o2, s2, w2 in nexts:
                     chain.append((d2, f2 * f, f2 * o + o2, sup or s2, w2))
 
@@ -412,7 +447,7 @@ class SspReader:
         du = self._connectors.get(dst[0], {}).get(dst[1], (None, None))[1]
         if suppress:
             conn["unit_conversion"] = False
-        elif su and du:                           # the SSD's connector units decide, not the FMUs'
+        elif su and du:  # the SSD's connector units decide, not the FMUs'
             if su != du:
                 f, o = self._conversion(su, du, self.meta[b][0], where, self.meta[a][0])
                 factor, offset = factor * f, factor * o + offset
@@ -430,6 +465,7 @@ def read_ssp(path) -> dict:
     An OSP system structure file (``OspSystemStructure.xml``) is read the same way (cosim/osp.py).
     """
     from .osp import is_osp, read_osp
+
     if is_osp(Path(path)):
         return read_osp(path)
     return SspReader(Path(path)).read()
@@ -438,6 +474,7 @@ def read_ssp(path) -> dict:
 def merge_into_scenario(data: dict, folder: Path) -> dict:
     """A scenario dict with ``ssp:`` -> the SSP's system with the YAML merged on top."""
     from .scenario import deep_merge
+
     ref = Path(data["ssp"]).expanduser()
     ssp = read_ssp(ref if ref.is_absolute() else folder / ref)
     merged = dict(data)
@@ -458,8 +495,12 @@ def load_ssp_scenario(path, step: float | None = None):
 
     path = Path(path)
     ssp = read_ssp(path)
-    data = {"name": ssp["name"], "description": ssp["description"], "ssp": str(path.resolve()),
-            "time": dict(ssp["time"])}
+    data = {
+        "name": ssp["name"],
+        "description": ssp["description"],
+        "ssp": str(path.resolve()),
+        "time": dict(ssp["time"]),
+    }
     if step is not None:
         data["time"]["step"] = step
     source = _SspSource(path, data)
@@ -476,8 +517,12 @@ class _SspSource:
 
     def __init__(self, path: Path, data: dict):
         import yaml
+
         self.path = Path(path)
-        self.text = yaml.safe_dump(data, sort_keys=False) + f"# {hashlib.sha256(self.path.read_bytes()).hexdigest()}\n"
+        self.text = (
+            yaml.safe_dump(data, sort_keys=False)
+            + f"# {hashlib.sha256(self.path.read_bytes()).hexdigest()}\n"
+        )
         self.data = data
 
     def line(self, path):

@@ -18,6 +18,7 @@ Inside ``do_step(t, dt)``, as FMI 2.0 (sec. 3.1) and 3.0 (sec. 3.1) specify for 
   states;
 * the outputs are read at ``t + dt``.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -30,8 +31,13 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
-from fmpy.fmi2 import FMU2Model, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, \
-    fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import (
+    FMU2Model,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Model, fmi3Boolean
 
 from ..errors import ComponentError, ScenarioError
@@ -43,12 +49,22 @@ from .fmu_description import closest, fmu_ports
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 # FMI type -> (ctypes type, numpy dtype, getter/setter suffix)
-_FMI2 = {"Real": (ctypes.c_double, np.float64, "Real"), "Integer": (ctypes.c_int, np.int32, "Integer"),
-         "Enumeration": (ctypes.c_int, np.int32, "Integer"), "Boolean": (ctypes.c_int, np.int32, "Boolean")}
-_FMI3 = {"Float64": (ctypes.c_double, np.float64, "Float64"), "Float32": (ctypes.c_float, np.float32, "Float32"),
-         **{t: (getattr(ctypes, f"c_{t.lower()}"), getattr(np, t.lower()), t)
-            for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")},
-         "Enumeration": (ctypes.c_int64, np.int64, "Int64"), "Boolean": (ctypes.c_bool, np.bool_, "Boolean")}
+_FMI2 = {
+    "Real": (ctypes.c_double, np.float64, "Real"),
+    "Integer": (ctypes.c_int, np.int32, "Integer"),
+    "Enumeration": (ctypes.c_int, np.int32, "Integer"),
+    "Boolean": (ctypes.c_int, np.int32, "Boolean"),
+}
+_FMI3 = {
+    "Float64": (ctypes.c_double, np.float64, "Float64"),
+    "Float32": (ctypes.c_float, np.float32, "Float32"),
+    **{
+        t: (getattr(ctypes, f"c_{t.lower()}"), getattr(np, t.lower()), t)
+        for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
+    },
+    "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
+    "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
+}
 
 INTERFACES = ("co-simulation", "model-exchange")
 
@@ -65,7 +81,7 @@ def peek_description(path: Path):
             return None
         st = path.stat()
         return _read(str(path.resolve()), st.st_mtime_ns, st.st_size)
-    except Exception:   # noqa: BLE001 -- malformed FMUs are reported by the CS adapter
+    except Exception:  # noqa: BLE001 -- malformed FMUs are reported by the CS adapter
         return None
 
 
@@ -79,8 +95,11 @@ def wants_model_exchange(path: Path, interface: str | None, where: str) -> bool:
     md = peek_description(path)
     if interface == "model-exchange":
         if md is not None and md.modelExchange is None:
-            raise ScenarioError(f"{path} has no Model Exchange interface (interface: model-exchange "
-                                "was asked for); drop 'interface:' to run it as co-simulation", where=where)
+            raise ScenarioError(
+                f"{path} has no Model Exchange interface (interface: model-exchange "
+                "was asked for); drop 'interface:' to run it as co-simulation",
+                where=where,
+            )
         return md is not None
     if interface == "co-simulation" or md is None:
         return False
@@ -105,9 +124,17 @@ class FmuMEComponent(Component):
 
     kind = "fmu"
 
-    def __init__(self, name: str, path: Path, parameters: dict, every: int, where: str,
-                 solver: str | None = None, tolerance: float | None = None,
-                 solver_step: float | None = None):
+    def __init__(
+        self,
+        name: str,
+        path: Path,
+        parameters: dict,
+        every: int,
+        where: str,
+        solver: str | None = None,
+        tolerance: float | None = None,
+        solver_step: float | None = None,
+    ):
         super().__init__(name, every)
         self.path = Path(path).resolve()
         self.where = where
@@ -115,15 +142,18 @@ class FmuMEComponent(Component):
         if md is None:
             raise ScenarioError(f"cannot read the model description of {self.path}", where=where)
         if md.fmiVersion not in ("2.0", "3.0"):
-            raise ScenarioError(f"{self.path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                                where=where)
+            raise ScenarioError(
+                f"{self.path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+            )
         if md.modelExchange is None:
             raise ScenarioError(f"{self.path} has no Model Exchange interface", where=where)
         self.md = md
         self.fmi3 = md.fmiVersion.startswith("3")
         self.solver_name = (solver or "cvode").lower()
         if self.solver_name not in SOLVERS:
-            raise ScenarioError(f"solver {solver!r}: use one of {', '.join(SOLVERS)}", where=f"{where}.solver")
+            raise ScenarioError(
+                f"solver {solver!r}: use one of {', '.join(SOLVERS)}", where=f"{where}.solver"
+            )
         if tolerance is not None and not (0 < tolerance < 1):
             raise ScenarioError(f"tolerance {tolerance} must be between 0 and 1", where=f"{where}.tolerance")
         if solver_step is not None and not solver_step > 0:
@@ -141,7 +171,7 @@ class FmuMEComponent(Component):
         self.solver = None
         self._unzipdir = None
         self.n_events = 0
-        self.event_times: list[float] = []      # time, state and step events during the run
+        self.event_times: list[float] = []  # time, state and step events during the run
 
     # -- build time ---------------------------------------------------------------------
     def _check_parameters(self, parameters: dict):
@@ -151,8 +181,10 @@ class FmuMEComponent(Component):
             if port is not None and port.is_array:
                 values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
                 if len(values) != port.size:
-                    raise ScenarioError(f"parameter {key!r} has {port.size} elements, got {len(values)}",
-                                        where=f"{self.where}.parameters")
+                    raise ScenarioError(
+                        f"parameter {key!r} has {port.size} elements, got {len(values)}",
+                        where=f"{self.where}.parameters",
+                    )
                 resolved += [(self._settable[f"{key}[{i}]"], v) for i, v in enumerate(values, 1)]
             elif key in self._settable:
                 resolved.append((self._settable[key], value))
@@ -161,9 +193,11 @@ class FmuMEComponent(Component):
         if unknown:
             valid = sorted(set(self.parameters) | set(self.inputs))
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
-            raise ScenarioError(f"{self.md.modelName} has no parameter or input "
-                                f"{', '.join(repr(k) for k in unknown)}{hint}; valid: {', '.join(valid) or '(none)'}",
-                                where=f"{self.where}.parameters")
+            raise ScenarioError(
+                f"{self.md.modelName} has no parameter or input "
+                f"{', '.join(repr(k) for k in unknown)}{hint}; valid: {', '.join(valid) or '(none)'}",
+                where=f"{self.where}.parameters",
+            )
         return resolved
 
     def output_layout(self) -> list[Port]:
@@ -183,8 +217,9 @@ class FmuMEComponent(Component):
     def _error(self, msg: str, t: float | None = None) -> ComponentError:
         t = self._t if t is None else t
         detail = f": {self._last_message}" if self._last_message else ""
-        return ComponentError(f"{msg} at t={t:g}{detail}", where=f"component {self.name!r} ({self.path.name})",
-                              time=t)
+        return ComponentError(
+            f"{msg} at t={t:g}{detail}", where=f"component {self.name!r} ({self.path.name})", time=t
+        )
 
     def _check(self, status: int, call: str):
         if status == 0:
@@ -200,7 +235,7 @@ class FmuMEComponent(Component):
             return fn(*args)
         except ComponentError:
             raise
-        except Exception as exc:   # fmpy raises on status >= Error
+        except Exception as exc:  # fmpy raises on status >= Error
             raise self._error(f"{call} failed: {exc}") from None
 
     # -- runtime ----------------------------------------------------------------------------
@@ -208,23 +243,35 @@ class FmuMEComponent(Component):
         self._t = t0
         self._unzipdir = extract(str(self.path))
         me = self.md.modelExchange
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                      modelIdentifier=me.modelIdentifier, instanceName=self.name)
+        kwargs = dict(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=me.modelIdentifier,
+            instanceName=self.name,
+        )
         tol = self.tolerance if self.solver_name == "cvode" else None
         if self.fmi3:
             self.fmu = FMU3Model(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, False,
-                        lambda env, status, category, message: self._on_log(status, category, message))
+            self._guard(
+                "instantiate",
+                self.fmu.instantiate,
+                False,
+                False,
+                lambda env, status, category, message: self._on_log(status, category, message),
+            )
             self._apply_parameters()
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode, tol, t0, t_stop)
             self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
         else:
             self.fmu = FMU2Model(**kwargs)
             cb = fmi2CallbackFunctions()
-            cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: self._on_log(status, cat, msg))
+            cb.logger = fmi2CallbackLoggerTYPE(
+                lambda env, inst, status, cat, msg: self._on_log(status, cat, msg)
+            )
             cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
             cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
             from fmpy.logging import addLoggerProxy
+
             addLoggerProxy(byref(cb))
             self._callbacks = cb
             self._guard("instantiate", self.fmu.instantiate, False, cb, False)
@@ -233,7 +280,7 @@ class FmuMEComponent(Component):
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode)
             self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
         self._next_event = None
-        self._event_iteration(t0)          # FMI 2: after exitInitializationMode the FMU is in event mode
+        self._event_iteration(t0)  # FMI 2: after exitInitializationMode the FMU is in event mode
         self._guard("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
         self._prepare(t0)
         self.pull_outputs()
@@ -244,8 +291,13 @@ class FmuMEComponent(Component):
 
     def _set_variable(self, var, value):
         kind = var.type
-        value = float(value) if kind in ("Real", "Float64", "Float32") else \
-            bool(value) if kind == "Boolean" else int(value)
+        value = (
+            float(value)
+            if kind in ("Real", "Float64", "Float32")
+            else bool(value)
+            if kind == "Boolean"
+            else int(value)
+        )
         suffix = (_FMI3 if self.fmi3 else _FMI2)[kind][2]
         self._guard(f"set {var.name}", getattr(self.fmu, "set" + suffix), [var.valueReference], [value])
 
@@ -284,29 +336,58 @@ class FmuMEComponent(Component):
         self._pulls = []
         for fmi_type, vrs, start in groups(self.output_layout(), self.out_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            self._pulls.append(_Transfer(f[f"{p}Get{suffix}"], f"{p}Get{suffix}", inst, vrs, ctype, dtype,
-                                         self.fmi3, self.bus[start:start + len(vrs)]))
+            self._pulls.append(
+                _Transfer(
+                    f[f"{p}Get{suffix}"],
+                    f"{p}Get{suffix}",
+                    inst,
+                    vrs,
+                    ctype,
+                    dtype,
+                    self.fmi3,
+                    self.bus[start : start + len(vrs)],
+                )
+            )
         self._pushes = []
         for fmi_type, vrs, start in groups(self.input_layout(), self.in_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            self._pushes.append(_Transfer(f[f"{p}Set{suffix}"], f"{p}Set{suffix}", inst, vrs, ctype, dtype,
-                                          self.fmi3, self.in_buf[start:start + len(vrs)]))
+            self._pushes.append(
+                _Transfer(
+                    f[f"{p}Set{suffix}"],
+                    f"{p}Set{suffix}",
+                    inst,
+                    vrs,
+                    ctype,
+                    dtype,
+                    self.fmi3,
+                    self.in_buf[start : start + len(vrs)],
+                )
+            )
         self._last_in = None
         self._discrete_inputs = any(q.dtype != REAL for q in self.inputs.values())
         self._inputs_changed = False
-        self._completed = f[f"{p}CompletedIntegratorStep"] if self.md.modelExchange.needsCompletedIntegratorStep \
-            else None
+        self._completed = (
+            f[f"{p}CompletedIntegratorStep"] if self.md.modelExchange.needsCompletedIntegratorStep else None
+        )
         if self.fmi3:
             self._flags = (fmi3Boolean(), fmi3Boolean())
         else:
             self._flags = (ctypes.c_int(), ctypes.c_int())
         self._flag_refs = tuple(byref(x) for x in self._flags)
-        calls = OdeCalls(inst, f[f"{p}SetTime"], f[f"{p}SetContinuousStates"], f[f"{p}GetContinuousStates"],
-                         f[f"{p}GetContinuousStateDerivatives" if self.fmi3 else "fmi2GetDerivatives"],
-                         f[f"{p}GetEventIndicators"], f[f"{p}GetNominalsOfContinuousStates"], self._check)
+        calls = OdeCalls(
+            inst,
+            f[f"{p}SetTime"],
+            f[f"{p}SetContinuousStates"],
+            f[f"{p}GetContinuousStates"],
+            f[f"{p}GetContinuousStateDerivatives" if self.fmi3 else "fmi2GetDerivatives"],
+            f[f"{p}GetEventIndicators"],
+            f[f"{p}GetNominalsOfContinuousStates"],
+            self._check,
+        )
         try:
-            self.solver = make_solver(self.solver_name, calls, self.nx, self.nz, t0, rtol=self.tolerance,
-                                      step=self.solver_step)
+            self.solver = make_solver(
+                self.solver_name, calls, self.nx, self.nz, t0, rtol=self.tolerance, step=self.solver_step
+            )
         except SolverError as exc:
             raise self._error(f"solver setup failed: {exc}", t0) from None
         self._input_sets = 0
@@ -314,11 +395,11 @@ class FmuMEComponent(Component):
     def push_inputs(self) -> None:
         if not self._pushes:
             return
-        snapshot = self.in_buf.tobytes()          # cheaper than array_equal for a few values
+        snapshot = self.in_buf.tobytes()  # cheaper than array_equal for a few values
         if snapshot == self._last_in:
             return
         self._last_in = snapshot
-        if self._discrete_inputs:         # discrete inputs change only in event mode
+        if self._discrete_inputs:  # discrete inputs change only in event mode
             self._guard("enterEventMode", self.fmu.enterEventMode)
         for tr in self._pushes:
             if not tr.direct:
@@ -344,13 +425,13 @@ class FmuMEComponent(Component):
             self._input_sets += 1
             cvode = hasattr(solver, "stop_at_targets")
             if not cvode or self._input_sets <= 2:
-                solver.reset(t)           # fixed-step: no history, but re-read the event indicators
+                solver.reset(t)  # fixed-step: no history, but re-read the event indicators
             if cvode and self._input_sets >= 2:
                 solver.stop_at_targets = True
         t_now, events = solver.t, 0
         while t_now < t_end - eps:
             te = self._next_event
-            if te is not None and te <= t_now + eps:       # a time event due now
+            if te is not None and te <= t_now + eps:  # a time event due now
                 self._handle_event(t_now)
                 events += 1
                 if events > 10000:
@@ -416,13 +497,13 @@ class FmuMEComponent(Component):
         if self.fmu is not None:
             try:
                 self.fmu.terminate()
-            except Exception as exc:   # noqa: BLE001 -- a failed FMU may refuse; free it regardless
+            except Exception as exc:  # noqa: BLE001 -- a failed FMU may refuse; free it regardless
                 self.log.debug("terminate failed: %s", exc)
             try:
                 (self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance)(self.fmu.component)
                 if "pythonfmu" not in (self.md.generationTool or "").lower():
                     self.fmu.freeLibrary()
-            except Exception as exc:   # noqa: BLE001
+            except Exception as exc:  # noqa: BLE001
                 self.log.debug("freeInstance failed: %s", exc)
             self.fmu = None
         if self._unzipdir:
@@ -430,11 +511,19 @@ class FmuMEComponent(Component):
             self._unzipdir = None
 
     def metadata(self) -> dict:
-        return {"name": self.name, "kind": "fmu", "source": str(self.path), "model_name": self.md.modelName,
-                "guid": self.md.guid, "fmi_version": self.md.fmiVersion,
-                "generation_tool": self.md.generationTool, "interface": "model-exchange",
-                "solver": self.solver_name, "tolerance": self.tolerance if self.solver_name == "cvode" else None,
-                "solver_step": self.solver_step}
+        return {
+            "name": self.name,
+            "kind": "fmu",
+            "source": str(self.path),
+            "model_name": self.md.modelName,
+            "guid": self.md.guid,
+            "fmi_version": self.md.fmiVersion,
+            "generation_tool": self.md.generationTool,
+            "interface": "model-exchange",
+            "solver": self.solver_name,
+            "tolerance": self.tolerance if self.solver_name == "cvode" else None,
+            "solver_step": self.solver_step,
+        }
 
 
 def describe_me_fmu(path: Path) -> str:
@@ -444,11 +533,16 @@ def describe_me_fmu(path: Path) -> str:
         raise ScenarioError(f"cannot read the model description of {path}", where=str(path))
     inputs, outputs, params, _ = fmu_ports(md)
     me = md.modelExchange
-    lines = [f"{path}", f"  model:        {md.modelName}", f"  FMI version:  {md.fmiVersion}",
-             f"  GUID/token:   {md.guid}", f"  generator:    {md.generationTool or '-'}",
-             f"  model exchange: {md.numberOfContinuousStates} states, {md.numberOfEventIndicators} event "
-             f"indicators, needsCompletedIntegratorStep={me.needsCompletedIntegratorStep} "
-             "(cosim integrates it: solver cvode | rk4 | euler)"]
+    lines = [
+        f"{path}",
+        f"  model:        {md.modelName}",
+        f"  FMI version:  {md.fmiVersion}",
+        f"  GUID/token:   {md.guid}",
+        f"  generator:    {md.generationTool or '-'}",
+        f"  model exchange: {md.numberOfContinuousStates} states, {md.numberOfEventIndicators} event "
+        f"indicators, needsCompletedIntegratorStep={me.needsCompletedIntegratorStep} "
+        "(cosim integrates it: solver cvode | rk4 | euler)",
+    ]
     for title, group in (("inputs", inputs), ("outputs", outputs), ("parameters", params)):
         lines.append(f"  {title} ({len(group)}):")
         for p in group.values():

@@ -5,6 +5,7 @@ It is ``DoorRobot.fmu`` with the variables renamed in its modelDescription.xml (
 addresses variables by value reference only, so the renamed FMU behaves identically).
 ``scenarios/swap_plant.yaml`` swaps it in for the project's plant by port aliases alone.
 """
+
 from __future__ import annotations
 
 import os
@@ -19,8 +20,12 @@ RENAMES = {
     **{f"tau[{i}]": f"joint_torque[{i}]" for i in range(1, 6)},
     **{f"tau_wheel[{i}]": f"wheel_torque[{i}]" for i in range(1, 3)},
     **{f"contact_force[{i}]": f"handle_force[{i}]" for i in range(1, 4)},
-    "base_pose[1]": "base_x", "base_pose[2]": "base_y", "base_pose[3]": "base_yaw",
-    "grasp": "grip_command", "grasped": "gripping", "door_angle": "door_hinge_angle",
+    "base_pose[1]": "base_x",
+    "base_pose[2]": "base_y",
+    "base_pose[3]": "base_yaw",
+    "grasp": "grip_command",
+    "grasped": "gripping",
+    "door_angle": "door_hinge_angle",
     "friction_viscous": "joint_viscous_friction",
 }
 
@@ -41,8 +46,11 @@ def build_thirdparty_plant(source: Path, out: Path) -> Path:
         part = out.with_suffix(".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
-                data = ET.tostring(root, encoding="UTF-8", xml_declaration=True) \
-                    if item.filename == "modelDescription.xml" else zin.read(item.filename)
+                data = (
+                    ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+                    if item.filename == "modelDescription.xml"
+                    else zin.read(item.filename)
+                )
                 zout.writestr(item, data)
     os.replace(part, out)
     return out

@@ -12,6 +12,7 @@ Like :mod:`cosim.testing.cfmu`, modelDescription.xml is generated from one varia
 per model, the headers come from the fmpy wheel, and FMI functions that a model does not
 implement are generated as stubs returning Error (so every symbol an importer looks up exists).
 """
+
 from __future__ import annotations
 
 import os
@@ -33,12 +34,12 @@ ME_DIR = Path(__file__).parent / "me"
 class MVar:
     name: str
     vr: int
-    causality: str            # input / output / parameter / local
-    variability: str          # continuous / discrete / fixed / tunable
+    causality: str  # input / output / parameter / local
+    variability: str  # continuous / discrete / fixed / tunable
     initial: str | None = None
     start: float | None = None
     unit: str | None = None
-    derivative: str | None = None   # name of the state this is the derivative of
+    derivative: str | None = None  # name of the state this is the derivative of
 
 
 @dataclass(frozen=True)
@@ -52,34 +53,55 @@ class MModel:
 
 
 MODELS = {
-    "vdp": MModel("VanDerPolME", "vdp.h", 0, True, (
-        MVar("x0", 1, "output", "continuous", "exact", 2.0, "m"),
-        MVar("der(x0)", 2, "local", "continuous", "calculated", None, "m/s", "x0"),
-        MVar("x1", 3, "output", "continuous", "exact", 0.0, "m/s"),
-        MVar("der(x1)", 4, "local", "continuous", "calculated", None, "m/s2", "x1"),
-        MVar("mu", 5, "parameter", "tunable", "exact", 1.0),
-        MVar("u", 6, "input", "continuous", None, 0.0, "m/s2"),
-    ), "Van der Pol oscillator with forcing u (cosim ME test FMU)"),
-    "ball": MModel("BouncingBallME", "ball.h", 1, False, (
-        MVar("h", 1, "output", "continuous", "exact", 1.0, "m"),
-        MVar("der(h)", 2, "local", "continuous", "calculated", None, "m/s", "h"),
-        MVar("v", 3, "output", "continuous", "exact", 0.0, "m/s"),
-        MVar("der(v)", 4, "local", "continuous", "calculated", None, "m/s2", "v"),
-        MVar("g", 5, "parameter", "fixed", "exact", 9.81, "m/s2"),
-        MVar("e", 6, "parameter", "tunable", "exact", 0.7),
-        MVar("bounces", 7, "output", "discrete", "calculated"),
-        MVar("v_min", 8, "parameter", "fixed", "exact", 0.1, "m/s"),
-    ), "Bouncing ball, state event at h = 0 (cosim ME test FMU)"),
-    "stair": MModel("StairME", "stair.h", 0, False, (
-        MVar("x", 1, "output", "continuous", "exact", 0.0),
-        MVar("der(x)", 2, "local", "continuous", "calculated", None, None, "x"),
-        MVar("s", 3, "output", "discrete", "calculated"),
-        MVar("tau", 4, "parameter", "fixed", "exact", 0.2, "s"),
-        MVar("period", 5, "parameter", "fixed", "exact", 0.37, "s"),
-        MVar("phase", 6, "parameter", "fixed", "exact", 0.123, "s"),
-        MVar("u", 7, "input", "continuous", None, 0.0),
-        MVar("toggles", 9, "output", "discrete", "calculated"),
-    ), "First-order lag towards a square wave; time events (cosim ME test FMU)"),
+    "vdp": MModel(
+        "VanDerPolME",
+        "vdp.h",
+        0,
+        True,
+        (
+            MVar("x0", 1, "output", "continuous", "exact", 2.0, "m"),
+            MVar("der(x0)", 2, "local", "continuous", "calculated", None, "m/s", "x0"),
+            MVar("x1", 3, "output", "continuous", "exact", 0.0, "m/s"),
+            MVar("der(x1)", 4, "local", "continuous", "calculated", None, "m/s2", "x1"),
+            MVar("mu", 5, "parameter", "tunable", "exact", 1.0),
+            MVar("u", 6, "input", "continuous", None, 0.0, "m/s2"),
+        ),
+        "Van der Pol oscillator with forcing u (cosim ME test FMU)",
+    ),
+    "ball": MModel(
+        "BouncingBallME",
+        "ball.h",
+        1,
+        False,
+        (
+            MVar("h", 1, "output", "continuous", "exact", 1.0, "m"),
+            MVar("der(h)", 2, "local", "continuous", "calculated", None, "m/s", "h"),
+            MVar("v", 3, "output", "continuous", "exact", 0.0, "m/s"),
+            MVar("der(v)", 4, "local", "continuous", "calculated", None, "m/s2", "v"),
+            MVar("g", 5, "parameter", "fixed", "exact", 9.81, "m/s2"),
+            MVar("e", 6, "parameter", "tunable", "exact", 0.7),
+            MVar("bounces", 7, "output", "discrete", "calculated"),
+            MVar("v_min", 8, "parameter", "fixed", "exact", 0.1, "m/s"),
+        ),
+        "Bouncing ball, state event at h = 0 (cosim ME test FMU)",
+    ),
+    "stair": MModel(
+        "StairME",
+        "stair.h",
+        0,
+        False,
+        (
+            MVar("x", 1, "output", "continuous", "exact", 0.0),
+            MVar("der(x)", 2, "local", "continuous", "calculated", None, None, "x"),
+            MVar("s", 3, "output", "discrete", "calculated"),
+            MVar("tau", 4, "parameter", "fixed", "exact", 0.2, "s"),
+            MVar("period", 5, "parameter", "fixed", "exact", 0.37, "s"),
+            MVar("phase", 6, "parameter", "fixed", "exact", 0.123, "s"),
+            MVar("u", 7, "input", "continuous", None, 0.0),
+            MVar("toggles", 9, "output", "discrete", "calculated"),
+        ),
+        "First-order lag towards a square wave; time events (cosim ME test FMU)",
+    ),
 }
 
 _PLATFORM = {2: "linux64", 3: "x86_64-linux"}
@@ -88,6 +110,7 @@ _UNITS = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "s
 
 def _token(model: MModel, fmi_version: int) -> str:
     import hashlib
+
     h = hashlib.md5(f"{model.name}-{fmi_version}".encode()).hexdigest()
     return f"{{{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}}}"
 
@@ -102,32 +125,45 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
     cs = model.cs if cs is None else cs
     fmi3 = fmi_version == 3
     ident = _identifier(model, fmi_version)
-    attrs = {"fmiVersion": "3.0" if fmi3 else "2.0", "modelName": ident,
-             ("instantiationToken" if fmi3 else "guid"): _token(model, fmi_version),
-             "description": model.description, "generationTool": "cosim.testing.mefmu",
-             "variableNamingConvention": "structured"}
+    attrs = {
+        "fmiVersion": "3.0" if fmi3 else "2.0",
+        "modelName": ident,
+        ("instantiationToken" if fmi3 else "guid"): _token(model, fmi_version),
+        "description": model.description,
+        "generationTool": "cosim.testing.mefmu",
+        "variableNamingConvention": "structured",
+    }
     if not fmi3:
         attrs["numberOfEventIndicators"] = str(model.nz)
     root = ET.Element("fmiModelDescription", attrs)
     ET.SubElement(root, "ModelExchange", {"modelIdentifier": ident})
     if cs:
-        ET.SubElement(root, "CoSimulation", {"modelIdentifier": ident,
-                                             "canHandleVariableCommunicationStepSize": "true"})
+        ET.SubElement(
+            root, "CoSimulation", {"modelIdentifier": ident, "canHandleVariableCommunicationStepSize": "true"}
+        )
     units = ET.SubElement(root, "UnitDefinitions")
     for name, exps in _UNITS.items():
-        ET.SubElement(ET.SubElement(units, "Unit", {"name": name}), "BaseUnit",
-                      {k: str(v) for k, v in exps.items()})
+        ET.SubElement(
+            ET.SubElement(units, "Unit", {"name": name}), "BaseUnit", {k: str(v) for k, v in exps.items()}
+        )
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "3.0", "stepSize": "0.01"})
     mv = ET.SubElement(root, "ModelVariables")
     vr_of = {v.name: v.vr for v in model.variables}
     index = {}
     if fmi3:
-        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
-                                      "variability": "continuous"})
+        ET.SubElement(
+            mv,
+            "Float64",
+            {"name": "time", "valueReference": "0", "causality": "independent", "variability": "continuous"},
+        )
     for pos, v in enumerate(model.variables, start=1):
         index[v.name] = pos
-        a = {"name": v.name, "valueReference": str(v.vr), "causality": v.causality,
-             "variability": v.variability}
+        a = {
+            "name": v.name,
+            "valueReference": str(v.vr),
+            "causality": v.causality,
+            "variability": v.variability,
+        }
         if v.initial and v.causality != "input":
             a["initial"] = v.initial
         t = {}
@@ -145,13 +181,23 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
     if fmi3:
         for i in range(model.nz):
             zvrs.append(100 + i)
-            ET.SubElement(mv, "Float64", {"name": f"z[{i + 1}]" if False else f"z{i + 1}",
-                                          "valueReference": str(100 + i), "causality": "local",
-                                          "variability": "continuous"})
+            ET.SubElement(
+                mv,
+                "Float64",
+                {
+                    "name": f"z[{i + 1}]" if False else f"z{i + 1}",
+                    "valueReference": str(100 + i),
+                    "causality": "local",
+                    "variability": "continuous",
+                },
+            )
     outputs = [v for v in model.variables if v.causality == "output"]
     derivs = [v for v in model.variables if v.derivative]
-    initial = [v for v in model.variables if v.causality in ("output", "local")
-               and v.initial in ("calculated", "approx")]
+    initial = [
+        v
+        for v in model.variables
+        if v.causality in ("output", "local") and v.initial in ("calculated", "approx")
+    ]
     ms = ET.SubElement(root, "ModelStructure")
     if fmi3:
         for v in outputs:
@@ -182,8 +228,9 @@ def _exported_names(fmi_version: int) -> list[str]:
 
 
 def _defined_symbols(obj: Path) -> set[str]:
-    out = subprocess.run(["nm", "-g", "--defined-only", str(obj)], capture_output=True, text=True,
-                         check=True).stdout
+    out = subprocess.run(
+        ["nm", "-g", "--defined-only", str(obj)], capture_output=True, text=True, check=True
+    ).stdout
     return {line.split()[-1] for line in out.splitlines() if line.strip()}
 
 
@@ -207,8 +254,12 @@ def build_me_fmu(key: str, fmi_version: int, out_dir, cs: bool | None = None) ->
         raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         tmp = Path(tmp)
-        flags = [f"-I{fmi_headers_dir()}", f"-I{ME_DIR}", f'-DMODEL_H="{model.header}"',
-                 f'-DMODEL_GUID="{_token(model, fmi_version)}"'] + (["-DMODEL_CS"] if cs else [])
+        flags = [
+            f"-I{fmi_headers_dir()}",
+            f"-I{ME_DIR}",
+            f'-DMODEL_H="{model.header}"',
+            f'-DMODEL_GUID="{_token(model, fmi_version)}"',
+        ] + (["-DMODEL_CS"] if cs else [])
         obj = tmp / "model.o"
         cmd = [cc, "-c", "-fPIC", "-O2", "-Wall", "-fvisibility=hidden", *flags, str(src), "-o", str(obj)]
         proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -217,8 +268,9 @@ def build_me_fmu(key: str, fmi_version: int, out_dir, cs: bool | None = None) ->
         defined = _defined_symbols(obj)
         stubs = [n for n in _exported_names(fmi_version) if n not in defined]
         stub_c = tmp / "stubs.c"
-        stub_c.write_text("".join(f'__attribute__((visibility("default"))) int {n}(void) {{ return 3; }}\n'
-                                  for n in stubs))
+        stub_c.write_text(
+            "".join(f'__attribute__((visibility("default"))) int {n}(void) {{ return 3; }}\n' for n in stubs)
+        )
         lib = tmp / f"{ident}.so"
         cmd = [cc, "-shared", "-fPIC", "-O2", str(obj), str(stub_c), "-o", str(lib), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)

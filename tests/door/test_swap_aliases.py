@@ -1,4 +1,5 @@
 """scenarios/swap_plant.yaml: a plant with other port names swapped in by aliases alone."""
+
 import json
 import pathlib
 
@@ -48,4 +49,6 @@ def test_swap_plant_by_aliases_gives_the_same_run(door_fmus, tmp_path):
         np.testing.assert_array_equal(da[:, na.index(name)], db[:, nb.index(name)], err_msg=name)
     ma = json.loads((tmp_path / "ra" / "metrics.json").read_text())["model_based"]
     mb = json.loads((tmp_path / "rb" / "metrics.json").read_text())["model_based"]
-    assert {k: v for k, v in ma.items() if "wall" not in k} == {k: v for k, v in mb.items() if "wall" not in k}
+    assert {k: v for k, v in ma.items() if "wall" not in k} == {
+        k: v for k, v in mb.items() if "wall" not in k
+    }

@@ -1,4 +1,5 @@
 """Write a scenario file for the ME / SSP tests."""
+
 from pathlib import Path
 
 import yaml

@@ -1,4 +1,5 @@
 """Model Exchange FMUs integrated by the master, against fmpy's own ME simulation."""
+
 from pathlib import Path
 
 import fmpy
@@ -16,8 +17,14 @@ OUT = {"vdp": ["x0", "x1"], "ball": ["h", "v"], "stair": ["x", "s"]}
 
 
 def _run(tmp_path, fmu, **spec):
-    sc = write_scenario(tmp_path, {"name": "me", "time": {"start": 0, "stop": STOP, "step": STEP},
-                                   "components": {"m": {"fmu": str(fmu), **spec}}})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "me",
+            "time": {"start": 0, "stop": STOP, "step": STEP},
+            "components": {"m": {"fmu": str(fmu), **spec}},
+        },
+    )
     loaded = load_scenario(sc)
     [run] = cosim.run_scenario(sc, out=tmp_path / "out", progress=False, report=False)
     assert run.ok, run.outcome.stop_reason
@@ -25,8 +32,14 @@ def _run(tmp_path, fmu, **spec):
 
 
 def _fmpy(fmu, rtol, record_events=False):
-    return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=STOP, relative_tolerance=rtol,
-                             output_interval=STEP, record_events=record_events)
+    return fmpy.simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        stop_time=STOP,
+        relative_tolerance=rtol,
+        output_interval=STEP,
+        record_events=record_events,
+    )
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
@@ -47,12 +60,19 @@ def test_cvode_matches_fmpy(tmp_path, me_fmus, model, fmi):
 def test_bouncing_ball_event_times(tmp_path, me_fmus, fmi):
     """State events located within 1e-6 s of fmpy's, and of the analytic first bounce."""
     fmu = me_fmus[("ball", fmi)]
-    sc = write_scenario(tmp_path, {"name": "ball", "time": {"start": 0, "stop": STOP, "step": STEP},
-                                   "components": {"m": {"fmu": str(fmu), "tolerance": 1e-10}}})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "ball",
+            "time": {"start": 0, "stop": STOP, "step": STEP},
+            "components": {"m": {"fmu": str(fmu), "tolerance": 1e-10}},
+        },
+    )
     system = build_system(load_scenario(sc))
     comp = system.component("m")
-    assert type(comp).__name__ == "FmuMEComponent"          # ME only: chosen without asking
+    assert type(comp).__name__ == "FmuMEComponent"  # ME only: chosen without asking
     from cosim.master import Master
+
     assert Master(system, progress=False).run().status == "completed"
     ref = _fmpy(fmu, 1e-10, record_events=True)
     t = ref["time"]
@@ -72,7 +92,7 @@ def test_time_events(tmp_path, me_fmus, fmi):
     expected = np.floor((t - 0.123) / 0.37 + 1 + 1e-9).clip(min=0) % 2
     assert np.array_equal(s, expected)
     ref = _fmpy(me_fmus[("stair", fmi)], 1e-10)
-    assert np.max(np.abs(run.results["m.x"] - ref["x"])) < 1e-6      # RK4 at 1 ms is that good here
+    assert np.max(np.abs(run.results["m.x"] - ref["x"])) < 1e-6  # RK4 at 1 ms is that good here
     assert run.results["m.toggles"][-1] == np.sum(toggles <= STOP)
 
 
@@ -85,17 +105,28 @@ def test_fixed_step_solvers(tmp_path, me_fmus, solver, tol):
 
 def test_both_interfaces_default_to_cosimulation(tmp_path, me_fmus):
     fmu = me_fmus[("vdp", 2)]
-    sc = write_scenario(tmp_path, {"name": "vdp", "time": {"start": 0, "stop": 1, "step": 0.01},
-                                   "components": {"cs": {"fmu": str(fmu)},
-                                                  "me": {"fmu": str(fmu), "interface": "model-exchange"}}})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "vdp",
+            "time": {"start": 0, "stop": 1, "step": 0.01},
+            "components": {"cs": {"fmu": str(fmu)}, "me": {"fmu": str(fmu), "interface": "model-exchange"}},
+        },
+    )
     system = build_system(load_scenario(sc))
     assert system.component("cs").metadata().get("interface") != "model-exchange"
     assert system.component("me").metadata()["interface"] == "model-exchange"
 
 
 def test_solver_needs_model_exchange(tmp_path, me_fmus):
-    sc = write_scenario(tmp_path, {"name": "vdp", "time": {"start": 0, "stop": 1, "step": 0.01},
-                                   "components": {"cs": {"fmu": str(me_fmus[("vdp", 2)]), "solver": "rk4"}}})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "vdp",
+            "time": {"start": 0, "stop": 1, "step": 0.01},
+            "components": {"cs": {"fmu": str(me_fmus[("vdp", 2)]), "solver": "rk4"}},
+        },
+    )
     with pytest.raises(ScenarioError, match="model-exchange"):
         build_system(load_scenario(sc))
 
@@ -104,23 +135,35 @@ def test_solver_needs_model_exchange(tmp_path, me_fmus):
 def test_coupled_input_held_over_the_step(tmp_path, me_fmus, fmi):
     """An ME Van der Pol forced by a Python sine: same as fmpy with the input held per step."""
     fmu = me_fmus[("vdp", fmi)]
-    sc = write_scenario(tmp_path, {"name": "forced", "time": {"start": 0, "stop": 1.0, "step": 0.01},
-                                   "components": {"src": {"python": "cosim.blocks:Sine",
-                                                          "parameters": {"amplitude": 1.0, "frequency": 1.0}},
-                                                  "m": {"fmu": str(fmu), "interface": "model-exchange",
-                                                        "tolerance": 1e-9}},
-                                   "connections": ["src.y -> m.u"]})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "forced",
+            "time": {"start": 0, "stop": 1.0, "step": 0.01},
+            "components": {
+                "src": {"python": "cosim.blocks:Sine", "parameters": {"amplitude": 1.0, "frequency": 1.0}},
+                "m": {"fmu": str(fmu), "interface": "model-exchange", "tolerance": 1e-9},
+            },
+            "connections": ["src.y -> m.u"],
+        },
+    )
     [run] = cosim.run_scenario(sc, out=tmp_path / "out", progress=False, report=False)
     assert run.ok, run.outcome.stop_reason
     u = run.results["src.y"]
     t = run.results.time
     # the same piecewise-constant input through fmpy: u(t_k) applied on [t_k, t_k+1)
     from scipy.integrate import solve_ivp
+
     x = np.array([2.0, 0.0])
     xs = [x]
     for k in range(len(t) - 1):
-        sol = solve_ivp(lambda _, z: [z[1], (1 - z[0] ** 2) * z[1] - z[0] + u[k]], (t[k], t[k + 1]), x,
-                        rtol=1e-11, atol=1e-12)
+        sol = solve_ivp(
+            lambda _, z: [z[1], (1 - z[0] ** 2) * z[1] - z[0] + u[k]],
+            (t[k], t[k + 1]),
+            x,
+            rtol=1e-11,
+            atol=1e-12,
+        )
         x = sol.y[:, -1]
         xs.append(x)
     np.testing.assert_allclose(run.results["m.x0"], np.array(xs)[:, 0], atol=1e-6)

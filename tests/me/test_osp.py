@@ -1,4 +1,5 @@
 """OSP system structure import (libcosim's OspSystemStructure.xml) against the equivalent YAML."""
+
 import shutil
 
 import numpy as np
@@ -49,18 +50,32 @@ def test_osp_equals_yaml(tmp_path, msd2_fmu):
     osp.write_text(OSP)
     d = read_ssp(osp)
     assert d["components"]["m2"]["every"] == 2 and d["components"]["m1"]["parameters"] == {"k": 4.0}
-    assert d["connections"][0] == {"from": "m1.x", "to": "m2.F", "unit_conversion": False}   # direction from causality
+    assert d["connections"][0] == {
+        "from": "m1.x",
+        "to": "m2.F",
+        "unit_conversion": False,
+    }  # direction from causality
     assert d["time"] == {"start": 0.0, "stop": 10.0, "step": 0.01}
     sc = write_scenario(tmp_path / "y", {"name": "on_osp", "ssp": str(osp), "time": {"stop": 1.0}})
     [a] = cosim.run_scenario(sc, out=tmp_path / "a", progress=False, report=False)
     assert a.ok, a.outcome.stop_reason
     fmu = str(msd2_fmu)
-    ref = write_scenario(tmp_path / "r", {
-        "name": "ref", "time": {"start": 0.0, "stop": 1.0, "step": 0.01},
-        "components": {"m1": {"fmu": fmu, "parameters": {"k": 4.0}}, "m2": {"fmu": fmu, "every": 2},
-                       "m3": {"fmu": fmu}},
-        "connections": [{"from": "m1.x", "to": "m2.F", "unit_conversion": False},
-                        {"from": "m1.v", "to": "m3.F", "factor": -3.0, "offset": 0.25, "unit_conversion": False}]})
+    ref = write_scenario(
+        tmp_path / "r",
+        {
+            "name": "ref",
+            "time": {"start": 0.0, "stop": 1.0, "step": 0.01},
+            "components": {
+                "m1": {"fmu": fmu, "parameters": {"k": 4.0}},
+                "m2": {"fmu": fmu, "every": 2},
+                "m3": {"fmu": fmu},
+            },
+            "connections": [
+                {"from": "m1.x", "to": "m2.F", "unit_conversion": False},
+                {"from": "m1.v", "to": "m3.F", "factor": -3.0, "offset": 0.25, "unit_conversion": False},
+            ],
+        },
+    )
     [b] = cosim.run_scenario(ref, out=tmp_path / "b", progress=False, report=False)
     np.testing.assert_array_equal(a.results.data, b.results.data)
 

@@ -1,4 +1,5 @@
 """SSP import: an SSP built here from the C test FMUs, against the equivalent YAML and fmpy."""
+
 import subprocess
 import sys
 import zipfile
@@ -120,17 +121,29 @@ def test_read_ssp(ssp):
 def test_ssp_run_equals_yaml(tmp_path, ssp, msd2_fmu, me_fmus):
     [a] = cosim.run_scenario(ssp, out=tmp_path / "a", progress=False, report=False)
     assert a.ok, a.outcome.stop_reason
-    d = read_ssp(ssp)          # the converted values, to the last bit (CVode's step choice is sensitive)
-    x0, m, kmh = d["components"]["m1"]["parameters"]["x0"], d["components"]["m2"]["parameters"]["m"], \
-        d["connections"][1]["factor"]
+    d = read_ssp(ssp)  # the converted values, to the last bit (CVode's step choice is sensitive)
+    x0, m, kmh = (
+        d["components"]["m1"]["parameters"]["x0"],
+        d["components"]["m2"]["parameters"]["m"],
+        d["connections"][1]["factor"],
+    )
     assert (x0, m, kmh) == pytest.approx((0.5, 2.0, 3.6))
-    yml = write_scenario(tmp_path / "y", {
-        "name": "coupled", "time": {"start": 0.0, "stop": 2.0, "step": 0.01},
-        "components": {"m1": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0, "x0": x0}},
-                       "m2": {"fmu": str(msd2_fmu), "parameters": {"m": m, "c": 0.3}},
-                       "lag": {"fmu": str(me_fmus[("stair", 2)]), "interface": "model-exchange"}},
-        "connections": [{"from": "m1.x", "to": "m2.F", "factor": 5.0, "offset": 0.5, "unit_conversion": False},
-                        {"from": "m1.v", "to": "lag.u", "factor": kmh}]})
+    yml = write_scenario(
+        tmp_path / "y",
+        {
+            "name": "coupled",
+            "time": {"start": 0.0, "stop": 2.0, "step": 0.01},
+            "components": {
+                "m1": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0, "x0": x0}},
+                "m2": {"fmu": str(msd2_fmu), "parameters": {"m": m, "c": 0.3}},
+                "lag": {"fmu": str(me_fmus[("stair", 2)]), "interface": "model-exchange"},
+            },
+            "connections": [
+                {"from": "m1.x", "to": "m2.F", "factor": 5.0, "offset": 0.5, "unit_conversion": False},
+                {"from": "m1.v", "to": "lag.u", "factor": kmh},
+            ],
+        },
+    )
     [b] = cosim.run_scenario(yml, out=tmp_path / "b", progress=False, report=False)
     assert b.ok
     assert a.results.names == b.results.names
@@ -139,12 +152,21 @@ def test_ssp_run_equals_yaml(tmp_path, ssp, msd2_fmu, me_fmus):
 
 def test_yaml_on_top_of_ssp(tmp_path, ssp):
     """ssp: brings the system in; the YAML adds a Python block, a connection, records, a variant."""
-    sc = write_scenario(tmp_path, {
-        "name": "on_top", "ssp": ssp.name, "time": {"stop": 1.0},
-        "components": {"g": {"python": "cosim.blocks:Gain", "parameters": {"k": 2.0}},
-                       "m2": {"parameters": {"c": 0.5}}},
-        "connections": ["m2.x -> g.u"], "record": ["m2.x", "g.y", "lag.x"],
-        "variants": {"stiff": {"components": {"m1": {"parameters": {"k": 9.0}}}}}})
+    sc = write_scenario(
+        tmp_path,
+        {
+            "name": "on_top",
+            "ssp": ssp.name,
+            "time": {"stop": 1.0},
+            "components": {
+                "g": {"python": "cosim.blocks:Gain", "parameters": {"k": 2.0}},
+                "m2": {"parameters": {"c": 0.5}},
+            },
+            "connections": ["m2.x -> g.u"],
+            "record": ["m2.x", "g.y", "lag.x"],
+            "variants": {"stiff": {"components": {"m1": {"parameters": {"k": 9.0}}}}},
+        },
+    )
     loaded = load_scenario(sc)
     assert loaded.get("stiff").components["m1"].parameters["k"] == 9.0
     assert loaded.base.components["m2"].parameters == {"m": pytest.approx(2.0), "c": 0.5}
@@ -156,29 +178,56 @@ def test_yaml_on_top_of_ssp(tmp_path, ssp):
 
 def test_cli_runs_ssp(tmp_path, ssp):
     repo = Path(__file__).resolve().parents[2]
-    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(ssp), "--step", "0.02", "--out",
-                           str(tmp_path / "o"), "--no-progress", "--no-report"], capture_output=True, text=True,
-                          cwd=repo)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cosim.cli",
+            "run",
+            str(ssp),
+            "--step",
+            "0.02",
+            "--out",
+            str(tmp_path / "o"),
+            "--no-progress",
+            "--no-report",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=repo,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "100 steps" in proc.stdout
 
 
 def test_ssd_errors_name_file_line_and_element(tmp_path, msd2_fmu, me_fmus):
     fmus = {"MassSpringDamper.fmu": msd2_fmu, "StairME.fmu": me_fmus[("stair", 2)]}
-    bad = make_ssp(tmp_path, fmus, SSD.replace('endElement="m2" endConnector="F"', 'endElement="m3" endConnector="F"'),
-                   "bad1.ssp")
+    bad = make_ssp(
+        tmp_path,
+        fmus,
+        SSD.replace('endElement="m2" endConnector="F"', 'endElement="m3" endConnector="F"'),
+        "bad1.ssp",
+    )
     with pytest.raises(ScenarioError) as exc:
         read_ssp(bad)
     msg = str(exc.value)
     assert "bad1.ssp!SystemStructure.ssd:" in msg and "<Connection>" in msg and "'m3'" in msg
-    bad = make_ssp(tmp_path, fmus, SSD.replace('<ssv:Real value="4.0"/>', '<ssv:Real value="four"/>'), "bad2.ssp")
+    bad = make_ssp(
+        tmp_path, fmus, SSD.replace('<ssv:Real value="4.0"/>', '<ssv:Real value="four"/>'), "bad2.ssp"
+    )
     with pytest.raises(ScenarioError, match=r"bad2.ssp!SystemStructure.ssd:\d+ <Real>.*'four'"):
         read_ssp(bad)
     bad = make_ssp(tmp_path, fmus, SSD.replace("</ssd:System>", "</ssd:Systm>"), "bad3.ssp")
     with pytest.raises(ScenarioError, match="not well-formed"):
         read_ssp(bad)
-    bad = make_ssp(tmp_path, fmus, SSD.replace('unit="N"/></ssd:Connector>', 'unit="N"/></ssd:Connector>', 1)
-                   .replace('suppressUnitConversion="true"', ''), "bad4.ssp")
+    bad = make_ssp(
+        tmp_path,
+        fmus,
+        SSD.replace('unit="N"/></ssd:Connector>', 'unit="N"/></ssd:Connector>', 1).replace(
+            'suppressUnitConversion="true"', ""
+        ),
+        "bad4.ssp",
+    )
     with pytest.raises(ScenarioError, match="'m' cannot be converted to 'N'"):
         read_ssp(bad)
 
@@ -222,6 +271,7 @@ def test_fmpy_simulate_ssp_agrees(tmp_path, msd2_fmu):
     """A plain SSP run by fmpy.ssp.simulate_ssp and by cosim (Jacobi, 10 ms)."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
+
     path = make_ssp(tmp_path, {"MassSpringDamper.fmu": msd2_fmu}, PLAIN, "plain.ssp")
     [run] = cosim.run_scenario(path, out=tmp_path / "o", progress=False, report=False)
     assert run.ok, run.outcome.stop_reason
@@ -232,7 +282,9 @@ def test_fmpy_simulate_ssp_agrees(tmp_path, msd2_fmu):
     # fmpy's row k holds the values after the step from t_k (cosim's row k + 1)
     n = len(ref)
     for name in ("m1.x", "m2.x"):
-        np.testing.assert_allclose(run.results[name][1:n + 1], ref[name], rtol=1e-12, atol=1e-14, err_msg=name)
+        np.testing.assert_allclose(
+            run.results[name][1 : n + 1], ref[name], rtol=1e-12, atol=1e-14, err_msg=name
+        )
 
 
 NESTED = """<?xml version="1.0" encoding="UTF-8"?>

@@ -1,4 +1,5 @@
 """Connection transforms (factor/offset, unit conversion) and port aliases."""
+
 import numpy as np
 import pytest
 
@@ -11,8 +12,16 @@ from me_helpers import write_scenario
 
 
 def _scenario(tmp_path, components, connections, **extra):
-    return write_scenario(tmp_path, {"name": "t", "time": {"start": 0, "stop": 0.1, "step": 0.01},
-                                     "components": components, "connections": connections, **extra})
+    return write_scenario(
+        tmp_path,
+        {
+            "name": "t",
+            "time": {"start": 0, "stop": 0.1, "step": 0.01},
+            "components": components,
+            "connections": connections,
+            **extra,
+        },
+    )
 
 
 def test_unit_table():
@@ -28,18 +37,29 @@ def test_unit_table():
 
 
 def test_factor_offset_connection(tmp_path):
-    sc = _scenario(tmp_path, {"src": {"python": "cosim.blocks:Constant", "parameters": {"value": 3.0}},
-                              "g": {"python": "cosim.blocks:Gain", "parameters": {"k": 1.0}}},
-                   [{"from": "src.y", "to": "g.u", "factor": 2.0, "offset": 1.0}])
+    sc = _scenario(
+        tmp_path,
+        {
+            "src": {"python": "cosim.blocks:Constant", "parameters": {"value": 3.0}},
+            "g": {"python": "cosim.blocks:Gain", "parameters": {"k": 1.0}},
+        },
+        [{"from": "src.y", "to": "g.u", "factor": 2.0, "offset": 1.0}],
+    )
     [run] = cosim.run_scenario(sc, out=tmp_path / "out", progress=False, report=False)
     assert run.ok
     assert np.all(run.results["g.y"][1:] == 7.0)
-    assert run.results["src.y"][-1] == 3.0          # the bus keeps the source value
+    assert run.results["src.y"][-1] == 3.0  # the bus keeps the source value
 
 
 def test_plain_connection_has_no_transform(tmp_path):
-    sc = _scenario(tmp_path, {"src": {"python": "cosim.blocks:Constant", "parameters": {"value": 3.0}},
-                              "g": {"python": "cosim.blocks:Gain"}}, ["src.y -> g.u"])
+    sc = _scenario(
+        tmp_path,
+        {
+            "src": {"python": "cosim.blocks:Constant", "parameters": {"value": 3.0}},
+            "g": {"python": "cosim.blocks:Gain"},
+        },
+        ["src.y -> g.u"],
+    )
     system = build_system(load_scenario(sc))
     assert not hasattr(system.component("g"), "input_transforms")
     assert "push_inputs" not in vars(system.component("g"))
@@ -48,53 +68,84 @@ def test_plain_connection_has_no_transform(tmp_path):
 def test_unit_conversion_between_fmus(tmp_path, msd2_fmu):
     """msd.x [m] -> a Python block's input declared in mm: converted by 1000."""
     blocks = tmp_path / "mm_block.py"
-    blocks.write_text("from cosim.block import Block, Input, Output\n"
-                      "class Mm(Block):\n    u = Input(unit='mm')\n    y = Output(unit='mm')\n"
-                      "    direct_feedthrough = True\n"
-                      "    def setup(self, t0):\n        self.y = self.u\n"
-                      "    def step(self, t, dt):\n        self.y = self.u\n"
-                      "class Speed(Block):\n    u = Input(unit='N')\n    def step(self, t, dt):\n        pass\n")
-    sc = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Mm"}},
-                   ["m.x -> b.u"], algorithm="gauss-seidel")
+    blocks.write_text(
+        "from cosim.block import Block, Input, Output\n"
+        "class Mm(Block):\n    u = Input(unit='mm')\n    y = Output(unit='mm')\n"
+        "    direct_feedthrough = True\n"
+        "    def setup(self, t0):\n        self.y = self.u\n"
+        "    def step(self, t, dt):\n        self.y = self.u\n"
+        "class Speed(Block):\n    u = Input(unit='N')\n    def step(self, t, dt):\n        pass\n"
+    )
+    sc = _scenario(
+        tmp_path,
+        {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Mm"}},
+        ["m.x -> b.u"],
+        algorithm="gauss-seidel",
+    )
     [run] = cosim.run_scenario(sc, out=tmp_path / "out", progress=False, report=False)
     assert run.ok
     np.testing.assert_allclose(run.results["b.y"], 1000 * run.results["m.x"], rtol=1e-12)
-    bad = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Speed"}},
-                    ["m.v -> b.u"])
+    bad = _scenario(
+        tmp_path, {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Speed"}}, ["m.v -> b.u"]
+    )
     with pytest.raises(ScenarioError, match=r"'m/s' cannot be converted to 'N'"):
         build_system(load_scenario(bad))
-    off = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Speed"}},
-                    [{"from": "m.v", "to": "b.u", "unit_conversion": False}])
+    off = _scenario(
+        tmp_path,
+        {"m": {"fmu": str(msd2_fmu)}, "b": {"python": "mm_block.py:Speed"}},
+        [{"from": "m.v", "to": "b.u", "unit_conversion": False}],
+    )
     build_system(load_scenario(off))
 
 
 def test_aliases_rename_and_assemble(tmp_path, msd2_fmu):
     """'position' is the FMU's x; 'state[1..2]' assembles the scalars x and v; parameters too."""
-    sc = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu), "ports": {"position": "x", "state[1]": "x",
-                                                                    "state[2]": "v", "force": "F",
-                                                                    "stiffness": "k"},
-                                    "parameters": {"stiffness": 4.0}},
-                              "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}}},
-                   ["m.position -> g.u", "g.y -> m.force"],
-                   record=["m.position", "m.state", "m.v"], events=[{"at": 0.05, "set": {"m.stiffness": 2.0}}])
+    sc = _scenario(
+        tmp_path,
+        {
+            "m": {
+                "fmu": str(msd2_fmu),
+                "ports": {"position": "x", "state[1]": "x", "state[2]": "v", "force": "F", "stiffness": "k"},
+                "parameters": {"stiffness": 4.0},
+            },
+            "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}},
+        },
+        ["m.position -> g.u", "g.y -> m.force"],
+        record=["m.position", "m.state", "m.v"],
+        events=[{"at": 0.05, "set": {"m.stiffness": 2.0}}],
+    )
     with pytest.raises(ScenarioError, match="'x' is aliased twice"):
-        build_system(load_scenario(sc))        # x cannot be both 'position' and 'state[1]'
+        build_system(load_scenario(sc))  # x cannot be both 'position' and 'state[1]'
 
 
 def test_aliases_run(tmp_path, msd2_fmu):
-    sc = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu), "ports": {"state[1]": "x", "state[2]": "v",
-                                                                    "force": "F", "stiffness": "k"},
-                                    "parameters": {"stiffness": 4.0}},
-                              "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}}},
-                   ["m.state[1] -> g.u", "g.y -> m.force"],
-                   record=["m.state", "m.a", "g.y"], events=[{"at": 0.05, "set": {"m.stiffness": 2.0}}])
+    sc = _scenario(
+        tmp_path,
+        {
+            "m": {
+                "fmu": str(msd2_fmu),
+                "ports": {"state[1]": "x", "state[2]": "v", "force": "F", "stiffness": "k"},
+                "parameters": {"stiffness": 4.0},
+            },
+            "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}},
+        },
+        ["m.state[1] -> g.u", "g.y -> m.force"],
+        record=["m.state", "m.a", "g.y"],
+        events=[{"at": 0.05, "set": {"m.stiffness": 2.0}}],
+    )
     [run] = cosim.run_scenario(sc, out=tmp_path / "out", progress=False, report=False)
     assert run.ok, run.outcome.stop_reason
     assert run.results.names[:3] == ["m.state[1]", "m.state[2]", "m.a"]
-    ref = _scenario(tmp_path / "ref", {"m": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0}},
-                                       "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}}},
-                    ["m.x -> g.u", "g.y -> m.F"], record=["m.x", "m.v", "m.a", "g.y"],
-                    events=[{"at": 0.05, "set": {"m.k": 2.0}}])
+    ref = _scenario(
+        tmp_path / "ref",
+        {
+            "m": {"fmu": str(msd2_fmu), "parameters": {"k": 4.0}},
+            "g": {"python": "cosim.blocks:Gain", "parameters": {"k": -1.0}},
+        },
+        ["m.x -> g.u", "g.y -> m.F"],
+        record=["m.x", "m.v", "m.a", "g.y"],
+        events=[{"at": 0.05, "set": {"m.k": 2.0}}],
+    )
     [r2] = cosim.run_scenario(ref, out=tmp_path / "out2", progress=False, report=False)
     np.testing.assert_array_equal(run.results["m.state[1]"], r2.results["m.x"])
     np.testing.assert_array_equal(run.results["m.state[2]"], r2.results["m.v"])
