@@ -30,6 +30,7 @@ lint: $(STAMP)
 bench: fmus
 	$(BIN)/python benchmarks/overhead.py
 	$(BIN)/python benchmarks/plant.py
+	$(BIN)/python benchmarks/model_exchange.py
 
 clean:
 	rm -rf $(VENV) results build

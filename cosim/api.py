@@ -222,14 +222,22 @@ DEFAULT_STEPS = 500
 
 
 def is_fmu_file(path: str | Path) -> bool:
-    """True for a zip archive (an FMU), whatever its name: ``cosim run`` takes both."""
+    """True for an FMU (a zip archive with a modelDescription.xml), whatever its name; an SSP
+    (also a zip) is a system, not an FMU."""
+    import zipfile
+
     p = Path(path)
+    if p.suffix.lower() in (".ssp", ".ssd", ".xml", ".yaml", ".yml"):
+        return False
     if p.suffix.lower() == ".fmu":
         return True
     try:
         with open(p, "rb") as fh:
-            return fh.read(4) == b"PK\x03\x04"
-    except OSError:
+            if fh.read(4) != b"PK\x03\x04":
+                return False
+        with zipfile.ZipFile(p) as zf:
+            return "modelDescription.xml" in zf.namelist()
+    except (OSError, zipfile.BadZipFile):
         return False
 
 

@@ -19,6 +19,7 @@ EPILOG = """examples:
   cosim run examples/two_masses.yaml                   run every variant, write results + report
   cosim run some.fmu --stop 2                          one FMU on its default experiment (results/<model>/)
   cosim run scenarios/paper_numerical.yaml --variant robust_adaptive --out /tmp/ra
+  cosim run system.ssp --step 0.001                    run an SSP file on its default experiment
   cosim validate scenarios/door_opening.yaml           check a scenario without running it
   cosim inspect fmus/MassSpringDamper.fmu              list an FMU's ports and parameters
   cosim inspect cosim.blocks:Gain                      the same for a Python block
@@ -146,7 +147,13 @@ def _cmd_inspect(args) -> int:
     if ":" in target and not Path(target).exists():  # a Python block: module:Class
         print(describe_block(target, Path.cwd()))
     else:
-        print(describe_fmu(Path(target)))
+        from .components.fmu_me import describe_me_fmu, peek_description
+
+        md = peek_description(Path(target))
+        if md is not None and md.coSimulation is None and md.modelExchange is not None:
+            print(describe_me_fmu(Path(target)))  # Model Exchange only
+        else:
+            print(describe_fmu(Path(target)))
     return 0
 
 
@@ -201,15 +208,22 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser(
-        "run", help="run a scenario (every variant, or one), or one FMU on its own; write results + report"
+        "run",
+        help="run a scenario (every variant, or one), an SSP system, or one FMU on its own; "
+        "write results + report",
     )
     r.add_argument(
         "scenario",
-        help="scenario YAML file, or an .fmu (simulated on its default "
-        "experiment, every output recorded, like 'fmpy simulate')",
+        help="scenario YAML file, an SSP file (system.ssp, run on its default experiment), or an "
+        ".fmu (simulated on its default experiment, every output recorded, like 'fmpy simulate')",
     )
     r.add_argument("--stop", type=float, metavar="T", help="stop time (same as --set time.stop=T)")
-    r.add_argument("--step", type=float, metavar="H", help="communication step (same as --set time.step=H)")
+    r.add_argument(
+        "--step",
+        type=float,
+        metavar="H",
+        help="communication step (same as --set time.step=H; for an SSP default: the FMUs' smallest default step)",
+    )
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
     r.add_argument(

@@ -99,8 +99,13 @@ class ComponentSpec(BaseModel):
         "contained); 'auto' (default): only FMUs that embed Python (pythonfmu)",
     )
     timeout: float | None = Field(None, gt=0, description="seconds any one FMI call may take")
-    #: which FMI interface to use (FMUs only); cosim drives co-simulation
+    # FMUs: which interface, and for Model Exchange the solver (cosim/components/fmu_me.py)
     interface: Literal["co-simulation", "model-exchange", "scheduled-execution"] | None = None
+    solver: Literal["cvode", "rk4", "euler"] | None = None
+    tolerance: float | None = Field(None, gt=0, lt=1, description="CVode relative tolerance")
+    solver_step: float | None = Field(None, gt=0, description="fixed step of rk4/euler (default: the step)")
+    # port aliases: scenario name -> the component's own name (cosim/aliases.py)
+    ports: dict[str, str] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -115,7 +120,32 @@ class ComponentSpec(BaseModel):
                 "isolation: process applies to FMUs only (a Python block's failures "
                 "are exceptions, reported with file and line)"
             )
+        if self.fmu is None and (self.interface or self.solver or self.tolerance or self.solver_step):
+            raise ValueError("interface, solver, tolerance and solver_step apply to FMUs only")
+        if (self.solver or self.tolerance or self.solver_step) and self.interface == "co-simulation":
+            raise ValueError(
+                "solver, tolerance and solver_step need interface: model-exchange "
+                "(a co-simulation FMU integrates itself)"
+            )
         return self
+
+
+class ConnectionSpec(BaseModel):
+    """The mapping form of a connection: ``{from: a.x, to: b.u, factor: 2.0, offset: 1.0}``.
+
+    ``b.u = factor * a.x + offset`` (SSP's LinearTransformation), after converting ``a.x`` to
+    ``b.u``'s unit when both declare convertible units (``unit_conversion: false`` turns that off).
+    """
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    src: str = Field(alias="from")
+    dst: str = Field(alias="to")
+    factor: float = 1.0
+    offset: float = 0.0
+    unit_conversion: bool = True
+
+    def text(self) -> str:
+        return f"{self.src} -> {self.dst}"
 
 
 class EventSpec(BaseModel):
@@ -185,7 +215,8 @@ class Scenario(BaseModel):
     time: TimeSpec
     algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
     components: dict[str, ComponentSpec]
-    connections: list[str] = Field(default_factory=list)
+    connections: list[str | dict[str, Any]] = Field(default_factory=list)
+    ssp: str | None = Field(None, description="an SSP file (.ssp or .ssd) whose system this scenario imports")
     record: list[str] | None = None
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)
@@ -218,6 +249,14 @@ class Scenario(BaseModel):
             if not re.match(NAME, name):
                 raise ValueError(f"component name {name!r} must be an identifier (letters, digits, _)")
         return v
+
+    @field_validator("connections")
+    @classmethod
+    def _mapping_connections(cls, v):
+        # the mapping form is checked here and kept as a plain dict (JSON-friendly run files)
+        return [
+            c if isinstance(c, str) else ConnectionSpec.model_validate(c).model_dump(by_alias=True) for c in v
+        ]
 
     @field_validator("variants")
     @classmethod
@@ -373,12 +412,22 @@ def _valid_keys_hint(parent: tuple) -> str:
 
 def load_scenario(path: str | Path) -> LoadedScenario:
     """Read, validate and merge a scenario file; raise ScenarioError with file:line on problems."""
+    from .osp import is_osp
+
+    if Path(path).suffix.lower() in (".ssp", ".ssd") or is_osp(Path(path)):  # SSP / OSP run on its own
+        from .ssp import load_ssp_scenario
+
+        return load_ssp_scenario(path)
     source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
         raise ScenarioError(
             "a scenario must be a YAML mapping (name:, time:, components:, ...)", where=str(source.path)
         )
+    if data.get("ssp"):  # import an SSP's system, YAML on top
+        from .ssp import merge_into_scenario
+
+        source.data = data = merge_into_scenario(data, source.path.parent)
     try:
         base = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import fnmatch
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,9 @@ class Connection:
     src: Endpoint
     dst: Endpoint
     where: str
+    factor: float = 1.0  # dst = factor * convert_units(src) + offset (cosim/transforms.py)
+    offset: float = 0.0
+    unit_conversion: bool = True
 
 
 @dataclass
@@ -188,9 +192,14 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
     problems: list[PortNotFound] = []  # all at once: a swapped plant shows every misfit
-    parsed: list[tuple[str, Endpoint, Endpoint]] = []
-    for i, text in enumerate(sc.connections):
+    parsed: list[tuple[str, Endpoint, Endpoint, Any]] = []
+    for i, item in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
+        if not isinstance(item, str):
+            from .scenario import ConnectionSpec
+
+            item = ConnectionSpec.model_validate(item)
+        text = item if isinstance(item, str) else item.text()
         m = CONNECTION.match(text)
         if not m:
             raise ScenarioError(
@@ -203,10 +212,10 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
             except PortNotFound as exc:
                 problems.append(exc)
         if len(ends) == 2:
-            parsed.append((where, ends[0], ends[1]))
+            parsed.append((where, ends[0], ends[1], item))
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
-    for where, src, dst in parsed:
+    for where, src, dst, item in parsed:
         problem = connection_problem(src.port, dst.port)
         if problem:
             raise ScenarioError(
@@ -220,6 +229,8 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
                 where=where,
             )
         conn = Connection(src, dst, where)
+        if not isinstance(item, str):
+            conn.factor, conn.offset, conn.unit_conversion = item.factor, item.offset, item.unit_conversion
         elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
         for e in elements:
             key = (dst.component.name, dst.port.name, e)
@@ -594,4 +605,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         not_carried=not_carried,
         warnings=warnings,
     )
+    from .transforms import install as install_transforms
+
+    install_transforms(system)
     return system

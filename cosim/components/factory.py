@@ -16,18 +16,53 @@ ISOLATE_ALL = False
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
     isolation = spec.isolation or ("process" if ISOLATE_ALL else os.environ.get("COSIM_ISOLATION", "auto"))
-    if spec.fmu is not None:
-        comp = FmuComponent(
-            name, loaded.resolve(spec.fmu), spec.parameters, spec.every, where, interface=spec.interface
-        )
-        # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
-        # segfaults, their library cannot be unloaded and leaks per instance
-        if isolation == "process" or (isolation == "auto" and not comp._may_unload()):
-            from .isolated import IsolatedFmu
+    parameters = spec.parameters
+    if spec.ports:
+        from ..aliases import alias_parameters
 
-            return IsolatedFmu(
-                name, comp.path, spec.parameters, spec.every, where, timeout=spec.timeout, desc=comp
+        parameters = alias_parameters(spec.ports, parameters)
+    comp: Component
+    if spec.fmu is not None:
+        from .fmu_me import FmuMEComponent, wants_model_exchange
+
+        path = loaded.resolve(spec.fmu)
+        wants_me = wants_model_exchange(path, spec.interface, where)
+        if not wants_me and (spec.solver or spec.tolerance or spec.solver_step):
+            from ..errors import ScenarioError
+
+            raise ScenarioError(
+                f"{path.name} runs as co-simulation; solver/tolerance/solver_step "
+                "need interface: model-exchange",
+                where=where,
             )
-        return comp
-    assert spec.python is not None  # the schema demands exactly one of fmu / python
-    return PythonComponent(name, spec.python, loaded.folder, spec.parameters, spec.every, where)
+        if wants_me:
+            comp = FmuMEComponent(
+                name,
+                path,
+                parameters,
+                spec.every,
+                where,
+                solver=spec.solver,
+                tolerance=spec.tolerance,
+                solver_step=spec.solver_step,
+            )
+        else:
+            fmu = FmuComponent(name, path, parameters, spec.every, where, interface=spec.interface)
+            comp = fmu
+            # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
+            # segfaults, their library cannot be unloaded and leaks per instance
+            # (an aliased FMU stays in-process: the host lays out the FMU's own port names)
+            if not spec.ports and (isolation == "process" or (isolation == "auto" and not fmu._may_unload())):
+                from .isolated import IsolatedFmu
+
+                comp = IsolatedFmu(
+                    name, fmu.path, parameters, spec.every, where, timeout=spec.timeout, desc=fmu
+                )
+    else:
+        assert spec.python is not None  # the schema demands exactly one of fmu / python
+        comp = PythonComponent(name, spec.python, loaded.folder, parameters, spec.every, where)
+    if spec.ports:
+        from ..aliases import apply_aliases
+
+        apply_aliases(comp, spec.ports, where)
+    return comp

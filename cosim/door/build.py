@@ -131,7 +131,7 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     os.replace(tmp, fmu)
 
 
-@produces(*(name for name, _, _ in FMUS))
+@produces(*(name for name, _, _ in FMUS), "ThirdPartyDoorRobot.fmu")
 def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -> list[pathlib.Path]:
     """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale.
 
@@ -150,7 +150,10 @@ def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -
                 _patch_fmi2_description(tmp_fmu)
             os.replace(tmp_fmu, fmu)  # atomic: a half-written FMU is never seen under its name
         result.append(fmu)
-    return result
+    from .thirdparty import build_thirdparty_plant  # scenarios/swap_plant.yaml's renamed plant
+
+    build_thirdparty_plant(result[0], out_dir / "ThirdPartyDoorRobot.fmu")
+    return result  # the two plant FMUs (tests and benchmarks unpack exactly these)
 
 
 def main(argv=None):

@@ -17,7 +17,6 @@ ROOT = Path(__file__).resolve().parents[2]
 
 EXPECTED = {
     "ScheduledOnly": "implements only Scheduled Execution",
-    "ModelExchangeOnly": "no Co-Simulation interface (Model Exchange only)",
     "NoInterface": "declares no interface at all",
     "Fmi1": "is an FMI 1.0 FMU; cosim supports FMI 2.0 and 3.0",
     "OtherPlatforms": "cannot run on this machine (linux64): it has binaries for darwin64, win64 only",
@@ -100,8 +99,8 @@ def test_python_hosted_fmu_whose_instantiation_fails(fmi_version, tmp_path_facto
 @pytest.mark.parametrize(
     "interface, expected",
     [
-        ("model-exchange", "has no Model Exchange interface; it has Co-Simulation"),
-        ("scheduled-execution", "has no Scheduled Execution interface; it has Co-Simulation"),
+        ("model-exchange", "has no Model Exchange interface (interface: model-exchange was asked for)"),
+        ("scheduled-execution", "interface 'scheduled-execution': use 'co-simulation' or 'model-exchange'"),
         ("co-simulator", "interface"),
     ],
 )
@@ -121,23 +120,6 @@ def test_scenario_asking_for_an_interface_the_fmu_does_not_have(
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert expected in err and "Traceback" not in err
-
-
-def test_model_exchange_is_refused_even_when_asked_for(refused_dir, tmp_path, capsys):
-    path = tmp_path / "s.yaml"
-    path.write_text(
-        yaml.safe_dump(
-            {
-                "name": "s",
-                "time": {"stop": 1, "step": 0.1},
-                "components": {
-                    "m": {"fmu": str(refused_dir / "ModelExchangeOnly.fmu"), "interface": "model-exchange"}
-                },
-            }
-        )
-    )
-    assert main(["validate", str(path)]) == 2
-    assert "cosim drives Co-Simulation FMUs only; Model Exchange is not supported" in capsys.readouterr().err
 
 
 def test_interface_co_simulation_is_accepted(msd2_fmu, tmp_path):

@@ -85,7 +85,7 @@ def test_builders_come_from_the_registry_and_name_their_files():
     found = builders.builders()
     assert {"door", "examples"} <= set(found)
     assert found["door"].target == "cosim.door.build:build_door_fmus"
-    assert set(found["door"].produces) == {"DoorRobot.fmu", "DoorRobot3.fmu"}
+    assert set(found["door"].produces) == {"DoorRobot.fmu", "DoorRobot3.fmu", "ThirdPartyDoorRobot.fmu"}
     assert {"MassSpringDamper.fmu", "MassSpringDamper3.fmu", "DoorRobot.fmu"} <= builders.built_file_names()
 
 
