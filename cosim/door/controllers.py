@@ -129,6 +129,11 @@ class HybridController(Block):
         self._m_prev = 0
         self._eye = np.eye(NZ)
         self._lim = np.asarray(self.tau_limit, float)
+        self._has_lim = bool(np.any(self._lim > 0))
+        self._lim_inf = np.where(self._lim > 0, self._lim, np.inf)
+        self._lam_out = np.zeros(2)
+        self._lam_ref = np.zeros(2)
+        self._zero5 = np.zeros(5)
         self.setup_law()
         self._compute(0.0)
 
@@ -141,12 +146,12 @@ class HybridController(Block):
     # ----------------------------------------------------------------- the law
     def _errors(self):
         bp, bd = self.base_pose, self.base_d
-        th = bp[2]
+        th = float(bp[2])
         c, s = math.cos(th), math.sin(th)
         e, ed = self._e, self._ed
         e[0] = c * (bp[0] - bd[0]) + s * (bp[1] - bd[1])
-        e[1] = _wrap(th - bd[2])
-        e[2:] = self.q - self.q_d
+        e[1] = _wrap(th - float(bd[2]))
+        np.subtract(self.q, self.q_d, out=e[2:])
         zd, zd_d, zdd_d = self._zd, self._zd_d, self._zdd_d
         zd[:2] = self.base_vel
         zd[2:] = self.qd
@@ -161,36 +166,45 @@ class HybridController(Block):
         s = ed + lam * e
         return zr_d, zr_dd, s
 
-    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp, dt) -> np.ndarray:
-        """Model-based eq. 9 (in zeta): w = M^ zeta_r'' + C^ zeta_r' + G^ - K_p s_f."""
-        return M @ zr_dd + C @ zr_d + G - Kp @ s_f
+    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt) -> np.ndarray:
+        """Model-based eq. 9 (in zeta): w = M^ zeta_r'' + C^ zeta_r' + G^ - K_p s_f
+        (``Kp_s`` = K_p s_f, computed by the caller)."""
+        return M @ zr_dd + C @ zr_d + G - Kp_s
 
     def _compute(self, dt):
         nom = self.nom.update(self.base_pose, self.q, self.base_vel, self.qd)
         M, C, G = nom.M, nom.C, nom.G
         zr_d, zr_dd, s = self._errors()
-        Kp = self.k_s * M + self.k_floor * self._eye
         m = 0
-        if self.force_control and self.grasped and self.phase != PHASE_APPROACH:
-            m = 1 if self.phase >= PHASE_PULL else 2
-        lam_out = np.zeros(2)
-        lam_ref = np.zeros(2)
+        if self.force_control:
+            ph = self.phase
+            if ph != PHASE_APPROACH and self.grasped:
+                m = 1 if ph >= PHASE_PULL else 2
+        lam_out = self._lam_out
+        lam_ref = self._lam_ref
+        lam_out[:] = 0.0
+        lam_ref[:] = 0.0
         if m:
             N = self.door.normals(nom.p, self.door_angle, self._N)[:m]
             J1 = N @ nom.Jp
-            MiJT = np.linalg.solve(M, J1.T)
+            Minv = np.linalg.inv(M)
+            MiJT = Minv @ J1.T                           # (7, m)
             S = J1 @ MiJT
-            Z = np.linalg.solve(S, MiJT.T)               # (m, 7)
+            if m == 1:
+                Z = MiJT.T / S[0, 0]
+            else:                                        # 2 x 2 inverse in closed form
+                a, b, c, d = S[0, 0], S[0, 1], S[1, 0], S[1, 1]
+                det = a * d - b * c
+                Z = np.array([[d, -b], [-c, a]]) @ MiJT.T / det
             s_f = s - Z.T @ (J1 @ s)
         else:
             s_f = s
-        w = self.position_law(M, C, G, zr_d, zr_dd, s_f, Kp, dt)
-        tau_z = w
-        tau_f = np.zeros(5)
+        Kp_s = self.k_s * (M @ s_f) + self.k_floor * s_f     # K_p s_f, K_p = k_s M^ + k_floor I
+        w = self.position_law(M, C, G, zr_d, zr_dd, s_f, Kp_s, dt)
         if m:
             F = self.door.force_world(self.contact_force, nom.p)
             lam = N @ F
-            lam_d = np.asarray(self.lambda_d[:m], float)
+            lam_d = self.lambda_d[:m]
             e_lam = lam - lam_d
             if m != self._m_prev:
                 self._ilam[m:] = 0.0
@@ -199,25 +213,25 @@ class HybridController(Block):
             u_f = lam_d - Z @ (w - h) - self.K_lambda * e_lam - self.K_I * self._ilam[:m]
             jf = J1.T @ u_f
             tau_z = w + jf
-            tau_f = jf[2:]
+            self.tau_force = jf[2:]
             lam_out[:m] = lam
             lam_ref[:m] = lam_d
         else:
+            tau_z = w
             self._ilam[:] = 0.0
+            self.tau_force = self._zero5
         self._m_prev = m
-        tau = tau_z[2:].copy()
-        if np.any(self._lim > 0):
-            lim = np.where(self._lim > 0, self._lim, np.inf)
-            np.clip(tau, -lim, lim, out=tau)
+        tau = tau_z[2:]
+        if self._has_lim:
+            tau = np.clip(tau, -self._lim_inf, self._lim_inf)
         self.tau = tau
-        F_fwd, T_yaw = tau_z[0], tau_z[1]
+        F_fwd, T_yaw = float(tau_z[0]), float(tau_z[1])
         r, b = self.wheel_radius, self.track_width
-        self.tau_wheel = [0.5 * (F_fwd * r - 2.0 * T_yaw * r / b), 0.5 * (F_fwd * r + 2.0 * T_yaw * r / b)]
+        self.tau_wheel = (0.5 * (F_fwd * r - 2.0 * T_yaw * r / b), 0.5 * (F_fwd * r + 2.0 * T_yaw * r / b))
         self.lambda_a = lam_out
         self.lambda_ref = lam_ref
         self.n_constraints = m
-        self.s_norm = float(math.sqrt(s_f @ s_f))
-        self.tau_force = tau_f
+        self.s_norm = math.sqrt(float(s_f @ s_f))
 
 
 class ModelBased(HybridController):
@@ -248,9 +262,11 @@ class RobustAdaptive(HybridController):
         self._Km = None
         self._Y = np.zeros(3)
 
-    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp, dt):
+    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt):
         if self._Km is None:           # gains from the inertia at the first configuration
             self._Km = float(self.k_adapt) * np.diag(M).copy() + float(self.k_adapt_floor)
+            self._Gamma = np.asarray(self.Gamma, float)
+            self._amax = np.asarray(self.a_max, float)
         th = self._theta
         if self.regressor == "reference":
             th[:NZ] = zr_dd
@@ -261,18 +277,22 @@ class RobustAdaptive(HybridController):
         um = self._U @ th
         zd = self._zd
         Y = self._Y
-        Y[0] = math.sqrt(zd @ zd)
+        Y[0] = math.sqrt(float(zd @ zd))
         Y[1] = math.sqrt(float(np.count_nonzero(zd)))
         Y[2] = 1.0
         rho = float(Y @ self._a)
-        ns = math.sqrt(s_f @ s_f)
-        robust = -s_f * (rho * rho / (ns * rho + float(self.delta))) if rho > 0 else 0.0 * s_f
-        w = M @ zr_dd + C @ zr_d + G - Kp @ s_f + um + robust
+        ns = math.sqrt(float(s_f @ s_f))
+        w = M @ zr_dd + C @ zr_d + G - Kp_s + um
+        if rho > 0:
+            w -= s_f * (rho * rho / (ns * rho + float(self.delta)))
         if self.adapt and dt > 0:
             g = dt / float(th @ th)                        # normalised gradient (th[-1] = 1 >= 1)
-            self._U -= g * np.outer(self._Km * s_f, th) + dt * float(self.sigma) * self._U
-            a = self._a + dt * np.asarray(self.Gamma, float) * Y * ns
-            self._a = np.clip(a, 0.0, np.asarray(self.a_max, float))
+            sig = float(self.sigma)
+            if sig:
+                self._U *= 1.0 - dt * sig
+            self._U -= np.outer((g * self._Km) * s_f, th)
+            a = self._a + dt * self._Gamma * Y * ns
+            self._a = np.clip(a, 0.0, self._amax)
         self.rho_hat = self._a
         self.um_norm = float(math.sqrt(um @ um))
         return w

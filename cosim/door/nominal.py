@@ -55,6 +55,7 @@ class NominalModel:
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
         self._ix = np.ix_(ZETA_V, ZETA_V)
+        self._il = np.tril_indices(NZ, -1)
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -73,9 +74,10 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        Mf = pin.crba(model, data, qp)
-        M = Mf[self._ix]
-        self.M[:] = np.triu(M) + np.triu(M, 1).T
+        Mf = pin.crba(model, data, qp)          # upper triangle
+        M = self.M
+        M[:] = Mf[self._ix]
+        M[self._il] = M.T[self._il]             # mirror the upper triangle
         self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
         self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
         pin.computeJointJacobians(model, data, qp)

@@ -80,6 +80,18 @@ def satlin(u: float) -> float:
     return min(max(u, 0.0), 1.0)
 
 
+def hermite_v(t: np.ndarray, t0: float, t1: float):
+    """``hermite`` on an array of times: (s, s', s'') arrays."""
+    T = t1 - t0
+    inside = (t > t0) & (t < t1)
+    u = np.clip((t - t0) / T, 0.0, 1.0) if T > 0 else (t >= t1).astype(float)
+    s = np.where(t >= t1, 1.0, np.where(t <= t0, 0.0, 3 * u * u - 2 * u ** 3))
+    Ts = T if T > 0 else 1.0
+    sd = np.where(inside, (6 * u - 6 * u * u) / Ts, 0.0)
+    sdd = np.where(inside, (6 - 12 * u) / (Ts * Ts), 0.0)
+    return s, sd, sdd
+
+
 class DoorPath:
     """The task-space reference as a pure function of time (no state), in {M}.
 
@@ -176,6 +188,58 @@ class DoorPath:
         return {"p": p, "v": v, "a": a, "beta": self.beta, "gamma": gamma, "gammad": gammad,
                 "gammadd": gammadd, "handle": th, "door": phi, "phase": self.phase(t)}
 
+    def at_batch(self, t: np.ndarray) -> dict:
+        """``at`` for an array of times (the same formulas, vectorised): arrays (n,) or (n, 3)."""
+        t = np.asarray(t, float)
+        n = t.size
+        s, sd, sdd = hermite_v(t, *self.tr)
+        th, thd, thdd = self.th_end * s, self.th_end * sd, self.th_end * sdd
+        s, sd, sdd = hermite_v(t, *self.tp)
+        phi, phid, phidd = self.phi_end * s, self.phi_end * sd, self.phi_end * sdd
+        p = np.empty((n, 3))
+        v = np.empty((n, 3))
+        a = np.empty((n, 3))
+        seg_a = t < self.tr[0]
+        seg_c = t >= self.tp[0]
+        seg_b = ~seg_a & ~seg_c
+        if seg_a.any():
+            s, sd, sdd = hermite_v(t[seg_a], *self.ta)
+            dp = self.p1 - self.p0
+            p[seg_a] = self.p0 + s[:, None] * dp
+            v[seg_a] = sd[:, None] * dp
+            a[seg_a] = sdd[:, None] * dp
+        if seg_b.any():
+            tb, tbd, tbdd = th[seg_b], thd[seg_b], thdd[seg_b]
+            c, sn = np.cos(tb), np.sin(tb)
+            L = self.lever
+            z = np.zeros_like(tb)
+            p[seg_b] = self.spindle + L * np.stack([z, c, sn], 1)
+            v[seg_b] = (L * tbd)[:, None] * np.stack([z, -sn, c], 1)
+            a[seg_b] = ((L * tbdd)[:, None] * np.stack([z, -sn, c], 1)
+                        - (L * tbd * tbd)[:, None] * np.stack([z, c, sn], 1))
+        if seg_c.any():
+            ang = self.pull_angle0 - phi[seg_c]
+            angd, angdd = -phid[seg_c], -phidd[seg_c]
+            Rr = self.pull_radius
+            c, sn = np.cos(ang), np.sin(ang)
+            z = np.zeros_like(ang)
+            p[seg_c] = np.stack([self.hinge[0] + Rr * c, self.hinge[1] + Rr * sn,
+                                 np.full_like(ang, self.pull_z)], 1)
+            v[seg_c] = (Rr * angd)[:, None] * np.stack([-sn, c, z], 1)
+            a[seg_c] = ((Rr * angdd)[:, None] * np.stack([-sn, c, z], 1)
+                        - (Rr * angd * angd)[:, None] * np.stack([c, sn, z], 1))
+        if self.gamma_law == "handle":
+            gamma, gammad, gammadd = self.gamma0 + th, thd, thdd
+        else:
+            u = 0.5 * t - 4.5
+            gamma = math.pi / 2 - math.pi * np.clip(u, 0.0, 1.0) / 2
+            gammad = np.where((u > 0.0) & (u < 1.0), -math.pi / 4, 0.0)
+            gammadd = np.zeros(n)
+        phase = np.where(t < self.tg, PHASE_APPROACH,
+                         np.where(t < self.tc, PHASE_ROTATE, np.where(t < self.tp[0], PHASE_CLENCH, PHASE_PULL)))
+        return {"p": p, "v": v, "a": a, "beta": np.full(n, self.beta), "gamma": gamma,
+                "gammad": gammad, "gammadd": gammadd, "handle": th, "door": phi, "phase": phase}
+
 
 class ArmIK:
     """Inverse kinematics of the 5-DOF arm for the task (p, beta, gamma) with joint limits.
@@ -242,6 +306,85 @@ class ArmIK:
         return qd, qdd
 
 
+    # ---- vectorised closed forms (the planner's table; same results to round-off) ----
+    def position_batch(self, p, beta, gamma):
+        """Closed-form IK for n targets on the configured elbow branch: (q (n, 5), ok (n,) bool);
+        ``ok`` is False where the closed form fails or leaves the limits (use ``position``)."""
+        p = np.asarray(p, float)
+        px, py, pz = p[:, 0], p[:, 1], p[:, 2]
+        d = R.D_OFFSET
+        r2 = px * px + py * py - d * d
+        ok = r2 >= 0
+        r = np.sqrt(np.where(ok, r2, 0.0))
+        q1 = np.arctan2(py, px) + np.arctan2(d, r)
+        wr = r - R.L4 * np.sin(beta)
+        wz = pz - R.L1 - R.L4 * np.cos(beta)
+        c3 = (wr * wr + wz * wz - R.L2 * R.L2 - R.L3 * R.L3) / (2 * R.L2 * R.L3)
+        ok &= np.abs(c3) <= 1
+        q3 = self.elbow * np.arccos(np.clip(c3, -1.0, 1.0))
+        phi = np.arctan2(wr, wz)
+        psi = np.arctan2(R.L3 * np.sin(q3), R.L2 + R.L3 * np.cos(q3))
+        q2 = phi - psi
+        q = np.stack([q1, q2, q3, beta - q2 - q3, np.asarray(gamma, float) + 0 * q1], 1)
+        ok &= np.all((q >= self.lower) & (q <= self.upper), axis=1)
+        return q, ok
+
+    @staticmethod
+    def _planar(q, qd=None):
+        a = np.cumsum(q[:, 1:4], axis=1)                  # a2, a23, a234
+        L = np.array([R.L2, R.L3, R.L4])
+        ca, sa = np.cos(a) * L, np.sin(a) * L              # L_i cos a_i, L_i sin a_i
+        return a, ca, sa
+
+    def task_jacobian_batch(self, q):
+        """(n, 5, 5) task Jacobians [position in {M}; beta; gamma] from the closed-form kinematics."""
+        n = q.shape[0]
+        _, ca, sa = self._planar(q)
+        r = sa.sum(1)
+        c1, s1 = np.cos(q[:, 0]), np.sin(q[:, 0])
+        d = R.D_OFFSET
+        J = np.zeros((n, 5, 5))
+        J[:, 0, 0] = -(r * s1 - d * c1)
+        J[:, 1, 0] = r * c1 + d * s1
+        dr = np.cumsum(ca[:, ::-1], axis=1)[:, ::-1]       # d r / d q_j = sum_{i >= j} L_i cos a_i
+        dz = -np.cumsum(sa[:, ::-1], axis=1)[:, ::-1]
+        J[:, 0, 1:4] = c1[:, None] * dr
+        J[:, 1, 1:4] = s1[:, None] * dr
+        J[:, 2, 1:4] = dz
+        J[:, 3, 1:4] = 1.0
+        J[:, 4, 4] = 1.0
+        return J
+
+    def jdot_qd_batch(self, q, qd):
+        """(n, 5) task Jdot qd (position rows: the tip's classical acceleration at qdd = 0)."""
+        _, ca, sa = self._planar(q)
+        ad = np.cumsum(qd[:, 1:4], axis=1)
+        r = sa.sum(1)
+        rd = (ca * ad).sum(1)
+        zd_ = -(sa * ad).sum(1)
+        rdd = -(sa * ad * ad).sum(1)
+        zdd = -(ca * ad * ad).sum(1)
+        c1, s1 = np.cos(q[:, 0]), np.sin(q[:, 0])
+        w = qd[:, 0]
+        d = R.D_OFFSET
+        out = np.zeros((q.shape[0], 5))
+        out[:, 0] = rdd * c1 - 2 * rd * s1 * w - r * c1 * w * w - d * s1 * w * w
+        out[:, 1] = rdd * s1 + 2 * rd * c1 * w - r * s1 * w * w + d * c1 * w * w
+        out[:, 2] = zdd
+        del zd_
+        return out
+
+    def rates_batch(self, q, v_task, a_task):
+        """``rates`` for n samples (damped least squares on the closed-form Jacobians)."""
+        J = self.task_jacobian_batch(q)
+        Jt = np.swapaxes(J, 1, 2)
+        A = J @ Jt + self.mu2 * self._eye
+        qd = (Jt @ np.linalg.solve(A, v_task[:, :, None]))[:, :, 0]
+        rhs = a_task - self.jdot_qd_batch(q, qd)
+        qdd = (Jt @ np.linalg.solve(A, rhs[:, :, None]))[:, :, 0]
+        return qd, qdd
+
+
 class DoorPlanner(Block):
     """Planner block: task, joint, base, grasp and force references of the door-opening study.
 
@@ -284,6 +427,8 @@ class DoorPlanner(Block):
     base_excursion = Parameter(0.0, "m", "backward-and-forward base excursion (0: the base stays still)")
     base_excursion_time = Parameter([0.0, 4.0], "s", "start, end of the base excursion")
     base_pose0 = Parameter([0.0, 0.0, 0.0], "m", "base pose the references are built around (world)")
+    precompute = Parameter(True, "", "serve the references from a vectorised table built ahead "
+                           "(False: compute each step; needed if an event changes a parameter)")
 
     def _build(self):
         tg = None if float(self.grasp_time) < 0 else float(self.grasp_time)
@@ -358,16 +503,94 @@ class DoorPlanner(Block):
                 "grasp": t >= self.path.tg - 1e-12, "force_d": force, "lambda_d": lam,
                 "handle_angle_d": ref["handle"], "door_angle_d": ref["door"], "phase": ph}
 
-    def _write(self, t):
-        r = self.references(t)
-        for name, value in r.items():
-            setattr(self, name, value)
+    def references_batch(self, ts) -> dict:
+        """``references`` at an array of times, vectorised (closed-form IK and rates): arrays with
+        the time along the first axis. Samples where the closed form fails or leaves the joint
+        limits are computed by the scalar ``references`` (its damped-least-squares fallback)."""
+        ts = np.asarray(ts, float)
+        n = ts.size
+        ref = self.path.at_batch(ts)
+        q, ok = self.ik.position_batch(ref["p"], ref["beta"], ref["gamma"])
+        v = np.zeros((n, 5))
+        a = np.zeros((n, 5))
+        v[:, :3], v[:, 4] = ref["v"], ref["gammad"]
+        a[:, :3], a[:, 4] = ref["a"], ref["gammadd"]
+        qd, qdd = self.ik.rates_batch(q, v, a)
+        ph = ref["phase"]
+        lam = np.zeros((n, 2))
+        act = ph >= PHASE_ROTATE
+        ramp = hermite_v(ts, self.path.tg, self.path.tg + max(float(self.force_ramp), 1e-9))[0]
+        lam[act] = ramp[act, None] * self._lam
+        lam[ph == PHASE_PULL, 1] = 0.0
+        f_spring = float(self.handle_spring) * np.abs(ref["handle"]) / self.path.lever
+        force = np.where(act, np.sqrt(f_spring ** 2 + (lam * lam).sum(1)), 0.0)
+        bp, bv, ba = self.base_reference_batch(ts)
+        out = {"x_d": ref["p"], "xd_d": ref["v"], "xdd_d": ref["a"],
+               "euler_d": np.stack([q[:, 0], ref["beta"], ref["gamma"]], 1),
+               "q_d": q, "qd_d": qd, "qdd_d": qdd, "base_d": bp, "base_vel_d": bv, "base_acc_d": ba,
+               "grasp": ts >= self.path.tg - 1e-12, "force_d": force, "lambda_d": lam,
+               "handle_angle_d": ref["handle"], "door_angle_d": ref["door"], "phase": ph}
+        for i in np.flatnonzero(~ok):
+            r = self.references(float(ts[i]))
+            for k, val in r.items():
+                out[k][i] = val
+        return out
+
+    def base_reference_batch(self, ts):
+        A = float(self.base_excursion)
+        x0, y0, h0 = (float(v) for v in self.base_pose0)
+        n = ts.size
+        s = np.zeros(n)
+        sd = np.zeros(n)
+        sdd = np.zeros(n)
+        if A != 0.0:
+            tb0, tb1 = (float(v) for v in self.base_excursion_time)
+            tm = 0.5 * (tb0 + tb1)
+            first = ts < tm
+            s1, sd1, sdd1 = hermite_v(ts, tb0, tm)
+            s2, sd2, sdd2 = hermite_v(ts, tm, tb1)
+            s = np.where(first, -A * s1, -A * (1 - s2))
+            sd = np.where(first, -A * sd1, A * sd2)
+            sdd = np.where(first, -A * sdd1, A * sdd2)
+        c, sn = math.cos(h0), math.sin(h0)
+        z = np.zeros(n)
+        return (np.stack([x0 + s * c, y0 + s * sn, np.full(n, h0)], 1), np.stack([sd, z], 1),
+                np.stack([sdd, z], 1))
+
+    TABLE_CHUNK = 2000
+
+    def _lookup(self, t, dt):
+        """Row of the reference table at time t (built ``TABLE_CHUNK`` steps ahead at a time)."""
+        tab = self._tab
+        if tab is not None:
+            k = int(round((t - self._tab_t0) / dt)) if dt == self._tab_dt else -1
+            if 0 <= k < self._tab_n and abs(self._tab_t0 + k * dt - t) <= 1e-9 * max(1.0, abs(t)):
+                return tab, k
+        ts = t + dt * np.arange(self.TABLE_CHUNK)
+        r = self.references_batch(ts)
+        self._tab = tab = [(name, r[name]) for name in self._OUT_ORDER]
+        self._tab_t0, self._tab_dt, self._tab_n = t, dt, self.TABLE_CHUNK
+        return tab, 0
+
+    _OUT_ORDER = ("x_d", "xd_d", "xdd_d", "euler_d", "q_d", "qd_d", "qdd_d", "base_d", "base_vel_d",
+                  "base_acc_d", "grasp", "force_d", "lambda_d", "handle_angle_d", "door_angle_d", "phase")
+
+    def _write(self, t, dt=None):
+        if dt is None or not self.precompute:
+            r = self.references(t)
+            for name, value in r.items():
+                setattr(self, name, value)
+            return
+        tab, k = self._lookup(t, dt)
+        for name, col in tab:
+            setattr(self, name, col[k])
 
     def setup(self, t0):
         self._build()
         self.check_limits(t0, max(self.path.tp[1], t0) + 0.5)
         self._q_prev = None
+        self._tab = None
         self._write(t0)
 
     def step(self, t, dt):
-        self._write(t + dt)
+        self._write(t + dt, dt)
