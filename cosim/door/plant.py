@@ -111,6 +111,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("friction_smooth_velocity", 0.01, "rad/s", "v_s of the smooth sign", True),
     Param("friction_zero_velocity", 1e-6, "rad/s",
           "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)", True),
+    Param("friction_model", "sign", "",
+          "'sign' (c_c sgn(qd) at every evaluation, the paper's model), 'smooth' (tanh, as friction_smooth) "
+          "or 'stick_slip' (Coulomb with stiction: a sticking joint is held by a constraint row whose "
+          "multiplier is the friction torque; sticking and slipping switch at located events)"),
+    Param("friction_static", -1.0, "N.m", "breakaway (static) joint friction in 'stick_slip' (< 0: = c_c)", True),
+    Param("event_tolerance", 1e-12, "s", "time tolerance of the located events (stick/slip, stops, latch)", True),
     Param("disturbance_amplitude", 1.0, "N.m", "A of the joint disturbance A sin(w t) (paper: 1)", True),
     Param("disturbance_frequency", 3.0, "rad/s", "w of the joint disturbance (paper: 3)", True),
     Param("joint_limit_stiffness", 0.0, "N.m/rad", "soft joint-limit stiffness (0 = limits not enforced)", True),
@@ -126,6 +132,11 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_leaf_offset", 0.08, "m", "leaf mid-plane behind the hinge/handle plane"),
     Param("door_damping", 1.0, "N.m.s/rad", "hinge damping", True),
     Param("door_spring", 0.0, "N.m/rad", "closing spring on the hinge (0 = none)", True),
+    Param("door_closer_preload", 0.0, "N.m", "door closer: constant closing torque at the hinge (0 = none)", True),
+    Param("door_friction", 0.0, "N.m", "Coulomb friction torque of the hinge (0 = none)", True),
+    Param("door_stop", "clamp", "",
+          "'clamp' (door angle and rate clipped at 0) or 'unilateral' (a constraint that only pushes: "
+          "plastic impact on arrival, released when its multiplier would pull)"),
     Param("handle_distance", 0.74, "m", "handle spindle distance from the hinge axis"),
     Param("handle_height", _robot.HANDLE_HEIGHT_ABOVE_FLOOR, "m", "handle spindle height above the floor"),
     Param("handle_lever", _robot.HANDLE_LEVER, "m", "handle lever (spindle to tip)"),
@@ -133,6 +144,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("handle_spring", 16.5 * 0.1 / math.radians(60.0), "N.m/rad",
           "handle torsional spring k (k * 60 deg / lever = 16.5 N)", True),
     Param("handle_damping", 0.02, "N.m.s/rad", "handle spindle damping", True),
+    Param("handle_preload", 0.0, "N.m", "handle return-spring preload (pushes the handle up onto its upper stop)", True),
+    Param("handle_friction", 0.0, "N.m", "Coulomb friction torque of the handle spindle", True),
+    Param("latch_friction", 0.0, "N.m", "extra Coulomb friction on the handle while the latch bolt is engaged", True),
+    Param("handle_stops", False, "", "unilateral handle stops at handle_stop_lower / handle_stop_upper"),
+    Param("handle_stop_lower", math.radians(-70.0), "rad", "lowest handle angle (pressed fully down)"),
+    Param("handle_stop_upper", 0.0, "rad", "highest handle angle (rest position)"),
     Param("latch_enabled", True, "", "door held shut by a latch until the handle is pressed"),
     Param("latch_threshold", math.radians(45.0), "rad", "handle angle (pressed down) that releases the latch", True),
     # grasp and constraint
@@ -161,6 +178,8 @@ PARAM_BY_NAME = {p.name: p for p in PARAMETERS}
 
 # state layout
 NPOS, NVEL = 10, 9
+_EV_VEL_TOL = 1e-10      # rad/s: a slipping coordinate sticks once its velocity has changed sign by this
+_EV_FORCE_TOL = 1e-9     # N.m: a hold is released once its multiplier leaves its range by this
 IX, IY, ITH, IQ, IDOOR, IHANDLE = 0, 1, 2, 3, 8, 9
 IV, IW, IQD, IDOORD, IHANDLED = 10, 11, 12, 17, 18
 
@@ -257,6 +276,21 @@ class DoorRobotPlant:
         self.substep = float(P["substep"])
         self.rw = float(P["wheel_radius"])
         self.track = float(P["track_width"])
+        fm = str(P["friction_model"]).lower()
+        if fm not in ("sign", "smooth", "stick_slip"):
+            raise ValueError(f"friction_model must be 'sign', 'smooth' or 'stick_slip', not {fm!r}")
+        if fm == "smooth":
+            self.fsmooth = True
+        self.stick_slip = fm == "stick_slip"
+        fs = float(P["friction_static"])
+        self.fstatic = self.cc if fs < 0 else fs
+        self.door_closer = float(P["door_closer_preload"])
+        self.door_fric = float(P["door_friction"])
+        self.h_preload = float(P["handle_preload"])
+        self.h_fric = float(P["handle_friction"])
+        self.latch_fric = float(P["latch_friction"])
+        self.ev_tol = float(P["event_tolerance"])
+        self._update_extra_flag()
         self._tunables_dirty = False
 
     def set_param(self, name, value):
@@ -321,8 +355,28 @@ class DoorRobotPlant:
         self.grasp_refused = False
         self._grasp_prev = False
         self.anchor_local = np.zeros(3)
+        # hybrid (event) mode: stick/slip, unilateral door stop, handle stops
+        self.door_stop = str(P["door_stop"]).lower()
+        if self.door_stop not in ("clamp", "unilateral"):
+            raise ValueError(f"door_stop must be 'clamp' or 'unilateral', not {P['door_stop']!r}")
+        self.h_stops = bool(P["handle_stops"])
+        self.h_lo, self.h_hi = float(P["handle_stop_lower"]), float(P["handle_stop_upper"])
+        self.hybrid = self.stick_slip or self.door_stop == "unilateral" or self.h_stops
+        if self.hybrid:
+            self.door_stop = "unilateral"     # events handle the stop whenever any hold is on
+        self._scratch = np.zeros(NPOS + NVEL)
+        self._update_extra_flag()
+        if self.hybrid and self.integrator != "rk4":
+            raise ValueError("friction_model 'stick_slip', door_stop 'unilateral' and handle_stops need integrator 'rk4'")
+        self.locks = {}          # Pinocchio velocity index -> "stick" | "lo" | "hi" (held by a constraint row)
+        self.slip_dir = {}       # velocity index -> +1 / -1 while slipping (Coulomb coordinates)
+        self.impulses = []       # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
+        self.n_events = 0
+        self._cons_cache = {}
         self._set_active()
         self.initialized = True
+        if self.hybrid:
+            self._init_modes()
         if P["grasp0"]:
             self.grasp = True
         self._handle_grasp()
@@ -338,9 +392,28 @@ class DoorRobotPlant:
         self._select_constraints()
 
     def _select_constraints(self):
-        """Constraint rows for the current (grasped, latched) combination."""
-        self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
-            self._cons[bool(self.grasped), bool(self.latched)]
+        """Constraint rows for the current (grasped, latched) combination (and, in hybrid mode, the
+        coordinates held by stiction or a stop)."""
+        if not getattr(self, "hybrid", False) or not self.locks:
+            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
+                self._cons[bool(self.grasped), bool(self.latched)]
+            self._frozen = (1, 8) if self.latched else (1,)
+        else:
+            frozen = {1} | set(self.locks)
+            if self.latched:
+                frozen.add(8)
+            frozen = tuple(sorted(frozen))
+            key = (bool(self.grasped), frozen)
+            entry = self._cons_cache.get(key)
+            if entry is None:
+                nv = self.model.nv
+                C = np.zeros((len(frozen) + (3 if self.grasped else 0), nv))
+                for r, c in enumerate(frozen):
+                    C[r, c] = 1.0
+                entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen):])
+                self._cons_cache[key] = entry
+            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = entry
+            self._frozen = frozen
         self._cache_valid = False
 
     def _load(self, yl):
@@ -406,7 +479,48 @@ class DoorRobotPlant:
                 (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW], *fa,
                 0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
                 -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED]]
+        if self._extra_forces:
+            self._add_extra_forces(yl, Q)
         return Q
+
+    def _update_extra_flag(self):
+        self._extra_forces = bool(getattr(self, "hybrid", False) or self.door_closer or self.door_fric
+                                  or self.h_preload or self.h_fric or self.latch_fric)
+
+    def _coulomb(self, i):
+        """Coulomb level of velocity coordinate i (arm joints 3..7, door 8, handle 9)."""
+        if i == 8:
+            return self.door_fric
+        if i == 9:
+            return self.h_fric + (self.latch_fric if self.latched else 0.0)
+        return self.cc if self.stick_slip else 0.0
+
+    def _add_extra_forces(self, yl, Q):
+        """Door closer, handle preload, hinge/handle/latch friction and, in 'stick_slip', the
+        Coulomb torque of the slipping arm joints (replacing the sgn term of ``_forces``)."""
+        if not self.latched:
+            Q[8] -= self.door_closer
+        Q[9] += self.h_preload
+        if self.hybrid:
+            for i in (8, 9):
+                f = self._coulomb(i)
+                if f and i not in self.locks and not (i == 8 and self.latched):
+                    Q[i] -= f * self.slip_dir.get(i, 0)
+            if self.stick_slip:
+                cc, fz = self.cc, self.fzero
+                for i in range(3, 8):
+                    w = yl[9 + i]
+                    # undo the sgn term of _forces, then apply the mode's Coulomb torque
+                    Q[i] += cc if w > fz else (-cc if w < -fz else 0.0)
+                    if i not in self.locks:
+                        Q[i] -= cc * self.slip_dir.get(i, 0)
+        else:
+            fz = self.fzero
+            for i, f in ((8, 0.0 if self.latched else self.door_fric),
+                         (9, self.h_fric + (self.latch_fric if self.latched else 0.0))):
+                if f:
+                    w = yl[9 + i]
+                    Q[i] -= f if w > fz else (-f if w < -fz else 0.0)
 
     def _accel(self, t, yl):
         """Accelerations in the 10 Pinocchio velocity coordinates (a list; the frozen ones are 0)
@@ -415,9 +529,8 @@ class DoorRobotPlant:
         a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
         if self.grasped:
             self.lam = self.data.lambda_c[self._nfrozen:].copy()
-        a[1] = 0.0
-        if self.latched:
-            a[8] = 0.0
+        for i in self._frozen:
+            a[i] = 0.0
         return a
 
     def _deriv(self, t, y, out=None):
@@ -443,6 +556,9 @@ class DoorRobotPlant:
         dy = np.empty(NPOS + NVEL) if out is None else out
         if self.latched:
             a[8] = 0.0
+        if self.locks:
+            for i in self.locks:
+                a[i] = 0.0
         dy[:] = [v * math.cos(th), v * math.sin(th), yl[IW], *yl[IQD:], a[0], a[2], *a[3:]]
         return dy
 
@@ -460,6 +576,17 @@ class DoorRobotPlant:
         self._handle_grasp()
         self._tau_list = self.tau.tolist()
         self._tw = self.tau_wheel.tolist()
+        if self.hybrid:
+            n = max(1, int(math.ceil(h / self.substep - 1e-9)))
+            dt = h / n
+            self._consistent_modes(t)         # the held inputs changed: re-check the holds
+            for k in range(n):
+                self._substep_hybrid(t + k * dt, dt)
+                self.time = t + (k + 1) * dt
+                self._after_substep_hybrid()
+            self.time = t + h
+            self._update_outputs()
+            return True
         if self.integrator == "rk4":
             n = max(1, int(math.ceil(h / self.substep - 1e-9)))
             dt = h / n
@@ -534,6 +661,252 @@ class DoorRobotPlant:
                 self._project()
                 self._ensure_terms()
 
+    # ------------------------------------------------ hybrid mode (located events)
+    def _coulomb_coords(self):
+        out = [i for i in (8, 9) if self._coulomb(i) > 0.0]
+        if self.stick_slip and self.cc > 0.0:
+            out += [3, 4, 5, 6, 7]
+        return out
+
+    def _static(self, i):
+        return self.fstatic if 3 <= i <= 7 else self._coulomb(i)
+
+    def _init_modes(self):
+        """Initial holds: Coulomb coordinates at rest stick, a door on its stop or a handle on a
+        stop is held; then the holds whose multiplier is out of range are released."""
+        y = self.y
+        for i in self._coulomb_coords():
+            if i == 8 and self.latched:
+                continue
+            w = y[9 + i]
+            if abs(w) <= self.fzero:
+                y[9 + i] = 0.0
+                self.locks[i] = "stick"
+            else:
+                self.slip_dir[i] = 1 if w > 0 else -1
+        if self.door_stop == "unilateral" and not self.latched and y[IDOOR] <= 0.0:
+            y[IDOOR] = 0.0
+            y[IDOORD] = 0.0
+            self.locks[8] = "lo"
+        if self.h_stops:
+            if y[IHANDLE] <= self.h_lo:
+                y[IHANDLE], y[IHANDLED] = self.h_lo, 0.0
+                self.locks[9] = "lo"
+            elif y[IHANDLE] >= self.h_hi:
+                y[IHANDLE], y[IHANDLED] = self.h_hi, 0.0
+                self.locks[9] = "hi"
+        self._select_constraints()
+        self._consistent_modes(self.time)
+
+    def _multipliers(self, t, y):
+        """Multipliers of the held coordinates at (t, y): {velocity index: generalised force}."""
+        self._cache_valid = False
+        self._deriv(t, y, self._scratch)
+        lc = self.data.lambda_c
+        return {i: float(lc[r]) for r, i in enumerate(self._frozen) if i in self.locks}
+
+    def _release(self, i, lam):
+        kind = self.locks.pop(i)
+        if kind == "stick":
+            self.slip_dir[i] = -1 if lam > 0 else 1     # moves against the hold's force
+        elif kind == "lo":
+            self.slip_dir[i] = 1
+        else:
+            self.slip_dir[i] = -1
+
+    def _out_of_range(self, i, lam):
+        kind = self.locks[i]
+        ft = _EV_FORCE_TOL
+        if kind == "stick":
+            return abs(lam) > self._static(i) + ft
+        if kind == "lo":
+            return lam < -ft
+        return lam > ft
+
+    def _consistent_modes(self, t):
+        """Release every hold whose multiplier leaves its range (one at a time, largest violation
+        first, re-solving after each release)."""
+        for _ in range(12):
+            if not self.locks:
+                break
+            lams = self._multipliers(t, self.y)
+            bad = [(abs(l), i) for i, l in lams.items() if self._out_of_range(i, l)]
+            if not bad:
+                break
+            _, i = max(bad)
+            self._release(i, lams[i])
+            self.n_events += 1
+            self._select_constraints()
+        self._cache_valid = False
+
+    def _event_values(self, t, y):
+        """Event functions at (t, y): each >= 0 while the current modes are valid. A list of
+        (value, kind, coordinate)."""
+        ev = []
+        vt, ft = _EV_VEL_TOL, _EV_FORCE_TOL        # hysteresis against round-off re-triggering
+        for i, d in self.slip_dir.items():
+            if i not in self.locks and not (i == 8 and self.latched) and self._coulomb(i) > 0.0:
+                ev.append((d * y[9 + i] + vt, "stop_slip", i))
+        if self.door_stop == "unilateral" and not self.latched and 8 not in self.locks:
+            ev.append((y[IDOOR] + 1e-12, "door_stop", 8))
+        if self.h_stops and 9 not in self.locks:
+            ev.append((y[IHANDLE] - self.h_lo + 1e-12, "handle_lo", 9))
+            ev.append((self.h_hi - y[IHANDLE] + 1e-12, "handle_hi", 9))
+        if self.latched:
+            ev.append((y[IHANDLE] + self.latch_thr, "unlatch", 8))
+        if self.locks:
+            lams = self._multipliers(t, y)
+            for i, lam in lams.items():
+                kind = self.locks[i]
+                if kind == "stick":
+                    ev.append((self._static(i) - abs(lam) + ft, "release", i))
+                elif kind == "lo":
+                    ev.append((lam + ft, "release", i))
+                else:
+                    ev.append((ft - lam, "release", i))
+        return ev
+
+    def _rk4_from(self, t, y0, dt, out):
+        """One RK4 step of size dt from (t, y0) with the current modes into ``out``."""
+        k1, k2, k3, _, yt = self._k
+        k4 = np.empty_like(y0)
+        self._cache_valid = False
+        self._deriv(t, y0, k1)
+        np.multiply(k1, 0.5 * dt, out=yt)
+        yt += y0
+        self._deriv(t + 0.5 * dt, yt, k2)
+        np.multiply(k2, 0.5 * dt, out=yt)
+        yt += y0
+        self._deriv(t + 0.5 * dt, yt, k3)
+        np.multiply(k3, dt, out=yt)
+        yt += y0
+        self._deriv(t + dt, yt, k4)
+        out[:] = y0 + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        for i in self.locks:              # held coordinates: exactly at rest
+            out[9 + i] = 0.0
+        return out
+
+    def _substep_hybrid(self, t, dt):
+        """One sub-step with located events: integrate, and if an event function changed sign,
+        find the earliest crossing (Illinois on the minimum of the event functions, each trial a
+        fresh RK4 step from the start), step to it, switch the mode, and go on with the rest."""
+        tt, rest = t, dt
+        y1 = np.empty_like(self.y)
+        for _ in range(50):
+            if rest <= 0.0:
+                break
+            y0 = self.y.copy()
+            self._rk4_from(tt, y0, rest, y1)
+            ev1 = self._event_values(tt + rest, y1)
+            g1 = min((v for v, _, _ in ev1), default=1.0)
+            if g1 >= 0.0:
+                self.y[:] = y1
+                break
+            # bracket [a, b] in fractions of rest; g(a) >= 0 > g(b)
+            a, ga, b, gb = 0.0, max(min((v for v, _, _ in self._event_values(tt, y0)), default=1.0), 0.0), 1.0, g1
+            side = 0
+            tol = self.ev_tol / rest
+            evb = ev1
+            yb = y1.copy()
+            for _ in range(60):
+                if b - a <= tol:
+                    break
+                c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+                if not (a < c < b):
+                    c = 0.5 * (a + b)
+                self._rk4_from(tt, y0, c * rest, y1)
+                evc = self._event_values(tt + c * rest, y1)
+                gc = min((v for v, _, _ in evc), default=1.0)
+                if gc >= 0.0:
+                    a, ga = c, gc
+                    if side == 1:
+                        gb *= 0.5
+                    side = 1
+                else:
+                    b, gb, evb = c, gc, evc
+                    yb[:] = y1
+                    if side == -1:
+                        ga *= 0.5
+                    side = -1
+            self.y[:] = yb
+            te = tt + b * rest
+            self.time = te
+            for v, kind, i in evb:
+                if v < 0.0:
+                    self._handle_event(kind, i, te)
+            self._consistent_modes(te)
+            rest -= b * rest
+            tt = te
+        self._cache_valid = False
+
+    def _handle_event(self, kind, i, t):
+        y = self.y
+        self.n_events += 1
+        if kind == "stop_slip":                       # a slipping coordinate comes to rest: stick
+            if i in self.locks:
+                return
+            y[9 + i] = 0.0
+            self.slip_dir.pop(i, None)
+            self.locks[i] = "stick"
+        elif kind == "release":
+            if i in self.locks:
+                lam = self._multipliers(t, y).get(i, 0.0)
+                self._release(i, lam)
+        elif kind == "door_stop":                     # the door reaches its frame: plastic impact
+            y[IDOOR] = 0.0
+            self.slip_dir.pop(8, None)
+            if self.params["latch_enabled"] and y[IHANDLE] > -self.latch_thr:
+                self.latched = True
+                self.log(f"t={t:.4f}: latch closed")
+            else:
+                self.locks[8] = "lo"
+            self._impact(8, t)
+            return
+        elif kind in ("handle_lo", "handle_hi"):
+            y[IHANDLE] = self.h_lo if kind == "handle_lo" else self.h_hi
+            self.slip_dir.pop(9, None)
+            self.locks[9] = "lo" if kind == "handle_lo" else "hi"
+            self._impact(9, t)
+            return
+        elif kind == "unlatch":
+            self.latched = False
+            self.log(f"t={t:.4f}: latch released (handle {math.degrees(y[IHANDLE]):.1f} deg)")
+            if self.door_stop == "unilateral":
+                self.locks[8] = "lo"
+            if self._coulomb(8) > 0 and 8 not in self.locks:
+                self.locks[8] = "stick"
+        self._select_constraints()
+
+    def _impact(self, i, t):
+        """Plastic impact on arrival at a stop: the velocities jump to the M-orthogonal projection
+        onto the admissible motions (every held coordinate at rest, grasp rows J v = 0); the
+        impulse is the multiplier of the stop's row, the kinetic energy lost is 1/2 dv^T M dv."""
+        self._select_constraints()
+        yl = self.y.tolist()
+        self._terms(yl)
+        data = self.data
+        vp = self.vp.copy()
+        r = self._C @ vp
+        dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, r)
+        row = self._frozen.index(i)
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        lost = 0.5 * float(dv @ M @ dv)
+        self._apply_increment(dv=dv.tolist())
+        self.y[9 + i] = 0.0
+        self.impulses.append((t, i, float(data.lambda_c[row]), lost))
+        self._cache_valid = False
+
+    def _after_substep_hybrid(self):
+        self._cache_valid = False
+        self._ensure_terms()
+        if self.grasped and self.project:
+            e0, e1, e2 = self.err
+            d0, d1, d2 = self.edot
+            if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
+                    or max(abs(d0), abs(d1), abs(d2)) > 1e-9):
+                self._project()
+                self._ensure_terms()
+
     def _constraint_correction(self, r):
         """-M^-1 J^T (J M^-1 J^T)^-1 r along the admissible motions (frozen coordinates held),
         in the 10 velocity coordinates (terms must be current): the KKT solve with a zero
@@ -542,9 +915,8 @@ class DoorRobotPlant:
         rd[self._nfrozen:] = r
         data = self.data
         dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, rd).tolist()
-        dv[1] = 0.0
-        if self.latched:
-            dv[8] = 0.0
+        for i in self._frozen:
+            dv[i] = 0.0
         return dv
 
     def _apply_increment(self, dq=None, dv=None):
@@ -676,7 +1048,8 @@ class DoorRobotPlant:
         else:
             cf = [0.0, 0.0, 0.0]
         pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
-        energy = ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
+        energy = (ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
+                  + self.door_closer * yl[IDOOR] - self.h_preload * yl[IHANDLE])
         self.ee_pos = np.array(ee_pos)
         self.ee_euler = np.array(ee_euler)
         self.base_lateral_velocity = float(lat)
