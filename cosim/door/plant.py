@@ -156,6 +156,19 @@ PARAMETERS: tuple[Param, ...] = (
     Param("grasp_tolerance", 0.02, "m", "largest tip-to-handle distance at which a grasp closes", True),
     Param("baumgarte_omega", 50.0, "1/s", "Baumgarte stabilisation frequency (critically damped)", True),
     Param("constraint_projection", True, "", "project positions/velocities onto the grasp constraint after each sub-step", True),
+    Param("grasp_model", "weld", "",
+          "'weld' (3 holonomic rows from the first instant, the baseline) or 'compliant' (a spring-damper "
+          "contact that presses on the lever, a grip force that builds up over the clench, Coulomb slip)"),
+    Param("grasp_stiffness", 2.0e4, "N/m", "compliant grasp: contact stiffness", True),
+    Param("grasp_damping", 150.0, "N.s/m", "compliant grasp: contact damping", True),
+    Param("grasp_clench_delay", 7.0, "s", "compliant grasp: time from the grasp to the start of the clench", True),
+    Param("grasp_clench_time", 1.0, "s", "compliant grasp: duration of the grip-force ramp", True),
+    Param("grasp_force", 40.0, "N", "compliant grasp: full grip (squeeze) force", True),
+    Param("grasp_friction", 0.8, "1", "compliant grasp: friction coefficient mu of the fingers on the lever", True),
+    # force sensor
+    Param("force_sensor_noise", 0.0, "N", "std of white noise on contact_force_measured (per sample)", True),
+    Param("force_sensor_cutoff", 0.0, "Hz", "first-order low-pass of contact_force_measured (0 = none)", True),
+    Param("force_sensor_seed", 1, "", "seed of the force-sensor noise"),
     # integration
     Param("integrator", "rk4", "", "'rk4' (fixed sub-steps) or 'solve_ivp' (scipy)"),
     Param("substep", 1e-3, "s", "RK4 sub-step (upper bound; steps are split evenly)", True),
@@ -290,6 +303,14 @@ class DoorRobotPlant:
         self.h_fric = float(P["handle_friction"])
         self.latch_fric = float(P["latch_friction"])
         self.ev_tol = float(P["event_tolerance"])
+        self.g_k = float(P["grasp_stiffness"])
+        self.g_c = float(P["grasp_damping"])
+        self.g_delay = float(P["grasp_clench_delay"])
+        self.g_ramp = float(P["grasp_clench_time"])
+        self.g_force = float(P["grasp_force"])
+        self.g_mu = float(P["grasp_friction"])
+        self.fs_noise = float(P["force_sensor_noise"])
+        self.fs_fc = float(P["force_sensor_cutoff"])
         self._update_extra_flag()
         self._tunables_dirty = False
 
@@ -335,6 +356,11 @@ class DoorRobotPlant:
         self._tw = self.tau_wheel.tolist()
         self._zero5 = np.zeros(5)
         self._k = [np.zeros(NPOS + NVEL) for _ in range(5)]
+        self._Jrel = np.zeros((3, self.model.nv))
+        self._d = np.zeros(3)
+        self._dd = np.zeros(3)
+        self._n_press = np.array([0.0, 0.0, -1.0])
+        self._contact_state = (False, 0.0, 0.0)
         # constraint rows for pinocchio's KKT solve: the frozen coordinates (unit rows), then the
         # 3 grasp rows; one set per (grasped, latched) combination, preallocated
         nv = self.model.nv
@@ -373,6 +399,21 @@ class DoorRobotPlant:
         self.impulses = []       # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
         self.n_events = 0
         self._cons_cache = {}
+        gm = str(P["grasp_model"]).lower()
+        if gm not in ("weld", "compliant"):
+            raise ValueError(f"grasp_model must be 'weld' or 'compliant', not {P['grasp_model']!r}")
+        self.compliant = gm == "compliant"
+        self.welded = False
+        self.t_grasp = 0.0
+        self.grip_force = 0.0
+        self.grasp_slip = 0.0
+        self.grasp_contact = False
+        self._rng = np.random.default_rng(int(P["force_sensor_seed"]))
+        self._cf_meas = None
+        self._sensor_pending = True
+        self._last_h = 1e-3
+        self.handle_lever = float(P["handle_lever"])
+        self.door_stop_torque = 0.0
         self._set_active()
         self.initialized = True
         if self.hybrid:
@@ -396,18 +437,18 @@ class DoorRobotPlant:
         coordinates held by stiction or a stop)."""
         if not getattr(self, "hybrid", False) or not self.locks:
             self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
-                self._cons[bool(self.grasped), bool(self.latched)]
+                self._cons[bool(self.welded), bool(self.latched)]
             self._frozen = (1, 8) if self.latched else (1,)
         else:
             frozen = {1} | set(self.locks)
             if self.latched:
                 frozen.add(8)
             frozen = tuple(sorted(frozen))
-            key = (bool(self.grasped), frozen)
+            key = (bool(self.welded), frozen)
             entry = self._cons_cache.get(key)
             if entry is None:
                 nv = self.model.nv
-                C = np.zeros((len(frozen) + (3 if self.grasped else 0), nv))
+                C = np.zeros((len(frozen) + (3 if self.welded else 0), nv))
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
                 entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen):])
@@ -436,6 +477,9 @@ class DoorRobotPlant:
             pin.nonLinearEffects(model, data, qp, vp)
             return
         pin.computeAllTerms(model, data, qp, vp)     # M, h, kinematics with zero acceleration, J
+        if not self.welded:                          # compliant grasp: contact kinematics
+            self._contact_kinematics()
+            return
         fg, fa = self.f_grip, self.f_anchor
         Jv = self._Jv
         np.subtract(pin.getFrameJacobian(model, data, fg, _LWA)[:3],
@@ -451,6 +495,82 @@ class DoorRobotPlant:
         # J a = -(gamma + kd edot + kp err): pinocchio's drift convention is J a + drift = 0
         self._drift[self._nfrozen:] = [g0 + kd * d0 + kp * e0, g1 + kd * d1 + kp * e1,
                                        g2 + kd * d2 + kp * e2]
+
+    def _contact_kinematics(self):
+        """Compliant grasp (terms current): deflection d = p_gripper - p_anchor, its rate, the
+        relative Jacobian and the pressing direction n (the anchor's motion for a decreasing
+        handle angle: pushing the lever down)."""
+        model, data = self.model, self.data
+        Jg = pin.getFrameJacobian(model, data, self.f_grip, _LWA)[:3]
+        Ja = pin.getFrameJacobian(model, data, self.f_anchor, _LWA)[:3]
+        Jr = self._Jrel
+        np.subtract(Jg, Ja, out=Jr)
+        n = -Ja[:, 9]
+        self._n_press = n / math.sqrt(float(n @ n))
+        d = (pin.updateFramePlacement(model, data, self.f_grip).translation
+             - pin.updateFramePlacement(model, data, self.f_anchor).translation)
+        self.err = d.tolist()
+        self._d = d
+        self._dd = Jr @ self.vp
+        self.edot = self._dd.tolist()
+
+    def _grip(self, t):
+        """Grip (squeeze) force at time t: 0 until the clench starts, then a Hermite ramp."""
+        t0 = self.t_grasp + self.g_delay
+        if t <= t0:
+            return 0.0
+        if self.g_ramp <= 0 or t >= t0 + self.g_ramp:
+            return self.g_force
+        u = (t - t0) / self.g_ramp
+        return self.g_force * (3 * u * u - 2 * u ** 3)
+
+    def _contact_force(self, t):
+        """Force of the gripper on the handle (world axes) of the compliant grasp: spring-damper
+        on the deflection; before the clench only while it presses on the lever (unilateral along
+        n), the part across n limited to mu times the normal load (grip force + pressing)."""
+        f = self.g_k * self._d + self.g_c * self._dd
+        n = self._n_press
+        P = float(f @ n)
+        Ng = self._grip(t)
+        if Ng <= 0.0 and P <= 0.0:
+            self._contact_state = (False, 0.0, Ng)
+            return np.zeros(3)
+        ft = f - P * n
+        cap = self.g_mu * (Ng + max(P, 0.0))
+        nt = math.sqrt(float(ft @ ft))
+        if nt > cap:
+            f = f - ft * (1.0 - cap / nt)
+        self._contact_state = (True, nt - cap, Ng)
+        return f
+
+    def _update_anchor(self):
+        """After a sub-step (compliant grasp): slip and separation move the anchor along the lever
+        surface so that the stored deflection matches the force the contact could carry."""
+        self._ensure_terms()
+        d = self._d
+        n = self._n_press
+        self._contact_force(self.time)
+        contact, excess, Ng = self._contact_state
+        self.grip_force = Ng
+        self.grasp_contact = contact
+        dn = float(d @ n)
+        dt_ = d - dn * n
+        ndt = math.sqrt(float(dt_ @ dt_))
+        shift = None
+        if not contact:
+            shift = dt_                                   # not touching: slides freely along the lever
+        elif excess > 0.0 and ndt > 0.0:
+            keep = max(0.0, (ndt * self.g_k - excess) / self.g_k) / ndt
+            shift = dt_ * (1.0 - keep)                    # Coulomb slip: the elastic deflection is capped
+        if shift is not None and float(shift @ shift) > 0.0:
+            model, data = self.model, self.data
+            pa = data.oMf[self.f_anchor].translation + shift
+            local = data.oMi[self.j_handle].actInv(pa)
+            model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
+            self.anchor_local = local.copy()
+            self.grasp_slip += math.sqrt(float(shift @ shift)) if contact else 0.0
+            self._cache_valid = False
+            self._ensure_terms()
 
     def _forces(self, t, yl):
         """Generalised forces (10 Pinocchio coordinates, into self.Q) from the inputs, friction,
@@ -481,6 +601,10 @@ class DoorRobotPlant:
                 -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED]]
         if self._extra_forces:
             self._add_extra_forces(yl, Q)
+        if self.grasped and not self.welded:
+            f = self._contact_force(t)                     # on the handle; -f on the gripper
+            self.lam = -f
+            Q += self._Jrel.T @ (-f)
         return Q
 
     def _update_extra_flag(self):
@@ -527,7 +651,7 @@ class DoorRobotPlant:
         from the terms in ``self.data``; sets self.lam when grasped. One KKT solve in Pinocchio
         (sparse Cholesky of M, Schur complement of the constraint rows)."""
         a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
-        if self.grasped:
+        if self.welded:
             self.lam = self.data.lambda_c[self._nfrozen:].copy()
         for i in self._frozen:
             a[i] = 0.0
@@ -550,7 +674,7 @@ class DoorRobotPlant:
                 pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
         a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
-        if self.grasped:
+        if self.welded:
             self.lam = data.lambda_c[self._nfrozen:].copy()
         v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
@@ -570,6 +694,7 @@ class DoorRobotPlant:
     # ------------------------------------------------------------ stepping
     def do_step(self, t, h):
         """Advance from t to t + h with the inputs held. Returns True on success."""
+        self._last_h = h
         if self._tunables_dirty:
             self._read_tunables()
             self._cache_valid = False
@@ -653,7 +778,9 @@ class DoorRobotPlant:
         # terms at the new state: the next stage 1 (or the outputs) reuse them
         self._cache_valid = False
         self._ensure_terms()
-        if self.grasped and self.project:
+        if self.grasped and not self.welded:
+            self._update_anchor()
+        if self.welded and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
             if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
@@ -899,7 +1026,9 @@ class DoorRobotPlant:
     def _after_substep_hybrid(self):
         self._cache_valid = False
         self._ensure_terms()
-        if self.grasped and self.project:
+        if self.grasped and not self.welded:
+            self._update_anchor()
+        if self.welded and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
             if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
@@ -945,6 +1074,7 @@ class DoorRobotPlant:
         if not cmd:
             if self.grasped:
                 self.grasped = False
+                self.welded = False
                 self._select_constraints()
                 self.log(f"t={self.time:.4f}: grasp released")
             self.grasp_refused = False
@@ -966,11 +1096,14 @@ class DoorRobotPlant:
             model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
             self.anchor_local = local.copy()
             self.grasped = True
+            self.welded = not self.compliant
+            self.t_grasp = self.time
             self.grasp_refused = False
             self._select_constraints()
-            # plastic impact: remove the relative velocity at the grasp point
-            self._terms(self.y.tolist())
-            self._apply_increment(dv=self._constraint_correction(self.edot))
+            if self.welded:
+                # plastic impact: remove the relative velocity at the grasp point
+                self._terms(self.y.tolist())
+                self._apply_increment(dv=self._constraint_correction(self.edot))
             self.log(f"t={self.time:.4f}: grasp closed ({dist * 1000:.2f} mm from the handle tip)")
         else:
             if not self.grasp_refused:
@@ -1003,12 +1136,21 @@ class DoorRobotPlant:
             self.contact_force_norm = float(math.sqrt(lam @ lam))
             e0, e1, e2 = self.err
             self.constraint_residual = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            self.tau_contact = lam @ self._Jv[:, 3:8]
+            self.tau_contact = lam @ (self._Jv if self.welded else self._Jrel)[:, 3:8]
         else:
             self.contact_force_norm = 0.0
             self.constraint_residual = 0.0
             self.tau_contact = self._zero5
+        # door hold multiplier (latch or unilateral stop), from the last KKT solve at this state
+        self.door_stop_torque = 0.0
+        if 8 in self._frozen and (self.welded or self.hybrid):
+            if not self.grasped:
+                self._accel(self.time, y.tolist())
+            self.door_stop_torque = float(self.data.lambda_c[self._frozen.index(8)])
         self._out_dirty = True
+        self._sensor_pending = True
+        if self.fs_noise > 0.0 or self.fs_fc > 0.0:
+            self.refresh()                    # the sensor samples every step
 
     def refresh(self):
         """Compute the state-only outputs (kinematics, energy, contact-force components) and the
@@ -1047,6 +1189,18 @@ class DoorRobotPlant:
             cf = [-l0 * er0 - l1 * er1, -l0 * er1 + l1 * er0, -l2]
         else:
             cf = [0.0, 0.0, 0.0]
+        if self._sensor_pending:
+            self._sensor_pending = False
+            x = np.array(cf)
+            if self.fs_noise > 0.0:
+                x = x + self.fs_noise * self._rng.standard_normal(3)
+            if self._cf_meas is None or self.fs_fc <= 0.0:
+                self._cf_meas = x
+            else:
+                alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
+                self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
+        self.contact_force_measured = self._cf_meas
+        self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
         pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
         energy = (ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
                   + self.door_closer * yl[IDOOR] - self.h_preload * yl[IHANDLE])
@@ -1058,8 +1212,11 @@ class DoorRobotPlant:
         self._outs_real = [
             *yl[IQ:IQ + 5], *yl[IQD:IQD + 5], *yl[IX:ITH + 1], yl[IV], yl[IW], self.base_lateral_velocity,
             *ee_pos, *ee_euler, *cf, self.contact_force_norm, self.constraint_residual,
-            self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist()]
-        self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused)]
+            self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist(),
+            *self._cf_meas.tolist(), self.handle_reaction, self.grip_force, self.grasp_slip,
+            self.door_stop_torque, float(self.n_events)]
+        self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused),
+                           bool(self.grasp_contact)]
         return self
 
     def output_values(self):
@@ -1110,6 +1267,14 @@ OUTPUT_PORTS = (
     ("grasp_refused", 0, "bool", "", "grasp commanded but the gripper is out of tolerance"),
     ("energy", 0, "real", "J", "total mechanical energy (kinetic + gravity + springs)"),
     ("tau_contact", 5, "real", "N.m", "joint-space contact torque J^T lambda on the arm joints"),
+    ("contact_force_measured", 3, "real", "N",
+     "force-sensor reading of contact_force (noise, first-order filter; = contact_force when both are off)"),
+    ("handle_reaction", 0, "real", "N", "handle return-spring torque over the lever: the force the spring puts on the tip"),
+    ("grip_force", 0, "real", "N", "compliant grasp: grip (squeeze) force"),
+    ("grasp_slip", 0, "real", "m", "compliant grasp: accumulated slip of the fingers along the lever"),
+    ("door_stop_torque", 0, "real", "N.m", "unilateral door stop (or latch): multiplier holding the door"),
+    ("hybrid_events", 0, "real", "1", "located events so far (stick/slip, stops, latch)"),
+    ("grasp_contact", 0, "bool", "", "compliant grasp: the fingers touch the lever"),
 )
 
 # scalar output names (arrays flattened as name[1..n]) in OUTPUT_PORTS order, per type
@@ -1119,4 +1284,5 @@ BOOL_OUTPUTS = tuple(nm for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "bool")
 
 OUTPUTS = ("q", "qd", "base_pose", "base_vel", "base_lateral_velocity", "ee_pos", "ee_euler",
            "contact_force", "contact_force_norm", "constraint_residual", "handle_angle", "door_angle",
-           "latch_closed", "grasped", "grasp_refused", "energy", "tau_contact")
+           "latch_closed", "grasped", "grasp_refused", "energy", "tau_contact", "contact_force_measured",
+           "handle_reaction", "grip_force", "grasp_slip", "door_stop_torque", "hybrid_events", "grasp_contact")
