@@ -114,11 +114,26 @@ class HybridController(Block):
     track_width = Parameter(R.TRACK_WIDTH, "m", "wheel track")
     tau_limit = Parameter([0.0, 0.0, 0.0, 0.0, 0.0], "N.m", "arm torque saturation (0: none)")
     base_pose0 = Parameter([0.0, 0.0, 0.0], "m", "base pose the door geometry is given around")
+    # uncertainty beyond the uniform model_error (all 0: the paper's 0.9 x [M, C, G])
+    link_mass_spread = Parameter(0.0, "1", "per-body mass errors drawn from U(-s, s) (vehicle and 5 links)")
+    link_com_spread = Parameter(0.0, "m", "per-body centre-of-mass errors drawn from U(-s, s) on each axis")
+    link_inertia_spread = Parameter(0.0, "1", "per-body rotational inertia errors drawn from U(-s, s)")
+    model_seed = Parameter(0, "", "seed of the per-body model errors (a float is truncated)")
+    hinge_error_x = Parameter(0.0, "m", "error of the believed hinge position, x (world)")
+    hinge_error_y = Parameter(0.0, "m", "error of the believed hinge position, y (world)")
+    handle_error_z = Parameter(0.0, "m", "error of the believed handle height")
+    measurement_delay = Parameter(0, "", "measurement delay in control steps (0 or more)")
 
     # ------------------------------------------------------------------ set-up
     def setup(self, t0):
-        self.nom = NominalModel(float(self.model_error))
+        self.nom = NominalModel(float(self.model_error), mass_spread=float(self.link_mass_spread),
+                                com_spread=float(self.link_com_spread),
+                                inertia_spread=float(self.link_inertia_spread), seed=int(self.model_seed))
         self.door = DoorGeometry(base_pose0=self.base_pose0)
+        self.door.hinge = self.door.hinge + np.array([float(self.hinge_error_x), float(self.hinge_error_y)])
+        self.door.z_spindle += float(self.handle_error_z)
+        self._delay = max(0, int(self.measurement_delay))
+        self._hist = []
         self._e = np.zeros(NZ)
         self._ed = np.zeros(NZ)
         self._zd = np.zeros(NZ)
@@ -144,17 +159,33 @@ class HybridController(Block):
         self._compute(dt)
 
     # ----------------------------------------------------------------- the law
+    _MEAS = ("q", "qd", "base_pose", "base_vel", "contact_force", "door_angle", "grasped")
+
+    def _measure(self):
+        """The measured inputs, as a tuple of copies when delayed (``measurement_delay`` steps)."""
+        if not self._delay:
+            self._m = (self.q, self.qd, self.base_pose, self.base_vel, self.contact_force,
+                       self.door_angle, self.grasped)
+            return
+        now = (self.q.copy(), self.qd.copy(), self.base_pose.copy(), self.base_vel.copy(),
+               self.contact_force.copy(), self.door_angle, self.grasped)
+        self._hist.append(now)
+        if len(self._hist) > self._delay + 1:
+            self._hist.pop(0)
+        self._m = self._hist[0]
+
     def _errors(self):
-        bp, bd = self.base_pose, self.base_d
+        q, qd, bp, bv = self._m[:4]
+        bd = self.base_d
         th = float(bp[2])
         c, s = math.cos(th), math.sin(th)
         e, ed = self._e, self._ed
         e[0] = c * (bp[0] - bd[0]) + s * (bp[1] - bd[1])
         e[1] = _wrap(th - float(bd[2]))
-        np.subtract(self.q, self.q_d, out=e[2:])
+        np.subtract(q, self.q_d, out=e[2:])
         zd, zd_d, zdd_d = self._zd, self._zd_d, self._zdd_d
-        zd[:2] = self.base_vel
-        zd[2:] = self.qd
+        zd[:2] = bv
+        zd[2:] = qd
         zd_d[:2] = self.base_vel_d
         zd_d[2:] = self.qd_d
         zdd_d[:2] = self.base_acc_d
@@ -172,20 +203,22 @@ class HybridController(Block):
         return M @ zr_dd + C @ zr_d + G - Kp_s
 
     def _compute(self, dt):
-        nom = self.nom.update(self.base_pose, self.q, self.base_vel, self.qd)
+        self._measure()
+        q, qd, bp, bv, cf, door_angle, grasped = self._m
+        nom = self.nom.update(bp, q, bv, qd)
         M, C, G = nom.M, nom.C, nom.G
         zr_d, zr_dd, s = self._errors()
         m = 0
         if self.force_control:
             ph = self.phase
-            if ph != PHASE_APPROACH and self.grasped:
+            if ph != PHASE_APPROACH and grasped:
                 m = 1 if ph >= PHASE_PULL else 2
         lam_out = self._lam_out
         lam_ref = self._lam_ref
         lam_out[:] = 0.0
         lam_ref[:] = 0.0
         if m:
-            N = self.door.normals(nom.p, self.door_angle, self._N)[:m]
+            N = self.door.normals(nom.p, door_angle, self._N)[:m]
             J1 = N @ nom.Jp
             Minv = np.linalg.inv(M)
             MiJT = Minv @ J1.T                           # (7, m)
@@ -202,7 +235,7 @@ class HybridController(Block):
         Kp_s = self.k_s * (M @ s_f) + self.k_floor * s_f     # K_p s_f, K_p = k_s M^ + k_floor I
         w = self.position_law(M, C, G, zr_d, zr_dd, s_f, Kp_s, dt)
         if m:
-            F = self.door.force_world(self.contact_force, nom.p)
+            F = self.door.force_world(cf, nom.p)
             lam = N @ F
             lam_d = self.lambda_d[:m]
             e_lam = lam - lam_d

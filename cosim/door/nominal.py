@@ -43,12 +43,30 @@ NZ = 7
 class NominalModel:
     """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
 
-    def __init__(self, model_error: float = 0.1, urdf=R.ROBOT_URDF):
+    def __init__(self, model_error: float = 0.1, urdf=R.ROBOT_URDF, mass_spread: float = 0.0,
+                 com_spread: float = 0.0, inertia_spread: float = 0.0, seed: int = 0):
         self.model_error = float(model_error)
         self.mass_scale = 1.0 - self.model_error
         if not self.mass_scale > 0:
             raise ValueError(f"model_error must be < 1, got {model_error}")
         self.model = R.load_mobile_model(self.mass_scale, urdf)
+        self.body_errors = None
+        if mass_spread or com_spread or inertia_spread:
+            # per-body errors on top of the uniform scale: mass x (1 + u_m), centre of mass + u_c
+            # (m, each axis), rotational inertia about the centre of mass x (1 + u_I)
+            rng = np.random.default_rng(int(seed))
+            errs = []
+            for i in range(1, self.model.njoints):
+                I = self.model.inertias[i]
+                um = rng.uniform(-mass_spread, mass_spread)
+                uc = rng.uniform(-com_spread, com_spread, 3)
+                ui = rng.uniform(-inertia_spread, inertia_spread)
+                if not (1 + um > 0 and 1 + ui > 0):
+                    raise ValueError("mass and inertia spreads must stay below 1")
+                Ic = I.inertia * (1 + ui) * (1 + um)     # rotational inertia scales with the mass too
+                self.model.inertias[i] = pin.Inertia(I.mass * (1 + um), I.lever + uc, Ic)
+                errs.append((um, *uc, ui))
+            self.body_errors = np.array(errs)
         self.data = self.model.createData()
         self.f_grip = self.model.getFrameId(R.GRIPPER_FRAME)
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)

@@ -427,6 +427,8 @@ class DoorPlanner(Block):
     base_excursion = Parameter(0.0, "m", "backward-and-forward base excursion (0: the base stays still)")
     base_excursion_time = Parameter([0.0, 4.0], "s", "start, end of the base excursion")
     base_pose0 = Parameter([0.0, 0.0, 0.0], "m", "base pose the references are built around (world)")
+    base_backup = Parameter(0.0, "m", "distance the base backs up while the arm pulls the door (0: none)")
+    base_backup_time = Parameter([-1.0, -1.0], "s", "start, end of the backing-up (< 0: the pull's t_pull)")
     precompute = Parameter(True, "", "serve the references from a vectorised table built ahead "
                            "(False: compute each step; needed if an event changes a parameter)")
 
@@ -449,7 +451,7 @@ class DoorPlanner(Block):
         qs = []
         q = None
         for t in np.arange(t0, t1 + 1e-9, dt):
-            ref = self.path.at(float(t))
+            ref = self._shift_task(self.path.at(float(t)), float(t))
             q = self.ik.position(ref["p"], ref["beta"], ref["gamma"], q)
             if not self.ik.within_limits(q, margin):
                 raise ValueError(f"planned joint angles leave the limits at t={t:.2f} s: "
@@ -460,6 +462,28 @@ class DoorPlanner(Block):
                                  f"is out of reach within the joint limits (misses by {miss * 1e3:.1f} mm)")
             qs.append(q)
         return np.array(qs)
+
+    def _backup_window(self):
+        tb = [float(v) for v in self.base_backup_time]
+        return (tb[0], tb[1]) if tb[0] >= 0 and tb[1] >= 0 else self.path.tp
+
+    def _backup(self, t):
+        """Backing-up displacement of the base during the pull (s, s', s'' >= 0 backwards)."""
+        B = float(self.base_backup)
+        if B == 0.0:
+            return 0.0, 0.0, 0.0
+        s, sd, sdd = hermite(t, *self._backup_window())
+        return B * s, B * sd, B * sdd
+
+    def _shift_task(self, ref, t):
+        """The gripper path is fixed in the world: while the base backs up by b, the references in
+        {M} (which moves with the base) shift forwards by b."""
+        b, bd, bdd = self._backup(t)
+        if b or bd or bdd:
+            ref["p"] = ref["p"] + np.array([b, 0.0, 0.0])
+            ref["v"] = ref["v"] + np.array([bd, 0.0, 0.0])
+            ref["a"] = ref["a"] + np.array([bdd, 0.0, 0.0])
+        return ref
 
     def base_reference(self, t: float):
         A = float(self.base_excursion)
@@ -474,12 +498,14 @@ class DoorPlanner(Block):
             else:
                 s, sd, sdd = hermite(t, tm, tb1)
                 s, sd, sdd = -A * (1 - s), A * sd, A * sdd
+        b, bd, bdd = self._backup(t)
+        s, sd, sdd = s - b, sd - bd, sdd - bdd
         c, sn = math.cos(h0), math.sin(h0)
         return (np.array([x0 + s * c, y0 + s * sn, h0]), np.array([sd, 0.0]), np.array([sdd, 0.0]))
 
     def references(self, t: float) -> dict:
         """Every reference at time t (also used by the tests)."""
-        ref = self.path.at(t)
+        ref = self._shift_task(self.path.at(t), t)
         q = self.ik.position(ref["p"], ref["beta"], ref["gamma"], self._q_prev)
         v = self._v
         a = self._a
@@ -510,6 +536,12 @@ class DoorPlanner(Block):
         ts = np.asarray(ts, float)
         n = ts.size
         ref = self.path.at_batch(ts)
+        B = float(self.base_backup)
+        if B != 0.0:
+            b, bd, bdd = hermite_v(ts, *self._backup_window())
+            ref["p"][:, 0] += B * b
+            ref["v"][:, 0] += B * bd
+            ref["a"][:, 0] += B * bdd
         q, ok = self.ik.position_batch(ref["p"], ref["beta"], ref["gamma"])
         v = np.zeros((n, 5))
         a = np.zeros((n, 5))
@@ -552,6 +584,10 @@ class DoorPlanner(Block):
             s = np.where(first, -A * s1, -A * (1 - s2))
             sd = np.where(first, -A * sd1, A * sd2)
             sdd = np.where(first, -A * sdd1, A * sdd2)
+        B = float(self.base_backup)
+        if B != 0.0:
+            b, bd, bdd = hermite_v(ts, *self._backup_window())
+            s, sd, sdd = s - B * b, sd - B * bd, sdd - B * bdd
         c, sn = math.cos(h0), math.sin(h0)
         z = np.zeros(n)
         return (np.stack([x0 + s * c, y0 + s * sn, np.full(n, h0)], 1), np.stack([sd, z], 1),

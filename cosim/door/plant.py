@@ -105,16 +105,21 @@ PARAMETERS: tuple[Param, ...] = (
     Param("track_width", _robot.TRACK_WIDTH, "m", "distance between the wheels"),
     Param("base_damping", 0.0, "N.s/m", "viscous resistance on the forward speed", True),
     Param("base_yaw_damping", 0.0, "N.m.s/rad", "viscous resistance on the yaw rate", True),
+    Param("rolling_resistance", 0.0, "N", "wheel rolling resistance (smoothed Coulomb force on the forward speed)", True),
+    Param("rolling_resistance_velocity", 0.01, "m/s", "speed scale of the rolling-resistance tanh", True),
+    Param("wheel_torque_max", 0.0, "N.m", "wheel motor torque limit (0 = none)", True),
+    *(Param(f"tau_max[{i + 1}]", 0.0, "N.m", f"joint {i + 1} motor torque limit (0 = none)", True) for i in range(5)),
+    Param("payload_mass", 0.0, "kg", "unknown payload carried at the gripper (a point mass at the tool tip)"),
     Param("friction_viscous", 1.0, "N.m.s/rad", "viscous joint friction c_v (paper: 1)", True),
     Param("friction_coulomb", 0.5, "N.m", "Coulomb joint friction c_c (paper: 0.5)", True),
     Param("friction_smooth", False, "", "use tanh(qd/v_s) instead of sgn(qd)", True),
     Param("friction_smooth_velocity", 0.01, "rad/s", "v_s of the smooth sign", True),
     Param("friction_zero_velocity", 1e-6, "rad/s",
           "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)", True),
-    Param("friction_model", "sign", "",
-          "'sign' (c_c sgn(qd) at every evaluation, the paper's model), 'smooth' (tanh, as friction_smooth) "
-          "or 'stick_slip' (Coulomb with stiction: a sticking joint is held by a constraint row whose "
-          "multiplier is the friction torque; sticking and slipping switch at located events)"),
+    Param("friction_stick_slip", False, "",
+          "Coulomb friction with stiction: a sticking joint is held by a constraint row whose multiplier "
+          "is the friction torque; sticking and slipping switch at located events (False: c_c sgn(qd) at "
+          "every evaluation, the paper's model, or tanh with friction_smooth)"),
     Param("friction_static", -1.0, "N.m", "breakaway (static) joint friction in 'stick_slip' (< 0: = c_c)", True),
     Param("event_tolerance", 1e-12, "s", "time tolerance of the located events (stick/slip, stops, latch)", True),
     Param("disturbance_amplitude", 1.0, "N.m", "A of the joint disturbance A sin(w t) (paper: 1)", True),
@@ -134,9 +139,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_spring", 0.0, "N.m/rad", "closing spring on the hinge (0 = none)", True),
     Param("door_closer_preload", 0.0, "N.m", "door closer: constant closing torque at the hinge (0 = none)", True),
     Param("door_friction", 0.0, "N.m", "Coulomb friction torque of the hinge (0 = none)", True),
-    Param("door_stop", "clamp", "",
-          "'clamp' (door angle and rate clipped at 0) or 'unilateral' (a constraint that only pushes: "
-          "plastic impact on arrival, released when its multiplier would pull)"),
+    Param("door_stop_unilateral", False, "",
+          "the door stop as a constraint that only pushes (plastic impact on arrival, released when its "
+          "multiplier would pull); False: door angle and rate clipped at 0 (the baseline)"),
     Param("handle_distance", 0.74, "m", "handle spindle distance from the hinge axis"),
     Param("handle_height", _robot.HANDLE_HEIGHT_ABOVE_FLOOR, "m", "handle spindle height above the floor"),
     Param("handle_lever", _robot.HANDLE_LEVER, "m", "handle lever (spindle to tip)"),
@@ -156,9 +161,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("grasp_tolerance", 0.02, "m", "largest tip-to-handle distance at which a grasp closes", True),
     Param("baumgarte_omega", 50.0, "1/s", "Baumgarte stabilisation frequency (critically damped)", True),
     Param("constraint_projection", True, "", "project positions/velocities onto the grasp constraint after each sub-step", True),
-    Param("grasp_model", "weld", "",
-          "'weld' (3 holonomic rows from the first instant, the baseline) or 'compliant' (a spring-damper "
-          "contact that presses on the lever, a grip force that builds up over the clench, Coulomb slip)"),
+    Param("grasp_compliant", False, "",
+          "compliant grasp: a spring-damper contact that only presses on the lever until the clench, a "
+          "grip force that builds up over the clench, Coulomb slip (False: the rigid 3-row weld, baseline)"),
     Param("grasp_stiffness", 2.0e4, "N/m", "compliant grasp: contact stiffness", True),
     Param("grasp_damping", 150.0, "N.s/m", "compliant grasp: contact damping", True),
     Param("grasp_clench_delay", 7.0, "s", "compliant grasp: time from the grasp to the start of the clench", True),
@@ -226,6 +231,12 @@ class DoorRobotPlant:
         door = pin.buildModelFromUrdf(str(self._urdf(P["door_urdf"])))
         if robot.nv != 8 or robot.joints[1].nv != 3:
             raise ValueError("robot URDF must give a planar base plus 5 arm joints")
+        mp = float(P["payload_mass"])
+        if mp > 0.0:
+            fg = robot.frames[robot.getFrameId(_robot.GRIPPER_FRAME)]
+            jp = fg.parentJoint
+            lever = fg.placement.translation.copy()
+            robot.inertias[jp] = robot.inertias[jp] + pin.Inertia(mp, lever, np.eye(3) * mp * 1e-4)
         for i in range(1, robot.njoints):
             s = P["base_mass_scale"] if i == 1 else P["arm_mass_scale"]
             if s != 1.0:
@@ -289,12 +300,7 @@ class DoorRobotPlant:
         self.substep = float(P["substep"])
         self.rw = float(P["wheel_radius"])
         self.track = float(P["track_width"])
-        fm = str(P["friction_model"]).lower()
-        if fm not in ("sign", "smooth", "stick_slip"):
-            raise ValueError(f"friction_model must be 'sign', 'smooth' or 'stick_slip', not {fm!r}")
-        if fm == "smooth":
-            self.fsmooth = True
-        self.stick_slip = fm == "stick_slip"
+        self.stick_slip = bool(P["friction_stick_slip"])
         fs = float(P["friction_static"])
         self.fstatic = self.cc if fs < 0 else fs
         self.door_closer = float(P["door_closer_preload"])
@@ -303,6 +309,11 @@ class DoorRobotPlant:
         self.h_fric = float(P["handle_friction"])
         self.latch_fric = float(P["latch_friction"])
         self.ev_tol = float(P["event_tolerance"])
+        self.crr = float(P["rolling_resistance"])
+        self.crr_v = float(P["rolling_resistance_velocity"])
+        self.tw_max = float(P["wheel_torque_max"])
+        self.tau_max = [float(P[f"tau_max[{i + 1}]"]) for i in range(5)]
+        self._sat = bool(self.tw_max > 0 or any(v > 0 for v in self.tau_max))
         self.g_k = float(P["grasp_stiffness"])
         self.g_c = float(P["grasp_damping"])
         self.g_delay = float(P["grasp_clench_delay"])
@@ -382,9 +393,7 @@ class DoorRobotPlant:
         self._grasp_prev = False
         self.anchor_local = np.zeros(3)
         # hybrid (event) mode: stick/slip, unilateral door stop, handle stops
-        self.door_stop = str(P["door_stop"]).lower()
-        if self.door_stop not in ("clamp", "unilateral"):
-            raise ValueError(f"door_stop must be 'clamp' or 'unilateral', not {P['door_stop']!r}")
+        self.door_stop = "unilateral" if P["door_stop_unilateral"] else "clamp"
         self.h_stops = bool(P["handle_stops"])
         self.h_lo, self.h_hi = float(P["handle_stop_lower"]), float(P["handle_stop_upper"])
         self.hybrid = self.stick_slip or self.door_stop == "unilateral" or self.h_stops
@@ -393,16 +402,13 @@ class DoorRobotPlant:
         self._scratch = np.zeros(NPOS + NVEL)
         self._update_extra_flag()
         if self.hybrid and self.integrator != "rk4":
-            raise ValueError("friction_model 'stick_slip', door_stop 'unilateral' and handle_stops need integrator 'rk4'")
+            raise ValueError("friction_stick_slip, door_stop_unilateral and handle_stops need integrator 'rk4'")
         self.locks = {}          # Pinocchio velocity index -> "stick" | "lo" | "hi" (held by a constraint row)
         self.slip_dir = {}       # velocity index -> +1 / -1 while slipping (Coulomb coordinates)
         self.impulses = []       # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
         self.n_events = 0
         self._cons_cache = {}
-        gm = str(P["grasp_model"]).lower()
-        if gm not in ("weld", "compliant"):
-            raise ValueError(f"grasp_model must be 'weld' or 'compliant', not {P['grasp_model']!r}")
-        self.compliant = gm == "compliant"
+        self.compliant = bool(P["grasp_compliant"])
         self.welded = False
         self.t_grasp = 0.0
         self.grip_force = 0.0
@@ -607,9 +613,16 @@ class DoorRobotPlant:
             Q += self._Jrel.T @ (-f)
         return Q
 
+    def _saturate(self):
+        """Motor torque limits on the held inputs."""
+        tm, wm = self.tau_max, self.tw_max
+        self._tau_list = [min(max(v, -m), m) if m > 0 else v for v, m in zip(self._tau_list, tm)]
+        if wm > 0:
+            self._tw = [min(max(v, -wm), wm) for v in self._tw]
+
     def _update_extra_flag(self):
         self._extra_forces = bool(getattr(self, "hybrid", False) or self.door_closer or self.door_fric
-                                  or self.h_preload or self.h_fric or self.latch_fric)
+                                  or self.h_preload or self.h_fric or self.latch_fric or self.crr)
 
     def _coulomb(self, i):
         """Coulomb level of velocity coordinate i (arm joints 3..7, door 8, handle 9)."""
@@ -625,6 +638,8 @@ class DoorRobotPlant:
         if not self.latched:
             Q[8] -= self.door_closer
         Q[9] += self.h_preload
+        if self.crr:
+            Q[0] -= self.crr * math.tanh(yl[IV] / self.crr_v)
         if self.hybrid:
             for i in (8, 9):
                 f = self._coulomb(i)
@@ -701,6 +716,8 @@ class DoorRobotPlant:
         self._handle_grasp()
         self._tau_list = self.tau.tolist()
         self._tw = self.tau_wheel.tolist()
+        if self._sat:
+            self._saturate()
         if self.hybrid:
             n = max(1, int(math.ceil(h / self.substep - 1e-9)))
             dt = h / n
@@ -1131,6 +1148,8 @@ class DoorRobotPlant:
         if self.grasped:
             self._tau_list = self.tau.tolist()
             self._tw = self.tau_wheel.tolist()
+            if self._sat:
+                self._saturate()
             self._accel(self.time, y.tolist())
             lam = self.lam
             self.contact_force_norm = float(math.sqrt(lam @ lam))
