@@ -75,6 +75,7 @@ components:
       hinge_error_y: 0.005
       handle_error_z: 0.003
       measurement_delay: 1
+      contact_threshold: 2.0
 connections:
   - planner.grasp -> plant.grasp
   - planner.q_d -> controller.q_d

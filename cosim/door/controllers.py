@@ -123,6 +123,8 @@ class HybridController(Block):
     hinge_error_y = Parameter(0.0, "m", "error of the believed hinge position, y (world)")
     handle_error_z = Parameter(0.0, "m", "error of the believed handle height")
     measurement_delay = Parameter(0, "", "measurement delay in control steps (0 or more)")
+    contact_threshold = Parameter(0.0, "N", "force control only while the measured contact force exceeds this "
+                                  "(released below half of it); 0: whenever grasped (the rigid-grasp baseline)")
 
     # ------------------------------------------------------------------ set-up
     def setup(self, t0):
@@ -133,6 +135,7 @@ class HybridController(Block):
         self.door.hinge = self.door.hinge + np.array([float(self.hinge_error_x), float(self.hinge_error_y)])
         self.door.z_spindle += float(self.handle_error_z)
         self._delay = max(0, int(self.measurement_delay))
+        self._touch = False
         self._hist = []
         self._e = np.zeros(NZ)
         self._ed = np.zeros(NZ)
@@ -213,6 +216,12 @@ class HybridController(Block):
             ph = self.phase
             if ph != PHASE_APPROACH and grasped:
                 m = 1 if ph >= PHASE_PULL else 2
+            thr = float(self.contact_threshold)
+            if thr > 0.0:
+                fn = math.sqrt(float(cf @ cf))
+                self._touch = fn > (0.5 * thr if self._touch else thr)
+                if not self._touch:
+                    m = 0
         lam_out = self._lam_out
         lam_ref = self._lam_ref
         lam_out[:] = 0.0

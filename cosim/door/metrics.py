@@ -27,6 +27,11 @@ def _max(x):
     return float(np.max(np.abs(x))) if x.size else 0.0
 
 
+def _pct(x, q):
+    x = np.abs(np.asarray(x, float))
+    return float(np.percentile(x, q)) if x.size else 0.0
+
+
 def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
@@ -70,9 +75,37 @@ def compute(results, scenario=None) -> dict:
         act = m > 0.5
         fe = np.linalg.norm(results.port("controller.lambda_a") - results.port("controller.lambda_ref"), axis=1)
         out["force_rms_N"] = _rms(fe[act])
+        out["force_median_N"] = _pct(fe[act], 50)
+        out["force_p99_N"] = _pct(fe[act], 99)
         out["force_max_N"] = _max(fe[act])
         out["force_max_settled_N"] = _max(fe[act & settled])
+    out["ee_p99_mm"] = 1e3 * _pct(ee, 99)
     out["contact_force_peak_N"] = _max(results["plant.contact_force_norm"])
+    if "planner.phase" in results and "plant.handle_angle" in results:
+        ph = results["planner.phase"]
+        turn = (ph > 0.5) & (ph < 2.5) & grasped & settled          # rotate and clench, after the grasp transient
+        cf = results["plant.contact_force_norm"]
+        if "plant.handle_reaction" in results:
+            spring = np.abs(results["plant.handle_reaction"])
+        else:
+            k = float(_param(scenario, "plant", "handle_spring", 16.5 * 0.1 / math.radians(60.0)))
+            spring = k * np.abs(results["plant.handle_angle"]) / 0.1
+        excess = cf - spring                 # what is left of the contact force after the spring's share
+        out["contact_excess_rms_N"] = _rms(excess[turn])
+        out["contact_excess_median_N"] = _pct(excess[turn], 50)
+        out["contact_excess_p99_N"] = _pct(excess[turn], 99)
+        he = results["plant.handle_angle"] - results["planner.handle_angle_d"]
+        hold = (ph > 0.5) & grasped & settled
+        out["handle_err_rms_deg"] = math.degrees(_rms(he[hold]))
+        out["handle_err_p99_deg"] = math.degrees(_pct(he[hold], 99))
+        pull = (ph > 2.5) & grasped
+        de = results["plant.door_angle"] - results["planner.door_angle_d"]
+        out["door_err_rms_deg"] = math.degrees(_rms(de[pull]))
+        out["door_err_max_deg"] = math.degrees(_max(de[pull]))
+    if "plant.grasp_slip" in results:
+        out["grasp_slip_mm"] = 1e3 * float(results["plant.grasp_slip"][-1])
+    if "plant.hybrid_events" in results:
+        out["hybrid_events"] = float(results["plant.hybrid_events"][-1])
     if "planner.phase" in results:
         pull = (results["planner.phase"] > 2.5) & grasped
         out["contact_force_mean_pull_N"] = float(np.mean(results["plant.contact_force_norm"][pull])) if pull.any() else 0.0
@@ -102,6 +135,21 @@ compute.meta = {
     "force_rms_N": {"unit": "N", "better": "lower", "label": "constraint force error, RMS"},
     "force_max_N": {"unit": "N", "better": "lower", "label": "constraint force error, max"},
     "force_max_settled_N": {"unit": "N", "better": "lower", "label": "constraint force error after the grasp transient, max"},
+    "force_median_N": {"unit": "N", "better": "lower", "label": "constraint force error, median"},
+    "force_p99_N": {"unit": "N", "better": "lower", "label": "constraint force error, 99th percentile"},
+    "ee_p99_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, 99th percentile"},
+    "contact_excess_rms_N": {"unit": "N", "better": "lower",
+                             "label": "contact force minus the handle-spring reaction (turn and clench), RMS"},
+    "contact_excess_median_N": {"unit": "N", "better": "lower",
+                                "label": "contact force minus the handle-spring reaction, median of |.|"},
+    "contact_excess_p99_N": {"unit": "N", "better": "lower",
+                             "label": "contact force minus the handle-spring reaction, 99th percentile of |.|"},
+    "handle_err_rms_deg": {"unit": "deg", "better": "lower", "label": "handle angle error while held, RMS"},
+    "handle_err_p99_deg": {"unit": "deg", "better": "lower", "label": "handle angle error while held, 99th percentile"},
+    "door_err_rms_deg": {"unit": "deg", "better": "lower", "label": "door angle error while pulling, RMS"},
+    "door_err_max_deg": {"unit": "deg", "better": "lower", "label": "door angle error while pulling, max"},
+    "grasp_slip_mm": {"unit": "mm", "better": "lower", "label": "finger slip along the lever (compliant grasp)"},
+    "hybrid_events": {"unit": "", "better": None, "label": "located stick/slip, stop and latch events"},
     "contact_force_peak_N": {"unit": "N", "better": "lower", "label": "peak contact force"},
     "contact_force_mean_pull_N": {"unit": "N", "better": None, "label": "mean contact force while pulling"},
     "tau_rms_Nm": {"unit": "N.m", "better": "lower", "label": "arm torque (norm), RMS"},
