@@ -140,22 +140,33 @@ class DoorGeometry:
                          self.hinge[1] + self.handle_distance * u[1], self.z_spindle])
 
     def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
-        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""
-        nd = self.door_normal(phi)
-        r = self.spindle(phi) - p
-        r -= (r @ nd) * nd
-        nr = math.sqrt(r @ r)
-        out[0] = r / nr if nr > 1e-9 else np.array([0.0, 0.0, 1.0])
-        out[1] = nd
+        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi
+        (scalar arithmetic: the same as ``door_normal`` / ``spindle``, without small arrays)."""
+        a = self.yaw0 - phi
+        n0, n1 = math.cos(a), math.sin(a)                 # door normal (n0, n1, 0)
+        hd = self.handle_distance
+        p0, p1, p2 = p.tolist()
+        r0 = self.hinge[0] + hd * n1 - p0                 # spindle - p, spindle = hinge + hd (n1, -n0)
+        r1 = self.hinge[1] - hd * n0 - p1
+        r2 = self.z_spindle - p2
+        rn = r0 * n0 + r1 * n1
+        r0 -= rn * n0
+        r1 -= rn * n1
+        nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        if nr > 1e-9:
+            out[0] = (r0 / nr, r1 / nr, r2 / nr)
+        else:
+            out[0] = (0.0, 0.0, 1.0)
+        out[1] = (n0, n1, 0.0)
         return out
 
     def force_world(self, cf, p: np.ndarray) -> np.ndarray:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
-        d = p[:2] - self.hinge
-        nd = math.hypot(d[0], d[1])
-        er = np.array([d[0] / nd, d[1] / nd, 0.0])
-        et = np.array([er[1], -er[0], 0.0])
-        return cf[0] * er + cf[1] * et + np.array([0.0, 0.0, cf[2]])
+        d0, d1 = float(p[0]) - self.hinge[0], float(p[1]) - self.hinge[1]
+        nd = math.hypot(d0, d1)
+        e0, e1 = d0 / nd, d1 / nd                         # radial er; tangential et = (e1, -e0)
+        c0, c1, c2 = (float(v) for v in cf)
+        return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
 
 
 # --- reduced dynamics (paper eqs 5-8), used by tests and documentation -------------------------

@@ -572,6 +572,8 @@ class DoorRobotPlant:
             model, data = self.model, self.data
             pa = data.oMf[self.f_anchor].translation + shift
             local = data.oMi[self.j_handle].actInv(pa)
+            # the fingers stay on the lever: between 10 % of its length from the spindle and its tip
+            local[1] = min(max(local[1], 0.1 * self.handle_lever), self.handle_lever)
             model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
             self.anchor_local = local.copy()
             self.grasp_slip += math.sqrt(float(shift @ shift)) if contact else 0.0
