@@ -61,6 +61,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import lapack as _lapack
 
 from ..block import Block, Input, Output, Parameter
 from .nominal import NZ, DoorGeometry, NominalModel
@@ -229,8 +230,9 @@ class HybridController(Block):
         if m:
             N = self.door.normals(nom.p, door_angle, self._N)[:m]
             J1 = N @ nom.Jp
-            Minv = np.linalg.inv(M)
-            MiJT = Minv @ J1.T                           # (7, m)
+            MiJT, info = _lapack.dposv(M, J1.T)[1:]      # M^-1 J1^T (7, m), Cholesky (M^ is SPD)
+            if info:
+                MiJT = np.linalg.solve(M, J1.T)
             S = J1 @ MiJT
             if m == 1:
                 Z = MiJT.T / S[0, 0]
@@ -334,7 +336,7 @@ class RobustAdaptive(HybridController):
                 self._U *= 1.0 - dt * sig
             self._U -= np.outer((g * self._Km) * s_f, th)
             a = self._a + dt * self._Gamma * Y * ns
-            self._a = np.clip(a, 0.0, self._amax)
+            self._a = np.minimum(np.maximum(a, 0.0), self._amax)
         self.rho_hat = self._a
         self.um_norm = float(math.sqrt(um @ um))
         return w

@@ -98,7 +98,7 @@ class NominalModel:
         M[self._il] = M.T[self._il]             # mirror the upper triangle
         self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
         self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
-        pin.computeJointJacobians(model, data, qp)
+        # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
         J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
         self.Jp[:] = J[:3, ZETA_V]

@@ -138,3 +138,31 @@ def test_block_outputs_are_references_at_t_plus_dt():
     p.step(1.0, 0.001)
     assert np.allclose(p.x_d, p.references(1.001)["x_d"])
     assert p.phase == 0 and p.grasp is False
+
+
+@pytest.mark.parametrize("kw", [dict(PAPER, base_excursion=0.03, base_excursion_time=[0.0, 3.5]),
+                                dict(DOOR, gamma_law="paper"),
+                                dict(PAPER, base_backup=0.15)])
+def test_vectorised_table_matches_the_scalar_references(kw):
+    """The block serves its outputs from ``references_batch`` (closed-form IK and rates, vectorised):
+    the same values as ``references`` to round-off, at joins and everywhere in between."""
+    p = planner(**kw)
+    ts = np.concatenate([np.linspace(0.0, 41.0, 157), [4.0, 5.0, 11.0, 12.0, 22.0, 24.0, 25.0, 26.0, 39.0]])
+    B = p.references_batch(ts)
+    for i, t in enumerate(ts):
+        r = p.references(float(t))
+        for k, v in r.items():
+            assert np.allclose(np.asarray(B[k][i], float), np.asarray(v, float), rtol=0, atol=1e-12), (k, t)
+
+
+def test_base_backup_keeps_the_gripper_path_fixed_in_the_world():
+    """While the base backs up by b, the references in {M} move forwards by b: base + {M} path is
+    the paper's path."""
+    p0 = planner(**PAPER)
+    p1 = planner(**PAPER, base_backup=0.15)
+    for t in (12.0, 15.0, 18.5, 22.0, 23.0):
+        a, b = p0.references(t), p1.references(t)
+        shift = b["base_d"][0] - a["base_d"][0]
+        assert np.allclose(b["x_d"] + [shift, 0.0, 0.0], a["x_d"], atol=1e-12)
+        assert np.allclose(b["xd_d"][0] + b["base_vel_d"][0], a["xd_d"][0], atol=1e-12)
+    assert p1.references(22.0)["base_d"][0] == pytest.approx(-0.15)
