@@ -148,3 +148,18 @@ def test_plant_with_mismatched_ports_is_rejected(door_fmus, msd2_fmu, tmp_path):
     assert "outputs base_pose, base_vel, contact_force, door_angle, grasped, q, qd" in msg
     # ... and the ports the plant does have
     assert "plant has inputs: F" in msg and "plant has outputs: x, v, a, steps, moving" in msg
+
+
+def test_realistic_mobile_scenario_runs_through_the_grasp(door_fmus, tmp_path):
+    """paper_mobile (the realistic plant, model and sensor of paper_realistic, plus the backing base)
+    up to the start of the handle turn: the compliant grasp closes and presses on the lever, the
+    force loop engages on contact, friction sticks and slips at located events. (The full runs of
+    paper_realistic / paper_mobile are the README's; they take minutes.)"""
+    p = short_copy(tmp_path, "paper_mobile", 5.8)
+    m = run(p, "robust_adaptive", tmp_path)
+    assert m["completed"] and m["grasp_held"] and m["hybrid_events"] > 10
+    t, names, data = read_signals(tmp_path / "robust_adaptive" / "signals.csv")
+    col = {n: data[:, i] for i, n in enumerate(names)}
+    assert col["plant.grasp_contact"][-1] == 1.0 and col["controller.n_constraints"][-1] == 2.0
+    assert col["plant.grip_force"].max() == 0.0                      # not clenched yet
+    assert np.abs(col["plant.contact_force_measured[1]"] - col["plant.contact_force[1]"]).max() > 0.01
