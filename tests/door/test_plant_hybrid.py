@@ -181,3 +181,44 @@ def test_force_sensor_noise_and_filter():
     a = 1 - math.exp(-2 * math.pi * 50.0 * 1e-3)
     assert stds[0.0] == pytest.approx(0.5, rel=0.15)
     assert stds[50.0] == pytest.approx(0.5 * math.sqrt(a / (2 - a)), rel=0.3)
+
+
+def _door_axes(p_world, hinge_world):
+    r = p_world[:2] - hinge_world
+    er = np.array([r[0], r[1], 0.0]) / np.hypot(*r)
+    return er, np.array([er[1], -er[0], 0.0])
+
+
+@pytest.mark.parametrize("project", [True, False])
+def test_grasp_residual_with_and_without_projection(project, kit):
+    """The weld's residual during a pull that opens the door, with the projection (its threshold,
+    1e-10 m, is what one reads) and with Baumgarte stabilisation alone (the integration's own drift)."""
+    theta = -math.radians(60.0)
+    params, q = kit.grasp_params(theta, {"constraint_projection": project, "door_stop_unilateral": True})
+    p = _plant(**params)
+    p.grasp = True
+    k_h = 16.5 * 0.1 / math.radians(60.0)
+    hinge = M_IN_WORLD[:2] + robot.HINGE_IN_M
+    worst = 0.0
+    rw, b = robot.WHEEL_RADIUS, robot.TRACK_WIDTH
+    for k in range(1000):
+        t = k * 1e-3
+        p.refresh()
+        qn, qd = p.y[3:8], p.y[12:17]
+        th, door = p.y[9], p.y[8]
+        p_grip = M_IN_WORLD + p.ee_pos
+        _, et = _door_axes(p_grip, hinge)
+        door_ref = math.radians(20.0) * min(t / 1.0, 1.0)
+        f_pull = float(np.clip(2.0 + 80.0 * (door_ref - door), -5.0, 30.0))
+        tt = np.array([0.0, -math.sin(th), math.cos(th)])
+        c, s = math.cos(-door), math.sin(-door)
+        tw = np.array([c * tt[0] - s * tt[1], s * tt[0] + c * tt[1], tt[2]])
+        f = f_pull * et + (k_h * th / robot.HANDLE_LEVER - 30.0 * (th - theta)) * tw
+        p.tau[:] = ARM.gravity(qn) + ARM.position_jacobian(qn).T @ f - 3.0 * qd
+        F, T = -80.0 * p.y[10], -20.0 * p.y[11]
+        p.tau_wheel[:] = [(F * rw - 2 * T * rw / b) / 2, (F * rw + 2 * T * rw / b) / 2]
+        assert p.do_step(t, 1e-3)
+        worst = max(worst, p.constraint_residual)
+    print(f"projection {project}: max grasp residual {worst:.2e} m, door {math.degrees(p.door_angle):.1f} deg")
+    assert p.door_angle > math.radians(5.0)
+    assert worst < (1e-9 if project else 1e-5)
