@@ -6,9 +6,9 @@
 ``--ref`` (default: the commit before the study's speed work, ``e30e871``) is exported with
 ``git archive`` into a temporary folder, its plant FMUs are built there from its own sources, and
 each variant runs alternately with that tree and with this working tree (each run in a fresh
-process, so that both see the same machine load). Prints the best real-time factor (simulated
-time / wall time of the stepping loop, from ``run.json``) of ``--repeat`` runs per variant and
-version, and checks that the metrics agree (to the round-off of reordered floating point).
+process, so that both see the same machine load). Prints the real-time factors (simulated time
+/ wall time of the stepping loop, from ``run.json``, and simulated time / CPU time of the run) of
+the best of ``--repeat`` runs per variant and version, and checks that the metrics agree (to the round-off of reordered floating point).
 """
 from __future__ import annotations
 
@@ -34,14 +34,17 @@ def _export(ref: str, dest: pathlib.Path) -> None:
 
 def _run(tree: pathlib.Path, scenario: str, variant: str, stop: float, out: pathlib.Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
-    code = ("import sys, cosim; [r] = cosim.run_scenario(sys.argv[1], variant=sys.argv[2], out=sys.argv[3], "
+    code = ("import sys, time, cosim; c0 = time.process_time(); "
+            "[r] = cosim.run_scenario(sys.argv[1], variant=sys.argv[2], out=sys.argv[3], "
             "progress=False, report=False, overrides={'time': {'stop': float(sys.argv[4])}}); "
-            "sys.exit(0 if r.ok else 1)")
-    subprocess.run([PY, "-c", code, scenario, variant, str(out), str(stop)], cwd=tree, env=env, check=True,
-                   capture_output=True)
+            "print(time.process_time() - c0); sys.exit(0 if r.ok else 1)")
+    proc = subprocess.run([PY, "-c", code, scenario, variant, str(out), str(stop)], cwd=tree, env=env, check=True,
+                          capture_output=True, text=True)
+    cpu = float(proc.stdout.strip().splitlines()[-1])
     run = json.loads((out / variant / "run.json").read_text())
     metrics = json.loads((out / "metrics.json").read_text())[variant]
-    return {"rtf": float(run.get("real_time_factor") or stop / float(run["wall_time_s"])), "metrics": metrics}
+    return {"rtf": float(run.get("real_time_factor") or stop / float(run["wall_time_s"])),
+            "cpu_rtf": stop / cpu, "metrics": metrics}
 
 
 def main(argv=None) -> int:
@@ -64,10 +67,13 @@ def main(argv=None) -> int:
                 for label, tree in trees.items():
                     r = _run(tree, args.scenario, variant, args.stop, td / f"{label}_{rep}")
                     key = (variant, label)
-                    if key not in best or r["rtf"] > best[key]["rtf"]:
+                    if key not in best or r["cpu_rtf"] > best[key]["cpu_rtf"]:
                         best[key] = r
         print(f"{args.scenario}, t = 0..{args.stop:g} s, best of {args.repeat}; before = {args.ref}")
-        print(f"{'variant':<18}{'before (x RT)':>15}{'after (x RT)':>15}{'speed-up':>10}   metrics max rel. diff")
+        print("x RT = simulated time / time of the run (wall: the stepping loop, from run.json; CPU: the "
+              "process's CPU time for the whole run_scenario call, set-up included, robust to a loaded machine)")
+        print(f"{'variant':<18}{'before wall':>12}{'after wall':>12}{'before CPU':>12}{'after CPU':>12}"
+              f"{'speed-up (CPU)':>16}   metrics max rel. diff")
         for variant in args.variants:
             b, a = best[(variant, "before")], best[(variant, "after")]
             diffs = []
@@ -76,8 +82,8 @@ def main(argv=None) -> int:
                 if isinstance(vb, (int, float)) and not isinstance(vb, bool) and isinstance(va, (int, float)) \
                         and k not in ("wall_time_s",):
                     diffs.append(abs(va - vb) / max(abs(vb), 1e-12))
-            print(f"{variant:<18}{b['rtf']:>15.2f}{a['rtf']:>15.2f}{a['rtf'] / b['rtf']:>9.2f}x"
-                  f"   {max(diffs) if diffs else 0.0:.1e}")
+            print(f"{variant:<18}{b['rtf']:>12.2f}{a['rtf']:>12.2f}{b['cpu_rtf']:>12.2f}{a['cpu_rtf']:>12.2f}"
+                  f"{a['cpu_rtf'] / b['cpu_rtf']:>15.2f}x   {max(diffs) if diffs else 0.0:.1e}")
     return 0
 
 
