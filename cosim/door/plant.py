@@ -1221,6 +1221,7 @@ class DoorRobotPlant:
                 alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
                 self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
         self.contact_force_measured = self._cf_meas
+        self.hybrid_events = float(self.n_events)
         self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
         pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
         energy = (ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
@@ -1235,7 +1236,7 @@ class DoorRobotPlant:
             *ee_pos, *ee_euler, *cf, self.contact_force_norm, self.constraint_residual,
             self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist(),
             *self._cf_meas.tolist(), self.handle_reaction, self.grip_force, self.grasp_slip,
-            self.door_stop_torque, float(self.n_events)]
+            self.door_stop_torque, self.hybrid_events]
         self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused),
                            bool(self.grasp_contact)]
         return self
