@@ -11,6 +11,7 @@ does); plus the plain-Python plant (no FMI layer) without and with its outputs b
 
     python benchmarks/plant.py [--seconds 5] [--substep 0.001]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,13 +36,15 @@ K_HANDLE = 16.5 * 0.1 / math.radians(60.0)
 def open_fmu(path, params):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
+
     d = extract(str(path))
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     bouts = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Boolean"]
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="bench")
+    fmu = FMU2Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench"
+    )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -59,11 +62,14 @@ def output_reader(fmu, outs, mode):
     ctypes arrays, one fmi2GetReal and one fmi2GetBoolean call)."""
     reals, bools = outs
     if mode == "fmpy":
+
         def read():
             fmu.getReal(reals)
             fmu.getBoolean(bools)
+
         return read
     from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
+
     vr_r = (fmi2ValueReference * len(reals))(*reals)
     vr_b = (fmi2ValueReference * len(bools))(*bools)
     val_r = (fmi2Real * len(reals))()
@@ -74,6 +80,7 @@ def output_reader(fmu, outs, mode):
     def read():
         get_r(comp, vr_r, nr, val_r)
         get_b(comp, vr_b, nb, val_b)
+
     return read
 
 
@@ -137,7 +144,7 @@ def run_python(seconds, substep, case, read_outputs=False):
         params, q = grasp_params(substep)
         p.params.update(params)
     p.initialize()
-    outputs = getattr(p, "output_values", p.refresh)    # refresh(): plants before output_values()
+    outputs = getattr(p, "output_values", p.refresh)  # refresh(): plants before output_values()
     n = int(round(seconds / H))
     th = -math.radians(60.0)
     f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
@@ -161,15 +168,25 @@ def main(argv=None):
     global ARM
     ARM = robot.ArmModel()
     fmu2, _ = build_door_fmus(REPO / "fmus")
-    print(f"DoorRobot.fmu, communication step {H * 1e3:g} ms, RK4 sub-step {args.substep * 1e3:g} ms, "
-          f"{args.seconds:g} s simulated per case")
+    print(
+        f"DoorRobot.fmu, communication step {H * 1e3:g} ms, RK4 sub-step {args.substep * 1e3:g} ms, "
+        f"{args.seconds:g} s simulated per case"
+    )
     print(f"{'case':<14}{'layer':<42}{'wall s / sim s':>16}{'x real time':>14}")
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
-        rows = [("fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
-                ("fmpy, doStep + all outputs (fmpy get*)", run_fmu(fmu2, args.seconds, args.substep, case, "fmpy")),
-                ("fmpy, doStep + all outputs (raw fmi2Get*)", run_fmu(fmu2, args.seconds, args.substep, case, "raw")),
-                ("plain Python plant", run_python(args.seconds, args.substep, case)),
-                ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True))]
+        rows = [
+            ("fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
+            (
+                "fmpy, doStep + all outputs (fmpy get*)",
+                run_fmu(fmu2, args.seconds, args.substep, case, "fmpy"),
+            ),
+            (
+                "fmpy, doStep + all outputs (raw fmi2Get*)",
+                run_fmu(fmu2, args.seconds, args.substep, case, "raw"),
+            ),
+            ("plain Python plant", run_python(args.seconds, args.substep, case)),
+            ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
+        ]
         for layer, w in rows:
             print(f"{label:<14}{layer:<42}{w:>16.4f}{1.0 / w:>14.1f}")
 

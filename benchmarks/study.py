@@ -10,6 +10,7 @@ process, so that both see the same machine load). Prints the real-time factors (
 / wall time of the stepping loop, from ``run.json``, and simulated time / CPU time of the run) of
 the best of ``--repeat`` runs per variant and version, and checks that the metrics agree (to the round-off of reordered floating point).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,23 +29,44 @@ def _export(ref: str, dest: pathlib.Path) -> None:
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", ref], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
     env = dict(os.environ, PYTHONPATH=str(dest))
-    subprocess.run([PY, "-c", "import sys; from cosim.cli import entry_point; sys.argv = ['cosim', 'build-fmus'];"
-                    " sys.exit(entry_point())"], cwd=dest, env=env, check=True, capture_output=True)
+    subprocess.run(
+        [
+            PY,
+            "-c",
+            "import sys; from cosim.cli import entry_point; sys.argv = ['cosim', 'build-fmus'];"
+            " sys.exit(entry_point())",
+        ],
+        cwd=dest,
+        env=env,
+        check=True,
+        capture_output=True,
+    )
 
 
 def _run(tree: pathlib.Path, scenario: str, variant: str, stop: float, out: pathlib.Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
-    code = ("import sys, time, cosim; c0 = time.process_time(); "
-            "[r] = cosim.run_scenario(sys.argv[1], variant=sys.argv[2], out=sys.argv[3], "
-            "progress=False, report=False, overrides={'time': {'stop': float(sys.argv[4])}}); "
-            "print(time.process_time() - c0); sys.exit(0 if r.ok else 1)")
-    proc = subprocess.run([PY, "-c", code, scenario, variant, str(out), str(stop)], cwd=tree, env=env, check=True,
-                          capture_output=True, text=True)
+    code = (
+        "import sys, time, cosim; c0 = time.process_time(); "
+        "[r] = cosim.run_scenario(sys.argv[1], variant=sys.argv[2], out=sys.argv[3], "
+        "progress=False, report=False, overrides={'time': {'stop': float(sys.argv[4])}}); "
+        "print(time.process_time() - c0); sys.exit(0 if r.ok else 1)"
+    )
+    proc = subprocess.run(
+        [PY, "-c", code, scenario, variant, str(out), str(stop)],
+        cwd=tree,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     cpu = float(proc.stdout.strip().splitlines()[-1])
     run = json.loads((out / variant / "run.json").read_text())
     metrics = json.loads((out / "metrics.json").read_text())[variant]
-    return {"rtf": float(run.get("real_time_factor") or stop / float(run["wall_time_s"])),
-            "cpu_rtf": stop / cpu, "metrics": metrics}
+    return {
+        "rtf": float(run.get("real_time_factor") or stop / float(run["wall_time_s"])),
+        "cpu_rtf": stop / cpu,
+        "metrics": metrics,
+    }
 
 
 def main(argv=None) -> int:
@@ -70,20 +92,30 @@ def main(argv=None) -> int:
                     if key not in best or r["cpu_rtf"] > best[key]["cpu_rtf"]:
                         best[key] = r
         print(f"{args.scenario}, t = 0..{args.stop:g} s, best of {args.repeat}; before = {args.ref}")
-        print("x RT = simulated time / time of the run (wall: the stepping loop, from run.json; CPU: the "
-              "process's CPU time for the whole run_scenario call, set-up included, robust to a loaded machine)")
-        print(f"{'variant':<18}{'before wall':>12}{'after wall':>12}{'before CPU':>12}{'after CPU':>12}"
-              f"{'speed-up (CPU)':>16}   metrics max rel. diff")
+        print(
+            "x RT = simulated time / time of the run (wall: the stepping loop, from run.json; CPU: the "
+            "process's CPU time for the whole run_scenario call, set-up included, robust to a loaded machine)"
+        )
+        print(
+            f"{'variant':<18}{'before wall':>12}{'after wall':>12}{'before CPU':>12}{'after CPU':>12}"
+            f"{'speed-up (CPU)':>16}   metrics max rel. diff"
+        )
         for variant in args.variants:
             b, a = best[(variant, "before")], best[(variant, "after")]
             diffs = []
             for k, vb in b["metrics"].items():
                 va = a["metrics"].get(k)
-                if isinstance(vb, (int, float)) and not isinstance(vb, bool) and isinstance(va, (int, float)) \
-                        and k not in ("wall_time_s",):
+                if (
+                    isinstance(vb, (int, float))
+                    and not isinstance(vb, bool)
+                    and isinstance(va, (int, float))
+                    and k not in ("wall_time_s",)
+                ):
                     diffs.append(abs(va - vb) / max(abs(vb), 1e-12))
-            print(f"{variant:<18}{b['rtf']:>12.2f}{a['rtf']:>12.2f}{b['cpu_rtf']:>12.2f}{a['cpu_rtf']:>12.2f}"
-                  f"{a['cpu_rtf'] / b['cpu_rtf']:>15.2f}x   {max(diffs) if diffs else 0.0:.1e}")
+            print(
+                f"{variant:<18}{b['rtf']:>12.2f}{a['rtf']:>12.2f}{b['cpu_rtf']:>12.2f}{a['cpu_rtf']:>12.2f}"
+                f"{a['cpu_rtf'] / b['cpu_rtf']:>15.2f}x   {max(diffs) if diffs else 0.0:.1e}"
+            )
     return 0
 
 

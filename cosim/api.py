@@ -1,4 +1,5 @@
 """The library API behind the CLI: load, run variants, write results, metrics and report."""
+
 from __future__ import annotations
 
 import importlib
@@ -38,13 +39,17 @@ class RunResult:
 
         o = self.outcome
         colour = "#1a7f37" if self.ok else "#cf222e"
-        rows = "".join(f"<tr><td>{escape(str(k))}</td><td>{escape(_fmt(v))}</td></tr>"
-                       for k, v in self.metrics.items() if k not in ("completed", "wall_time_s"))
-        return (f"<div><b>{escape(self.variant)}</b>: <span style='color:{colour}'>{escape(o.status)}</span>"
-                f" &mdash; {o.steps} steps to t={o.stopped_at:g} s in {o.wall_time_s:.2f} s"
-                f" ({len(self.results.names)} signals, {escape(str(self.folder))})<br>"
-                f"<small>{escape(o.stop_reason)}</small>"
-                + (f"<table>{rows}</table>" if rows else "") + "</div>")
+        rows = "".join(
+            f"<tr><td>{escape(str(k))}</td><td>{escape(_fmt(v))}</td></tr>"
+            for k, v in self.metrics.items()
+            if k not in ("completed", "wall_time_s")
+        )
+        return (
+            f"<div><b>{escape(self.variant)}</b>: <span style='color:{colour}'>{escape(o.status)}</span>"
+            f" &mdash; {o.steps} steps to t={o.stopped_at:g} s in {o.wall_time_s:.2f} s"
+            f" ({len(self.results.names)} signals, {escape(str(self.folder))})<br>"
+            f"<small>{escape(o.stop_reason)}</small>" + (f"<table>{rows}</table>" if rows else "") + "</div>"
+        )
 
 
 def _fmt(value) -> str:
@@ -64,9 +69,14 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
         raise ScenarioError(f"metrics: cannot load {spec!r}: {exc}", where=str(loaded.path)) from None
 
 
-def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True, system: System | None = None,
-                observers: Iterable[Observer] = ()) -> RunResult:
+def run_variant(
+    loaded: LoadedScenario,
+    variant: str | None,
+    out: Path,
+    progress: bool = True,
+    system: System | None = None,
+    observers: Iterable[Observer] = (),
+) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
@@ -80,7 +90,7 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
     files = RunFiles(Path(out) / name, loaded, variant, master.recorder)
-    master.observers[1:1] = [files, *observers]   # files right after the recorder
+    master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
     results = files.results
     assert results is not None
@@ -106,10 +116,15 @@ def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> t
     return metrics, metrics_meta
 
 
-def run_scenario(path: str | Path, variant: str | None = None, out: str | Path | None = None,
-                 progress: bool = True, report: bool = True,
-                 overrides: dict | None = None,
-                 observers: Iterable[Observer] = ()) -> list[RunResult]:
+def run_scenario(
+    path: str | Path,
+    variant: str | None = None,
+    out: str | Path | None = None,
+    progress: bool = True,
+    report: bool = True,
+    overrides: dict | None = None,
+    observers: Iterable[Observer] = (),
+) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
@@ -122,11 +137,10 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
-    systems = build_systems(loaded, names)   # fail on bad input before anything runs
+    systems = build_systems(loaded, names)  # fail on bad input before anything runs
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v],
-                                observers=observers))
+        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v], observers=observers))
         if runs[-1].outcome.status == "interrupted":
             break
     if report:
@@ -151,10 +165,12 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
     names = variants if variants is not None else (list(loaded.variants) or [None])
     summaries = []
     for v, system in build_systems(loaded, names).items():
-        summaries.append(f"{v or 'base'}: {len(system.components)} components, "
-                         f"{len(system.connections)} connections, {len(system.record_names)} recorded "
-                         f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
-                         f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})")
+        summaries.append(
+            f"{v or 'base'}: {len(system.components)} components, "
+            f"{len(system.connections)} connections, {len(system.record_names)} recorded "
+            f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
+            f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})"
+        )
     return summaries
 
 

@@ -56,8 +56,10 @@ class Simulation:
         """Advance ``n`` communication steps; returns the new time."""
         self._check_open()
         if n > self.steps_left:
-            raise CosimError(f"cannot step {n} steps at t={self.time:g}: only {self.steps_left} "
-                             f"left before the stop time {self.system.scenario.time.stop:g}")
+            raise CosimError(
+                f"cannot step {n} steps at t={self.time:g}: only {self.steps_left} "
+                f"left before the stop time {self.system.scenario.time.stop:g}"
+            )
         self._guard(self.master.advance, n)
         return self.time
 
@@ -90,9 +92,11 @@ class Simulation:
         elif port in comp.parameters:
             self._guard(comp.set_value, port, value)
         else:
-            raise ScenarioError(f"{comp_name} has no parameter or input {port!r}; parameters: "
-                                f"{', '.join(comp.parameters) or '(none)'}; inputs: "
-                                f"{', '.join(comp.inputs) or '(none)'}")
+            raise ScenarioError(
+                f"{comp_name} has no parameter or input {port!r}; parameters: "
+                f"{', '.join(comp.parameters) or '(none)'}; inputs: "
+                f"{', '.join(comp.inputs) or '(none)'}"
+            )
 
     @property
     def results(self) -> Results:
@@ -139,8 +143,9 @@ class Simulation:
 
     def _check_open(self) -> None:
         if self.master.outcome is not None:
-            raise CosimError(f"the simulation is closed ({self.master.outcome.status}: "
-                             f"{self.master.outcome.stop_reason})")
+            raise CosimError(
+                f"the simulation is closed ({self.master.outcome.status}: {self.master.outcome.stop_reason})"
+            )
 
     def _component(self, name: str):
         try:
@@ -166,12 +171,13 @@ class Simulation:
         else:
             gather = next(idx for c, idx in self.system.gathers if c is comp)
             first = comp.in_offsets[base]
-            slots = [int(i) for i in gather[first:first + port.size]]
+            slots = [int(i) for i in gather[first : first + port.size]]
         return slots if index is None else [slots[index - 1]]
 
 
-def open_system(scenario: str | Path | LoadedScenario, variant: str | None = None,
-                out: str | Path | None = None) -> Simulation:
+def open_system(
+    scenario: str | Path | LoadedScenario, variant: str | None = None, out: str | Path | None = None
+) -> Simulation:
     """An initialized :class:`Simulation` of one variant; ``out`` also writes its run files."""
     loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
     return Simulation(loaded, variant, out)

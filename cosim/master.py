@@ -40,8 +40,14 @@ class Master:
     ``recorder`` (always present) and ``progress`` are observers like any in ``observers``.
     """
 
-    def __init__(self, system: System, progress: bool = True, label: str = "",
-                 observers: Iterable[Observer] = (), algorithm: Algorithm | None = None):
+    def __init__(
+        self,
+        system: System,
+        progress: bool = True,
+        label: str = "",
+        observers: Iterable[Observer] = (),
+        algorithm: Algorithm | None = None,
+    ):
         self.system = system
         self.recorder = Recorder.for_system(system)
         self.algorithm = algorithm or make_algorithm(system)
@@ -161,8 +167,9 @@ class Master:
 
     @staticmethod
     def _observer_error(ob: Observer, hook: str, exc: Exception, t: float) -> ComponentError:
-        return ComponentError(f"{hook} raised {type(exc).__name__}: {exc}",
-                              where=f"observer {type(ob).__name__}", time=t)
+        return ComponentError(
+            f"{hook} raised {type(exc).__name__}: {exc}", where=f"observer {type(ob).__name__}", time=t
+        )
 
     def _notify(self, hook: str, *args) -> None:
         for ob in self.observers:
@@ -187,5 +194,6 @@ class Master:
             except Exception as exc:
                 import logging
 
-                logging.getLogger("cosim").error("observer %s finish failed: %s: %s",
-                                                 type(ob).__name__, type(exc).__name__, exc)
+                logging.getLogger("cosim").error(
+                    "observer %s finish failed: %s: %s", type(ob).__name__, type(exc).__name__, exc
+                )

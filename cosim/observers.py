@@ -61,8 +61,15 @@ class Progress(Observer):
             from tqdm import tqdm
 
             # disable=None: no bar when stderr is not a terminal (CI logs, pipes)
-            self.bar = tqdm(total=total, desc=self.label, unit="step", delay=1.0, leave=False,
-                            dynamic_ncols=True, disable=None)
+            self.bar = tqdm(
+                total=total,
+                desc=self.label,
+                unit="step",
+                delay=1.0,
+                leave=False,
+                dynamic_ncols=True,
+                disable=None,
+            )
 
     def step_complete(self, k: int, t: float, bus: np.ndarray) -> None:
         if self.bar is not None:

@@ -57,16 +57,18 @@ class RunFiles(Observer):
             times[-1] = tm.stop
         write_signals(self.folder / "signals.csv", times, sysm.record_names, data)
         sim_time = outcome.stopped_at - tm.start
-        self.meta.update({
-            "status": outcome.status,
-            "stop_reason": outcome.stop_reason,
-            "error_where": outcome.error_where,
-            "stopped_at": outcome.stopped_at,
-            "steps": outcome.steps,
-            "wall_time_s": outcome.wall_time_s,
-            "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
-            "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        })
+        self.meta.update(
+            {
+                "status": outcome.status,
+                "stop_reason": outcome.stop_reason,
+                "error_where": outcome.error_where,
+                "stopped_at": outcome.stopped_at,
+                "steps": outcome.steps,
+                "wall_time_s": outcome.wall_time_s,
+                "real_time_factor": sim_time / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
+                "written_at": _time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            }
+        )
         write_json(self.folder / "run.json", self.meta)
         self.results = Results(times, sysm.record_names, data, self.meta)
 
@@ -74,9 +76,14 @@ class RunFiles(Observer):
         """What is known before the run: scenario, variant, wiring, recorded signals."""
         loaded, sc = self.loaded, system.scenario
         return {
-            "scenario": {"name": loaded.name, "description": loaded.base.description,
-                         "variant_description": sc.description, "file": str(loaded.path),
-                         "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
+            "scenario": {
+                "name": loaded.name,
+                "description": loaded.base.description,
+                "variant_description": sc.description,
+                "file": str(loaded.path),
+                "hash": loaded.hash,
+                "fingerprint": scenario_fingerprint(sc),
+            },
             "variant": self.name,
             "overrides": loaded.overrides(self.variant),
             "algorithm": sc.algorithm,

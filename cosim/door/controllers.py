@@ -56,6 +56,7 @@ chosen so that its largest gain rho^2/delta stays below what the light wrist tol
 The force law is the model-based one with the nominal model (NOTES' fix of eq. 16: the scalar
 chi^2/(chi+delta) feed-forward becomes the constraint-space reaction Z^ (...)).
 """
+
 from __future__ import annotations
 
 import math
@@ -83,7 +84,9 @@ class HybridController(Block):
     qd = Input(size=5, unit="rad/s")
     base_pose = Input(size=3, unit="m")
     base_vel = Input(size=2, unit="m/s")
-    contact_force = Input(size=3, unit="N", description="gripper force on the handle (radial, tangential, vertical)")
+    contact_force = Input(
+        size=3, unit="N", description="gripper force on the handle (radial, tangential, vertical)"
+    )
     door_angle = Input(unit="rad")
     grasped = Input(type="Boolean", start=False)
     # references (planner outputs)
@@ -124,14 +127,22 @@ class HybridController(Block):
     hinge_error_y = Parameter(0.0, "m", "error of the believed hinge position, y (world)")
     handle_error_z = Parameter(0.0, "m", "error of the believed handle height")
     measurement_delay = Parameter(0, "", "measurement delay in control steps (0 or more)")
-    contact_threshold = Parameter(0.0, "N", "force control only while the measured contact force exceeds this "
-                                  "(released below half of it); 0: whenever grasped (the rigid-grasp baseline)")
+    contact_threshold = Parameter(
+        0.0,
+        "N",
+        "force control only while the measured contact force exceeds this "
+        "(released below half of it); 0: whenever grasped (the rigid-grasp baseline)",
+    )
 
     # ------------------------------------------------------------------ set-up
     def setup(self, t0):
-        self.nom = NominalModel(float(self.model_error), mass_spread=float(self.link_mass_spread),
-                                com_spread=float(self.link_com_spread),
-                                inertia_spread=float(self.link_inertia_spread), seed=int(self.model_seed))
+        self.nom = NominalModel(
+            float(self.model_error),
+            mass_spread=float(self.link_mass_spread),
+            com_spread=float(self.link_com_spread),
+            inertia_spread=float(self.link_inertia_spread),
+            seed=int(self.model_seed),
+        )
         self.door = DoorGeometry(base_pose0=self.base_pose0)
         self.door.hinge = self.door.hinge + np.array([float(self.hinge_error_x), float(self.hinge_error_y)])
         self.door.z_spindle += float(self.handle_error_z)
@@ -168,11 +179,25 @@ class HybridController(Block):
     def _measure(self):
         """The measured inputs, as a tuple of copies when delayed (``measurement_delay`` steps)."""
         if not self._delay:
-            self._m = (self.q, self.qd, self.base_pose, self.base_vel, self.contact_force,
-                       self.door_angle, self.grasped)
+            self._m = (
+                self.q,
+                self.qd,
+                self.base_pose,
+                self.base_vel,
+                self.contact_force,
+                self.door_angle,
+                self.grasped,
+            )
             return
-        now = (self.q.copy(), self.qd.copy(), self.base_pose.copy(), self.base_vel.copy(),
-               self.contact_force.copy(), self.door_angle, self.grasped)
+        now = (
+            self.q.copy(),
+            self.qd.copy(),
+            self.base_pose.copy(),
+            self.base_vel.copy(),
+            self.contact_force.copy(),
+            self.door_angle,
+            self.grasped,
+        )
         self._hist.append(now)
         if len(self._hist) > self._delay + 1:
             self._hist.pop(0)
@@ -230,20 +255,20 @@ class HybridController(Block):
         if m:
             N = self.door.normals(nom.p, door_angle, self._N)[:m]
             J1 = N @ nom.Jp
-            MiJT, info = _lapack.dposv(M, J1.T)[1:]      # M^-1 J1^T (7, m), Cholesky (M^ is SPD)
+            MiJT, info = _lapack.dposv(M, J1.T)[1:]  # M^-1 J1^T (7, m), Cholesky (M^ is SPD)
             if info:
                 MiJT = np.linalg.solve(M, J1.T)
             S = J1 @ MiJT
             if m == 1:
                 Z = MiJT.T / S[0, 0]
-            else:                                        # 2 x 2 inverse in closed form
+            else:  # 2 x 2 inverse in closed form
                 a, b, c, d = S[0, 0], S[0, 1], S[1, 0], S[1, 1]
                 det = a * d - b * c
                 Z = np.array([[d, -b], [-c, a]]) @ MiJT.T / det
             s_f = s - Z.T @ (J1 @ s)
         else:
             s_f = s
-        Kp_s = self.k_s * (M @ s_f) + self.k_floor * s_f     # K_p s_f, K_p = k_s M^ + k_floor I
+        Kp_s = self.k_s * (M @ s_f) + self.k_floor * s_f  # K_p s_f, K_p = k_s M^ + k_floor I
         w = self.position_law(M, C, G, zr_d, zr_dd, s_f, Kp_s, dt)
         if m:
             F = self.door.force_world(cf, nom.p)
@@ -288,7 +313,9 @@ class RobustAdaptive(HybridController):
     rho_hat = Output(size=3, unit="1", description="estimated bounds a^_r = [rho1, rho2, rho3]")
     um_norm = Output(unit="N.m", description="|u_m Theta|, the learned model-error correction")
 
-    k_adapt = Parameter(200.0, "1/s2", "adaptation gain of u_m per unit inertia (K_m = k diag M^(zeta_0) + floor)")
+    k_adapt = Parameter(
+        200.0, "1/s2", "adaptation gain of u_m per unit inertia (K_m = k diag M^(zeta_0) + floor)"
+    )
     k_adapt_floor = Parameter(5.0, "N.m/rad", "floor of the u_m adaptation gains")
     sigma = Parameter(0.0, "1/s", "leakage of u_m (0: the paper's pure integral)")
     Gamma = Parameter([5.0, 5.0, 5.0], "1", "adaptation gains of a^_r")
@@ -296,7 +323,9 @@ class RobustAdaptive(HybridController):
     a_max = Parameter([2.0, 1.0, 2.0], "", "upper bounds of a^_r (projection)")
     delta = Parameter(10.0, "", "boundary-layer constant delta of the robust term")
     adapt = Parameter(True, "", "switch the u_m adaptation and a^_r update on")
-    regressor = Parameter("desired", "", "Theta from the desired ('desired') or the reference ('reference', paper) motion")
+    regressor = Parameter(
+        "desired", "", "Theta from the desired ('desired') or the reference ('reference', paper) motion"
+    )
 
     def setup_law(self):
         self._U = np.zeros((NZ, 2 * NZ + 1))
@@ -307,17 +336,17 @@ class RobustAdaptive(HybridController):
         self._Y = np.zeros(3)
 
     def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt):
-        if self._Km is None:           # gains from the inertia at the first configuration
+        if self._Km is None:  # gains from the inertia at the first configuration
             self._Km = float(self.k_adapt) * np.diag(M).copy() + float(self.k_adapt_floor)
             self._Gamma = np.asarray(self.Gamma, float)
             self._amax = np.asarray(self.a_max, float)
         th = self._theta
         if self.regressor == "reference":
             th[:NZ] = zr_dd
-            th[NZ:2 * NZ] = zr_d
-        else:                           # desired-compensation regressor (see the docstring)
+            th[NZ : 2 * NZ] = zr_d
+        else:  # desired-compensation regressor (see the docstring)
             th[:NZ] = self._zdd_d
-            th[NZ:2 * NZ] = self._zd_d
+            th[NZ : 2 * NZ] = self._zd_d
         um = self._U @ th
         zd = self._zd
         Y = self._Y
@@ -330,7 +359,7 @@ class RobustAdaptive(HybridController):
         if rho > 0:
             w -= s_f * (rho * rho / (ns * rho + float(self.delta)))
         if self.adapt and dt > 0:
-            g = dt / float(th @ th)                        # normalised gradient (th[-1] = 1 >= 1)
+            g = dt / float(th @ th)  # normalised gradient (th[-1] = 1 >= 1)
             sig = float(self.sigma)
             if sig:
                 self._U *= 1.0 - dt * sig

@@ -6,6 +6,7 @@ the first ``SETTLE`` seconds (the initial transient from the plant's start state
 ``GRASP_SETTLE`` seconds after the grasp closes (the plastic impact). Force errors are taken while
 the controller has active constraints, on the active normals only.
 """
+
 from __future__ import annotations
 
 import math
@@ -73,7 +74,9 @@ def compute(results, scenario=None) -> dict:
     if "controller.n_constraints" in results:
         m = results["controller.n_constraints"]
         act = m > 0.5
-        fe = np.linalg.norm(results.port("controller.lambda_a") - results.port("controller.lambda_ref"), axis=1)
+        fe = np.linalg.norm(
+            results.port("controller.lambda_a") - results.port("controller.lambda_ref"), axis=1
+        )
         out["force_rms_N"] = _rms(fe[act])
         out["force_median_N"] = _pct(fe[act], 50)
         out["force_p99_N"] = _pct(fe[act], 99)
@@ -83,14 +86,14 @@ def compute(results, scenario=None) -> dict:
     out["contact_force_peak_N"] = _max(results["plant.contact_force_norm"])
     if "planner.phase" in results and "plant.handle_angle" in results:
         ph = results["planner.phase"]
-        turn = (ph > 0.5) & (ph < 2.5) & grasped & settled          # rotate and clench, after the grasp transient
+        turn = (ph > 0.5) & (ph < 2.5) & grasped & settled  # rotate and clench, after the grasp transient
         cf = results["plant.contact_force_norm"]
         if "plant.handle_reaction" in results:
             spring = np.abs(results["plant.handle_reaction"])
         else:
             k = float(_param(scenario, "plant", "handle_spring", 16.5 * 0.1 / math.radians(60.0)))
             spring = k * np.abs(results["plant.handle_angle"]) / 0.1
-        excess = cf - spring                 # what is left of the contact force after the spring's share
+        excess = cf - spring  # what is left of the contact force after the spring's share
         out["contact_excess_rms_N"] = _rms(excess[turn])
         out["contact_excess_median_N"] = _pct(excess[turn], 50)
         out["contact_excess_p99_N"] = _pct(excess[turn], 99)
@@ -108,7 +111,9 @@ def compute(results, scenario=None) -> dict:
         out["hybrid_events"] = float(results["plant.hybrid_events"][-1])
     if "planner.phase" in results:
         pull = (results["planner.phase"] > 2.5) & grasped
-        out["contact_force_mean_pull_N"] = float(np.mean(results["plant.contact_force_norm"][pull])) if pull.any() else 0.0
+        out["contact_force_mean_pull_N"] = (
+            float(np.mean(results["plant.contact_force_norm"][pull])) if pull.any() else 0.0
+        )
     tau = results.port("controller.tau")
     out["tau_rms_Nm"] = _rms(np.linalg.norm(tau, axis=1))
     target = float(_param(scenario, "planner", "door_angle_target", math.radians(45.0)))
@@ -122,33 +127,66 @@ def compute(results, scenario=None) -> dict:
 compute.meta = {
     "ee_rms_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, RMS"},
     "ee_max_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, max"},
-    "ee_rms_settled_mm": {"unit": "mm", "better": "lower", "label": "end-effector error after convergence, RMS"},
-    "ee_max_settled_mm": {"unit": "mm", "better": "lower", "label": "end-effector error after convergence, max"},
+    "ee_rms_settled_mm": {
+        "unit": "mm",
+        "better": "lower",
+        "label": "end-effector error after convergence, RMS",
+    },
+    "ee_max_settled_mm": {
+        "unit": "mm",
+        "better": "lower",
+        "label": "end-effector error after convergence, max",
+    },
     "waist_rms_deg": {"unit": "deg", "better": "lower", "label": "waist joint q1 error, RMS"},
     "waist_max_deg": {"unit": "deg", "better": "lower", "label": "waist joint q1 error, max"},
     "euler_rms_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error (norm), RMS"},
     "euler_max_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error (norm), max"},
-    "euler_max_settled_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error after convergence, max"},
+    "euler_max_settled_deg": {
+        "unit": "deg",
+        "better": "lower",
+        "label": "Euler angle error after convergence, max",
+    },
     "base_rms_mm": {"unit": "mm", "better": "lower", "label": "base position error, RMS"},
     "base_max_mm": {"unit": "mm", "better": "lower", "label": "base position error, max"},
     "base_heading_max_deg": {"unit": "deg", "better": "lower", "label": "base heading error, max"},
     "force_rms_N": {"unit": "N", "better": "lower", "label": "constraint force error, RMS"},
     "force_max_N": {"unit": "N", "better": "lower", "label": "constraint force error, max"},
-    "force_max_settled_N": {"unit": "N", "better": "lower", "label": "constraint force error after the grasp transient, max"},
+    "force_max_settled_N": {
+        "unit": "N",
+        "better": "lower",
+        "label": "constraint force error after the grasp transient, max",
+    },
     "force_median_N": {"unit": "N", "better": "lower", "label": "constraint force error, median"},
     "force_p99_N": {"unit": "N", "better": "lower", "label": "constraint force error, 99th percentile"},
     "ee_p99_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, 99th percentile"},
-    "contact_excess_rms_N": {"unit": "N", "better": "lower",
-                             "label": "contact force minus the handle-spring reaction (turn and clench), RMS"},
-    "contact_excess_median_N": {"unit": "N", "better": "lower",
-                                "label": "contact force minus the handle-spring reaction, median of |.|"},
-    "contact_excess_p99_N": {"unit": "N", "better": "lower",
-                             "label": "contact force minus the handle-spring reaction, 99th percentile of |.|"},
+    "contact_excess_rms_N": {
+        "unit": "N",
+        "better": "lower",
+        "label": "contact force minus the handle-spring reaction (turn and clench), RMS",
+    },
+    "contact_excess_median_N": {
+        "unit": "N",
+        "better": "lower",
+        "label": "contact force minus the handle-spring reaction, median of |.|",
+    },
+    "contact_excess_p99_N": {
+        "unit": "N",
+        "better": "lower",
+        "label": "contact force minus the handle-spring reaction, 99th percentile of |.|",
+    },
     "handle_err_rms_deg": {"unit": "deg", "better": "lower", "label": "handle angle error while held, RMS"},
-    "handle_err_p99_deg": {"unit": "deg", "better": "lower", "label": "handle angle error while held, 99th percentile"},
+    "handle_err_p99_deg": {
+        "unit": "deg",
+        "better": "lower",
+        "label": "handle angle error while held, 99th percentile",
+    },
     "door_err_rms_deg": {"unit": "deg", "better": "lower", "label": "door angle error while pulling, RMS"},
     "door_err_max_deg": {"unit": "deg", "better": "lower", "label": "door angle error while pulling, max"},
-    "grasp_slip_mm": {"unit": "mm", "better": "lower", "label": "finger slip along the lever (compliant grasp)"},
+    "grasp_slip_mm": {
+        "unit": "mm",
+        "better": "lower",
+        "label": "finger slip along the lever (compliant grasp)",
+    },
     "hybrid_events": {"unit": "", "better": None, "label": "located stick/slip, stop and latch events"},
     "contact_force_peak_N": {"unit": "N", "better": "lower", "label": "peak contact force"},
     "contact_force_mean_pull_N": {"unit": "N", "better": None, "label": "mean contact force while pulling"},

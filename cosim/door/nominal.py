@@ -27,6 +27,7 @@ Reduced dynamics helpers (the paper's eq. 5): ``null_space_basis(J)`` gives an o
 J L = 0, ``reduced_dynamics(M, C, G, L)`` returns M_L = L^T M L, C_L = L^T C L, G_L = L^T G, and
 ``weighted_inverse(M, J)`` returns Z = (J M^-1 J^T)^-1 J M^-1.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,15 +37,22 @@ import pinocchio as pin
 
 from . import robot as R
 
-ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])   # Pinocchio velocity indices of zeta' (drop v_lateral)
+ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])  # Pinocchio velocity indices of zeta' (drop v_lateral)
 NZ = 7
 
 
 class NominalModel:
     """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
 
-    def __init__(self, model_error: float = 0.1, urdf=R.ROBOT_URDF, mass_spread: float = 0.0,
-                 com_spread: float = 0.0, inertia_spread: float = 0.0, seed: int = 0):
+    def __init__(
+        self,
+        model_error: float = 0.1,
+        urdf=R.ROBOT_URDF,
+        mass_spread: float = 0.0,
+        com_spread: float = 0.0,
+        inertia_spread: float = 0.0,
+        seed: int = 0,
+    ):
         self.model_error = float(model_error)
         self.mass_scale = 1.0 - self.model_error
         if not self.mass_scale > 0:
@@ -63,7 +71,7 @@ class NominalModel:
                 ui = rng.uniform(-inertia_spread, inertia_spread)
                 if not (1 + um > 0 and 1 + ui > 0):
                     raise ValueError("mass and inertia spreads must stay below 1")
-                Ic = I.inertia * (1 + ui) * (1 + um)     # rotational inertia scales with the mass too
+                Ic = I.inertia * (1 + ui) * (1 + um)  # rotational inertia scales with the mass too
                 self.model.inertias[i] = pin.Inertia(I.mass * (1 + um), I.lever + uc, Ic)
                 errs.append((um, *uc, ui))
             self.body_errors = np.array(errs)
@@ -92,10 +100,10 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        Mf = pin.crba(model, data, qp)          # upper triangle
+        Mf = pin.crba(model, data, qp)  # upper triangle
         M = self.M
         M[:] = Mf[self._ix]
-        M[self._il] = M.T[self._il]             # mirror the upper triangle
+        M[self._il] = M.T[self._il]  # mirror the upper triangle
         self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
         self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
         # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
@@ -120,12 +128,18 @@ class DoorGeometry:
         off = R.ARM_BASE_IN_BASE
         Mo = np.array([x0 + c * off[0] - s * off[1], y0 + s * off[0] + c * off[1], off[2]])
         hx, hy = R.HINGE_IN_M
-        self.hinge = (np.array(hinge_xy, float) if hinge_xy is not None
-                      else Mo[:2] + np.array([c * hx - s * hy, s * hx + c * hy]))
-        self.z_spindle = float(spindle_height if spindle_height is not None else Mo[2] + R.HANDLE_PIVOT_IN_M[2])
-        self.handle_distance = float(handle_distance if handle_distance is not None
-                                     else R.HINGE_IN_M[1] - R.HANDLE_PIVOT_IN_M[1])
-        self.yaw0 = h0      # door normal along the initial heading
+        self.hinge = (
+            np.array(hinge_xy, float)
+            if hinge_xy is not None
+            else Mo[:2] + np.array([c * hx - s * hy, s * hx + c * hy])
+        )
+        self.z_spindle = float(
+            spindle_height if spindle_height is not None else Mo[2] + R.HANDLE_PIVOT_IN_M[2]
+        )
+        self.handle_distance = float(
+            handle_distance if handle_distance is not None else R.HINGE_IN_M[1] - R.HANDLE_PIVOT_IN_M[1]
+        )
+        self.yaw0 = h0  # door normal along the initial heading
 
     def door_normal(self, phi: float) -> np.ndarray:
         """Door normal (closing direction, away from the robot) at door angle phi."""
@@ -136,17 +150,22 @@ class DoorGeometry:
         """Handle spindle point at door angle phi (hinge -> handle is the normal turned by -90 deg)."""
         n = self.door_normal(phi)
         u = np.array([n[1], -n[0], 0.0])
-        return np.array([self.hinge[0] + self.handle_distance * u[0],
-                         self.hinge[1] + self.handle_distance * u[1], self.z_spindle])
+        return np.array(
+            [
+                self.hinge[0] + self.handle_distance * u[0],
+                self.hinge[1] + self.handle_distance * u[1],
+                self.z_spindle,
+            ]
+        )
 
     def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
         """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi
         (scalar arithmetic: the same as ``door_normal`` / ``spindle``, without small arrays)."""
         a = self.yaw0 - phi
-        n0, n1 = math.cos(a), math.sin(a)                 # door normal (n0, n1, 0)
+        n0, n1 = math.cos(a), math.sin(a)  # door normal (n0, n1, 0)
         hd = self.handle_distance
         p0, p1, p2 = p.tolist()
-        r0 = self.hinge[0] + hd * n1 - p0                 # spindle - p, spindle = hinge + hd (n1, -n0)
+        r0 = self.hinge[0] + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
         r1 = self.hinge[1] - hd * n0 - p1
         r2 = self.z_spindle - p2
         rn = r0 * n0 + r1 * n1
@@ -164,7 +183,7 @@ class DoorGeometry:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
         d0, d1 = float(p[0]) - self.hinge[0], float(p[1]) - self.hinge[1]
         nd = math.hypot(d0, d1)
-        e0, e1 = d0 / nd, d1 / nd                         # radial er; tangential et = (e1, -e0)
+        e0, e1 = d0 / nd, d1 / nd  # radial er; tangential et = (e1, -e0)
         c0, c1, c2 = (float(v) for v in cf)
         return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
 

@@ -53,6 +53,7 @@ exactly; the frozen accelerations are set to 0. The terms of the state reached a
 sub-step serve the next sub-step's first stage. Outputs are computed once per step, on first use
 (``refresh`` / ``output_values``).
 """
+
 from __future__ import annotations
 
 import math
@@ -73,7 +74,7 @@ class Param:
     default: object
     unit: str
     description: str
-    tunable: bool = False   # may change between steps (otherwise fixed after initialisation)
+    tunable: bool = False  # may change between steps (otherwise fixed after initialisation)
 
     @property
     def kind(self) -> str:
@@ -96,7 +97,12 @@ _HINGE_WORLD = _robot.ARM_BASE_IN_BASE[:2] + _robot.HINGE_IN_M
 
 PARAMETERS: tuple[Param, ...] = (
     # files
-    Param("robot_urdf", "mobile_manipulator.urdf", "", "robot URDF (file name in the URDF folder or absolute path)"),
+    Param(
+        "robot_urdf",
+        "mobile_manipulator.urdf",
+        "",
+        "robot URDF (file name in the URDF folder or absolute path)",
+    ),
     Param("door_urdf", "door.urdf", "", "door URDF (file name in the URDF folder or absolute path)"),
     # robot
     Param("arm_mass_scale", 1.0, "1", "factor on the arm links' masses and inertias"),
@@ -105,26 +111,50 @@ PARAMETERS: tuple[Param, ...] = (
     Param("track_width", _robot.TRACK_WIDTH, "m", "distance between the wheels"),
     Param("base_damping", 0.0, "N.s/m", "viscous resistance on the forward speed", True),
     Param("base_yaw_damping", 0.0, "N.m.s/rad", "viscous resistance on the yaw rate", True),
-    Param("rolling_resistance", 0.0, "N", "wheel rolling resistance (smoothed Coulomb force on the forward speed)", True),
+    Param(
+        "rolling_resistance",
+        0.0,
+        "N",
+        "wheel rolling resistance (smoothed Coulomb force on the forward speed)",
+        True,
+    ),
     Param("rolling_resistance_velocity", 0.01, "m/s", "speed scale of the rolling-resistance tanh", True),
     Param("wheel_torque_max", 0.0, "N.m", "wheel motor torque limit (0 = none)", True),
-    *(Param(f"tau_max[{i + 1}]", 0.0, "N.m", f"joint {i + 1} motor torque limit (0 = none)", True) for i in range(5)),
+    *(
+        Param(f"tau_max[{i + 1}]", 0.0, "N.m", f"joint {i + 1} motor torque limit (0 = none)", True)
+        for i in range(5)
+    ),
     Param("payload_mass", 0.0, "kg", "unknown payload carried at the gripper (a point mass at the tool tip)"),
     Param("friction_viscous", 1.0, "N.m.s/rad", "viscous joint friction c_v (paper: 1)", True),
     Param("friction_coulomb", 0.5, "N.m", "Coulomb joint friction c_c (paper: 0.5)", True),
     Param("friction_smooth", False, "", "use tanh(qd/v_s) instead of sgn(qd)", True),
     Param("friction_smooth_velocity", 0.01, "rad/s", "v_s of the smooth sign", True),
-    Param("friction_zero_velocity", 1e-6, "rad/s",
-          "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)", True),
-    Param("friction_stick_slip", False, "",
-          "Coulomb friction with stiction: a sticking joint is held by a constraint row whose multiplier "
-          "is the friction torque; sticking and slipping switch at located events (False: c_c sgn(qd) at "
-          "every evaluation, the paper's model, or tanh with friction_smooth)"),
-    Param("friction_static", -1.0, "N.m", "breakaway (static) joint friction in 'stick_slip' (< 0: = c_c)", True),
-    Param("event_tolerance", 1e-12, "s", "time tolerance of the located events (stick/slip, stops, latch)", True),
+    Param(
+        "friction_zero_velocity",
+        1e-6,
+        "rad/s",
+        "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)",
+        True,
+    ),
+    Param(
+        "friction_stick_slip",
+        False,
+        "",
+        "Coulomb friction with stiction: a sticking joint is held by a constraint row whose multiplier "
+        "is the friction torque; sticking and slipping switch at located events (False: c_c sgn(qd) at "
+        "every evaluation, the paper's model, or tanh with friction_smooth)",
+    ),
+    Param(
+        "friction_static", -1.0, "N.m", "breakaway (static) joint friction in 'stick_slip' (< 0: = c_c)", True
+    ),
+    Param(
+        "event_tolerance", 1e-12, "s", "time tolerance of the located events (stick/slip, stops, latch)", True
+    ),
     Param("disturbance_amplitude", 1.0, "N.m", "A of the joint disturbance A sin(w t) (paper: 1)", True),
     Param("disturbance_frequency", 3.0, "rad/s", "w of the joint disturbance (paper: 3)", True),
-    Param("joint_limit_stiffness", 0.0, "N.m/rad", "soft joint-limit stiffness (0 = limits not enforced)", True),
+    Param(
+        "joint_limit_stiffness", 0.0, "N.m/rad", "soft joint-limit stiffness (0 = limits not enforced)", True
+    ),
     Param("joint_limit_damping", 0.0, "N.m.s/rad", "soft joint-limit damping inside the limit", True),
     # door
     Param("door_hinge_x", float(_HINGE_WORLD[0]), "m", "hinge axis x in the world"),
@@ -137,42 +167,99 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_leaf_offset", 0.08, "m", "leaf mid-plane behind the hinge/handle plane"),
     Param("door_damping", 1.0, "N.m.s/rad", "hinge damping", True),
     Param("door_spring", 0.0, "N.m/rad", "closing spring on the hinge (0 = none)", True),
-    Param("door_closer_preload", 0.0, "N.m", "door closer: constant closing torque at the hinge (0 = none)", True),
+    Param(
+        "door_closer_preload",
+        0.0,
+        "N.m",
+        "door closer: constant closing torque at the hinge (0 = none)",
+        True,
+    ),
     Param("door_friction", 0.0, "N.m", "Coulomb friction torque of the hinge (0 = none)", True),
-    Param("door_stop_unilateral", False, "",
-          "the door stop as a constraint that only pushes (plastic impact on arrival, released when its "
-          "multiplier would pull); False: door angle and rate clipped at 0 (the baseline)"),
+    Param(
+        "door_stop_unilateral",
+        False,
+        "",
+        "the door stop as a constraint that only pushes (plastic impact on arrival, released when its "
+        "multiplier would pull); False: door angle and rate clipped at 0 (the baseline)",
+    ),
     Param("handle_distance", 0.74, "m", "handle spindle distance from the hinge axis"),
     Param("handle_height", _robot.HANDLE_HEIGHT_ABOVE_FLOOR, "m", "handle spindle height above the floor"),
     Param("handle_lever", _robot.HANDLE_LEVER, "m", "handle lever (spindle to tip)"),
     Param("handle_mass", 0.3, "kg", "handle mass (balanced about its spindle)"),
-    Param("handle_spring", 16.5 * 0.1 / math.radians(60.0), "N.m/rad",
-          "handle torsional spring k (k * 60 deg / lever = 16.5 N)", True),
+    Param(
+        "handle_spring",
+        16.5 * 0.1 / math.radians(60.0),
+        "N.m/rad",
+        "handle torsional spring k (k * 60 deg / lever = 16.5 N)",
+        True,
+    ),
     Param("handle_damping", 0.02, "N.m.s/rad", "handle spindle damping", True),
-    Param("handle_preload", 0.0, "N.m", "handle return-spring preload (pushes the handle up onto its upper stop)", True),
+    Param(
+        "handle_preload",
+        0.0,
+        "N.m",
+        "handle return-spring preload (pushes the handle up onto its upper stop)",
+        True,
+    ),
     Param("handle_friction", 0.0, "N.m", "Coulomb friction torque of the handle spindle", True),
-    Param("latch_friction", 0.0, "N.m", "extra Coulomb friction on the handle while the latch bolt is engaged", True),
+    Param(
+        "latch_friction",
+        0.0,
+        "N.m",
+        "extra Coulomb friction on the handle while the latch bolt is engaged",
+        True,
+    ),
     Param("handle_stops", False, "", "unilateral handle stops at handle_stop_lower / handle_stop_upper"),
     Param("handle_stop_lower", math.radians(-70.0), "rad", "lowest handle angle (pressed fully down)"),
     Param("handle_stop_upper", 0.0, "rad", "highest handle angle (rest position)"),
     Param("latch_enabled", True, "", "door held shut by a latch until the handle is pressed"),
-    Param("latch_threshold", math.radians(45.0), "rad", "handle angle (pressed down) that releases the latch", True),
+    Param(
+        "latch_threshold",
+        math.radians(45.0),
+        "rad",
+        "handle angle (pressed down) that releases the latch",
+        True,
+    ),
     # grasp and constraint
     Param("grasp_tolerance", 0.02, "m", "largest tip-to-handle distance at which a grasp closes", True),
     Param("baumgarte_omega", 50.0, "1/s", "Baumgarte stabilisation frequency (critically damped)", True),
-    Param("constraint_projection", True, "", "project positions/velocities onto the grasp constraint after each sub-step", True),
-    Param("grasp_compliant", False, "",
-          "compliant grasp: a spring-damper contact that only presses on the lever until the clench, a "
-          "grip force that builds up over the clench, Coulomb slip (False: the rigid 3-row weld, baseline)"),
+    Param(
+        "constraint_projection",
+        True,
+        "",
+        "project positions/velocities onto the grasp constraint after each sub-step",
+        True,
+    ),
+    Param(
+        "grasp_compliant",
+        False,
+        "",
+        "compliant grasp: a spring-damper contact that only presses on the lever until the clench, a "
+        "grip force that builds up over the clench, Coulomb slip (False: the rigid 3-row weld, baseline)",
+    ),
     Param("grasp_stiffness", 2.0e4, "N/m", "compliant grasp: contact stiffness", True),
     Param("grasp_damping", 150.0, "N.s/m", "compliant grasp: contact damping", True),
-    Param("grasp_clench_delay", 7.0, "s", "compliant grasp: time from the grasp to the start of the clench", True),
+    Param(
+        "grasp_clench_delay",
+        7.0,
+        "s",
+        "compliant grasp: time from the grasp to the start of the clench",
+        True,
+    ),
     Param("grasp_clench_time", 1.0, "s", "compliant grasp: duration of the grip-force ramp", True),
     Param("grasp_force", 40.0, "N", "compliant grasp: full grip (squeeze) force", True),
-    Param("grasp_friction", 0.8, "1", "compliant grasp: friction coefficient mu of the fingers on the lever", True),
+    Param(
+        "grasp_friction",
+        0.8,
+        "1",
+        "compliant grasp: friction coefficient mu of the fingers on the lever",
+        True,
+    ),
     # force sensor
     Param("force_sensor_noise", 0.0, "N", "std of white noise on contact_force_measured (per sample)", True),
-    Param("force_sensor_cutoff", 0.0, "Hz", "first-order low-pass of contact_force_measured (0 = none)", True),
+    Param(
+        "force_sensor_cutoff", 0.0, "Hz", "first-order low-pass of contact_force_measured (0 = none)", True
+    ),
     Param("force_sensor_seed", 1, "", "seed of the force-sensor noise"),
     # integration
     Param("integrator", "rk4", "", "'rk4' (fixed sub-steps) or 'solve_ivp' (scipy)"),
@@ -196,8 +283,8 @@ PARAM_BY_NAME = {p.name: p for p in PARAMETERS}
 
 # state layout
 NPOS, NVEL = 10, 9
-_EV_VEL_TOL = 1e-10      # rad/s: a slipping coordinate sticks once its velocity has changed sign by this
-_EV_FORCE_TOL = 1e-9     # N.m: a hold is released once its multiplier leaves its range by this
+_EV_VEL_TOL = 1e-10  # rad/s: a slipping coordinate sticks once its velocity has changed sign by this
+_EV_FORCE_TOL = 1e-9  # N.m: a hold is released once its multiplier leaves its range by this
 IX, IY, ITH, IQ, IDOOR, IHANDLE = 0, 1, 2, 3, 8, 9
 IV, IW, IQD, IDOORD, IHANDLED = 10, 11, 12, 17, 18
 
@@ -248,14 +335,19 @@ class DoorRobotPlant:
         m, w, hgt, t = P["door_mass"], P["door_width"], P["door_height"], P["door_thickness"]
         Ic = np.diag([m * (w * w + hgt * hgt) / 12, m * (t * t + hgt * hgt) / 12, m * (t * t + w * w) / 12])
         door.inertias[jd] = pin.Inertia(m, np.array([P["door_leaf_offset"], -w / 2, hgt / 2]), Ic)
-        door.jointPlacements[jh] = pin.SE3(np.eye(3), np.array([0.0, -P["handle_distance"], P["handle_height"]]))
+        door.jointPlacements[jh] = pin.SE3(
+            np.eye(3), np.array([0.0, -P["handle_distance"], P["handle_height"]])
+        )
         Ih = door.inertias[jh]
         mh = P["handle_mass"]
         door.inertias[jh] = pin.Inertia(mh, np.zeros(3), Ih.inertia * (mh / Ih.mass))
         ftip = door.getFrameId(_robot.HANDLE_TIP_FRAME)
         door.frames[ftip].placement = pin.SE3(np.eye(3), np.array([0.0, P["handle_lever"], 0.0]))
-        door.addFrame(pin.Frame("grasp_anchor", jh, door.getFrameId("handle"), pin.SE3.Identity(),
-                                pin.FrameType.OP_FRAME))
+        door.addFrame(
+            pin.Frame(
+                "grasp_anchor", jh, door.getFrameId("handle"), pin.SE3.Identity(), pin.FrameType.OP_FRAME
+            )
+        )
         c, s = math.cos(P["door_yaw"]), math.sin(P["door_yaw"])
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         wMd = pin.SE3(R, np.array([P["door_hinge_x"], P["door_hinge_y"], 0.0]))
@@ -335,8 +427,9 @@ class DoorRobotPlant:
 
     def initialize(self, start_time=0.0):
         P = self.params
-        key = tuple(P[p.name] for p in PARAMETERS if not p.tunable and not p.name.endswith("0")
-                    and "0[" not in p.name)
+        key = tuple(
+            P[p.name] for p in PARAMETERS if not p.tunable and not p.name.endswith("0") and "0[" not in p.name
+        )
         if key != self._built_key:
             self._build_model()
             self._built_key = key
@@ -347,10 +440,10 @@ class DoorRobotPlant:
         self.time = float(start_time)
         y = np.zeros(NPOS + NVEL)
         y[IX], y[IY], y[ITH] = P["base_x0"], P["base_y0"], P["base_heading0"]
-        y[IQ:IQ + 5] = [P[f"q0[{i + 1}]"] for i in range(5)]
+        y[IQ : IQ + 5] = [P[f"q0[{i + 1}]"] for i in range(5)]
         y[IDOOR], y[IHANDLE] = P["door_angle0"], P["handle_angle0"]
         y[IV], y[IW] = P["base_v0"], P["base_omega0"]
-        y[IQD:IQD + 5] = [P[f"qd0[{i + 1}]"] for i in range(5)]
+        y[IQD : IQD + 5] = [P[f"qd0[{i + 1}]"] for i in range(5)]
         self.y = y
         self.latched = bool(P["latch_enabled"]) and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr
         if self.latched:
@@ -382,8 +475,13 @@ class DoorRobotPlant:
                 C = np.zeros((len(frozen) + (3 if grasped else 0), nv))
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
-                self._cons[grasped, latched] = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]),
-                                                len(frozen), C[len(frozen):])
+                self._cons[grasped, latched] = (
+                    C,
+                    np.zeros(C.shape[0]),
+                    np.zeros(C.shape[0]),
+                    len(frozen),
+                    C[len(frozen) :],
+                )
         self.err = [0.0, 0.0, 0.0]
         self.edot = [0.0, 0.0, 0.0]
         self._outs_real = None
@@ -398,14 +496,16 @@ class DoorRobotPlant:
         self.h_lo, self.h_hi = float(P["handle_stop_lower"]), float(P["handle_stop_upper"])
         self.hybrid = self.stick_slip or self.door_stop == "unilateral" or self.h_stops
         if self.hybrid:
-            self.door_stop = "unilateral"     # events handle the stop whenever any hold is on
+            self.door_stop = "unilateral"  # events handle the stop whenever any hold is on
         self._scratch = np.zeros(NPOS + NVEL)
         self._update_extra_flag()
         if self.hybrid and self.integrator != "rk4":
-            raise ValueError("friction_stick_slip, door_stop_unilateral and handle_stops need integrator 'rk4'")
-        self.locks = {}          # Pinocchio velocity index -> "stick" | "lo" | "hi" (held by a constraint row)
-        self.slip_dir = {}       # velocity index -> +1 / -1 while slipping (Coulomb coordinates)
-        self.impulses = []       # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
+            raise ValueError(
+                "friction_stick_slip, door_stop_unilateral and handle_stops need integrator 'rk4'"
+            )
+        self.locks = {}  # Pinocchio velocity index -> "stick" | "lo" | "hi" (held by a constraint row)
+        self.slip_dir = {}  # velocity index -> +1 / -1 while slipping (Coulomb coordinates)
+        self.impulses = []  # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
         self.n_events = 0
         self._cons_cache = {}
         self.compliant = bool(P["grasp_compliant"])
@@ -442,8 +542,9 @@ class DoorRobotPlant:
         """Constraint rows for the current (grasped, latched) combination (and, in hybrid mode, the
         coordinates held by stiction or a stop)."""
         if not getattr(self, "hybrid", False) or not self.locks:
-            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
-                self._cons[bool(self.welded), bool(self.latched)]
+            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = self._cons[
+                bool(self.welded), bool(self.latched)
+            ]
             self._frozen = (1, 8) if self.latched else (1,)
         else:
             frozen = {1} | set(self.locks)
@@ -457,7 +558,7 @@ class DoorRobotPlant:
                 C = np.zeros((len(frozen) + (3 if self.welded else 0), nv))
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
-                entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen):])
+                entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen) :])
                 self._cons_cache[key] = entry
             self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = entry
             self._frozen = frozen
@@ -466,7 +567,7 @@ class DoorRobotPlant:
     def _load(self, yl):
         """Pinocchio configuration and velocity from the state (as a list)."""
         th = yl[ITH]
-        self.qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        self.qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
         self.vp[:] = [yl[IV], 0.0, *yl[IW:]]
 
     def _terms(self, yl):
@@ -476,31 +577,41 @@ class DoorRobotPlant:
         model, data = self.model, self.data
         qp, vp = self.qp, self.vp
         th = yl[ITH]
-        qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
         vp[:] = [yl[IV], 0.0, *yl[IW:]]
         if not self.grasped:
             pin.crba(model, data, qp)
             pin.nonLinearEffects(model, data, qp, vp)
             return
-        pin.computeAllTerms(model, data, qp, vp)     # M, h, kinematics with zero acceleration, J
-        if not self.welded:                          # compliant grasp: contact kinematics
+        pin.computeAllTerms(model, data, qp, vp)  # M, h, kinematics with zero acceleration, J
+        if not self.welded:  # compliant grasp: contact kinematics
             self._contact_kinematics()
             return
         fg, fa = self.f_grip, self.f_anchor
         Jv = self._Jv
-        np.subtract(pin.getFrameJacobian(model, data, fg, _LWA)[:3],
-                    pin.getFrameJacobian(model, data, fa, _LWA)[:3], out=Jv)
+        np.subtract(
+            pin.getFrameJacobian(model, data, fg, _LWA)[:3],
+            pin.getFrameJacobian(model, data, fa, _LWA)[:3],
+            out=Jv,
+        )
         if self.latched:
-            Jv[:, 8] = 0.0                # the door does not move while latched
-        g0, g1, g2 = (pin.getFrameClassicalAcceleration(model, data, fg, _LWA).linear
-                      - pin.getFrameClassicalAcceleration(model, data, fa, _LWA).linear).tolist()
-        e0, e1, e2 = self.err = (pin.updateFramePlacement(model, data, fg).translation
-                                 - pin.updateFramePlacement(model, data, fa).translation).tolist()
+            Jv[:, 8] = 0.0  # the door does not move while latched
+        g0, g1, g2 = (
+            pin.getFrameClassicalAcceleration(model, data, fg, _LWA).linear
+            - pin.getFrameClassicalAcceleration(model, data, fa, _LWA).linear
+        ).tolist()
+        e0, e1, e2 = self.err = (
+            pin.updateFramePlacement(model, data, fg).translation
+            - pin.updateFramePlacement(model, data, fa).translation
+        ).tolist()
         d0, d1, d2 = self.edot = (Jv @ vp).tolist()
         kp, kd = self.bg_kp, self.bg_kd
         # J a = -(gamma + kd edot + kp err): pinocchio's drift convention is J a + drift = 0
-        self._drift[self._nfrozen:] = [g0 + kd * d0 + kp * e0, g1 + kd * d1 + kp * e1,
-                                       g2 + kd * d2 + kp * e2]
+        self._drift[self._nfrozen :] = [
+            g0 + kd * d0 + kp * e0,
+            g1 + kd * d1 + kp * e1,
+            g2 + kd * d2 + kp * e2,
+        ]
 
     def _contact_kinematics(self):
         """Compliant grasp (terms current): deflection d = p_gripper - p_anchor, its rate, the
@@ -513,8 +624,10 @@ class DoorRobotPlant:
         np.subtract(Jg, Ja, out=Jr)
         n = -Ja[:, 9]
         self._n_press = n / math.sqrt(float(n @ n))
-        d = (pin.updateFramePlacement(model, data, self.f_grip).translation
-             - pin.updateFramePlacement(model, data, self.f_anchor).translation)
+        d = (
+            pin.updateFramePlacement(model, data, self.f_grip).translation
+            - pin.updateFramePlacement(model, data, self.f_anchor).translation
+        )
         self.err = d.tolist()
         self._d = d
         self._dd = Jr @ self.vp
@@ -528,7 +641,7 @@ class DoorRobotPlant:
         if self.g_ramp <= 0 or t >= t0 + self.g_ramp:
             return self.g_force
         u = (t - t0) / self.g_ramp
-        return self.g_force * (3 * u * u - 2 * u ** 3)
+        return self.g_force * (3 * u * u - 2 * u**3)
 
     def _contact_force(self, t):
         """Force of the gripper on the handle (world axes) of the compliant grasp: spring-damper
@@ -564,10 +677,10 @@ class DoorRobotPlant:
         ndt = math.sqrt(float(dt_ @ dt_))
         shift = None
         if not contact:
-            shift = dt_                                   # not touching: slides freely along the lever
+            shift = dt_  # not touching: slides freely along the lever
         elif excess > 0.0 and ndt > 0.0:
             keep = max(0.0, (ndt * self.g_k - excess) / self.g_k) / ndt
-            shift = dt_ * (1.0 - keep)                    # Coulomb slip: the elastic deflection is capped
+            shift = dt_ * (1.0 - keep)  # Coulomb slip: the elastic deflection is capped
         if shift is not None and float(shift @ shift) > 0.0:
             model, data = self.model, self.data
             pa = data.oMf[self.f_anchor].translation + shift
@@ -586,7 +699,7 @@ class DoorRobotPlant:
         faster than a chain of small numpy operations."""
         cv, cc, fz = self.cv, self.cc, self.fzero
         dist = self.dA * math.sin(self.dw * t) if self.dA != 0.0 else 0.0
-        qd = yl[IQD:IQD + 5]
+        qd = yl[IQD : IQD + 5]
         fa = [ti - cv * w - dist for ti, w in zip(self._tau_list, qd)]
         if cc != 0.0:
             if self.fsmooth:
@@ -595,7 +708,7 @@ class DoorRobotPlant:
             else:
                 fa = [f - cc if w > fz else (f + cc if w < -fz else f) for f, w in zip(fa, qd)]
         if self.klim != 0.0:
-            q = yl[IQ:IQ + 5]
+            q = yl[IQ : IQ + 5]
             for i in range(5):
                 pen = min(q[i] - self.q_lower[i], 0.0) + max(q[i] - self.q_upper[i], 0.0)
                 if pen != 0.0:
@@ -603,14 +716,18 @@ class DoorRobotPlant:
         tl, tr = self._tw
         rw = self.rw
         Q = self.Q
-        Q[:] = [(tl + tr) / rw - self.cbase * yl[IV], 0.0,
-                (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW], *fa,
-                0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
-                -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED]]
+        Q[:] = [
+            (tl + tr) / rw - self.cbase * yl[IV],
+            0.0,
+            (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW],
+            *fa,
+            0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
+            -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED],
+        ]
         if self._extra_forces:
             self._add_extra_forces(yl, Q)
         if self.grasped and not self.welded:
-            f = self._contact_force(t)                     # on the handle; -f on the gripper
+            f = self._contact_force(t)  # on the handle; -f on the gripper
             self.lam = -f
             Q += self._Jrel.T @ (-f)
         return Q
@@ -623,8 +740,15 @@ class DoorRobotPlant:
             self._tw = [min(max(v, -wm), wm) for v in self._tw]
 
     def _update_extra_flag(self):
-        self._extra_forces = bool(getattr(self, "hybrid", False) or self.door_closer or self.door_fric
-                                  or self.h_preload or self.h_fric or self.latch_fric or self.crr)
+        self._extra_forces = bool(
+            getattr(self, "hybrid", False)
+            or self.door_closer
+            or self.door_fric
+            or self.h_preload
+            or self.h_fric
+            or self.latch_fric
+            or self.crr
+        )
 
     def _coulomb(self, i):
         """Coulomb level of velocity coordinate i (arm joints 3..7, door 8, handle 9)."""
@@ -657,8 +781,10 @@ class DoorRobotPlant:
                         Q[i] -= cc * self.slip_dir.get(i, 0)
         else:
             fz = self.fzero
-            for i, f in ((8, 0.0 if self.latched else self.door_fric),
-                         (9, self.h_fric + (self.latch_fric if self.latched else 0.0))):
+            for i, f in (
+                (8, 0.0 if self.latched else self.door_fric),
+                (9, self.h_fric + (self.latch_fric if self.latched else 0.0)),
+            ):
                 if f:
                     w = yl[9 + i]
                     Q[i] -= f if w > fz else (-f if w < -fz else 0.0)
@@ -669,7 +795,7 @@ class DoorRobotPlant:
         (sparse Cholesky of M, Schur complement of the constraint rows)."""
         a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
         if self.welded:
-            self.lam = self.data.lambda_c[self._nfrozen:].copy()
+            self.lam = self.data.lambda_c[self._nfrozen :].copy()
         for i in self._frozen:
             a[i] = 0.0
         return a
@@ -685,14 +811,14 @@ class DoorRobotPlant:
             else:
                 qp, vp = self.qp, self.vp
                 th = yl[ITH]
-                qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+                qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
                 vp[:] = [yl[IV], 0.0, *yl[IW:]]
                 pin.crba(model, data, qp)
                 pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
         a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
         if self.welded:
-            self.lam = data.lambda_c[self._nfrozen:].copy()
+            self.lam = data.lambda_c[self._nfrozen :].copy()
         v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
         if self.latched:
@@ -723,7 +849,7 @@ class DoorRobotPlant:
         if self.hybrid:
             n = max(1, int(math.ceil(h / self.substep - 1e-9)))
             dt = h / n
-            self._consistent_modes(t)         # the held inputs changed: re-check the holds
+            self._consistent_modes(t)  # the held inputs changed: re-check the holds
             for k in range(n):
                 self._substep_hybrid(t + k * dt, dt)
                 self.time = t + (k + 1) * dt
@@ -739,7 +865,7 @@ class DoorRobotPlant:
             for k in range(n):
                 y = self.y
                 tk = t + k * dt
-                self._deriv(tk, y, k1)           # uses the cached terms of y when valid
+                self._deriv(tk, y, k1)  # uses the cached terms of y when valid
                 np.multiply(k1, hdt, out=yt)
                 yt += y
                 self._deriv(tk + hdt, yt, k2)
@@ -759,10 +885,16 @@ class DoorRobotPlant:
                 self._after_substep()
         else:
             from scipy.integrate import solve_ivp
+
             P = self.params
-            sol = solve_ivp(lambda tt, yy: self._deriv(tt, yy), (t, t + h), self.y,
-                            method=str(P["ivp_method"]), rtol=float(P["ivp_rtol"]),
-                            atol=float(P["ivp_atol"]))
+            sol = solve_ivp(
+                lambda tt, yy: self._deriv(tt, yy),
+                (t, t + h),
+                self.y,
+                method=str(P["ivp_method"]),
+                rtol=float(P["ivp_rtol"]),
+                atol=float(P["ivp_atol"]),
+            )
             if not sol.success:
                 self.log(f"solve_ivp failed at t={t}: {sol.message}", "error")
                 return False
@@ -788,7 +920,7 @@ class DoorRobotPlant:
                 if y[IDOORD] < 0.0:
                     y[IDOORD] = 0.0
                 self._cache_valid = False
-            if (self.params["latch_enabled"] and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr):
+            if self.params["latch_enabled"] and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr:
                 y[IDOOR] = 0.0
                 y[IDOORD] = 0.0
                 self.latched = True
@@ -802,8 +934,7 @@ class DoorRobotPlant:
         if self.welded and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
-            if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
-                    or max(abs(d0), abs(d1), abs(d2)) > 1e-9):
+            if max(abs(e0), abs(e1), abs(e2)) > 1e-10 or max(abs(d0), abs(d1), abs(d2)) > 1e-9:
                 self._project()
                 self._ensure_terms()
 
@@ -854,7 +985,7 @@ class DoorRobotPlant:
     def _release(self, i, lam):
         kind = self.locks.pop(i)
         if kind == "stick":
-            self.slip_dir[i] = -1 if lam > 0 else 1     # moves against the hold's force
+            self.slip_dir[i] = -1 if lam > 0 else 1  # moves against the hold's force
         elif kind == "lo":
             self.slip_dir[i] = 1
         else:
@@ -889,7 +1020,7 @@ class DoorRobotPlant:
         """Event functions at (t, y): each >= 0 while the current modes are valid. A list of
         (value, kind, coordinate)."""
         ev = []
-        vt, ft = _EV_VEL_TOL, _EV_FORCE_TOL        # hysteresis against round-off re-triggering
+        vt, ft = _EV_VEL_TOL, _EV_FORCE_TOL  # hysteresis against round-off re-triggering
         for i, d in self.slip_dir.items():
             if i not in self.locks and not (i == 8 and self.latched) and self._coulomb(i) > 0.0:
                 ev.append((d * y[9 + i] + vt, "stop_slip", i))
@@ -928,7 +1059,7 @@ class DoorRobotPlant:
         yt += y0
         self._deriv(t + dt, yt, k4)
         out[:] = y0 + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        for i in self.locks:              # held coordinates: exactly at rest
+        for i in self.locks:  # held coordinates: exactly at rest
             out[9 + i] = 0.0
         return out
 
@@ -949,7 +1080,12 @@ class DoorRobotPlant:
                 self.y[:] = y1
                 break
             # bracket [a, b] in fractions of rest; g(a) >= 0 > g(b)
-            a, ga, b, gb = 0.0, max(min((v for v, _, _ in self._event_values(tt, y0)), default=1.0), 0.0), 1.0, g1
+            a, ga, b, gb = (
+                0.0,
+                max(min((v for v, _, _ in self._event_values(tt, y0)), default=1.0), 0.0),
+                1.0,
+                g1,
+            )
             side = 0
             tol = self.ev_tol / rest
             evb = ev1
@@ -988,7 +1124,7 @@ class DoorRobotPlant:
     def _handle_event(self, kind, i, t):
         y = self.y
         self.n_events += 1
-        if kind == "stop_slip":                       # a slipping coordinate comes to rest: stick
+        if kind == "stop_slip":  # a slipping coordinate comes to rest: stick
             if i in self.locks:
                 return
             y[9 + i] = 0.0
@@ -998,7 +1134,7 @@ class DoorRobotPlant:
             if i in self.locks:
                 lam = self._multipliers(t, y).get(i, 0.0)
                 self._release(i, lam)
-        elif kind == "door_stop":                     # the door reaches its frame: plastic impact
+        elif kind == "door_stop":  # the door reaches its frame: plastic impact
             y[IDOOR] = 0.0
             self.slip_dir.pop(8, None)
             if self.params["latch_enabled"] and y[IHANDLE] > -self.latch_thr:
@@ -1050,8 +1186,7 @@ class DoorRobotPlant:
         if self.welded and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
-            if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
-                    or max(abs(d0), abs(d1), abs(d2)) > 1e-9):
+            if max(abs(e0), abs(e1), abs(e2)) > 1e-10 or max(abs(d0), abs(d1), abs(d2)) > 1e-9:
                 self._project()
                 self._ensure_terms()
 
@@ -1060,7 +1195,7 @@ class DoorRobotPlant:
         in the 10 velocity coordinates (terms must be current): the KKT solve with a zero
         right-hand side (tau = h) and the drift r on the grasp rows."""
         rd = self._rdrift
-        rd[self._nfrozen:] = r
+        rd[self._nfrozen :] = r
         data = self.data
         dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, rd).tolist()
         for i in self._frozen:
@@ -1075,18 +1210,17 @@ class DoorRobotPlant:
             y[IX] += dq[0] * math.cos(th)
             y[IY] += dq[0] * math.sin(th)
             y[ITH] += dq[2]
-            y[IQ:IQ + 7] += dq[3:10]
+            y[IQ : IQ + 7] += dq[3:10]
         if dv is not None:
             y[IV] += dv[0]
             y[IW] += dv[2]
-            y[IQD:IQD + 7] += dv[3:10]
+            y[IQD : IQD + 7] += dv[3:10]
         self._cache_valid = False
 
     def _project(self):
         """One Gauss-Newton step on the positions (mass-weighted, along admissible motions) and
         an exact projection of the velocities onto J v = 0. Uses the current terms."""
-        self._apply_increment(self._constraint_correction(self.err),
-                              self._constraint_correction(self.edot))
+        self._apply_increment(self._constraint_correction(self.err), self._constraint_correction(self.edot))
 
     def _handle_grasp(self):
         cmd = bool(self.grasp)
@@ -1126,8 +1260,11 @@ class DoorRobotPlant:
             self.log(f"t={self.time:.4f}: grasp closed ({dist * 1000:.2f} mm from the handle tip)")
         else:
             if not self.grasp_refused:
-                self.log(f"t={self.time:.4f}: grasp refused: gripper {dist * 1000:.1f} mm from the handle tip "
-                         f"(tolerance {self.grasp_tol * 1000:.1f} mm)", "warning")
+                self.log(
+                    f"t={self.time:.4f}: grasp refused: gripper {dist * 1000:.1f} mm from the handle tip "
+                    f"(tolerance {self.grasp_tol * 1000:.1f} mm)",
+                    "warning",
+                )
             self.grasp_refused = True
         self._grasp_prev = cmd
 
@@ -1137,13 +1274,14 @@ class DoorRobotPlant:
         step) is computed now; the state-only outputs lazily, on the first ``refresh()``."""
         y = self.y
         if not math.isfinite(y @ y):
-            raise FloatingPointError(f"non-finite state at t={self.time} (singular mass matrix or "
-                                     "constraint Jacobian?)")
-        self._ensure_terms()      # also kept for the next step's first stage
-        self.q = y[IQ:IQ + 5]
-        self.qd = y[IQD:IQD + 5]
-        self.base_pose = y[IX:ITH + 1]
-        self.base_vel = y[IV:IW + 1]
+            raise FloatingPointError(
+                f"non-finite state at t={self.time} (singular mass matrix or constraint Jacobian?)"
+            )
+        self._ensure_terms()  # also kept for the next step's first stage
+        self.q = y[IQ : IQ + 5]
+        self.qd = y[IQD : IQD + 5]
+        self.base_pose = y[IX : ITH + 1]
+        self.base_vel = y[IV : IW + 1]
         self.handle_angle = float(y[IHANDLE])
         self.door_angle = float(y[IDOOR])
         self.latch_closed = bool(self.latched)
@@ -1171,7 +1309,7 @@ class DoorRobotPlant:
         self._out_dirty = True
         self._sensor_pending = True
         if self.fs_noise > 0.0 or self.fs_fc > 0.0:
-            self.refresh()                    # the sensor samples every step
+            self.refresh()  # the sensor samples every step
 
     def refresh(self):
         """Compute the state-only outputs (kinematics, energy, contact-force components) and the
@@ -1187,7 +1325,8 @@ class DoorRobotPlant:
         self._load(yl)
         pin.forwardKinematics(model, data, qp, vp)
         Mg = pin.updateFramePlacement(model, data, self.f_M).actInv(
-            pin.updateFramePlacement(model, data, self.f_grip))      # gripper in {M}
+            pin.updateFramePlacement(model, data, self.f_grip)
+        )  # gripper in {M}
         ee_pos = Mg.translation.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Mg.rotation.tolist()
         # ZYZ Euler angles, as robot.zyz_euler
@@ -1196,12 +1335,11 @@ class DoorRobotPlant:
         if sb > 1e-12:
             ee_euler = [math.atan2(r12, r02), math.atan2(sb, c), math.atan2(r21, -r20)]
         else:
-            ee_euler = [0.0, math.atan2(sb, c),
-                        math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
+            ee_euler = [0.0, math.atan2(sb, c), math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
         lat = pin.getFrameVelocity(model, data, self.f_base, pin.LOCAL).linear[1]
-        ke = pin.computeKineticEnergy(model, data)                # from the kinematics above
+        ke = pin.computeKineticEnergy(model, data)  # from the kinematics above
         if self.grasped:
-            l0, l1, l2 = self.lam.tolist()   # -lam: the force of the gripper on the handle, world axes
+            l0, l1, l2 = self.lam.tolist()  # -lam: the force of the gripper on the handle, world axes
             pa0, pa1, _ = pin.updateFramePlacement(model, data, self.f_anchor).translation.tolist()
             r0, r1 = pa0 - self.hinge_xy[0], pa1 - self.hinge_xy[1]
             nr = math.hypot(r0, r1)
@@ -1223,22 +1361,49 @@ class DoorRobotPlant:
         self.contact_force_measured = self._cf_meas
         self.hybrid_events = float(self.n_events)
         self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
-        pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
-        energy = (ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
-                  + self.door_closer * yl[IDOOR] - self.h_preload * yl[IHANDLE])
+        pe = pin.computePotentialEnergy(model, data)  # from the kinematics above
+        energy = (
+            ke
+            + pe
+            + 0.5 * self.kh * yl[IHANDLE] ** 2
+            + 0.5 * self.kdoor * yl[IDOOR] ** 2
+            + self.door_closer * yl[IDOOR]
+            - self.h_preload * yl[IHANDLE]
+        )
         self.ee_pos = np.array(ee_pos)
         self.ee_euler = np.array(ee_euler)
         self.base_lateral_velocity = float(lat)
         self.contact_force = np.array(cf)
         self.energy = energy
         self._outs_real = [
-            *yl[IQ:IQ + 5], *yl[IQD:IQD + 5], *yl[IX:ITH + 1], yl[IV], yl[IW], self.base_lateral_velocity,
-            *ee_pos, *ee_euler, *cf, self.contact_force_norm, self.constraint_residual,
-            self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist(),
-            *self._cf_meas.tolist(), self.handle_reaction, self.grip_force, self.grasp_slip,
-            self.door_stop_torque, self.hybrid_events]
-        self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused),
-                           bool(self.grasp_contact)]
+            *yl[IQ : IQ + 5],
+            *yl[IQD : IQD + 5],
+            *yl[IX : ITH + 1],
+            yl[IV],
+            yl[IW],
+            self.base_lateral_velocity,
+            *ee_pos,
+            *ee_euler,
+            *cf,
+            self.contact_force_norm,
+            self.constraint_residual,
+            self.handle_angle,
+            self.door_angle,
+            energy,
+            *self.tau_contact.tolist(),
+            *self._cf_meas.tolist(),
+            self.handle_reaction,
+            self.grip_force,
+            self.grasp_slip,
+            self.door_stop_torque,
+            self.hybrid_events,
+        ]
+        self._outs_bool = [
+            bool(self.latched),
+            bool(self.grasped),
+            bool(self.grasp_refused),
+            bool(self.grasp_contact),
+        ]
         return self
 
     def output_values(self):
@@ -1289,9 +1454,20 @@ OUTPUT_PORTS = (
     ("grasp_refused", 0, "bool", "", "grasp commanded but the gripper is out of tolerance"),
     ("energy", 0, "real", "J", "total mechanical energy (kinetic + gravity + springs)"),
     ("tau_contact", 5, "real", "N.m", "joint-space contact torque J^T lambda on the arm joints"),
-    ("contact_force_measured", 3, "real", "N",
-     "force-sensor reading of contact_force (noise, first-order filter; = contact_force when both are off)"),
-    ("handle_reaction", 0, "real", "N", "handle return-spring torque over the lever: the force the spring puts on the tip"),
+    (
+        "contact_force_measured",
+        3,
+        "real",
+        "N",
+        "force-sensor reading of contact_force (noise, first-order filter; = contact_force when both are off)",
+    ),
+    (
+        "handle_reaction",
+        0,
+        "real",
+        "N",
+        "handle return-spring torque over the lever: the force the spring puts on the tip",
+    ),
     ("grip_force", 0, "real", "N", "compliant grasp: grip (squeeze) force"),
     ("grasp_slip", 0, "real", "m", "compliant grasp: accumulated slip of the fingers along the lever"),
     ("door_stop_torque", 0, "real", "N.m", "unilateral door stop (or latch): multiplier holding the door"),
@@ -1300,11 +1476,37 @@ OUTPUT_PORTS = (
 )
 
 # scalar output names (arrays flattened as name[1..n]) in OUTPUT_PORTS order, per type
-REAL_OUTPUTS = tuple(nm if n == 0 else f"{nm}[{i + 1}]" for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "real"
-                     for i in range(max(n, 1)))
+REAL_OUTPUTS = tuple(
+    nm if n == 0 else f"{nm}[{i + 1}]"
+    for nm, n, typ, _, _ in OUTPUT_PORTS
+    if typ == "real"
+    for i in range(max(n, 1))
+)
 BOOL_OUTPUTS = tuple(nm for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "bool")
 
-OUTPUTS = ("q", "qd", "base_pose", "base_vel", "base_lateral_velocity", "ee_pos", "ee_euler",
-           "contact_force", "contact_force_norm", "constraint_residual", "handle_angle", "door_angle",
-           "latch_closed", "grasped", "grasp_refused", "energy", "tau_contact", "contact_force_measured",
-           "handle_reaction", "grip_force", "grasp_slip", "door_stop_torque", "hybrid_events", "grasp_contact")
+OUTPUTS = (
+    "q",
+    "qd",
+    "base_pose",
+    "base_vel",
+    "base_lateral_velocity",
+    "ee_pos",
+    "ee_euler",
+    "contact_force",
+    "contact_force_norm",
+    "constraint_residual",
+    "handle_angle",
+    "door_angle",
+    "latch_closed",
+    "grasped",
+    "grasp_refused",
+    "energy",
+    "tau_contact",
+    "contact_force_measured",
+    "handle_reaction",
+    "grip_force",
+    "grasp_slip",
+    "door_stop_torque",
+    "hybrid_events",
+    "grasp_contact",
+)

@@ -8,6 +8,7 @@ column per (folder, variant). With ``--readme`` the table replaces the lines bet
 ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->`` (``--name``, default ``comparison``), so the
 numbers in the README are the runs' numbers, not typed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -73,8 +74,7 @@ def load(folders) -> list[tuple[str, dict]]:
 
 
 def table(cols) -> str:
-    lines = ["| metric | " + " | ".join(c for c, _ in cols) + " |",
-             "|---|" + "---|" * len(cols)]
+    lines = ["| metric | " + " | ".join(c for c, _ in cols) + " |", "|---|" + "---|" * len(cols)]
     for key, label, fmt in ROWS:
         if not any(key in m for _, m in cols):
             continue
@@ -87,7 +87,7 @@ def replace_block(text: str, name: str, body: str) -> str:
     i, j = text.find(start), text.find(end)
     if i < 0 or j < i:
         raise ValueError(f"markers {start} ... {end} not found")
-    return text[:i + len(start)] + "\n" + body + "\n" + text[j:]
+    return text[: i + len(start)] + "\n" + body + "\n" + text[j:]
 
 
 def main(argv=None) -> int:

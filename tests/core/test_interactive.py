@@ -1,4 +1,5 @@
 """The notebook API: an interactive handle on the same System and Master, DataFrames, HTML."""
+
 import numpy as np
 import pytest
 
@@ -11,13 +12,23 @@ BLOCKS = str(__import__("pathlib").Path(__file__).parent / "blocks_for_tests.py"
 
 
 def coupled(stop=0.5):
-    return {"name": "coupled", "time": {"start": 0.0, "stop": stop, "step": 0.01},
-            "components": {
-                "m1": {"fmu": "fmus/MassSpringDamper.fmu", "parameters": {"k": 1.0, "x0": 1.0}},
-                "m2": {"fmu": "fmus/MassSpringDamper.fmu", "parameters": {"k": 2.0}},
-                "spring": {"python": "cosim.blocks:Spring", "parameters": {"k": 5.0, "c": 0.5}}},
-            "connections": ["m1.x -> spring.x1", "m1.v -> spring.v1", "m2.x -> spring.x2",
-                            "m2.v -> spring.v2", "spring.f1 -> m1.F", "spring.f2 -> m2.F"]}
+    return {
+        "name": "coupled",
+        "time": {"start": 0.0, "stop": stop, "step": 0.01},
+        "components": {
+            "m1": {"fmu": "fmus/MassSpringDamper.fmu", "parameters": {"k": 1.0, "x0": 1.0}},
+            "m2": {"fmu": "fmus/MassSpringDamper.fmu", "parameters": {"k": 2.0}},
+            "spring": {"python": "cosim.blocks:Spring", "parameters": {"k": 5.0, "c": 0.5}},
+        },
+        "connections": [
+            "m1.x -> spring.x1",
+            "m1.v -> spring.v1",
+            "m2.x -> spring.x2",
+            "m2.v -> spring.v2",
+            "spring.f1 -> m1.F",
+            "spring.f2 -> m2.F",
+        ],
+    }
 
 
 @pytest.fixture
@@ -52,7 +63,7 @@ def test_set_a_parameter_between_steps_changes_the_trajectory(scenario):
 def test_inputs_and_ports_read_by_name(scenario):
     with cosim.open_system(scenario) as sim:
         sim.step(3)
-        assert sim["m1.F"] == sim["spring.f1"]           # a connected input reads its source
+        assert sim["m1.F"] == sim["spring.f1"]  # a connected input reads its source
         with pytest.raises(ScenarioError, match="connected input"):
             sim.set("m1.F", 2.0)
         with pytest.raises(ScenarioError, match="no signal 'nope'"):

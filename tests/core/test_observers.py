@@ -1,4 +1,5 @@
 """The master's seams: observers (start, step complete, failure, finish) and stepping rules."""
+
 import json
 
 import numpy as np
@@ -14,9 +15,16 @@ from helpers import write_scenario
 
 
 def msd(stop=0.1, step=0.01, **params):
-    return {"name": "obs", "time": {"start": 0.0, "stop": stop, "step": step},
-            "components": {"m1": {"fmu": "fmus/MassSpringDamper.fmu",
-                                  "parameters": {"k": 4.0, "c": 0.0, "x0": 1.0, **params}}}}
+    return {
+        "name": "obs",
+        "time": {"start": 0.0, "stop": stop, "step": step},
+        "components": {
+            "m1": {
+                "fmu": "fmus/MassSpringDamper.fmu",
+                "parameters": {"k": 4.0, "c": 0.0, "x0": 1.0, **params},
+            }
+        },
+    }
 
 
 class Log(Observer):
@@ -77,7 +85,7 @@ def test_observer_that_raises_fails_the_run_by_name_and_keeps_the_data(tmp_path,
     [r] = run(tmp_path, msd(), msd2_fmu, observers=[Broken()])
     assert r.outcome.status == "failed"
     assert "observer Broken" in r.outcome.stop_reason and "plot window closed" in r.outcome.stop_reason
-    assert len(r.results.time) == 5           # ticks 0..4 were recorded before the observer raised
+    assert len(r.results.time) == 5  # ticks 0..4 were recorded before the observer raised
     meta = json.loads((r.folder / "run.json").read_text())
     assert meta["status"] == "failed"
 
@@ -106,8 +114,9 @@ def test_step_every_thins_the_calls_but_keeps_the_last(tmp_path, msd2_fmu):
 
 def test_algorithms_are_registered_objects_chosen_by_the_scenario(tmp_path, msd2_fmu):
     assert ALGORITHMS["jacobi"] is Jacobi and ALGORITHMS["gauss-seidel"] is GaussSeidel
-    path = write_scenario(tmp_path, {**msd(), "algorithm": "gauss-seidel"},
-                          {"MassSpringDamper.fmu": msd2_fmu})
+    path = write_scenario(
+        tmp_path, {**msd(), "algorithm": "gauss-seidel"}, {"MassSpringDamper.fmu": msd2_fmu}
+    )
     system = build_system(load_scenario(path))
     assert isinstance(Master(system, progress=False).algorithm, GaussSeidel)
 

@@ -1,5 +1,6 @@
 """Controllers against an independent Pinocchio simulation of the free robot, and the force law
 against the constrained dynamics (KKT) of the true model. No FMU here (see test_scenarios.py)."""
+
 import math
 import time
 
@@ -8,11 +9,22 @@ import pytest
 
 from cosim.door import robot as R
 from cosim.door.controllers import ModelBased, RobustAdaptive
-from cosim.door.nominal import DoorGeometry, NominalModel, null_space_basis, reduced_dynamics, weighted_inverse
+from cosim.door.nominal import (
+    DoorGeometry,
+    NominalModel,
+    null_space_basis,
+    reduced_dynamics,
+    weighted_inverse,
+)
 from cosim.door.planner import DoorPlanner
 
-APPROACH = dict(t_approach=[0.0, 4.0], t_rotate=[5.0, 11.0], t_pull=[12.0, 22.0],
-                base_excursion=0.03, base_excursion_time=[0.0, 3.5])
+APPROACH = dict(
+    t_approach=[0.0, 4.0],
+    t_rotate=[5.0, 11.0],
+    t_pull=[12.0, 22.0],
+    base_excursion=0.03,
+    base_excursion_time=[0.0, 3.5],
+)
 
 
 class FreeRobot:
@@ -68,8 +80,9 @@ def simulate(ctl, T=3.5, dt=1e-3, **robot_kw):
         feed(ctl, robot, planner)
         ctl.step(t, dt)
         if k % 10 == 9:
-            errs.append((t + dt, np.linalg.norm(robot.ee() - planner.x_d),
-                         abs(robot.pose[0] - planner.base_d[0])))
+            errs.append(
+                (t + dt, np.linalg.norm(robot.ee() - planner.x_d), abs(robot.pose[0] - planner.base_d[0]))
+            )
     return np.array(errs)
 
 
@@ -96,7 +109,7 @@ def test_errors_stay_a_few_mm_under_model_error_friction_and_disturbance(cls):
     # gravity error ~3 N m on the elbow, 1.5 N m friction + disturbance, K_p Lambda ~ 4000 N m/rad:
     # about a milliradian per joint, i.e. a few millimetres at the tool
     assert settled[:, 1].max() < 4e-3
-    assert errs[:, 2].max() < 2e-3        # the base excursion (3 cm back and forth) is tracked
+    assert errs[:, 2].max() < 2e-3  # the base excursion (3 cm back and forth) is tracked
 
 
 def test_switching_off_the_effects_reduces_the_error_in_the_controller_loop():
@@ -119,7 +132,7 @@ def grasped_controller(cls=ModelBased, **kw):
     ctl.phase = 1
     ctl.grasped = True
     ctl.door_angle = 0.0
-    ctl.contact_force = [2.0, -1.0, 3.0]     # measured (radial, tangential, vertical)
+    ctl.contact_force = [2.0, -1.0, 3.0]  # measured (radial, tangential, vertical)
     return ctl, q
 
 
@@ -140,7 +153,7 @@ def test_force_law_closed_loop_with_the_exact_model():
     J1 = N @ m.Jp
     tau = zeta_torque(ctl)
     Z = weighted_inverse(m.M, J1)
-    lam = Z @ (tau - m.G)                       # constrained dynamics: M zeta'' + G = tau - J1^T lambda
+    lam = Z @ (tau - m.G)  # constrained dynamics: M zeta'' + G = tau - J1^T lambda
     lam_meas = N @ door.force_world(np.array([2.0, -1.0, 3.0]), m.p)
     assert np.allclose(ctl.lambda_a, lam_meas)
     assert np.allclose(lam, 0.5 - ctl.K_lambda * (lam_meas - 0.5), atol=1e-8)
@@ -196,15 +209,21 @@ def test_controller_step_is_cheap():
     for k in range(n):
         ctl.step(k * 1e-3, 1e-3)
     per_step = (time.perf_counter() - t0) / n
-    assert per_step < 10e-3, f"{per_step * 1e3:.2f} ms per step"     # a guard against gross regressions only (shared, loaded machines)
+    assert per_step < 10e-3, (
+        f"{per_step * 1e3:.2f} ms per step"
+    )  # a guard against gross regressions only (shared, loaded machines)
 
 
 def test_per_body_model_errors_and_door_geometry_errors():
     """link_*_spread draw seeded per-body errors (the same seed, the same model); the door geometry
     the controller believes in moves by the hinge and handle errors."""
     ms = []
-    for kw in (dict(model_seed=3, link_mass_spread=0.1), dict(model_seed=3, link_mass_spread=0.1),
-               dict(model_seed=4, link_mass_spread=0.1), dict(model_seed=3)):
+    for kw in (
+        dict(model_seed=3, link_mass_spread=0.1),
+        dict(model_seed=3, link_mass_spread=0.1),
+        dict(model_seed=4, link_mass_spread=0.1),
+        dict(model_seed=3),
+    ):
         ctl, _ = grasped_controller(ModelBased, **kw)
         ctl.setup(0.0)
         ms.append(np.array([ctl.nom.model.inertias[i].mass for i in range(1, ctl.nom.model.njoints)]))
@@ -224,7 +243,7 @@ def test_measurement_delay_and_contact_threshold():
     ctl, q = grasped_controller(ModelBased, measurement_delay=1)
     ctl.setup(0.0)
     tau0 = np.array(ctl.tau)
-    ctl.q = q + 0.01                           # a new measurement: not used before the next step
+    ctl.q = q + 0.01  # a new measurement: not used before the next step
     ctl.step(0.0, 1e-3)
     ref, _ = grasped_controller(ModelBased)
     ref.setup(0.0)

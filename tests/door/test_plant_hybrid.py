@@ -6,6 +6,7 @@
 * the compliant grasp: no contact unless pressing before the clench, slip beyond mu x grip;
 * the force sensor: noise and first-order filter.
 """
+
 import math
 
 import numpy as np
@@ -44,7 +45,7 @@ def test_stick_slip_events_keep_rk4_fourth_order():
     event-located model converges at order ~4, the paper's sgn(qd) model at order ~1."""
     errs, orders = _orders(True)
     p = _run_free(True, 4)
-    assert p.n_events >= 3                         # it really sticks and slips
+    assert p.n_events >= 3  # it really sticks and slips
     assert min(orders) > 3.3, (errs, orders)
     errs_s, orders_s = _orders(False)
     assert max(orders_s) < 1.8, (errs_s, orders_s)
@@ -54,9 +55,17 @@ def test_stick_slip_events_keep_rk4_fourth_order():
 def test_door_stop_impact_loses_exactly_the_projected_energy():
     """A free door swinging shut hits the unilateral stop: the energy drops by the impact's
     1/2 dv^T M dv, the door then rests on the stop held by a pushing multiplier (the closer)."""
-    p = _plant(door_stop_unilateral=True, latch_enabled=False, door_angle0=0.05, door_closer_preload=10.0,
-               friction_viscous=0.0, friction_coulomb=0.0, disturbance_amplitude=0.0, door_damping=0.0,
-               handle_damping=0.0)
+    p = _plant(
+        door_stop_unilateral=True,
+        latch_enabled=False,
+        door_angle0=0.05,
+        door_closer_preload=10.0,
+        friction_viscous=0.0,
+        friction_coulomb=0.0,
+        disturbance_amplitude=0.0,
+        door_damping=0.0,
+        handle_damping=0.0,
+    )
     # hold the arm: gravity torques (the arm is not touching the door)
     e0 = p.refresh().energy
     energies = []
@@ -73,7 +82,7 @@ def test_door_stop_impact_loses_exactly_the_projected_energy():
     drop = e0 - energies[-1]
     assert abs(drop - lost) < 1e-6 * max(1.0, lost), (drop, lost)
     assert p.door_angle == 0.0 and abs(p.y[17]) < 1e-12
-    assert abs(p.door_stop_torque - 10.0) < 1e-9        # holds the closer's torque, pushing
+    assert abs(p.door_stop_torque - 10.0) < 1e-9  # holds the closer's torque, pushing
 
 
 def test_pushing_the_unlatched_door_into_its_stop_balances():
@@ -87,7 +96,7 @@ def test_pushing_the_unlatched_door_into_its_stop_balances():
     q = robot.inverse_kinematics(tip, math.pi / 2, 0.0, elbow=1)
     k_h = 16.5 * 0.1 / math.radians(60.0)
     t_dir = np.array([0.0, -math.sin(theta), math.cos(theta)])
-    f = (k_h * theta / robot.HANDLE_LEVER) * t_dir + np.array([5.0, 0.0, 0.0])   # spring + push shut
+    f = (k_h * theta / robot.HANDLE_LEVER) * t_dir + np.array([5.0, 0.0, 0.0])  # spring + push shut
     tau = ARM.gravity(q) + ARM.position_jacobian(q).T @ f
     r = M_IN_WORLD + ARM.position(q)
     T = float(r[0] * f[1] - r[1] * f[0])
@@ -95,8 +104,13 @@ def test_pushing_the_unlatched_door_into_its_stop_balances():
     tw = np.array([(f[0] * rw - 2 * T * rw / b) / 2, (f[0] * rw + 2 * T * rw / b) / 2])
     worst = {}
     for unilateral in (False, True):
-        p = _plant(**{f"q0[{i + 1}]": q[i] for i in range(5)}, handle_angle0=theta, grasp0=True,
-                   disturbance_amplitude=0.0, door_stop_unilateral=unilateral)
+        p = _plant(
+            **{f"q0[{i + 1}]": q[i] for i in range(5)},
+            handle_angle0=theta,
+            grasp0=True,
+            disturbance_amplitude=0.0,
+            door_stop_unilateral=unilateral,
+        )
         p.tau[:] = tau
         p.tau_wheel[:] = tw
         bal = 0.0
@@ -108,7 +122,7 @@ def test_pushing_the_unlatched_door_into_its_stop_balances():
             assert not p.latched and p.door_angle == 0.0 and p.door_stop_torque > 0.0
             assert p.constraint_residual < 1e-9
     assert worst[True] < 1e-6, worst
-    assert worst[False] > 1e-2, worst                   # the clamp's miss (the issue's 1.7 N m)
+    assert worst[False] > 1e-2, worst  # the clamp's miss (the issue's 1.7 N m)
 
 
 def _compliant_hold(f_world, **extra):
@@ -137,8 +151,9 @@ def _step_ramped(p, k, ramp=0.2):
 def test_compliant_grasp_slips_beyond_mu_times_grip(pull, slips):
     """Clenched (40 N, mu = 0.8: 32 N of friction) and pulled along the door normal: 20 N holds,
     45 N slips; the transmitted tangential force never exceeds mu x grip."""
-    p = _compliant_hold([-pull, 0.0, 0.0], grasp_clench_delay=0.0, grasp_clench_time=0.0,
-                        base_mass_scale=100.0)
+    p = _compliant_hold(
+        [-pull, 0.0, 0.0], grasp_clench_delay=0.0, grasp_clench_time=0.0, base_mass_scale=100.0
+    )
     fmax = 0.0
     for k in range(400):
         _step_ramped(p, k)
@@ -169,8 +184,14 @@ def test_force_sensor_noise_and_filter():
     """White noise of the given std; a first-order filter at fc reduces it by sqrt(a / (2 - a))."""
     stds = {}
     for fc in (0.0, 50.0):
-        p = _compliant_hold([0.0, 0.0, -5.0], grasp_clench_delay=0.0, grasp_clench_time=0.0,
-                            force_sensor_noise=0.5, force_sensor_cutoff=fc, base_mass_scale=100.0)
+        p = _compliant_hold(
+            [0.0, 0.0, -5.0],
+            grasp_clench_delay=0.0,
+            grasp_clench_time=0.0,
+            force_sensor_noise=0.5,
+            force_sensor_cutoff=fc,
+            base_mass_scale=100.0,
+        )
         d = []
         for k in range(600):
             _step_ramped(p, k)
@@ -219,6 +240,8 @@ def test_grasp_residual_with_and_without_projection(project, kit):
         p.tau_wheel[:] = [(F * rw - 2 * T * rw / b) / 2, (F * rw + 2 * T * rw / b) / 2]
         assert p.do_step(t, 1e-3)
         worst = max(worst, p.constraint_residual)
-    print(f"projection {project}: max grasp residual {worst:.2e} m, door {math.degrees(p.door_angle):.1f} deg")
+    print(
+        f"projection {project}: max grasp residual {worst:.2e} m, door {math.degrees(p.door_angle):.1f} deg"
+    )
     assert p.door_angle > math.radians(5.0)
     assert worst < (1e-9 if project else 1e-5)
