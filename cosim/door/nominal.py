@@ -44,18 +44,44 @@ NZ = 7
 class NominalModel:
     """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
 
-    def __init__(self, model_error: float = 0.1, urdf=R.ROBOT_URDF):
+    def __init__(
+        self,
+        model_error: float = 0.1,
+        urdf=R.ROBOT_URDF,
+        mass_spread: float = 0.0,
+        com_spread: float = 0.0,
+        inertia_spread: float = 0.0,
+        seed: int = 0,
+    ):
         self.model_error = float(model_error)
         self.mass_scale = 1.0 - self.model_error
         if not self.mass_scale > 0:
             raise ValueError(f"model_error must be < 1, got {model_error}")
         self.model = R.load_mobile_model(self.mass_scale, urdf)
+        self.body_errors = None
+        if mass_spread or com_spread or inertia_spread:
+            # per-body errors on top of the uniform scale: mass x (1 + u_m), centre of mass + u_c
+            # (m, each axis), rotational inertia about the centre of mass x (1 + u_I)
+            rng = np.random.default_rng(int(seed))
+            errs = []
+            for i in range(1, self.model.njoints):
+                I = self.model.inertias[i]
+                um = rng.uniform(-mass_spread, mass_spread)
+                uc = rng.uniform(-com_spread, com_spread, 3)
+                ui = rng.uniform(-inertia_spread, inertia_spread)
+                if not (1 + um > 0 and 1 + ui > 0):
+                    raise ValueError("mass and inertia spreads must stay below 1")
+                Ic = I.inertia * (1 + ui) * (1 + um)  # rotational inertia scales with the mass too
+                self.model.inertias[i] = pin.Inertia(I.mass * (1 + um), I.lever + uc, Ic)
+                errs.append((um, *uc, ui))
+            self.body_errors = np.array(errs)
         self.data = self.model.createData()
         self.f_grip = self.model.getFrameId(R.GRIPPER_FRAME)
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
         self._ix = np.ix_(ZETA_V, ZETA_V)
+        self._il = np.tril_indices(NZ, -1)
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -74,12 +100,13 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        Mf = pin.crba(model, data, qp)
-        M = Mf[self._ix]
-        self.M[:] = np.triu(M) + np.triu(M, 1).T
+        Mf = pin.crba(model, data, qp)  # upper triangle
+        M = self.M
+        M[:] = Mf[self._ix]
+        M[self._il] = M.T[self._il]  # mirror the upper triangle
         self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
         self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
-        pin.computeJointJacobians(model, data, qp)
+        # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
         J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
         self.Jp[:] = J[:3, ZETA_V]
@@ -132,22 +159,33 @@ class DoorGeometry:
         )
 
     def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
-        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""
-        nd = self.door_normal(phi)
-        r = self.spindle(phi) - p
-        r -= (r @ nd) * nd
-        nr = math.sqrt(r @ r)
-        out[0] = r / nr if nr > 1e-9 else np.array([0.0, 0.0, 1.0])
-        out[1] = nd
+        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi
+        (scalar arithmetic: the same as ``door_normal`` / ``spindle``, without small arrays)."""
+        a = self.yaw0 - phi
+        n0, n1 = math.cos(a), math.sin(a)  # door normal (n0, n1, 0)
+        hd = self.handle_distance
+        p0, p1, p2 = p.tolist()
+        r0 = self.hinge[0] + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
+        r1 = self.hinge[1] - hd * n0 - p1
+        r2 = self.z_spindle - p2
+        rn = r0 * n0 + r1 * n1
+        r0 -= rn * n0
+        r1 -= rn * n1
+        nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        if nr > 1e-9:
+            out[0] = (r0 / nr, r1 / nr, r2 / nr)
+        else:
+            out[0] = (0.0, 0.0, 1.0)
+        out[1] = (n0, n1, 0.0)
         return out
 
     def force_world(self, cf, p: np.ndarray) -> np.ndarray:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
-        d = p[:2] - self.hinge
-        nd = math.hypot(d[0], d[1])
-        er = np.array([d[0] / nd, d[1] / nd, 0.0])
-        et = np.array([er[1], -er[0], 0.0])
-        return cf[0] * er + cf[1] * et + np.array([0.0, 0.0, cf[2]])
+        d0, d1 = float(p[0]) - self.hinge[0], float(p[1]) - self.hinge[1]
+        nd = math.hypot(d0, d1)
+        e0, e1 = d0 / nd, d1 / nd  # radial er; tangential et = (e1, -e0)
+        c0, c1, c2 = (float(v) for v in cf)
+        return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
 
 
 # --- reduced dynamics (paper eqs 5-8), used by tests and documentation -------------------------

@@ -111,6 +111,20 @@ PARAMETERS: tuple[Param, ...] = (
     Param("track_width", _robot.TRACK_WIDTH, "m", "distance between the wheels"),
     Param("base_damping", 0.0, "N.s/m", "viscous resistance on the forward speed", True),
     Param("base_yaw_damping", 0.0, "N.m.s/rad", "viscous resistance on the yaw rate", True),
+    Param(
+        "rolling_resistance",
+        0.0,
+        "N",
+        "wheel rolling resistance (smoothed Coulomb force on the forward speed)",
+        True,
+    ),
+    Param("rolling_resistance_velocity", 0.01, "m/s", "speed scale of the rolling-resistance tanh", True),
+    Param("wheel_torque_max", 0.0, "N.m", "wheel motor torque limit (0 = none)", True),
+    *(
+        Param(f"tau_max[{i + 1}]", 0.0, "N.m", f"joint {i + 1} motor torque limit (0 = none)", True)
+        for i in range(5)
+    ),
+    Param("payload_mass", 0.0, "kg", "unknown payload carried at the gripper (a point mass at the tool tip)"),
     Param("friction_viscous", 1.0, "N.m.s/rad", "viscous joint friction c_v (paper: 1)", True),
     Param("friction_coulomb", 0.5, "N.m", "Coulomb joint friction c_c (paper: 0.5)", True),
     Param("friction_smooth", False, "", "use tanh(qd/v_s) instead of sgn(qd)", True),
@@ -121,6 +135,20 @@ PARAMETERS: tuple[Param, ...] = (
         "rad/s",
         "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)",
         True,
+    ),
+    Param(
+        "friction_stick_slip",
+        False,
+        "",
+        "Coulomb friction with stiction: a sticking joint is held by a constraint row whose multiplier "
+        "is the friction torque; sticking and slipping switch at located events (False: c_c sgn(qd) at "
+        "every evaluation, the paper's model, or tanh with friction_smooth)",
+    ),
+    Param(
+        "friction_static", -1.0, "N.m", "breakaway (static) joint friction in 'stick_slip' (< 0: = c_c)", True
+    ),
+    Param(
+        "event_tolerance", 1e-12, "s", "time tolerance of the located events (stick/slip, stops, latch)", True
     ),
     Param("disturbance_amplitude", 1.0, "N.m", "A of the joint disturbance A sin(w t) (paper: 1)", True),
     Param("disturbance_frequency", 3.0, "rad/s", "w of the joint disturbance (paper: 3)", True),
@@ -139,6 +167,21 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_leaf_offset", 0.08, "m", "leaf mid-plane behind the hinge/handle plane"),
     Param("door_damping", 1.0, "N.m.s/rad", "hinge damping", True),
     Param("door_spring", 0.0, "N.m/rad", "closing spring on the hinge (0 = none)", True),
+    Param(
+        "door_closer_preload",
+        0.0,
+        "N.m",
+        "door closer: constant closing torque at the hinge (0 = none)",
+        True,
+    ),
+    Param("door_friction", 0.0, "N.m", "Coulomb friction torque of the hinge (0 = none)", True),
+    Param(
+        "door_stop_unilateral",
+        False,
+        "",
+        "the door stop as a constraint that only pushes (plastic impact on arrival, released when its "
+        "multiplier would pull); False: door angle and rate clipped at 0 (the baseline)",
+    ),
     Param("handle_distance", 0.74, "m", "handle spindle distance from the hinge axis"),
     Param("handle_height", _robot.HANDLE_HEIGHT_ABOVE_FLOOR, "m", "handle spindle height above the floor"),
     Param("handle_lever", _robot.HANDLE_LEVER, "m", "handle lever (spindle to tip)"),
@@ -151,6 +194,24 @@ PARAMETERS: tuple[Param, ...] = (
         True,
     ),
     Param("handle_damping", 0.02, "N.m.s/rad", "handle spindle damping", True),
+    Param(
+        "handle_preload",
+        0.0,
+        "N.m",
+        "handle return-spring preload (pushes the handle up onto its upper stop)",
+        True,
+    ),
+    Param("handle_friction", 0.0, "N.m", "Coulomb friction torque of the handle spindle", True),
+    Param(
+        "latch_friction",
+        0.0,
+        "N.m",
+        "extra Coulomb friction on the handle while the latch bolt is engaged",
+        True,
+    ),
+    Param("handle_stops", False, "", "unilateral handle stops at handle_stop_lower / handle_stop_upper"),
+    Param("handle_stop_lower", math.radians(-70.0), "rad", "lowest handle angle (pressed fully down)"),
+    Param("handle_stop_upper", 0.0, "rad", "highest handle angle (rest position)"),
     Param("latch_enabled", True, "", "door held shut by a latch until the handle is pressed"),
     Param(
         "latch_threshold",
@@ -169,6 +230,37 @@ PARAMETERS: tuple[Param, ...] = (
         "project positions/velocities onto the grasp constraint after each sub-step",
         True,
     ),
+    Param(
+        "grasp_compliant",
+        False,
+        "",
+        "compliant grasp: a spring-damper contact that only presses on the lever until the clench, a "
+        "grip force that builds up over the clench, Coulomb slip (False: the rigid 3-row weld, baseline)",
+    ),
+    Param("grasp_stiffness", 2.0e4, "N/m", "compliant grasp: contact stiffness", True),
+    Param("grasp_damping", 150.0, "N.s/m", "compliant grasp: contact damping", True),
+    Param(
+        "grasp_clench_delay",
+        7.0,
+        "s",
+        "compliant grasp: time from the grasp to the start of the clench",
+        True,
+    ),
+    Param("grasp_clench_time", 1.0, "s", "compliant grasp: duration of the grip-force ramp", True),
+    Param("grasp_force", 40.0, "N", "compliant grasp: full grip (squeeze) force", True),
+    Param(
+        "grasp_friction",
+        0.8,
+        "1",
+        "compliant grasp: friction coefficient mu of the fingers on the lever",
+        True,
+    ),
+    # force sensor
+    Param("force_sensor_noise", 0.0, "N", "std of white noise on contact_force_measured (per sample)", True),
+    Param(
+        "force_sensor_cutoff", 0.0, "Hz", "first-order low-pass of contact_force_measured (0 = none)", True
+    ),
+    Param("force_sensor_seed", 1, "", "seed of the force-sensor noise"),
     # integration
     Param("integrator", "rk4", "", "'rk4' (fixed sub-steps) or 'solve_ivp' (scipy)"),
     Param("substep", 1e-3, "s", "RK4 sub-step (upper bound; steps are split evenly)", True),
@@ -191,6 +283,8 @@ PARAM_BY_NAME = {p.name: p for p in PARAMETERS}
 
 # state layout
 NPOS, NVEL = 10, 9
+_EV_VEL_TOL = 1e-10  # rad/s: a slipping coordinate sticks once its velocity has changed sign by this
+_EV_FORCE_TOL = 1e-9  # N.m: a hold is released once its multiplier leaves its range by this
 IX, IY, ITH, IQ, IDOOR, IHANDLE = 0, 1, 2, 3, 8, 9
 IV, IW, IQD, IDOORD, IHANDLED = 10, 11, 12, 17, 18
 
@@ -224,6 +318,12 @@ class DoorRobotPlant:
         door = pin.buildModelFromUrdf(str(self._urdf(P["door_urdf"])))
         if robot.nv != 8 or robot.joints[1].nv != 3:
             raise ValueError("robot URDF must give a planar base plus 5 arm joints")
+        mp = float(P["payload_mass"])
+        if mp > 0.0:
+            fg = robot.frames[robot.getFrameId(_robot.GRIPPER_FRAME)]
+            jp = fg.parentJoint
+            lever = fg.placement.translation.copy()
+            robot.inertias[jp] = robot.inertias[jp] + pin.Inertia(mp, lever, np.eye(3) * mp * 1e-4)
         for i in range(1, robot.njoints):
             s = P["base_mass_scale"] if i == 1 else P["arm_mass_scale"]
             if s != 1.0:
@@ -292,6 +392,29 @@ class DoorRobotPlant:
         self.substep = float(P["substep"])
         self.rw = float(P["wheel_radius"])
         self.track = float(P["track_width"])
+        self.stick_slip = bool(P["friction_stick_slip"])
+        fs = float(P["friction_static"])
+        self.fstatic = self.cc if fs < 0 else fs
+        self.door_closer = float(P["door_closer_preload"])
+        self.door_fric = float(P["door_friction"])
+        self.h_preload = float(P["handle_preload"])
+        self.h_fric = float(P["handle_friction"])
+        self.latch_fric = float(P["latch_friction"])
+        self.ev_tol = float(P["event_tolerance"])
+        self.crr = float(P["rolling_resistance"])
+        self.crr_v = float(P["rolling_resistance_velocity"])
+        self.tw_max = float(P["wheel_torque_max"])
+        self.tau_max = [float(P[f"tau_max[{i + 1}]"]) for i in range(5)]
+        self._sat = bool(self.tw_max > 0 or any(v > 0 for v in self.tau_max))
+        self.g_k = float(P["grasp_stiffness"])
+        self.g_c = float(P["grasp_damping"])
+        self.g_delay = float(P["grasp_clench_delay"])
+        self.g_ramp = float(P["grasp_clench_time"])
+        self.g_force = float(P["grasp_force"])
+        self.g_mu = float(P["grasp_friction"])
+        self.fs_noise = float(P["force_sensor_noise"])
+        self.fs_fc = float(P["force_sensor_cutoff"])
+        self._update_extra_flag()
         self._tunables_dirty = False
 
     def set_param(self, name, value):
@@ -337,6 +460,11 @@ class DoorRobotPlant:
         self._tw = self.tau_wheel.tolist()
         self._zero5 = np.zeros(5)
         self._k = [np.zeros(NPOS + NVEL) for _ in range(5)]
+        self._Jrel = np.zeros((3, self.model.nv))
+        self._d = np.zeros(3)
+        self._dd = np.zeros(3)
+        self._n_press = np.array([0.0, 0.0, -1.0])
+        self._contact_state = (False, 0.0, 0.0)
         # constraint rows for pinocchio's KKT solve: the frozen coordinates (unit rows), then the
         # 3 grasp rows; one set per (grasped, latched) combination, preallocated
         nv = self.model.nv
@@ -362,8 +490,40 @@ class DoorRobotPlant:
         self.grasp_refused = False
         self._grasp_prev = False
         self.anchor_local = np.zeros(3)
+        # hybrid (event) mode: stick/slip, unilateral door stop, handle stops
+        self.door_stop = "unilateral" if P["door_stop_unilateral"] else "clamp"
+        self.h_stops = bool(P["handle_stops"])
+        self.h_lo, self.h_hi = float(P["handle_stop_lower"]), float(P["handle_stop_upper"])
+        self.hybrid = self.stick_slip or self.door_stop == "unilateral" or self.h_stops
+        if self.hybrid:
+            self.door_stop = "unilateral"  # events handle the stop whenever any hold is on
+        self._scratch = np.zeros(NPOS + NVEL)
+        self._update_extra_flag()
+        if self.hybrid and self.integrator != "rk4":
+            raise ValueError(
+                "friction_stick_slip, door_stop_unilateral and handle_stops need integrator 'rk4'"
+            )
+        self.locks = {}  # Pinocchio velocity index -> "stick" | "lo" | "hi" (held by a constraint row)
+        self.slip_dir = {}  # velocity index -> +1 / -1 while slipping (Coulomb coordinates)
+        self.impulses = []  # (time, coordinate, impulse, kinetic energy lost) of the stop impacts
+        self.n_events = 0
+        self._cons_cache = {}
+        self.compliant = bool(P["grasp_compliant"])
+        self.welded = False
+        self.t_grasp = 0.0
+        self.grip_force = 0.0
+        self.grasp_slip = 0.0
+        self.grasp_contact = False
+        self._rng = np.random.default_rng(int(P["force_sensor_seed"]))
+        self._cf_meas = None
+        self._sensor_pending = True
+        self._last_h = 1e-3
+        self.handle_lever = float(P["handle_lever"])
+        self.door_stop_torque = 0.0
         self._set_active()
         self.initialized = True
+        if self.hybrid:
+            self._init_modes()
         if P["grasp0"]:
             self.grasp = True
         self._handle_grasp()
@@ -379,10 +539,29 @@ class DoorRobotPlant:
         self._select_constraints()
 
     def _select_constraints(self):
-        """Constraint rows for the current (grasped, latched) combination."""
-        self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = self._cons[
-            bool(self.grasped), bool(self.latched)
-        ]
+        """Constraint rows for the current (grasped, latched) combination (and, in hybrid mode, the
+        coordinates held by stiction or a stop)."""
+        if not getattr(self, "hybrid", False) or not self.locks:
+            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = self._cons[
+                bool(self.welded), bool(self.latched)
+            ]
+            self._frozen = (1, 8) if self.latched else (1,)
+        else:
+            frozen = {1} | set(self.locks)
+            if self.latched:
+                frozen.add(8)
+            frozen = tuple(sorted(frozen))
+            key = (bool(self.welded), frozen)
+            entry = self._cons_cache.get(key)
+            if entry is None:
+                nv = self.model.nv
+                C = np.zeros((len(frozen) + (3 if self.welded else 0), nv))
+                for r, c in enumerate(frozen):
+                    C[r, c] = 1.0
+                entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen) :])
+                self._cons_cache[key] = entry
+            self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = entry
+            self._frozen = frozen
         self._cache_valid = False
 
     def _load(self, yl):
@@ -405,6 +584,9 @@ class DoorRobotPlant:
             pin.nonLinearEffects(model, data, qp, vp)
             return
         pin.computeAllTerms(model, data, qp, vp)  # M, h, kinematics with zero acceleration, J
+        if not self.welded:  # compliant grasp: contact kinematics
+            self._contact_kinematics()
+            return
         fg, fa = self.f_grip, self.f_anchor
         Jv = self._Jv
         np.subtract(
@@ -430,6 +612,86 @@ class DoorRobotPlant:
             g1 + kd * d1 + kp * e1,
             g2 + kd * d2 + kp * e2,
         ]
+
+    def _contact_kinematics(self):
+        """Compliant grasp (terms current): deflection d = p_gripper - p_anchor, its rate, the
+        relative Jacobian and the pressing direction n (the anchor's motion for a decreasing
+        handle angle: pushing the lever down)."""
+        model, data = self.model, self.data
+        Jg = pin.getFrameJacobian(model, data, self.f_grip, _LWA)[:3]
+        Ja = pin.getFrameJacobian(model, data, self.f_anchor, _LWA)[:3]
+        Jr = self._Jrel
+        np.subtract(Jg, Ja, out=Jr)
+        n = -Ja[:, 9]
+        self._n_press = n / math.sqrt(float(n @ n))
+        d = (
+            pin.updateFramePlacement(model, data, self.f_grip).translation
+            - pin.updateFramePlacement(model, data, self.f_anchor).translation
+        )
+        self.err = d.tolist()
+        self._d = d
+        self._dd = Jr @ self.vp
+        self.edot = self._dd.tolist()
+
+    def _grip(self, t):
+        """Grip (squeeze) force at time t: 0 until the clench starts, then a Hermite ramp."""
+        t0 = self.t_grasp + self.g_delay
+        if t <= t0:
+            return 0.0
+        if self.g_ramp <= 0 or t >= t0 + self.g_ramp:
+            return self.g_force
+        u = (t - t0) / self.g_ramp
+        return self.g_force * (3 * u * u - 2 * u**3)
+
+    def _contact_force(self, t):
+        """Force of the gripper on the handle (world axes) of the compliant grasp: spring-damper
+        on the deflection; before the clench only while it presses on the lever (unilateral along
+        n), the part across n limited to mu times the normal load (grip force + pressing)."""
+        f = self.g_k * self._d + self.g_c * self._dd
+        n = self._n_press
+        P = float(f @ n)
+        Ng = self._grip(t)
+        if Ng <= 0.0 and P <= 0.0:
+            self._contact_state = (False, 0.0, Ng)
+            return np.zeros(3)
+        ft = f - P * n
+        cap = self.g_mu * (Ng + max(P, 0.0))
+        nt = math.sqrt(float(ft @ ft))
+        if nt > cap:
+            f = f - ft * (1.0 - cap / nt)
+        self._contact_state = (True, nt - cap, Ng)
+        return f
+
+    def _update_anchor(self):
+        """After a sub-step (compliant grasp): slip and separation move the anchor along the lever
+        surface so that the stored deflection matches the force the contact could carry."""
+        self._ensure_terms()
+        d = self._d
+        n = self._n_press
+        self._contact_force(self.time)
+        contact, excess, Ng = self._contact_state
+        self.grip_force = Ng
+        self.grasp_contact = contact
+        dn = float(d @ n)
+        dt_ = d - dn * n
+        ndt = math.sqrt(float(dt_ @ dt_))
+        shift = None
+        if not contact:
+            shift = dt_  # not touching: slides freely along the lever
+        elif excess > 0.0 and ndt > 0.0:
+            keep = max(0.0, (ndt * self.g_k - excess) / self.g_k) / ndt
+            shift = dt_ * (1.0 - keep)  # Coulomb slip: the elastic deflection is capped
+        if shift is not None and float(shift @ shift) > 0.0:
+            model, data = self.model, self.data
+            pa = data.oMf[self.f_anchor].translation + shift
+            local = data.oMi[self.j_handle].actInv(pa)
+            # the fingers stay on the lever: between 10 % of its length from the spindle and its tip
+            local[1] = min(max(local[1], 0.1 * self.handle_lever), self.handle_lever)
+            model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
+            self.anchor_local = local.copy()
+            self.grasp_slip += math.sqrt(float(shift @ shift)) if contact else 0.0
+            self._cache_valid = False
+            self._ensure_terms()
 
     def _forces(self, t, yl):
         """Generalised forces (10 Pinocchio coordinates, into self.Q) from the inputs, friction,
@@ -462,18 +724,80 @@ class DoorRobotPlant:
             0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
             -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED],
         ]
+        if self._extra_forces:
+            self._add_extra_forces(yl, Q)
+        if self.grasped and not self.welded:
+            f = self._contact_force(t)  # on the handle; -f on the gripper
+            self.lam = -f
+            Q += self._Jrel.T @ (-f)
         return Q
+
+    def _saturate(self):
+        """Motor torque limits on the held inputs."""
+        tm, wm = self.tau_max, self.tw_max
+        self._tau_list = [min(max(v, -m), m) if m > 0 else v for v, m in zip(self._tau_list, tm)]
+        if wm > 0:
+            self._tw = [min(max(v, -wm), wm) for v in self._tw]
+
+    def _update_extra_flag(self):
+        self._extra_forces = bool(
+            getattr(self, "hybrid", False)
+            or self.door_closer
+            or self.door_fric
+            or self.h_preload
+            or self.h_fric
+            or self.latch_fric
+            or self.crr
+        )
+
+    def _coulomb(self, i):
+        """Coulomb level of velocity coordinate i (arm joints 3..7, door 8, handle 9)."""
+        if i == 8:
+            return self.door_fric
+        if i == 9:
+            return self.h_fric + (self.latch_fric if self.latched else 0.0)
+        return self.cc if self.stick_slip else 0.0
+
+    def _add_extra_forces(self, yl, Q):
+        """Door closer, handle preload, hinge/handle/latch friction and, in 'stick_slip', the
+        Coulomb torque of the slipping arm joints (replacing the sgn term of ``_forces``)."""
+        if not self.latched:
+            Q[8] -= self.door_closer
+        Q[9] += self.h_preload
+        if self.crr:
+            Q[0] -= self.crr * math.tanh(yl[IV] / self.crr_v)
+        if self.hybrid:
+            for i in (8, 9):
+                f = self._coulomb(i)
+                if f and i not in self.locks and not (i == 8 and self.latched):
+                    Q[i] -= f * self.slip_dir.get(i, 0)
+            if self.stick_slip:
+                cc, fz = self.cc, self.fzero
+                for i in range(3, 8):
+                    w = yl[9 + i]
+                    # undo the sgn term of _forces, then apply the mode's Coulomb torque
+                    Q[i] += cc if w > fz else (-cc if w < -fz else 0.0)
+                    if i not in self.locks:
+                        Q[i] -= cc * self.slip_dir.get(i, 0)
+        else:
+            fz = self.fzero
+            for i, f in (
+                (8, 0.0 if self.latched else self.door_fric),
+                (9, self.h_fric + (self.latch_fric if self.latched else 0.0)),
+            ):
+                if f:
+                    w = yl[9 + i]
+                    Q[i] -= f if w > fz else (-f if w < -fz else 0.0)
 
     def _accel(self, t, yl):
         """Accelerations in the 10 Pinocchio velocity coordinates (a list; the frozen ones are 0)
         from the terms in ``self.data``; sets self.lam when grasped. One KKT solve in Pinocchio
         (sparse Cholesky of M, Schur complement of the constraint rows)."""
         a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
-        if self.grasped:
+        if self.welded:
             self.lam = self.data.lambda_c[self._nfrozen :].copy()
-        a[1] = 0.0
-        if self.latched:
-            a[8] = 0.0
+        for i in self._frozen:
+            a[i] = 0.0
         return a
 
     def _deriv(self, t, y, out=None):
@@ -493,12 +817,15 @@ class DoorRobotPlant:
                 pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
         a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
-        if self.grasped:
+        if self.welded:
             self.lam = data.lambda_c[self._nfrozen :].copy()
         v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
         if self.latched:
             a[8] = 0.0
+        if self.locks:
+            for i in self.locks:
+                a[i] = 0.0
         dy[:] = [v * math.cos(th), v * math.sin(th), yl[IW], *yl[IQD:], a[0], a[2], *a[3:]]
         return dy
 
@@ -510,12 +837,26 @@ class DoorRobotPlant:
     # ------------------------------------------------------------ stepping
     def do_step(self, t, h):
         """Advance from t to t + h with the inputs held. Returns True on success."""
+        self._last_h = h
         if self._tunables_dirty:
             self._read_tunables()
             self._cache_valid = False
         self._handle_grasp()
         self._tau_list = self.tau.tolist()
         self._tw = self.tau_wheel.tolist()
+        if self._sat:
+            self._saturate()
+        if self.hybrid:
+            n = max(1, int(math.ceil(h / self.substep - 1e-9)))
+            dt = h / n
+            self._consistent_modes(t)  # the held inputs changed: re-check the holds
+            for k in range(n):
+                self._substep_hybrid(t + k * dt, dt)
+                self.time = t + (k + 1) * dt
+                self._after_substep_hybrid()
+            self.time = t + h
+            self._update_outputs()
+            return True
         if self.integrator == "rk4":
             n = max(1, int(math.ceil(h / self.substep - 1e-9)))
             dt = h / n
@@ -588,7 +929,261 @@ class DoorRobotPlant:
         # terms at the new state: the next stage 1 (or the outputs) reuse them
         self._cache_valid = False
         self._ensure_terms()
-        if self.grasped and self.project:
+        if self.grasped and not self.welded:
+            self._update_anchor()
+        if self.welded and self.project:
+            e0, e1, e2 = self.err
+            d0, d1, d2 = self.edot
+            if max(abs(e0), abs(e1), abs(e2)) > 1e-10 or max(abs(d0), abs(d1), abs(d2)) > 1e-9:
+                self._project()
+                self._ensure_terms()
+
+    # ------------------------------------------------ hybrid mode (located events)
+    def _coulomb_coords(self):
+        out = [i for i in (8, 9) if self._coulomb(i) > 0.0]
+        if self.stick_slip and self.cc > 0.0:
+            out += [3, 4, 5, 6, 7]
+        return out
+
+    def _static(self, i):
+        return self.fstatic if 3 <= i <= 7 else self._coulomb(i)
+
+    def _init_modes(self):
+        """Initial holds: Coulomb coordinates at rest stick, a door on its stop or a handle on a
+        stop is held; then the holds whose multiplier is out of range are released."""
+        y = self.y
+        for i in self._coulomb_coords():
+            if i == 8 and self.latched:
+                continue
+            w = y[9 + i]
+            if abs(w) <= self.fzero:
+                y[9 + i] = 0.0
+                self.locks[i] = "stick"
+            else:
+                self.slip_dir[i] = 1 if w > 0 else -1
+        if self.door_stop == "unilateral" and not self.latched and y[IDOOR] <= 0.0:
+            y[IDOOR] = 0.0
+            y[IDOORD] = 0.0
+            self.locks[8] = "lo"
+        if self.h_stops:
+            if y[IHANDLE] <= self.h_lo:
+                y[IHANDLE], y[IHANDLED] = self.h_lo, 0.0
+                self.locks[9] = "lo"
+            elif y[IHANDLE] >= self.h_hi:
+                y[IHANDLE], y[IHANDLED] = self.h_hi, 0.0
+                self.locks[9] = "hi"
+        self._select_constraints()
+        self._consistent_modes(self.time)
+
+    def _multipliers(self, t, y):
+        """Multipliers of the held coordinates at (t, y): {velocity index: generalised force}."""
+        self._cache_valid = False
+        self._deriv(t, y, self._scratch)
+        lc = self.data.lambda_c
+        return {i: float(lc[r]) for r, i in enumerate(self._frozen) if i in self.locks}
+
+    def _release(self, i, lam):
+        kind = self.locks.pop(i)
+        if kind == "stick":
+            self.slip_dir[i] = -1 if lam > 0 else 1  # moves against the hold's force
+        elif kind == "lo":
+            self.slip_dir[i] = 1
+        else:
+            self.slip_dir[i] = -1
+
+    def _out_of_range(self, i, lam):
+        kind = self.locks[i]
+        ft = _EV_FORCE_TOL
+        if kind == "stick":
+            return abs(lam) > self._static(i) + ft
+        if kind == "lo":
+            return lam < -ft
+        return lam > ft
+
+    def _consistent_modes(self, t):
+        """Release every hold whose multiplier leaves its range (one at a time, largest violation
+        first, re-solving after each release)."""
+        for _ in range(12):
+            if not self.locks:
+                break
+            lams = self._multipliers(t, self.y)
+            bad = [(abs(l), i) for i, l in lams.items() if self._out_of_range(i, l)]
+            if not bad:
+                break
+            _, i = max(bad)
+            self._release(i, lams[i])
+            self.n_events += 1
+            self._select_constraints()
+        self._cache_valid = False
+
+    def _event_values(self, t, y):
+        """Event functions at (t, y): each >= 0 while the current modes are valid. A list of
+        (value, kind, coordinate)."""
+        ev = []
+        vt, ft = _EV_VEL_TOL, _EV_FORCE_TOL  # hysteresis against round-off re-triggering
+        for i, d in self.slip_dir.items():
+            if i not in self.locks and not (i == 8 and self.latched) and self._coulomb(i) > 0.0:
+                ev.append((d * y[9 + i] + vt, "stop_slip", i))
+        if self.door_stop == "unilateral" and not self.latched and 8 not in self.locks:
+            ev.append((y[IDOOR] + 1e-12, "door_stop", 8))
+        if self.h_stops and 9 not in self.locks:
+            ev.append((y[IHANDLE] - self.h_lo + 1e-12, "handle_lo", 9))
+            ev.append((self.h_hi - y[IHANDLE] + 1e-12, "handle_hi", 9))
+        if self.latched:
+            ev.append((y[IHANDLE] + self.latch_thr, "unlatch", 8))
+        if self.locks:
+            lams = self._multipliers(t, y)
+            for i, lam in lams.items():
+                kind = self.locks[i]
+                if kind == "stick":
+                    ev.append((self._static(i) - abs(lam) + ft, "release", i))
+                elif kind == "lo":
+                    ev.append((lam + ft, "release", i))
+                else:
+                    ev.append((ft - lam, "release", i))
+        return ev
+
+    def _rk4_from(self, t, y0, dt, out):
+        """One RK4 step of size dt from (t, y0) with the current modes into ``out``."""
+        k1, k2, k3, _, yt = self._k
+        k4 = np.empty_like(y0)
+        self._cache_valid = False
+        self._deriv(t, y0, k1)
+        np.multiply(k1, 0.5 * dt, out=yt)
+        yt += y0
+        self._deriv(t + 0.5 * dt, yt, k2)
+        np.multiply(k2, 0.5 * dt, out=yt)
+        yt += y0
+        self._deriv(t + 0.5 * dt, yt, k3)
+        np.multiply(k3, dt, out=yt)
+        yt += y0
+        self._deriv(t + dt, yt, k4)
+        out[:] = y0 + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        for i in self.locks:  # held coordinates: exactly at rest
+            out[9 + i] = 0.0
+        return out
+
+    def _substep_hybrid(self, t, dt):
+        """One sub-step with located events: integrate, and if an event function changed sign,
+        find the earliest crossing (Illinois on the minimum of the event functions, each trial a
+        fresh RK4 step from the start), step to it, switch the mode, and go on with the rest."""
+        tt, rest = t, dt
+        y1 = np.empty_like(self.y)
+        for _ in range(50):
+            if rest <= 0.0:
+                break
+            y0 = self.y.copy()
+            self._rk4_from(tt, y0, rest, y1)
+            ev1 = self._event_values(tt + rest, y1)
+            g1 = min((v for v, _, _ in ev1), default=1.0)
+            if g1 >= 0.0:
+                self.y[:] = y1
+                break
+            # bracket [a, b] in fractions of rest; g(a) >= 0 > g(b)
+            a, ga, b, gb = (
+                0.0,
+                max(min((v for v, _, _ in self._event_values(tt, y0)), default=1.0), 0.0),
+                1.0,
+                g1,
+            )
+            side = 0
+            tol = self.ev_tol / rest
+            evb = ev1
+            yb = y1.copy()
+            for _ in range(60):
+                if b - a <= tol:
+                    break
+                c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+                if not (a < c < b):
+                    c = 0.5 * (a + b)
+                self._rk4_from(tt, y0, c * rest, y1)
+                evc = self._event_values(tt + c * rest, y1)
+                gc = min((v for v, _, _ in evc), default=1.0)
+                if gc >= 0.0:
+                    a, ga = c, gc
+                    if side == 1:
+                        gb *= 0.5
+                    side = 1
+                else:
+                    b, gb, evb = c, gc, evc
+                    yb[:] = y1
+                    if side == -1:
+                        ga *= 0.5
+                    side = -1
+            self.y[:] = yb
+            te = tt + b * rest
+            self.time = te
+            for v, kind, i in evb:
+                if v < 0.0:
+                    self._handle_event(kind, i, te)
+            self._consistent_modes(te)
+            rest -= b * rest
+            tt = te
+        self._cache_valid = False
+
+    def _handle_event(self, kind, i, t):
+        y = self.y
+        self.n_events += 1
+        if kind == "stop_slip":  # a slipping coordinate comes to rest: stick
+            if i in self.locks:
+                return
+            y[9 + i] = 0.0
+            self.slip_dir.pop(i, None)
+            self.locks[i] = "stick"
+        elif kind == "release":
+            if i in self.locks:
+                lam = self._multipliers(t, y).get(i, 0.0)
+                self._release(i, lam)
+        elif kind == "door_stop":  # the door reaches its frame: plastic impact
+            y[IDOOR] = 0.0
+            self.slip_dir.pop(8, None)
+            if self.params["latch_enabled"] and y[IHANDLE] > -self.latch_thr:
+                self.latched = True
+                self.log(f"t={t:.4f}: latch closed")
+            else:
+                self.locks[8] = "lo"
+            self._impact(8, t)
+            return
+        elif kind in ("handle_lo", "handle_hi"):
+            y[IHANDLE] = self.h_lo if kind == "handle_lo" else self.h_hi
+            self.slip_dir.pop(9, None)
+            self.locks[9] = "lo" if kind == "handle_lo" else "hi"
+            self._impact(9, t)
+            return
+        elif kind == "unlatch":
+            self.latched = False
+            self.log(f"t={t:.4f}: latch released (handle {math.degrees(y[IHANDLE]):.1f} deg)")
+            if self.door_stop == "unilateral":
+                self.locks[8] = "lo"
+            if self._coulomb(8) > 0 and 8 not in self.locks:
+                self.locks[8] = "stick"
+        self._select_constraints()
+
+    def _impact(self, i, t):
+        """Plastic impact on arrival at a stop: the velocities jump to the M-orthogonal projection
+        onto the admissible motions (every held coordinate at rest, grasp rows J v = 0); the
+        impulse is the multiplier of the stop's row, the kinetic energy lost is 1/2 dv^T M dv."""
+        self._select_constraints()
+        yl = self.y.tolist()
+        self._terms(yl)
+        data = self.data
+        vp = self.vp.copy()
+        r = self._C @ vp
+        dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, r)
+        row = self._frozen.index(i)
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        lost = 0.5 * float(dv @ M @ dv)
+        self._apply_increment(dv=dv.tolist())
+        self.y[9 + i] = 0.0
+        self.impulses.append((t, i, float(data.lambda_c[row]), lost))
+        self._cache_valid = False
+
+    def _after_substep_hybrid(self):
+        self._cache_valid = False
+        self._ensure_terms()
+        if self.grasped and not self.welded:
+            self._update_anchor()
+        if self.welded and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
             if max(abs(e0), abs(e1), abs(e2)) > 1e-10 or max(abs(d0), abs(d1), abs(d2)) > 1e-9:
@@ -603,9 +1198,8 @@ class DoorRobotPlant:
         rd[self._nfrozen :] = r
         data = self.data
         dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, rd).tolist()
-        dv[1] = 0.0
-        if self.latched:
-            dv[8] = 0.0
+        for i in self._frozen:
+            dv[i] = 0.0
         return dv
 
     def _apply_increment(self, dq=None, dv=None):
@@ -633,6 +1227,7 @@ class DoorRobotPlant:
         if not cmd:
             if self.grasped:
                 self.grasped = False
+                self.welded = False
                 self._select_constraints()
                 self.log(f"t={self.time:.4f}: grasp released")
             self.grasp_refused = False
@@ -654,11 +1249,14 @@ class DoorRobotPlant:
             model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
             self.anchor_local = local.copy()
             self.grasped = True
+            self.welded = not self.compliant
+            self.t_grasp = self.time
             self.grasp_refused = False
             self._select_constraints()
-            # plastic impact: remove the relative velocity at the grasp point
-            self._terms(self.y.tolist())
-            self._apply_increment(dv=self._constraint_correction(self.edot))
+            if self.welded:
+                # plastic impact: remove the relative velocity at the grasp point
+                self._terms(self.y.tolist())
+                self._apply_increment(dv=self._constraint_correction(self.edot))
             self.log(f"t={self.time:.4f}: grasp closed ({dist * 1000:.2f} mm from the handle tip)")
         else:
             if not self.grasp_refused:
@@ -690,17 +1288,28 @@ class DoorRobotPlant:
         if self.grasped:
             self._tau_list = self.tau.tolist()
             self._tw = self.tau_wheel.tolist()
+            if self._sat:
+                self._saturate()
             self._accel(self.time, y.tolist())
             lam = self.lam
             self.contact_force_norm = float(math.sqrt(lam @ lam))
             e0, e1, e2 = self.err
             self.constraint_residual = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            self.tau_contact = lam @ self._Jv[:, 3:8]
+            self.tau_contact = lam @ (self._Jv if self.welded else self._Jrel)[:, 3:8]
         else:
             self.contact_force_norm = 0.0
             self.constraint_residual = 0.0
             self.tau_contact = self._zero5
+        # door hold multiplier (latch or unilateral stop), from the last KKT solve at this state
+        self.door_stop_torque = 0.0
+        if 8 in self._frozen and (self.welded or self.hybrid):
+            if not self.grasped:
+                self._accel(self.time, y.tolist())
+            self.door_stop_torque = float(self.data.lambda_c[self._frozen.index(8)])
         self._out_dirty = True
+        self._sensor_pending = True
+        if self.fs_noise > 0.0 or self.fs_fc > 0.0:
+            self.refresh()  # the sensor samples every step
 
     def refresh(self):
         """Compute the state-only outputs (kinematics, energy, contact-force components) and the
@@ -739,8 +1348,28 @@ class DoorRobotPlant:
             cf = [-l0 * er0 - l1 * er1, -l0 * er1 + l1 * er0, -l2]
         else:
             cf = [0.0, 0.0, 0.0]
+        if self._sensor_pending:
+            self._sensor_pending = False
+            x = np.array(cf)
+            if self.fs_noise > 0.0:
+                x = x + self.fs_noise * self._rng.standard_normal(3)
+            if self._cf_meas is None or self.fs_fc <= 0.0:
+                self._cf_meas = x
+            else:
+                alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
+                self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
+        self.contact_force_measured = self._cf_meas
+        self.hybrid_events = float(self.n_events)
+        self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
         pe = pin.computePotentialEnergy(model, data)  # from the kinematics above
-        energy = ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
+        energy = (
+            ke
+            + pe
+            + 0.5 * self.kh * yl[IHANDLE] ** 2
+            + 0.5 * self.kdoor * yl[IDOOR] ** 2
+            + self.door_closer * yl[IDOOR]
+            - self.h_preload * yl[IHANDLE]
+        )
         self.ee_pos = np.array(ee_pos)
         self.ee_euler = np.array(ee_euler)
         self.base_lateral_velocity = float(lat)
@@ -762,8 +1391,19 @@ class DoorRobotPlant:
             self.door_angle,
             energy,
             *self.tau_contact.tolist(),
+            *self._cf_meas.tolist(),
+            self.handle_reaction,
+            self.grip_force,
+            self.grasp_slip,
+            self.door_stop_torque,
+            self.hybrid_events,
         ]
-        self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused)]
+        self._outs_bool = [
+            bool(self.latched),
+            bool(self.grasped),
+            bool(self.grasp_refused),
+            bool(self.grasp_contact),
+        ]
         return self
 
     def output_values(self):
@@ -814,6 +1454,25 @@ OUTPUT_PORTS = (
     ("grasp_refused", 0, "bool", "", "grasp commanded but the gripper is out of tolerance"),
     ("energy", 0, "real", "J", "total mechanical energy (kinetic + gravity + springs)"),
     ("tau_contact", 5, "real", "N.m", "joint-space contact torque J^T lambda on the arm joints"),
+    (
+        "contact_force_measured",
+        3,
+        "real",
+        "N",
+        "force-sensor reading of contact_force (noise, first-order filter; = contact_force when both are off)",
+    ),
+    (
+        "handle_reaction",
+        0,
+        "real",
+        "N",
+        "handle return-spring torque over the lever: the force the spring puts on the tip",
+    ),
+    ("grip_force", 0, "real", "N", "compliant grasp: grip (squeeze) force"),
+    ("grasp_slip", 0, "real", "m", "compliant grasp: accumulated slip of the fingers along the lever"),
+    ("door_stop_torque", 0, "real", "N.m", "unilateral door stop (or latch): multiplier holding the door"),
+    ("hybrid_events", 0, "real", "1", "located events so far (stick/slip, stops, latch)"),
+    ("grasp_contact", 0, "bool", "", "compliant grasp: the fingers touch the lever"),
 )
 
 # scalar output names (arrays flattened as name[1..n]) in OUTPUT_PORTS order, per type
@@ -843,4 +1502,11 @@ OUTPUTS = (
     "grasp_refused",
     "energy",
     "tau_contact",
+    "contact_force_measured",
+    "handle_reaction",
+    "grip_force",
+    "grasp_slip",
+    "door_stop_torque",
+    "hybrid_events",
+    "grasp_contact",
 )
