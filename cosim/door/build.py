@@ -117,7 +117,8 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
 
 
 def build_door_fmus(out_dir="fmus", force: bool = False) -> list[pathlib.Path]:
-    """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale.
+    """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale (and the
+    native ``DoorRobotNative.fmu`` / ``DoorRobotNative3.fmu``, see ``cosim.door.native.build``).
 
     Returns the paths of both FMUs (built or already up to date)."""
     out_dir = pathlib.Path(out_dir)
@@ -132,6 +133,10 @@ def build_door_fmus(out_dir="fmus", force: bool = False) -> list[pathlib.Path]:
                 _patch_fmi2_description(tmp_fmu)
             os.replace(tmp_fmu, fmu)   # atomic: a half-written FMU is never seen under its name
         result.append(fmu)
+    # the native (MuJoCo, C) plant, DoorRobotNative(3).fmu: built beside them, not in the result
+    # (callers unpack the two pythonfmu FMUs); cosim.door.native.build.build_native_fmus returns it
+    from .native.build import build_native_fmus
+    build_native_fmus(out_dir, force)
     return result
 
 
