@@ -111,7 +111,9 @@ static void dr_control(const mjModel* m, mjData* d) {
      * a = (-s, c) on (x, y); the smooth force is applied + passive - bias (no actuators) */
     int nv = m->nv;
     mjtNum *u = p->tmp1, *e = p->tmp2;
-    for (int i = 0; i < nv; i++) e[i] = f[i] + d->qfrc_passive[i] - d->qfrc_bias[i];
+    /* + the constraint forces (the grasp weld) of the previous solve: the solver runs after this
+     * callback, so they lag by one stage; exact at rest, the feedback below takes the rest */
+    for (int i = 0; i < nv; i++) e[i] = f[i] + d->qfrc_passive[i] - d->qfrc_bias[i] + (p->grasped ? d->qfrc_constraint[i] : 0.0);
     mj_solveM(m, d, u, e, 1);
     double au = -s * u[p->dof_base_x] + c * u[p->dof_base_y];
     mju_zero(e, nv);
