@@ -45,6 +45,7 @@ PAD_HALF = (0.015, 0.004, 0.015)   # pad box half-sizes: along the lever, thickn
 FINGER_OPEN = 0.03           # gap between a pad and the lever when fully open (each side)
 FINGER_MASS = 0.05
 CASTER_RADIUS = 0.05
+PAD_SOLREF = "0.003 1"       # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
 
 
 def _floats(s, n=3):
@@ -198,7 +199,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         for nm, x in (("caster_front", 0.25), ("caster_rear", -0.25)):
             ET.SubElement(base, "geom", name=nm, type="sphere", size=f"{CASTER_RADIUS}",
                           pos=f"{x} 0 {CASTER_RADIUS}", contype="0", conaffinity="1", condim="1",
-                          rgba="0.2 0.2 0.2 1")
+                          priority="1", rgba="0.2 0.2 0.2 1")     # priority: its condim 1 (frictionless) wins
     # the gripper: URDF site -> a body (anchor of the grasp; carries the fingers when contact)
     grip_site = base.find(".//site[@name='gripper']")
     link4 = base.find(".//body[@name='link4']")
@@ -218,7 +219,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
                           range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}", limited="true")
             ET.SubElement(fb, "geom", name=nm + "_pad", type="box", size=_fmt(PAD_HALF),
                           contype="0", conaffinity="2", condim="4", friction="1 0.005 0.0001",
-                          rgba="0.8 0.3 0.3 1")
+                          solref=PAD_SOLREF, rgba="0.8 0.3 0.3 1")
 
     # ---------------------------------------------------------------- door
     c, s = math.cos(P["door_yaw"]), math.sin(P["door_yaw"])
@@ -250,7 +251,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     ET.SubElement(hb, "site", name="handle_tip", pos=_fmt([0.0, lever, 0.0]), size="0.005")
     ET.SubElement(hb, "geom", name="lever", type="capsule", fromto=_fmt([0, 0, 0, 0, lever, 0]),
                   size=f"{LEVER_RADIUS}", contype="2" if contact else "0", conaffinity="0",
-                  condim="4", friction="1 0.005 0.0001", rgba="0.8 0.8 0.2 1")
+                  condim="4", friction="1 0.005 0.0001", solref=PAD_SOLREF, rgba="0.8 0.8 0.2 1")
     if contact:
         ET.SubElement(wb, "geom", name="floor", type="plane", size="5 5 0.1", contype="1",
                       conaffinity="0", condim="3", friction="1 0.005 0.0001", solref="0.004 1",
@@ -262,6 +263,11 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
                   solref="0.002 1")
     ET.SubElement(eq, "connect", name="grasp", body1="handle", body2="gripper", anchor="0 0.1 0",
                   active="false", solref="0.002 1")
+    if contact:
+        # parallel gripper: the two fingers are geared to move symmetrically (a rack), so a
+        # sideways load on the pads goes into the gripper instead of sliding the finger pair
+        ET.SubElement(eq, "joint", name="finger_gear", joint1="finger_a_slide", joint2="finger_b_slide",
+                      polycoef="0 1 0 0 0", solref="0.002 1")
     ET.indent(mj)
     return ET.tostring(mj, encoding="unicode") + "\n"
 

@@ -388,7 +388,9 @@ static void collect_contact(dr_plant* p) {
         for (int k = 0; k < 3; k++) tau[j] += p->jac[k * m->nv + c] * (-sg * fw[k]);
       }
     }
-    p->pad_contacts = touch_a && touch_b;
+    /* both pads on the lever close the grasp; one pad still touching keeps it (a pad may lift
+     * for a moment when the load pushes the lever into the other one) */
+    p->pad_contacts = p->grasped ? (touch_a || touch_b) : (touch_a && touch_b);
   } else if (p->grasped) {
     for (int i = 0; i < d->nefc; i++) {
       if (d->efc_type[i] == mjCNSTR_EQUALITY && d->efc_id[i] == p->eq_grasp && i + 2 < d->nefc) {
@@ -443,9 +445,21 @@ static void after_substep(dr_plant* p) {
       p->grasp_refused = 0;
       dr_logf(p, DR_OK, "t=%.4f: pads closed on the lever", p->time);
     } else if (p->grasped && !p->pad_contacts) {
-      p->grasped = 0;
-      dr_logf(p, cmd ? DR_WARNING : DR_OK, "t=%.4f: %s", p->time, cmd ? "the lever slipped out of the pads" : "grasp released");
+      /* released, or no pad on the lever for 20 ms (a lost contact, not a bounce) */
+      if (!cmd || ++p->lost_steps >= 20) {
+        p->grasped = 0;
+        p->lost_steps = 0;
+        if (cmd && !p->slip_logged) {
+          dr_logf(p, DR_WARNING, "t=%.4f: the lever slipped out of the pads", p->time);
+          p->slip_logged = 1;
+        } else if (!cmd) {
+          dr_logf(p, DR_OK, "t=%.4f: grasp released", p->time);
+        }
+      }
+    } else {
+      p->lost_steps = 0;
     }
+    if (!cmd) p->slip_logged = 0;
     if (cmd && !p->pad_contacts) {
       /* the fingers closed past the lever's width without touching it: missed */
       double closed = 0.5 * (d->qpos[p->m->jnt_qposadr[p->j_fa]] + d->qpos[p->m->jnt_qposadr[p->j_fb]]);
@@ -546,6 +560,34 @@ static void refresh_outputs(dr_plant* p) {
   p->outputs_dirty = 0;
 }
 
+/* grasp0 in the contact model: close the fingers on the lever before t0 with everything else held
+ * still (50 ms of finger motion only), so that the run starts with the pads pressed on the lever at
+ * the grip force instead of a closing transient while the handle spring already pushes */
+static void settle_grasp(dr_plant* p) {
+  mjModel* m = p->m;
+  mjData* d = p->d;
+  int nq = m->nq, nv = m->nv;
+  mjtNum* q0 = (mjtNum*)malloc(sizeof(mjtNum) * nq);
+  mjtNum* v0 = (mjtNum*)malloc(sizeof(mjtNum) * nv);
+  int qa = m->jnt_qposadr[p->j_fa], qb = m->jnt_qposadr[p->j_fb];
+  double t0 = d->time;
+  mju_copy(q0, d->qpos, nq);
+  mju_copy(v0, d->qvel, nv);
+  d->qpos[qa] = d->qpos[qb] = DR_FINGER_OPEN;
+  for (int k = 0; k < 50; k++) {
+    mj_step(m, d);
+    double a = d->qpos[qa], b = d->qpos[qb], va = d->qvel[p->dof_fa], vb = d->qvel[p->dof_fb];
+    mju_copy(d->qpos, q0, nq);
+    mju_copy(d->qvel, v0, nv);
+    d->qpos[qa] = a; d->qpos[qb] = b; d->qvel[p->dof_fa] = va; d->qvel[p->dof_fb] = vb;
+  }
+  d->qvel[p->dof_fa] = d->qvel[p->dof_fb] = 0.0;
+  d->time = t0;
+  free(q0);
+  free(v0);
+  mj_forward(m, d);
+}
+
 /* ------------------------------------------------------------------ public */
 static int initialize_state(dr_plant* p, double t0) {
   if (load_model(p) != DR_OK) return DR_ERROR;
@@ -577,16 +619,13 @@ static int initialize_state(dr_plant* p, double t0) {
   }
   d->eq_active[p->eq_latch] = p->latched;
   d->eq_active[p->eq_grasp] = 0;
-  p->grasped = p->grasp_refused = p->refused_logged = 0;
+  p->grasped = p->grasp_refused = p->refused_logged = p->lost_steps = p->slip_logged = 0;
   p->anchor_local[0] = p->anchor_local[1] = p->anchor_local[2] = 0.0;
   for (int k = 0; k < 3; k++) p->cf_world[k] = p->cf_point[k] = 0.0;
   if (V(grasp0) != 0.0) p->v[VR_grasp] = 1.0;
-  if (p->contact && p->v[VR_grasp] != 0.0) {
-    d->qpos[m->jnt_qposadr[p->j_fa]] = DR_FINGER_OPEN;   /* start with the pads on the lever */
-    d->qpos[m->jnt_qposadr[p->j_fb]] = DR_FINGER_OPEN;
-  }
   if (!p->contact) handle_grasp_ideal(p);
   mj_forward(m, d);
+  if (p->contact && p->v[VR_grasp] != 0.0) settle_grasp(p);
   after_substep(p);
   p->badqacc0 = d->warning[mjWARN_BADQACC].number;
   p->outputs_dirty = 1;

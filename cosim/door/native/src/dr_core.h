@@ -21,7 +21,7 @@ typedef struct dr_plant {
   char resources[4096];        /* folder of the MJCF files, with a trailing '/' */
   int contact;                 /* 1: contact model, 0: ideal model */
   int initialized;
-  int latched, grasped, grasp_refused, refused_logged, grasp_prev;
+  int latched, grasped, grasp_refused, refused_logged, grasp_prev, lost_steps, slip_logged;
   double anchor_local[3];      /* grasp point in the handle frame */
   double time;
   int outputs_dirty;
