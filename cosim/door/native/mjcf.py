@@ -45,6 +45,7 @@ PAD_HALF = (0.015, 0.004, 0.015)   # pad box half-sizes: along the lever, thickn
 FINGER_OPEN = 0.03           # gap between a pad and the lever when fully open (each side)
 FINGER_MASS = 0.05
 CASTER_RADIUS = 0.05
+STOP_SOLREF = "0.002 1"      # door stop and handle stops (joint limits): stiff, critically damped
 PAD_SOLREF = "0.003 1"       # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
 
 
@@ -235,7 +236,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
                   diaginertia=_fmt([m * (w * w + hgt * hgt) / 12, m * (t * t + hgt * hgt) / 12,
                                     m * (t * t + w * w) / 12]))
     ET.SubElement(leaf, "joint", name="door_hinge", type="hinge", axis=_fmt(hinge["axis"]),
-                  range=_fmt(hinge["range"]), limited="true" if contact else "false")
+                  range=_fmt(hinge["range"]), limited="true" if contact else "false", solreflimit=STOP_SOLREF)
     ET.SubElement(leaf, "geom", name="leaf", type="box", size=_fmt([t / 2, w / 2, hgt / 2]),
                   pos=_fmt([P["door_leaf_offset"], -w / 2, hgt / 2]), rgba="0.6 0.45 0.3 1")
     hj = door.joints["handle_joint"]
@@ -246,7 +247,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     Ih = [x * mh / hli["mass"] for x in hli["I"]]
     ET.SubElement(hb, "inertial", pos="0 0 0", mass=f"{mh:.12g}", fullinertia=_fmt(Ih))
     ET.SubElement(hb, "joint", name="handle_joint", type="hinge", axis=_fmt(hj["axis"]),
-                  range=_fmt(hj["range"]), limited="true" if contact else "false")
+                  range=_fmt(hj["range"]), limited="true" if contact else "false", solreflimit=STOP_SOLREF)
     lever = P["handle_lever"]
     ET.SubElement(hb, "site", name="handle_tip", pos=_fmt([0.0, lever, 0.0]), size="0.005")
     ET.SubElement(hb, "geom", name="lever", type="capsule", fromto=_fmt([0, 0, 0, 0, lever, 0]),
