@@ -57,6 +57,17 @@ def _pin_run(params, tau, tw, seconds, substep):
     return np.array(out)
 
 
+def _pin_energy(params, tau, tw):
+    """Energy after the first step of the Pinocchio plant."""
+    p = DoorRobotPlant()
+    p.params.update(FREE, **params)
+    p.initialize()
+    p.tau[:] = tau
+    p.tau_wheel[:] = tw
+    p.do_step(0.0, H)
+    return p.refresh().energy
+
+
 def _native_run(unzipped, kit, params, tau, tw, seconds, substep, extra_outs=()):
     p = kit.Plant(unzipped, dict(model="ideal", integrator="rk4", substep=substep, **FREE, **params))
     p.set_array("tau", tau)
@@ -82,6 +93,9 @@ def test_free_motion_agrees_with_pinocchio(native_unzipped, kit, case):
     assert err[:10].max() < 1e-4            # arm joint state
     assert err[10:].max() < 1e-4            # base pose/velocity, door and handle
     assert np.abs(got[:, 17]).max() < 1e-6  # no lateral slip in the ideal model (measured < 3e-9)
+    # total energy (kinetic + gravity + springs): the same definition in both plants
+    e_pin = _pin_energy(params, tau, tw)
+    assert abs(got[0, 18] - e_pin) < 1e-6 * abs(e_pin)
     # the motion is large: the comparison is not trivially satisfied
     assert np.abs(ref[-1, :5] - ref[0, :5]).max() > 0.5
 

@@ -163,9 +163,11 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     opt = ET.SubElement(mj, "option", timestep="0.001", gravity="0 0 -9.81", integrator="implicitfast",
                         cone="pyramidal", solver="Newton", iterations="20", tolerance="1e-10",
                         jacobian="dense")
-    ET.SubElement(opt, "flag", energy="enable", contact="enable" if contact else "disable")
+    # energy is computed on demand by the FMU (outputs), not in every step
+    ET.SubElement(opt, "flag", energy="disable", contact="enable" if contact else "disable")
     ET.SubElement(mj, "size", nuserdata="2")
     dflt = ET.SubElement(mj, "default")
+    # no geom collides by its contype/conaffinity: the contact pairs are listed explicitly below
     ET.SubElement(dflt, "geom", contype="0", conaffinity="0", density="0", rgba="0.7 0.7 0.7 1")
     ET.SubElement(dflt, "joint", limited="false", armature="0", damping="0")
     wb = ET.SubElement(mj, "worldbody")
@@ -191,7 +193,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         _inertial(b, li)
         ET.SubElement(b, "joint", name=j["child"] + "_spin", type="hinge", axis="0 1 0")
         ET.SubElement(b, "geom", name=j["child"] + "_tyre", type="sphere", size=f"{P['wheel_radius']:.12g}",
-                      contype="0", conaffinity="1", condim="3", friction="1 0.005 0.0001",
+                      condim="3", friction="1 0.005 0.0001",
                       rgba="0.1 0.1 0.1 1")
         return True
 
@@ -199,8 +201,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     if contact:
         for nm, x in (("caster_front", 0.25), ("caster_rear", -0.25)):
             ET.SubElement(base, "geom", name=nm, type="sphere", size=f"{CASTER_RADIUS}",
-                          pos=f"{x} 0 {CASTER_RADIUS}", contype="0", conaffinity="1", condim="1",
-                          priority="1", rgba="0.2 0.2 0.2 1")     # priority: its condim 1 (frictionless) wins
+                          pos=f"{x} 0 {CASTER_RADIUS}", condim="1", rgba="0.2 0.2 0.2 1")
     # the gripper: URDF site -> a body (anchor of the grasp; carries the fingers when contact)
     grip_site = base.find(".//site[@name='gripper']")
     link4 = base.find(".//body[@name='link4']")
@@ -219,7 +220,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
             ET.SubElement(fb, "joint", name=nm + "_slide", type="slide", axis=f"0 {-sgn:g} 0",
                           range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}", limited="true")
             ET.SubElement(fb, "geom", name=nm + "_pad", type="box", size=_fmt(PAD_HALF),
-                          contype="0", conaffinity="2", condim="4", friction="1 0.005 0.0001",
+                          condim="4", friction="1 0.005 0.0001",
                           solref=PAD_SOLREF, rgba="0.8 0.3 0.3 1")
 
     # ---------------------------------------------------------------- door
@@ -251,12 +252,21 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     lever = P["handle_lever"]
     ET.SubElement(hb, "site", name="handle_tip", pos=_fmt([0.0, lever, 0.0]), size="0.005")
     ET.SubElement(hb, "geom", name="lever", type="capsule", fromto=_fmt([0, 0, 0, 0, lever, 0]),
-                  size=f"{LEVER_RADIUS}", contype="2" if contact else "0", conaffinity="0",
-                  condim="4", friction="1 0.005 0.0001", solref=PAD_SOLREF, rgba="0.8 0.8 0.2 1")
+                  size=f"{LEVER_RADIUS}", condim="4", friction="1 0.005 0.0001", solref=PAD_SOLREF, rgba="0.8 0.8 0.2 1")
     if contact:
-        ET.SubElement(wb, "geom", name="floor", type="plane", size="5 5 0.1", contype="1",
-                      conaffinity="0", condim="3", friction="1 0.005 0.0001", solref="0.004 1",
+        ET.SubElement(wb, "geom", name="floor", type="plane", size="5 5 0.1", condim="3", friction="1 0.005 0.0001", solref="0.004 1",
                       rgba="0.9 0.9 0.9 1")
+
+        # the only contacts: explicit pairs (no broad phase; the FMU sets their friction at run time)
+        cp = ET.SubElement(mj, "contact")
+        for w in ("wheel_left_tyre", "wheel_right_tyre"):
+            ET.SubElement(cp, "pair", name=w, geom1="floor", geom2=w, condim="3",
+                          friction="1 1 0.005 0.0001 0.0001", solref="0.004 1")
+        for c in ("caster_front", "caster_rear"):
+            ET.SubElement(cp, "pair", name=c, geom1="floor", geom2=c, condim="1", solref="0.004 1")
+        for f in ("finger_a_pad", "finger_b_pad"):
+            ET.SubElement(cp, "pair", name=f, geom1=f, geom2="lever", condim="4",
+                          friction="1 1 0.005 0.0001 0.0001", solref=PAD_SOLREF)
 
     # ------------------------------------------------------------ equalities
     eq = ET.SubElement(mj, "equality")

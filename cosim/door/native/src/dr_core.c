@@ -212,13 +212,14 @@ static void apply_tunables(dr_plant* p) {
     m->jnt_range[2 * p->j_handle] = V(handle_stop_lower);
     m->jnt_range[2 * p->j_handle + 1] = V(handle_stop_upper);
     m->jnt_limited[p->j_door] = V(door_stop) != 0.0;
-    m->geom_friction[3 * p->g_pad_a] = V(grip_friction);
-    m->geom_friction[3 * p->g_pad_b] = V(grip_friction);
-    m->geom_friction[3 * p->g_lever] = V(grip_friction);
-    m->geom_friction[3 * p->g_wheel_l] = V(wheel_friction);
-    m->geom_friction[3 * p->g_wheel_r] = V(wheel_friction);
-    int floor = mj_name2id(m, mjOBJ_GEOM, "floor");
-    if (floor >= 0) m->geom_friction[3 * floor] = V(wheel_friction);
+    /* contact pairs (explicit in the MJCF): sliding friction in both tangent directions */
+    for (int i = 0; i < m->npair; i++) {
+      int g1 = m->pair_geom1[i], g2 = m->pair_geom2[i];
+      double mu = -1.0;
+      if (g2 == p->g_lever || g1 == p->g_lever) mu = V(grip_friction);
+      else if (g1 == p->g_wheel_l || g2 == p->g_wheel_l || g1 == p->g_wheel_r || g2 == p->g_wheel_r) mu = V(wheel_friction);
+      if (mu >= 0.0) m->pair_friction[5 * i] = m->pair_friction[5 * i + 1] = mu;
+    }
   }
 }
 
