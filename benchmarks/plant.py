@@ -9,12 +9,20 @@ getReal/getBoolean (which build ctypes arrays per call); doStep + every output t
 fmi2GetReal/fmi2GetBoolean with preallocated arrays, one call per type (what cosim's FMU component
 does); plus the plain-Python plant (no FMI layer) without and with its outputs built every step.
 
-    python benchmarks/plant.py [--seconds 5] [--substep 0.001]
+In the same run, the native MuJoCo plant (fmus/DoorRobotNative.fmu, C, no Python at run time):
+contact model (wheels, pads) and ideal model (the Pinocchio plant's structure), through fmpy
+(doStep alone; doStep + every Real output through the raw fmi2GetReal), and through the plain C host
+(cosim/door/native/host/fmi2_host.c, compiled here; doStep + every Real output each step), which
+shows the plant's own cost without the Python caller. The grasped pull on the contact model holds
+the lever between the pads (gamma = pi/2 + theta) and adds the fingers' weight to the law.
+
+    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio]
 """
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import pathlib
 import sys
 import time
@@ -26,6 +34,7 @@ sys.path.insert(0, str(REPO))
 
 from cosim.door import robot  # noqa: E402
 from cosim.door.build import build_door_fmus  # noqa: E402
+from cosim.door.native.build import build_native_fmus  # noqa: E402
 from cosim.door.plant import DoorRobotPlant  # noqa: E402
 
 H = 1e-3
@@ -153,25 +162,135 @@ def run_python(seconds, substep, case, read_outputs=False):
     return wall / seconds
 
 
+def native_params(case, model, substep):
+    p = {"model": model, "substep": substep}
+    if case == "grasp":
+        th = -math.radians(60.0)
+        tip = np.array([0.66, -0.19 + 0.1 * math.cos(th), 0.76 + 0.1 * math.sin(th)])
+        gamma = math.pi / 2 + th if model == "contact" else 0.0
+        q = robot.inverse_kinematics(tip, math.pi / 2, gamma)
+        p.update({f"q0[{i + 1}]": q[i] for i in range(5)}, handle_angle0=th, grasp0=True)
+    return p
+
+
+def open_native(path, params):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    d = extract(str(path))
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    bouts = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Boolean"]
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, v in params.items():
+        if isinstance(v, str):
+            fmu.setString([vr[k]], [v])
+        elif isinstance(v, bool):
+            fmu.setBoolean([vr[k]], [v])
+        else:
+            fmu.setReal([vr[k]], [float(v)])
+    fmu.exitInitializationMode()
+    return fmu, vr, (outs, bouts), d, md
+
+
+def run_native(path, seconds, substep, case, model, read_outputs):
+    n = int(round(seconds / H))
+    fmu, vr, outs, _, _ = open_native(path, native_params(case, model, substep))
+    read = output_reader(fmu, outs, read_outputs) if read_outputs else None
+    wall = 0.0
+    if case == "grasp":
+        fmu.setBoolean([vr["grasp"]], [True])
+        vq = [vr[f"q[{i}]"] for i in range(1, 6)]
+        vt = [vr[f"tau[{i}]"] for i in range(1, 6)]
+        th = -math.radians(60.0)
+        f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
+        fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
+    for k in range(n):
+        if case == "grasp" and k % 10 == 0:
+            q = np.array(fmu.getReal(vq))
+            fmu.setReal(vt, list(pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers))
+        t0 = time.perf_counter()
+        fmu.doStep(k * H, H)
+        if read:
+            read()
+        wall += time.perf_counter() - t0
+    grasped = fmu.getBoolean([vr["grasped"]])[0]
+    fmu.terminate()
+    fmu.freeInstance()
+    return wall / seconds, grasped
+
+
+def run_c_host(path, seconds, substep, case, model):
+    """The plain C host: zero inputs (the grasp case holds the pull torques of the start pose)."""
+    import subprocess
+    import tempfile
+    from cosim.testing.cfmu import fmi_headers_dir
+    from cosim.door.native.build import HERE as NATIVE
+    with tempfile.TemporaryDirectory() as td:
+        exe = pathlib.Path(td) / "host"
+        subprocess.run(["gcc", "-O2", f"-I{fmi_headers_dir()}", str(NATIVE / "host" / "fmi2_host.c"),
+                        "-o", str(exe), "-ldl"], check=True)
+        fmu, vr, (reals, _), d, md = open_native(path, native_params(case, model, substep))
+        fmu.terminate()
+        fmu.freeInstance()
+        args = [str(exe), d, md.coSimulation.modelIdentifier, md.guid, str(int(round(seconds / H)))]
+        for k, v in native_params(case, model, substep).items():
+            args.append(f"s{vr[k]}={v}" if isinstance(v, str) else f"b{vr[k]}={int(v)}" if isinstance(v, bool)
+                        else f"r{vr[k]}={float(v)!r}")
+        if case == "grasp":
+            q = np.array([native_params(case, model, substep)[f"q0[{i + 1}]"] for i in range(5)])
+            th = -math.radians(60.0)
+            f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
+            fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
+            tau = pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers
+            args += [f"r{vr[f'tau[{i + 1}]']}={tau[i]!r}" for i in range(5)] + [f"b{vr['grasp']}=1"]
+        args += ["each"] + [f"o{r}" for r in reals]
+        proc = subprocess.run(args, capture_output=True, text=True, check=True)
+        wall = float(next(ln.split()[1] for ln in proc.stderr.splitlines() if ln.startswith("wall ")))
+    return wall / seconds
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per case")
     ap.add_argument("--substep", type=float, default=1e-3, help="RK4 sub-step (s)")
+    ap.add_argument("--no-pinocchio", action="store_true", help="only the native plant")
     args = ap.parse_args(argv)
     global ARM
     ARM = robot.ArmModel()
     fmu2, _ = build_door_fmus(REPO / "fmus")
-    print(f"DoorRobot.fmu, communication step {H * 1e3:g} ms, RK4 sub-step {args.substep * 1e3:g} ms, "
-          f"{args.seconds:g} s simulated per case")
-    print(f"{'case':<14}{'layer':<42}{'wall s / sim s':>16}{'x real time':>14}")
+    native, _ = build_native_fmus(REPO / "fmus")
+    try:
+        load = " (load average %.2f %.2f %.2f)" % os.getloadavg()
+    except OSError:
+        load = ""
+    print(f"communication step {H * 1e3:g} ms, sub-step {args.substep * 1e3:g} ms, "
+          f"{args.seconds:g} s simulated per case, {os.cpu_count()} cores{load}")
+    print(f"{'case':<14}{'plant / layer':<62}{'wall s / sim s':>16}{'x real time':>14}")
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
-        rows = [("fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
-                ("fmpy, doStep + all outputs (fmpy get*)", run_fmu(fmu2, args.seconds, args.substep, case, "fmpy")),
-                ("fmpy, doStep + all outputs (raw fmi2Get*)", run_fmu(fmu2, args.seconds, args.substep, case, "raw")),
+        rows = []
+        if not args.no_pinocchio:
+            rows += [
+                ("DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
+                ("DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)", run_fmu(fmu2, args.seconds, args.substep, case, "fmpy")),
+                ("DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)", run_fmu(fmu2, args.seconds, args.substep, case, "raw")),
                 ("plain Python plant", run_python(args.seconds, args.substep, case)),
                 ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True))]
+        for model in ("contact", "ideal"):
+            w, ok = run_native(native, args.seconds, args.substep, case, model, None)
+            rows.append((f"DoorRobotNative.fmu ({model}), fmpy, doStep only", w))
+            w, ok = run_native(native, args.seconds, args.substep, case, model, "raw")
+            rows.append((f"DoorRobotNative.fmu ({model}), fmpy, doStep + all outputs (raw)", w))
+            if case == "grasp" and not ok:
+                print(f"  (native {model}: the grasp was lost during the pull)")
+            rows.append((f"DoorRobotNative.fmu ({model}), plain C host, doStep + all outputs",
+                         run_c_host(native, args.seconds, args.substep, case, model)))
         for layer, w in rows:
-            print(f"{label:<14}{layer:<42}{w:>16.4f}{1.0 / w:>14.1f}")
+            print(f"{label:<14}{layer:<62}{w:>16.4f}{1.0 / w:>14.1f}")
 
 
 if __name__ == "__main__":

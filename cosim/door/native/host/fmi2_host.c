@@ -5,12 +5,15 @@
  *
  * To stay independent of an XML parser the host takes `rVR=value` (Real), `bVR=0|1` (Boolean),
  * `sVR=text` (String) start values and prints, after the run, the Real outputs `oVR` it is asked
- * for, e.g. `o8 o9`. Exit code 0 when every call returned fmi2OK. Uses only libc + libdl. */
+ * for, e.g. `o8 o9`; the argument `each` reads those outputs after every step (one fmi2GetReal
+ * call), as an orchestrator does. The wall time of the stepping loop goes to stderr as
+ * `wall SECONDS`. Exit code 0 when every call returned fmi2OK. Uses only libc + libdl. */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "fmi2Functions.h"
 
@@ -81,7 +84,7 @@ int main(int argc, char** argv) {
   for (int i = 5; i < argc; i++) {
     const char* a = argv[i];
     const char* eq = strchr(a, '=');
-    if (a[0] == 'o' || !eq) continue;
+    if (a[0] == 'o' || !eq) continue;   /* outputs and `each` */
     fmi2ValueReference vr = (fmi2ValueReference)atol(a + 1);
     if (a[0] == 'r') {
       fmi2Real x = atof(eq + 1);
@@ -95,10 +98,25 @@ int main(int argc, char** argv) {
     }
   }
   CHECK(fmi2ExitInitializationMode(c));
-  for (long k = 0; k < steps; k++) CHECK(fmi2DoStep(c, k * dt, dt, fmi2True));
+  fmi2ValueReference outs[512];
+  fmi2Real vals[512];
+  size_t nout = 0;
+  int each = 0;
+  for (int i = 5; i < argc; i++) {
+    if (strcmp(argv[i], "each") == 0) each = 1;
+    else if (argv[i][0] == 'o' && nout < 512) outs[nout++] = (fmi2ValueReference)atol(argv[i] + 1);
+  }
+  struct timespec t0, t1;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  for (long k = 0; k < steps; k++) {
+    CHECK(fmi2DoStep(c, k * dt, dt, fmi2True));
+    if (each && nout) CHECK(fmi2GetReal(c, outs, nout, vals));
+  }
+  clock_gettime(CLOCK_MONOTONIC, &t1);
+  fprintf(stderr, "wall %.9f\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
   printf("fmi %s steps %ld\n", fmi2GetVersion(), steps);
   for (int i = 5; i < argc; i++) {
-    if (argv[i][0] != 'o') continue;
+    if (argv[i][0] != 'o' || strcmp(argv[i], "each") == 0) continue;
     fmi2ValueReference vr = (fmi2ValueReference)atol(argv[i] + 1);
     fmi2Real x;
     CHECK(fmi2GetReal(c, &vr, 1, &x));

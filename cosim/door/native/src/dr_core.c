@@ -331,6 +331,7 @@ static void handle_grasp_ideal(dr_plant* p) {
     p->grasped = 0;
     p->grasp_refused = 0;
     p->refused_logged = 0;
+    if (d->eq_active[p->eq_grasp]) p->pos_ready = 0;
     d->eq_active[p->eq_grasp] = 0;
     return;
   }
@@ -342,6 +343,7 @@ static void handle_grasp_ideal(dr_plant* p) {
     mjtNum* ed = m->eq_data + mjNEQDATA * p->eq_grasp;
     for (int k = 0; k < 3; k++) { ed[k] = p->anchor_local[k]; ed[3 + k] = 0.0; }
     d->eq_active[p->eq_grasp] = 1;
+    p->pos_ready = 0;          /* a new constraint: make the constraints again */
     p->grasped = 1;
     p->grasp_refused = 0;
     dr_logf(p, DR_OK, "t=%.4f: grasp closed (%.2f mm from the handle tip)", p->time, dist * 1e3);
@@ -484,9 +486,10 @@ static void refresh_outputs(dr_plant* p) {
   mjModel* m = p->m;
   mjData* d = p->d;
   double* v = p->v;
-  mj_kinematics(m, d);
-  mj_comPos(m, d);
-  mj_makeM(m, d);
+  /* the position stage at the end state (kinematics, inertia, collisions): the next step's
+   * forward pass reuses it (pos_ready) instead of computing it again */
+  mj_fwdPosition(m, d);
+  p->pos_ready = 1;
   mj_energyPos(m, d);
   mj_energyVel(m, d);
   for (int i = 0; i < 5; i++) {
@@ -595,6 +598,8 @@ static int initialize_state(dr_plant* p, double t0) {
   mjModel* m = p->m;
   mjData* d = p->d;
   mj_resetData(m, d);
+  p->pos_ready = 0;
+  p->tunables_dirty = 0;
   d->userdata[0] = (mjtNum)DR_MAGIC;
   memcpy(&d->userdata[1], &p, sizeof p);
   apply_tunables(p);
@@ -666,13 +671,27 @@ int dr_do_step(dr_plant* p, double t, double h) {
   if (n < 1) n = 1;
   double dt = h / n;
   GUARD_BEGIN(p)
-  apply_tunables(p);
+  if (p->tunables_dirty) {            /* limits, friction, springs: the position stage changes */
+    apply_tunables(p);
+    p->tunables_dirty = 0;
+    p->pos_ready = 0;
+  }
+  if (m->opt.timestep != dt) p->pos_ready = 0;
   m->opt.timestep = dt;
   d->time = t;
   p->time = t;
   if (!p->contact) handle_grasp_ideal(p);
   for (int k = 0; k < n; k++) {
-    mj_step(m, d);
+    /* mj_step, with the position stage skipped when the outputs already computed it here */
+    mj_checkPos(m, d);
+    mj_checkVel(m, d);
+    if (p->pos_ready && k == 0) mj_forwardSkip(m, d, mjSTAGE_POS, 0);
+    else mj_forward(m, d);
+    p->pos_ready = 0;
+    mj_checkAcc(m, d);
+    if (m->opt.integrator == mjINT_RK4) mj_RungeKutta(m, d, 4);
+    else if (m->opt.integrator == mjINT_EULER) mj_Euler(m, d);
+    else mj_implicit(m, d);
     p->time = t + (k + 1) * dt;
     d->time = p->time;
     after_substep(p);
@@ -734,6 +753,7 @@ static int fetch(dr_plant* p, unsigned vr) {
 
 int dr_set_real(dr_plant* p, unsigned vr, double value) {
   if (check_vr(p, vr, 0) || check_set(p, vr)) return DR_ERROR;
+  if (DR_VARS[vr].causality == 2 && p->v[vr] != value) p->tunables_dirty = 1;
   p->v[vr] = value;
   if (!p->initialized) p->outputs_dirty = 1;
   return DR_OK;
@@ -747,6 +767,7 @@ int dr_get_real(dr_plant* p, unsigned vr, double* value) {
 
 int dr_set_bool(dr_plant* p, unsigned vr, int value) {
   if (check_vr(p, vr, 1) || check_set(p, vr)) return DR_ERROR;
+  if (DR_VARS[vr].causality == 2) p->tunables_dirty = 1;
   p->v[vr] = value ? 1.0 : 0.0;
   if (!p->initialized) p->outputs_dirty = 1;
   return DR_OK;

@@ -25,6 +25,8 @@ typedef struct dr_plant {
   double anchor_local[3];      /* grasp point in the handle frame */
   double time;
   int outputs_dirty;
+  int tunables_dirty;
+  int pos_ready;               /* d holds the position stage of the current state */
   int badqacc0;
   /* ids */
   int j_base_x, j_base_y, j_base_z, j_base_yaw, j_arm[5], j_door, j_handle, j_wl, j_wr, j_fa, j_fb;
