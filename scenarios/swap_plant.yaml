@@ -6,7 +6,9 @@
 # base_pose, base_vel, ee_pos, ee_euler, contact_force, contact_force_norm, door_angle, grasped, ...)
 # with the same parameter names can be swapped in the same way; a plant whose ports do not match
 # is rejected when the scenario is checked, with the offending port and the plant's ports listed
-# (tests/door/test_scenarios.py). The variant `fmi2` switches back to the FMI 2.0 build.
+# (tests/door/test_scenarios.py). The variant `fmi2` switches back to the FMI 2.0 build; `native`
+# and `native_fmi3` swap in the native MuJoCo plant (DoorRobotNative.fmu / DoorRobotNative3.fmu),
+# again with no connection edits.
 name: swap_plant
 description: >-
   Paper section 4.1 with the plant replaced by its FMI 3.0 build (same ports): a 5-DOF mobile manipulator approaches, turns and pulls a door handle under 10 %
@@ -117,3 +119,13 @@ variants:
     components:
       plant:
         fmu: ../fmus/DoorRobot.fmu
+  native:
+    description: the native MuJoCo plant (FMI 2.0, C, no Python at run time), model-based control
+    components:
+      plant:
+        fmu: ../fmus/DoorRobotNative.fmu
+  native_fmi3:
+    description: the native MuJoCo plant's FMI 3.0 build, model-based control
+    components:
+      plant:
+        fmu: ../fmus/DoorRobotNative3.fmu

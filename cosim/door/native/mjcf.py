@@ -44,6 +44,7 @@ LEVER_RADIUS = 0.01          # handle lever: capsule from the spindle to the tip
 PAD_HALF = (0.015, 0.004, 0.015)   # pad box half-sizes: along the lever, thickness, along the tool
 FINGER_OPEN = 0.03           # gap between a pad and the lever when fully open (each side)
 FINGER_MASS = 0.05
+FINGER_DAMPING = 20.0        # N s/m on each finger slide: closes at ~3 m/s at 60 N, not a slam
 CASTER_RADIUS = 0.05
 STOP_SOLREF = "0.002 1"      # door stop and handle stops (joint limits): stiff, critically damped
 PAD_SOLREF = "0.003 1"       # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
@@ -218,7 +219,8 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
             ET.SubElement(fb, "inertial", pos="0 0 0", mass=f"{FINGER_MASS}",
                           diaginertia=_fmt([Ipad, Ipad, Ipad]))
             ET.SubElement(fb, "joint", name=nm + "_slide", type="slide", axis=f"0 {-sgn:g} 0",
-                          range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}", limited="true")
+                          range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}", limited="true",
+                          damping=f"{FINGER_DAMPING}")
             ET.SubElement(fb, "geom", name=nm + "_pad", type="box", size=_fmt(PAD_HALF),
                           condim="4", friction="1 0.005 0.0001",
                           solref=PAD_SOLREF, rgba="0.8 0.3 0.3 1")

@@ -463,7 +463,7 @@ static void after_substep(dr_plant* p) {
       p->lost_steps = 0;
     }
     if (!cmd) p->slip_logged = 0;
-    if (cmd && !p->pad_contacts) {
+    if (cmd && !p->pad_contacts && !p->grasped) {
       /* the fingers closed past the lever's width without touching it: missed */
       double closed = 0.5 * (d->qpos[p->m->jnt_qposadr[p->j_fa]] + d->qpos[p->m->jnt_qposadr[p->j_fb]]);
       if (closed > DR_FINGER_OPEN + 0.5 * DR_LEVER_RADIUS) {
