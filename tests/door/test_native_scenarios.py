@@ -1,0 +1,62 @@
+"""The study's scenarios on the native plant: it swaps in with no connection edits, and the approach
+and the grasp (the first 4.6 s of paper_numerical; the grasp closes at 4 s) go the same way on both plants, to within what the
+contact model legitimately changes (a pad grasp instead of a weld, wheels instead of an ideal
+no-slip base). The full 24 s two-plant study is scenarios/two_plants.yaml (results in the README)."""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pytest
+import yaml
+from native_kit import native_fmus, native_unzipped  # noqa: F401  (fixtures)
+
+from cosim.api import run_scenario
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+SCEN = REPO / "scenarios"
+
+
+def _short(tmp_path, name, stop, fmu, tag):
+    d = yaml.safe_load((SCEN / f"{name}.yaml").read_text())
+    d["time"]["stop"] = stop
+    d["components"]["plant"]["fmu"] = str(fmu)
+    d["report"] = {"plots": []}
+    d.pop("variants", None)
+    p = tmp_path / f"{name}_{tag}.yaml"
+    p.write_text(yaml.safe_dump(d))
+    return p
+
+
+def _run(path, out):
+    runs = run_scenario(path, None, out=out, progress=False, report=False)
+    assert runs[-1].outcome.status == "completed", runs[-1].outcome.stop_reason
+    return json.loads((pathlib.Path(out) / "metrics.json").read_text())["base"]
+
+
+def test_scenarios_differ_from_paper_numerical_only_in_the_plant():
+    ref = yaml.safe_load((SCEN / "paper_numerical.yaml").read_text())
+    nat = yaml.safe_load((SCEN / "native_plant.yaml").read_text())
+    assert nat["components"]["plant"]["fmu"] == "../fmus/DoorRobotNative.fmu"
+    ref["components"]["plant"]["fmu"] = nat["components"]["plant"]["fmu"]
+    assert nat["components"] == ref["components"] and nat["connections"] == ref["connections"]
+    two = yaml.safe_load((SCEN / "two_plants.yaml").read_text())
+    assert two["connections"] == ref["connections"]
+    assert set(two["variants"]) == {"pinocchio_model_based", "pinocchio_robust_adaptive",
+                                    "native_model_based", "native_robust_adaptive"}
+    swap = yaml.safe_load((SCEN / "swap_plant.yaml").read_text())
+    assert swap["variants"]["native"]["components"] == {"plant": {"fmu": "../fmus/DoorRobotNative.fmu"}}
+
+
+def test_approach_and_grasp_on_both_plants(native_fmus, door_fmus, tmp_path):
+    m_nat = _run(_short(tmp_path, "paper_numerical", 4.6, native_fmus["fmi2"], "native"), tmp_path / "n")
+    m_pin = _run(_short(tmp_path, "paper_numerical", 4.6, door_fmus["fmi2"], "pin"), tmp_path / "p")
+    print({k: (round(m_pin[k], 3), round(m_nat[k], 3)) for k in
+           ("ee_rms_settled_mm", "ee_max_settled_mm", "waist_max_deg", "base_max_mm", "force_rms_N")})
+    assert m_nat["completed"] and m_nat["grasp_held"] and m_pin["grasp_held"]
+    # the tracking during the approach and the first second of the handle turn: same controller,
+    # same arm, so the same few millimetres (the contact plant's fingers add 0.1 kg at the tool)
+    assert m_nat["ee_max_settled_mm"] < 10.0
+    assert abs(m_nat["ee_rms_settled_mm"] - m_pin["ee_rms_settled_mm"]) < 3.0
+    assert m_nat["waist_max_deg"] < 1.0
+    assert m_nat["base_max_mm"] < 5.0
