@@ -163,7 +163,7 @@ def run_python(seconds, substep, case, read_outputs=False):
 
 
 def native_params(case, model, substep):
-    p = {"model": model, "substep": substep}
+    p = {"model": {"contact": 0, "ideal": 1}[model], "substep": substep}
     if case == "grasp":
         th = -math.radians(60.0)
         tip = np.array([0.66, -0.19 + 0.1 * math.cos(th), 0.76 + 0.1 * math.sin(th)])
@@ -187,10 +187,10 @@ def open_native(path, params):
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     for k, v in params.items():
-        if isinstance(v, str):
-            fmu.setString([vr[k]], [v])
-        elif isinstance(v, bool):
+        if isinstance(v, bool):
             fmu.setBoolean([vr[k]], [v])
+        elif isinstance(v, int):
+            fmu.setInteger([vr[k]], [v])
         else:
             fmu.setReal([vr[k]], [float(v)])
     fmu.exitInitializationMode()
@@ -243,7 +243,7 @@ def run_c_host(path, seconds, substep, case, model):
         fmu.freeInstance()
         args = [str(exe), d, md.coSimulation.modelIdentifier, md.guid, str(int(round(seconds / H)))]
         for k, v in native_params(case, model, substep).items():
-            args.append(f"s{vr[k]}={v}" if isinstance(v, str) else f"b{vr[k]}={int(v)}" if isinstance(v, bool)
+            args.append(f"b{vr[k]}={int(v)}" if isinstance(v, bool) else f"i{vr[k]}={v}" if isinstance(v, int)
                         else f"r{vr[k]}={float(v)!r}")
         if case == "grasp":
             q = np.array([native_params(case, model, substep)[f"q0[{i + 1}]"] for i in range(5)])

@@ -22,6 +22,8 @@ from cosim.door import robot
 from cosim.door.plant import DoorRobotPlant
 
 H = 1e-3
+IDEAL = 1                    # parameter model: 0 contact, 1 ideal
+EULER, RK4 = 1, 2            # parameter integrator: 0 implicitfast, 1 Euler, 2 RK4
 FREE = dict(friction_viscous=0.0, friction_coulomb=0.0, disturbance_amplitude=0.0)
 STATE = ([f"q[{i}]" for i in range(1, 6)] + [f"qd[{i}]" for i in range(1, 6)]
          + [f"base_pose[{i}]" for i in range(1, 4)] + [f"base_vel[{i}]" for i in range(1, 3)])
@@ -69,7 +71,7 @@ def _pin_energy(params, tau, tw):
 
 
 def _native_run(unzipped, kit, params, tau, tw, seconds, substep, extra_outs=()):
-    p = kit.Plant(unzipped, dict(model="ideal", integrator="rk4", substep=substep, **FREE, **params))
+    p = kit.Plant(unzipped, dict(model=IDEAL, integrator=RK4, substep=substep, **FREE, **params))
     p.set_array("tau", tau)
     p.set_array("tau_wheel", tw)
     vrs = p.vr(STATE + DOOR + list(extra_outs))
@@ -123,7 +125,7 @@ def test_static_holding_torques(native_unzipped, kit, pose):
     qd1 = h M^-1 (tau - G_mujoco), so M qd1 / h = G_pinocchio - G_mujoco."""
     q = POSES[pose]
     G = ARM.gravity(q)
-    p = kit.Plant(native_unzipped, dict(model="ideal", integrator="euler", **FREE,
+    p = kit.Plant(native_unzipped, dict(model=IDEAL, integrator=EULER, **FREE,
                                         **{f"q0[{i + 1}]": q[i] for i in range(5)}))
     p.set_array("tau", G)
     p.step(H)
@@ -188,7 +190,7 @@ def test_ideal_static_grasp_force(native_unzipped, kit):
     After 0.5 s the force is within 2e-3 N of the static value (measured 1.7e-3 N, 3e-4 of 5.8 N),
     the balance J^T lambda = G - tau within 1e-4 N m, the residual 3.7 um, the arm within 2e-5 rad."""
     f = np.array([5.0, -3.0, 0.0])
-    p, q, tau, hist = hold_still(native_unzipped, kit, 0.0, f, {"model": "ideal", "integrator": "rk4"})
+    p, q, tau, hist = hold_still(native_unzipped, kit, 0.0, f, {"model": IDEAL, "integrator": RK4})
     ferr = np.abs(hist[-1][0]).max()
     berr = np.abs(hist[-1][2]).max()
     res = max(h[1] for h in hist)
@@ -209,7 +211,7 @@ def test_ideal_handle_spring_reaction(native_unzipped, kit, deg):
     to 1e-9; the soft weld: to 1e-4 relative after 0.5 s, see test_ideal_static_grasp_force)."""
     theta = -math.radians(deg)
     f = K_HANDLE * theta / robot.HANDLE_LEVER * _tangent_world(theta)
-    p, q, tau, hist = hold_still(native_unzipped, kit, theta, f, {"model": "ideal", "integrator": "rk4"})
+    p, q, tau, hist = hold_still(native_unzipped, kit, theta, f, {"model": IDEAL, "integrator": RK4})
     expected = K_HANDLE * abs(theta) / robot.HANDLE_LEVER
     norm = p.get("contact_force_norm")
     print(f"-{deg} deg: |F| = {norm:.9f} N, k theta / lever = {expected:.9f} N")

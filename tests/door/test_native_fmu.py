@@ -56,7 +56,7 @@ def _host(tmp_path):
     return exe
 
 
-@pytest.mark.parametrize("model", ["contact", "ideal"])
+@pytest.mark.parametrize("model", [0, 1])          # contact, ideal
 def test_plain_c_host_runs_it(native_unzipped, kit, tmp_path, model):
     """A C program with libc + libdl only (no Python, no FMI library) instantiates and steps the FMU
     and reads the same outputs as fmpy."""
@@ -66,7 +66,7 @@ def test_plain_c_host_runs_it(native_unzipped, kit, tmp_path, model):
     assert "python" not in ldd.lower()
     md = read_model_description(str(native_unzipped))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    args = [str(exe), str(native_unzipped), "DoorRobotNative", md.guid, str(N), f"s{vr['model']}={model}"]
+    args = [str(exe), str(native_unzipped), "DoorRobotNative", md.guid, str(N), f"i{vr['model']}={model}"]
     args += [f"r{vr[f'tau[{i + 1}]']}={v!r}" for i, v in enumerate(TAU)]
     args += [f"r{vr[f'tau_wheel[{i + 1}]']}={v!r}" for i, v in enumerate(TW)]
     args += [f"o{vr[n]}" for n in OUTS]
@@ -162,7 +162,7 @@ def test_errors_are_reported_not_crashes(native_unzipped, kit):
     fixed parameter cannot change after initialisation."""
     from fmpy.fmi1 import FMICallException
     with pytest.raises(FMICallException):
-        kit.Plant(native_unzipped, {"model": "no-such-model"})
+        kit.Plant(native_unzipped, {"model": 7})
     p = kit.Plant(native_unzipped)
     with pytest.raises(FMICallException):
         p.set("door_angle0", 0.3)

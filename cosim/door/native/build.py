@@ -121,7 +121,7 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
         if v.unit and v.kind == "real":
             t["unit"] = v.unit
         if fmi3:
-            tag = {"real": "Float64", "bool": "Boolean", "str": "String"}[v.kind]
+            tag = {"real": "Float64", "bool": "Boolean", "str": "String", "int": "Int32"}[v.kind]
             if tag == "String":
                 el = ET.SubElement(mv, tag, a)
                 ET.SubElement(el, "Start", value=str(v.start))
@@ -129,7 +129,7 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
                 ET.SubElement(mv, tag, {**a, **t})
         else:
             sv = ET.SubElement(mv, "ScalarVariable", a)
-            ET.SubElement(sv, {"real": "Real", "bool": "Boolean", "str": "String"}[v.kind], t)
+            ET.SubElement(sv, {"real": "Real", "bool": "Boolean", "str": "String", "int": "Integer"}[v.kind], t)
     ms = ET.SubElement(root, "ModelStructure")
     outs = [v for v in vs if v.causality == "output"]
     if fmi3:

@@ -4,7 +4,7 @@
  *   fmi2_host UNZIPPED_FMU_DIR MODEL_IDENTIFIER GUID STEPS [name=value ...]
  *
  * To stay independent of an XML parser the host takes `rVR=value` (Real), `bVR=0|1` (Boolean),
- * `sVR=text` (String) start values and prints, after the run, the Real outputs `oVR` it is asked
+ * `iVR=n` (Integer), `sVR=text` (String) start values and prints, after the run, the Real outputs `oVR` it is asked
  * for, e.g. `o8 o9`; the argument `each` reads those outputs after every step (one fmi2GetReal
  * call), as an orchestrator does. The wall time of the stepping loop goes to stderr as
  * `wall SECONDS`. Exit code 0 when every call returned fmi2OK. Uses only libc + libdl. */
@@ -46,7 +46,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    fprintf(stderr, "usage: %s DIR MODEL_IDENTIFIER GUID STEPS [rVR=x bVR=0|1 sVR=text oVR ...]\n", argv[0]);
+    fprintf(stderr, "usage: %s DIR MODEL_IDENTIFIER GUID STEPS [rVR=x bVR=0|1 iVR=n sVR=text oVR ... each]\n", argv[0]);
     return 1;
   }
   const char* dir = argv[1];
@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   LOAD(fmi2GetRealTYPE*, fmi2GetReal);
   LOAD(fmi2SetBooleanTYPE*, fmi2SetBoolean);
   LOAD(fmi2SetStringTYPE*, fmi2SetString);
+  LOAD(fmi2SetIntegerTYPE*, fmi2SetInteger);
   LOAD(fmi2DoStepTYPE*, fmi2DoStep);
   LOAD(fmi2TerminateTYPE*, fmi2Terminate);
   LOAD(fmi2GetVersionTYPE*, fmi2GetVersion);
@@ -92,6 +93,9 @@ int main(int argc, char** argv) {
     } else if (a[0] == 'b') {
       fmi2Boolean b = atoi(eq + 1) ? fmi2True : fmi2False;
       CHECK(fmi2SetBoolean(c, &vr, 1, &b));
+    } else if (a[0] == 'i') {
+      fmi2Integer x = atoi(eq + 1);
+      CHECK(fmi2SetInteger(c, &vr, 1, &x));
     } else if (a[0] == 's') {
       fmi2String s = eq + 1;
       CHECK(fmi2SetString(c, &vr, 1, &s));

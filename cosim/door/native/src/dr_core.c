@@ -223,14 +223,28 @@ static void apply_tunables(dr_plant* p) {
   }
 }
 
+static void unload_model(dr_plant* p) {
+  if (p->d) mj_deleteData(p->d);
+  if (p->m) mj_deleteModel(p->m);
+  p->d = NULL;
+  p->m = NULL;
+  free(p->tmp1); free(p->tmp2); free(p->jac);
+  p->tmp1 = p->tmp2 = p->jac = NULL;
+}
+
 static int load_model(dr_plant* p) {
   char path[4200], err[1024] = "";
+  int model = (int)V(model), integ = (int)V(integrator);
   if (p->m) return DR_OK;
-  p->contact = strcmp(p->model_name, "ideal") != 0;
-  if (p->contact && strcmp(p->model_name, "contact") != 0) {
-    dr_logf(p, DR_ERROR, "parameter model must be 'contact' or 'ideal', not '%s'", p->model_name);
+  if (model != 0 && model != 1) {
+    dr_logf(p, DR_ERROR, "parameter model must be 0 (contact) or 1 (ideal), not %d", model);
     return DR_ERROR;
   }
+  if (integ < 0 || integ > 2) {
+    dr_logf(p, DR_ERROR, "parameter integrator must be 0 (implicitfast), 1 (Euler) or 2 (RK4), not %d", integ);
+    return DR_ERROR;
+  }
+  p->contact = model == 0;
   snprintf(path, sizeof path, "%s%s", p->resources, p->contact ? "door_robot.xml" : "door_robot_ideal.xml");
   p->m = mj_loadXML(path, NULL, err, sizeof err);
   if (!p->m) {
@@ -246,15 +260,7 @@ static int load_model(dr_plant* p) {
   p->tmp2 = (mjtNum*)calloc(p->m->nv, sizeof(mjtNum));
   p->jac = (mjtNum*)calloc(3 * p->m->nv, sizeof(mjtNum));
   if (lookup(p) != DR_OK) return DR_ERROR;
-  if (strcmp(p->integrator_name, "implicitfast") == 0) p->m->opt.integrator = mjINT_IMPLICITFAST;
-  else if (strcmp(p->integrator_name, "euler") == 0) p->m->opt.integrator = mjINT_EULER;
-  else if (strcmp(p->integrator_name, "rk4") == 0) p->m->opt.integrator = mjINT_RK4;
-  else if (strcmp(p->integrator_name, "implicit") == 0) p->m->opt.integrator = mjINT_IMPLICIT;
-  else {
-    dr_logf(p, DR_ERROR, "parameter integrator must be implicitfast, euler, rk4 or implicit, not '%s'",
-            p->integrator_name);
-    return DR_ERROR;
-  }
+  p->m->opt.integrator = integ == 0 ? mjINT_IMPLICITFAST : integ == 1 ? mjINT_EULER : mjINT_RK4;
   return DR_OK;
 }
 
@@ -283,24 +289,13 @@ dr_plant* dr_new(const char* resources_dir, dr_log_fn log, void* env) {
 
 void dr_free(dr_plant* p) {
   if (!p) return;
-  if (p->d) mj_deleteData(p->d);
-  if (p->m) mj_deleteModel(p->m);
-  free(p->tmp1);
-  free(p->tmp2);
-  free(p->jac);
+  unload_model(p);
   free(p);
 }
 
 int dr_reset(dr_plant* p) {
   for (int i = 0; i < DR_NVARS; i++) p->v[i] = DR_VARS[i].start;
-  snprintf(p->model_name, sizeof p->model_name, "%s", DR_VARS[VR_P_model].sstart);
-  snprintf(p->integrator_name, sizeof p->integrator_name, "%s", DR_VARS[VR_P_integrator].sstart);
-  if (p->d) mj_deleteData(p->d);
-  if (p->m) mj_deleteModel(p->m);
-  p->d = NULL;
-  p->m = NULL;
-  free(p->tmp1); free(p->tmp2); free(p->jac);
-  p->tmp1 = p->tmp2 = p->jac = NULL;
+  unload_model(p);
   p->initialized = 0;
   p->outputs_dirty = 1;
   return DR_OK;
@@ -779,29 +774,16 @@ int dr_get_bool(dr_plant* p, unsigned vr, int* value) {
   return DR_OK;
 }
 
-int dr_set_string(dr_plant* p, unsigned vr, const char* value) {
-  if (check_vr(p, vr, 2) || check_set(p, vr)) return DR_ERROR;
-  char* dst = vr == VR_P_model ? p->model_name : p->integrator_name;
-  if (!value || strlen(value) >= 32) {
-    dr_logf(p, DR_ERROR, "bad value for %s", DR_VARS[vr].name);
-    return DR_ERROR;
-  }
-  if (strcmp(dst, value) != 0) {
-    snprintf(dst, 32, "%s", value);
-    /* a changed model or integrator: reload on initialisation */
-    if (p->d) mj_deleteData(p->d);
-    if (p->m) mj_deleteModel(p->m);
-    p->m = NULL;
-    p->d = NULL;
-    free(p->tmp1); free(p->tmp2); free(p->jac);
-    p->tmp1 = p->tmp2 = p->jac = NULL;
-  }
+int dr_set_int(dr_plant* p, unsigned vr, int value) {
+  if (check_vr(p, vr, 3) || check_set(p, vr)) return DR_ERROR;
+  if ((vr == VR_P_model || vr == VR_P_integrator) && p->v[vr] != (double)value) unload_model(p);  /* reload */
+  p->v[vr] = (double)value;
   p->outputs_dirty = 1;
   return DR_OK;
 }
 
-int dr_get_string(dr_plant* p, unsigned vr, const char** value) {
-  if (check_vr(p, vr, 2)) return DR_ERROR;
-  *value = vr == VR_P_model ? p->model_name : p->integrator_name;
+int dr_get_int(dr_plant* p, unsigned vr, int* value) {
+  if (check_vr(p, vr, 3)) return DR_ERROR;
+  *value = (int)p->v[vr];
   return DR_OK;
 }

@@ -16,8 +16,6 @@ typedef struct dr_plant {
   mjModel* m;
   mjData* d;
   double v[DR_NVARS];          /* every variable by value reference (booleans 0/1) */
-  char model_name[32];
-  char integrator_name[32];
   char resources[4096];        /* folder of the MJCF files, with a trailing '/' */
   int contact;                 /* 1: contact model, 0: ideal model */
   int initialized;
@@ -57,8 +55,8 @@ int dr_set_real(dr_plant* p, unsigned vr, double value);
 int dr_get_real(dr_plant* p, unsigned vr, double* value);
 int dr_set_bool(dr_plant* p, unsigned vr, int value);
 int dr_get_bool(dr_plant* p, unsigned vr, int* value);
-int dr_set_string(dr_plant* p, unsigned vr, const char* value);
-int dr_get_string(dr_plant* p, unsigned vr, const char** value);
+int dr_set_int(dr_plant* p, unsigned vr, int value);
+int dr_get_int(dr_plant* p, unsigned vr, int* value);
 void dr_logf(dr_plant* p, int status, const char* fmt, ...);
 
 #endif

@@ -153,9 +153,14 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-  (void)vr; (void)value;
-  if (nvr == 0) return fmi2OK;
-  return unsupported(c, "fmi2GetInteger (the FMU has no Integer variables)");
+  if (!c) return fmi2Error;
+  dr_plant* p = ((Inst*)c)->p;
+  for (size_t i = 0; i < nvr; i++) {
+    int x;
+    if (dr_get_int(p, vr[i], &x) != DR_OK) return fmi2Error;
+    value[i] = x;
+  }
+  return fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
@@ -170,11 +175,9 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-  if (!c) return fmi2Error;
-  dr_plant* p = ((Inst*)c)->p;
-  for (size_t i = 0; i < nvr; i++)
-    if (dr_get_string(p, vr[i], &value[i]) != DR_OK) return fmi2Error;
-  return fmi2OK;
+  (void)vr; (void)value;
+  if (nvr == 0) return fmi2OK;
+  return unsupported(c, "fmi2GetString (the FMU has no String variables)");
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
@@ -186,9 +189,11 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-  (void)vr; (void)value;
-  if (nvr == 0) return fmi2OK;
-  return unsupported(c, "fmi2SetInteger (the FMU has no Integer variables)");
+  if (!c) return fmi2Error;
+  dr_plant* p = ((Inst*)c)->p;
+  for (size_t i = 0; i < nvr; i++)
+    if (dr_set_int(p, vr[i], value[i]) != DR_OK) return fmi2Error;
+  return fmi2OK;
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
@@ -200,11 +205,9 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-  if (!c) return fmi2Error;
-  dr_plant* p = ((Inst*)c)->p;
-  for (size_t i = 0; i < nvr; i++)
-    if (dr_set_string(p, vr[i], value[i]) != DR_OK) return fmi2Error;
-  return fmi2OK;
+  (void)vr; (void)value;
+  if (nvr == 0) return fmi2OK;
+  return unsupported(c, "fmi2SetString (the FMU has no String variables)");
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)s; return unsupported(c, "fmi2GetFMUstate"); }

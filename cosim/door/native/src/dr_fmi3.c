@@ -161,21 +161,24 @@ fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
   return fmi3OK;
 }
 
-fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3String values[], size_t nValues) {
+fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[], size_t nValues) {
   if (!c) return fmi3Error;
   Inst* in = (Inst*)c;
-  if (!sizes_ok(in, nvr, nValues, "fmi3GetString")) return fmi3Error;
-  for (size_t i = 0; i < nvr; i++)
-    if (dr_get_string(in->p, vr[i], &values[i]) != DR_OK) return fmi3Error;
+  if (!sizes_ok(in, nvr, nValues, "fmi3GetInt32")) return fmi3Error;
+  for (size_t i = 0; i < nvr; i++) {
+    int x;
+    if (dr_get_int(in->p, vr[i], &x) != DR_OK) return fmi3Error;
+    values[i] = x;
+  }
   return fmi3OK;
 }
 
-fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[], size_t nValues) {
+fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 values[], size_t nValues) {
   if (!c) return fmi3Error;
   Inst* in = (Inst*)c;
-  if (!sizes_ok(in, nvr, nValues, "fmi3SetString")) return fmi3Error;
+  if (!sizes_ok(in, nvr, nValues, "fmi3SetInt32")) return fmi3Error;
   for (size_t i = 0; i < nvr; i++)
-    if (dr_set_string(in->p, vr[i], values[i]) != DR_OK) return fmi3Error;
+    if (dr_set_int(in->p, vr[i], values[i]) != DR_OK) return fmi3Error;
   return fmi3OK;
 }
 
@@ -201,10 +204,10 @@ NONE_OF(Int8, fmi3Int8)
 NONE_OF(UInt8, fmi3UInt8)
 NONE_OF(Int16, fmi3Int16)
 NONE_OF(UInt16, fmi3UInt16)
-NONE_OF(Int32, fmi3Int32)
 NONE_OF(UInt32, fmi3UInt32)
 NONE_OF(Int64, fmi3Int64)
 NONE_OF(UInt64, fmi3UInt64)
+NONE_OF(String, fmi3String)
 
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, size_t sz[], fmi3Binary v[], size_t n) {
   (void)vr; (void)sz; (void)v; (void)n;
