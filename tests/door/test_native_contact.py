@@ -3,7 +3,7 @@ that the Pinocchio plant's ideal constraints do not, and by how much the two dif
 
 * Grasp: two pads (geared fingers, ``grip_force`` each) close on the lever (a capsule) with Coulomb
   friction ``grip_friction``. Holding the handle against its spring at 30 / 60 deg the contact force
-  matches k theta / lever to 1 % (measured 0.1-0.4 %): the pads press on the lever's surface over
+  matches k theta / lever to 1 % (measured 0.08-0.13 %): the pads press on the lever's surface over
   a patch near the tip rather than at the tip point, and the contact is compliant (solref 3 ms).
   The Pinocchio weld transmits any force; the pads let go when the pull along the lever exceeds
   the friction (2 mu F_grip): slip is possible, and ``constraint_residual`` reports how far the
@@ -196,8 +196,8 @@ def test_handle_up_stop(native_unzipped, kit, upper):
     h = _hold_arm_run(native_unzipped, kit, dict(handle_angle0=-math.radians(60.0), handle_damping=0.0,
                                                  handle_stop_upper=upper), 200, ["handle_angle"])[:, 0]
     print(f"up-stop {upper} rad: max handle angle {h.max():.4f} rad")
-    if upper < 1.0:        # a soft limit (solref 2 ms): ~15 mrad of overshoot at a 40 rad/s impact
-        assert upper - 5e-3 < h.max() < upper + 0.03
+    if upper < 1.0:        # a soft limit (solref 2 ms): ~30 mrad of overshoot at a 40 rad/s impact
+        assert upper - 5e-3 < h.max() < upper + 0.05
     else:
         assert h.max() > 0.5                    # undamped: it overshoots far past 0 without the stop
 

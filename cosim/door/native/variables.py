@@ -41,7 +41,9 @@ def _pin(name):
 PARAMETERS = (
     ("model", 0, "", "0 = contact (wheels on the floor, gripper pads on the lever), 1 = ideal "
      "(the Pinocchio plant's structure: no-slip planar base, point-weld grasp, no contacts)", False),
-    ("integrator", 0, "", "MuJoCo integrator: 0 = implicitfast, 1 = semi-implicit Euler, 2 = RK4", False),
+    ("integrator", 2, "", "MuJoCo integrator: 2 = RK4 (default, as the Pinocchio plant), 0 = implicitfast "
+     "(about 3x faster; semi-implicit: the light wrist roll under high-gain control may chatter), "
+     "1 = semi-implicit Euler", False),
     _pin("substep"),
     _pin("base_damping"), _pin("base_yaw_damping"),
     _pin("friction_viscous"), _pin("friction_coulomb"), _pin("friction_zero_velocity"),
