@@ -105,12 +105,13 @@ def run_fmu(path, seconds, substep, case, read_outputs):
     if case == "zero":
         fmu, vr, outs = open_fmu(path, {"substep": substep})
         read = output_reader(fmu, outs, read_outputs) if read_outputs else None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for k in range(n):
             fmu.doStep(k * H, H)
             if read:
                 read()
         wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
     else:
         params, q = grasp_params(substep)
         fmu, vr, outs = open_fmu(path, params)
@@ -122,21 +123,22 @@ def run_fmu(path, seconds, substep, case, read_outputs):
         tangent = np.array([0.0, -math.sin(th), math.cos(th)])
         # a fixed pulling force (towards the robot) plus the handle hold, refreshed every 10 ms
         f = K_HANDLE * th / 0.1 * tangent + np.array([-4.0, 0.0, 0.0])
-        wall = 0.0
+        wall = cpu = 0.0
         tau = pull_inputs(np.array(fmu.getReal(vq)), f)
         for k in range(n):
             if k % 10 == 0:
                 tau = pull_inputs(np.array(fmu.getReal(vq)), f)
                 fmu.setReal(vt, list(tau))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fmu.doStep(k * H, H)
             if read:
                 read()
             wall += time.perf_counter() - t0
+            cpu += time.process_time() - c0
         assert fmu.getBoolean([vr["grasped"]])[0]
     fmu.terminate()
     fmu.freeInstance()
-    return wall / seconds
+    return wall / seconds, cpu / seconds
 
 
 def run_python(seconds, substep, case, read_outputs=False):
@@ -150,20 +152,21 @@ def run_python(seconds, substep, case, read_outputs=False):
     n = int(round(seconds / H))
     th = -math.radians(60.0)
     f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
-    wall = 0.0
+    wall = cpu = 0.0
     for k in range(n):
         if case == "grasp" and k % 10 == 0:
             p.tau[:] = pull_inputs(p.y[3:8], f)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         p.do_step(k * H, H)
         if read_outputs:
             outputs()
         wall += time.perf_counter() - t0
-    return wall / seconds
+        cpu += time.process_time() - c0
+    return wall / seconds, cpu / seconds
 
 
-def native_params(case, model, substep):
-    p = {"model": {"contact": 0, "ideal": 1}[model], "substep": substep}
+def native_params(case, model, substep, integrator=2):
+    p = {"model": {"contact": 0, "ideal": 1}[model], "substep": substep, "integrator": integrator}
     if case == "grasp":
         th = -math.radians(60.0)
         tip = np.array([0.66, -0.19 + 0.1 * math.cos(th), 0.76 + 0.1 * math.sin(th)])
@@ -197,11 +200,11 @@ def open_native(path, params):
     return fmu, vr, (outs, bouts), d, md
 
 
-def run_native(path, seconds, substep, case, model, read_outputs):
+def run_native(path, seconds, substep, case, model, read_outputs, integrator=2):
     n = int(round(seconds / H))
-    fmu, vr, outs, _, _ = open_native(path, native_params(case, model, substep))
+    fmu, vr, outs, _, _ = open_native(path, native_params(case, model, substep, integrator))
     read = output_reader(fmu, outs, read_outputs) if read_outputs else None
-    wall = 0.0
+    wall = cpu = 0.0
     if case == "grasp":
         fmu.setBoolean([vr["grasp"]], [True])
         vq = [vr[f"q[{i}]"] for i in range(1, 6)]
@@ -217,18 +220,19 @@ def run_native(path, seconds, substep, case, model, read_outputs):
             if model == "contact":      # the pads transmit no moment to speak of: damp the wrist
                 tau = tau - np.array([0.0, 0.0, 0.0, 1.0, 0.02]) * np.array(fmu.getReal(vqd))
             fmu.setReal(vt, list(tau))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fmu.doStep(k * H, H)
         if read:
             read()
         wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
     grasped = fmu.getBoolean([vr["grasped"]])[0]
     fmu.terminate()
     fmu.freeInstance()
-    return wall / seconds, grasped
+    return (wall / seconds, cpu / seconds), grasped
 
 
-def run_c_host(path, seconds, substep, case, model):
+def run_c_host(path, seconds, substep, case, model, integrator=2):
     """The plain C host: zero inputs (the grasp case holds the pull torques of the start pose)."""
     import subprocess
     import tempfile
@@ -238,15 +242,16 @@ def run_c_host(path, seconds, substep, case, model):
         exe = pathlib.Path(td) / "host"
         subprocess.run(["gcc", "-O2", f"-I{fmi_headers_dir()}", str(NATIVE / "host" / "fmi2_host.c"),
                         "-o", str(exe), "-ldl"], check=True)
-        fmu, vr, (reals, _), d, md = open_native(path, native_params(case, model, substep))
+        prm = native_params(case, model, substep, integrator)
+        fmu, vr, (reals, _), d, md = open_native(path, prm)
         fmu.terminate()
         fmu.freeInstance()
         args = [str(exe), d, md.coSimulation.modelIdentifier, md.guid, str(int(round(seconds / H)))]
-        for k, v in native_params(case, model, substep).items():
+        for k, v in prm.items():
             args.append(f"b{vr[k]}={int(v)}" if isinstance(v, bool) else f"i{vr[k]}={v}" if isinstance(v, int)
                         else f"r{vr[k]}={float(v)!r}")
         if case == "grasp":
-            q = np.array([native_params(case, model, substep)[f"q0[{i + 1}]"] for i in range(5)])
+            q = np.array([prm[f"q0[{i + 1}]"] for i in range(5)])
             th = -math.radians(60.0)
             f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
             fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
@@ -255,7 +260,8 @@ def run_c_host(path, seconds, substep, case, model):
         args += ["each"] + [f"o{r}" for r in reals]
         proc = subprocess.run(args, capture_output=True, text=True, check=True)
         wall = float(next(ln.split()[1] for ln in proc.stderr.splitlines() if ln.startswith("wall ")))
-    return wall / seconds
+        cpu = float(next(ln.split()[1] for ln in proc.stderr.splitlines() if ln.startswith("cpu ")))
+    return wall / seconds, cpu / seconds
 
 
 def main(argv=None):
@@ -274,7 +280,7 @@ def main(argv=None):
         load = ""
     print(f"communication step {H * 1e3:g} ms, sub-step {args.substep * 1e3:g} ms, "
           f"{args.seconds:g} s simulated per case, {os.cpu_count()} cores{load}")
-    print(f"{'case':<14}{'plant / layer':<62}{'wall s / sim s':>16}{'x real time':>14}")
+    print(f"{'case':<14}{'plant / layer':<66}{'wall s/sim s':>13}{'x real time':>12}{'CPU s/sim s':>13}{'x (CPU)':>9}")
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
         rows = []
         if not args.no_pinocchio:
@@ -284,18 +290,20 @@ def main(argv=None):
                 ("DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)", run_fmu(fmu2, args.seconds, args.substep, case, "raw")),
                 ("plain Python plant", run_python(args.seconds, args.substep, case)),
                 ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True))]
-        for model in ("contact", "ideal"):
+        for model, integ, iname in (("contact", 2, "RK4"), ("contact", 0, "implicitfast"),
+                                    ("ideal", 2, "RK4"), ("ideal", 0, "implicitfast")):
+            tag = f"DoorRobotNative.fmu ({model}, {iname})"
             # best of 3 (the native runs are short; a shared machine scatters single runs)
-            w, ok = min(run_native(native, args.seconds, args.substep, case, model, None) for _ in range(3))
-            rows.append((f"DoorRobotNative.fmu ({model}), fmpy, doStep only", w))
-            w, ok = min(run_native(native, args.seconds, args.substep, case, model, "raw") for _ in range(3))
-            rows.append((f"DoorRobotNative.fmu ({model}), fmpy, doStep + all outputs (raw)", w))
+            (w, ok) = min(run_native(native, args.seconds, args.substep, case, model, None, integ) for _ in range(3))
+            rows.append((f"{tag}, fmpy, doStep only", w))
+            (w, ok) = min(run_native(native, args.seconds, args.substep, case, model, "raw", integ) for _ in range(3))
+            rows.append((f"{tag}, fmpy, doStep + all outputs", w))
             if case == "grasp" and not ok:
-                print(f"  (native {model}: the grasp was lost during the pull)")
-            rows.append((f"DoorRobotNative.fmu ({model}), plain C host, doStep + all outputs",
-                         min(run_c_host(native, args.seconds, args.substep, case, model) for _ in range(3))))
-        for layer, w in rows:
-            print(f"{label:<14}{layer:<62}{w:>16.4f}{1.0 / w:>14.1f}")
+                print(f"  ({tag}: the open-loop pull worked the lever out of the pads)")
+            rows.append((f"{tag}, plain C host, doStep + all outputs",
+                         min(run_c_host(native, args.seconds, args.substep, case, model, integ) for _ in range(3))))
+        for layer, (w, c) in rows:
+            print(f"{label:<14}{layer:<66}{w:>13.4f}{1.0 / w:>12.1f}{c:>13.4f}{1.0 / max(c, 1e-9):>9.1f}")
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@
  * To stay independent of an XML parser the host takes `rVR=value` (Real), `bVR=0|1` (Boolean),
  * `iVR=n` (Integer), `sVR=text` (String) start values and prints, after the run, the Real outputs `oVR` it is asked
  * for, e.g. `o8 o9`; the argument `each` reads those outputs after every step (one fmi2GetReal
- * call), as an orchestrator does. The wall time of the stepping loop goes to stderr as
- * `wall SECONDS`. Exit code 0 when every call returned fmi2OK. Uses only libc + libdl. */
+ * call), as an orchestrator does. The wall and CPU time of the stepping loop go to stderr as
+ * `wall SECONDS` and `cpu SECONDS`. Exit code 0 when every call returned fmi2OK. Uses only libc + libdl. */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -110,14 +110,17 @@ int main(int argc, char** argv) {
     if (strcmp(argv[i], "each") == 0) each = 1;
     else if (argv[i][0] == 'o' && nout < 512) outs[nout++] = (fmi2ValueReference)atol(argv[i] + 1);
   }
-  struct timespec t0, t1;
+  struct timespec t0, t1, c0, c1;
   clock_gettime(CLOCK_MONOTONIC, &t0);
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
   for (long k = 0; k < steps; k++) {
     CHECK(fmi2DoStep(c, k * dt, dt, fmi2True));
     if (each && nout) CHECK(fmi2GetReal(c, outs, nout, vals));
   }
   clock_gettime(CLOCK_MONOTONIC, &t1);
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
   fprintf(stderr, "wall %.9f\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
+  fprintf(stderr, "cpu %.9f\n", (c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec));
   printf("fmi %s steps %ld\n", fmi2GetVersion(), steps);
   for (int i = 5; i < argc; i++) {
     if (argv[i][0] != 'o' || strcmp(argv[i], "each") == 0) continue;
