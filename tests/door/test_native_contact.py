@@ -37,14 +37,13 @@ KP = np.array([2000.0, 2000.0, 1000.0, 300.0, 5.0])
 KD = np.array([60.0, 60.0, 30.0, 10.0, 0.1])
 
 
-def _grasp_pose(theta):
+def _grasp_pose(kit, theta):
     """Arm at the lever tip turned to theta, the pads across the lever (gamma = pi/2 + theta)."""
-    from conftest import handle_tip_in_M
-    return robot.inverse_kinematics(handle_tip_in_M(theta), math.pi / 2, math.pi / 2 + theta, elbow=1)
+    return robot.inverse_kinematics(kit.handle_tip_in_M(theta), math.pi / 2, math.pi / 2 + theta, elbow=1)
 
 
 def _start(unzipped, kit, theta, extra=None):
-    q = _grasp_pose(theta)
+    q = _grasp_pose(kit, theta)
     pr = {f"q0[{i + 1}]": q[i] for i in range(5)}
     pr.update(FREE, handle_angle0=theta, grasp0=True, **(extra or {}))
     p = kit.Plant(unzipped, pr)
