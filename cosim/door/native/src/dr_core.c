@@ -18,6 +18,8 @@
 #define DR_MAGIC 0x5D0012ABCDEF
 #define V(name) (p->v[VR_P_##name])
 
+static void dr_control(const mjModel* m, mjData* d);
+
 /* ------------------------------------------------------------------ errors */
 static __thread jmp_buf* dr_jmp = NULL;
 static __thread char dr_errmsg[1024];
@@ -48,7 +50,23 @@ void dr_logf(dr_plant* p, int status, const char* fmt, ...) {
   }
 }
 
+/* MuJoCo's hooks are process globals of libmujoco, which another copy of this FMU (another
+ * unzip folder) or the mujoco Python package may share: point them at this copy whenever it
+ * calls into MuJoCo, and let go of them when its last instance is freed */
+static int dr_instances = 0;
+static void dr_hooks(void) {
+  mju_user_error = dr_mj_error;
+  mju_user_warning = dr_mj_warning;
+  mjcb_control = dr_control;
+}
+static void dr_unhook(void) {
+  if (mju_user_error == dr_mj_error) mju_user_error = NULL;
+  if (mju_user_warning == dr_mj_warning) mju_user_warning = NULL;
+  if (mjcb_control == dr_control) mjcb_control = NULL;
+}
+
 #define GUARD_BEGIN(p)                                                   \
+  dr_hooks();                                                            \
   jmp_buf jb_;                                                           \
   jmp_buf* prev_jmp_ = dr_jmp;                                           \
   dr_plant* prev_cur_ = dr_current;                                      \
@@ -265,13 +283,6 @@ static int load_model(dr_plant* p) {
 }
 
 dr_plant* dr_new(const char* resources_dir, dr_log_fn log, void* env) {
-  static int hooks = 0;
-  if (!hooks) {
-    mju_user_error = dr_mj_error;
-    mju_user_warning = dr_mj_warning;
-    mjcb_control = dr_control;
-    hooks = 1;
-  }
   dr_plant* p = (dr_plant*)calloc(1, sizeof(dr_plant));
   if (!p) return NULL;
   p->log = log;
@@ -284,6 +295,7 @@ dr_plant* dr_new(const char* resources_dir, dr_log_fn log, void* env) {
   memcpy(p->resources, resources_dir, n + 1);
   if (n && p->resources[n - 1] != '/') strcat(p->resources, "/");
   dr_reset(p);
+  dr_instances++;
   return p;
 }
 
@@ -291,6 +303,10 @@ void dr_free(dr_plant* p) {
   if (!p) return;
   unload_model(p);
   free(p);
+  if (--dr_instances <= 0) {
+    dr_instances = 0;
+    dr_unhook();
+  }
 }
 
 int dr_reset(dr_plant* p) {
@@ -365,7 +381,7 @@ static void collect_contact(dr_plant* p) {
       int pad = -1, lever_second = 0;
       if (g2 == p->g_lever && (g1 == p->g_pad_a || g1 == p->g_pad_b)) { pad = g1; lever_second = 1; }
       else if (g1 == p->g_lever && (g2 == p->g_pad_a || g2 == p->g_pad_b)) { pad = g2; lever_second = 0; }
-      if (pad < 0 || con->efc_address < 0) continue;
+      if (pad < 0 || con->efc_address < 0 || con->efc_address + con->dim > d->nefc) continue;
       mjtNum f6[6], fw[3];
       mj_contactForce(m, d, i, f6);
       /* contact frame rows: normal (geom1 -> geom2), tangents; f acts on geom2 */
