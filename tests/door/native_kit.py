@@ -3,12 +3,38 @@
 from __future__ import annotations
 
 import pathlib
+from ctypes import byref
 
 import pytest
 
 from cosim.door.native.build import build_native_fmus
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
+
+
+def _printer():
+    from fmpy.fmi1 import printLogMessage
+    from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+    return fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+_LOGGER = _printer()        # alive for the whole session
+
+
+@pytest.fixture(autouse=True)
+def live_fmpy_logger():
+    """fmpy's native logging proxy forwards every FMU's log message to ONE process-wide Python
+    logger (the last one registered with fmpy.logging.addLoggerProxy). cosim's FMU component
+    registers its own callbacks, which are freed with the component, so after a cosim run an FMU
+    driven through fmpy's default callbacks crashes the process at its first log message (a
+    cosim/fmpy problem, cosim/components/fmu.py, not of the FMU). Point the proxy at a logger
+    that lives as long as the session before each native test."""
+    from fmpy.fmi2 import fmi2CallbackFunctions
+    from fmpy.logging import addLoggerProxy
+    cb = fmi2CallbackFunctions()
+    cb.logger = _LOGGER
+    addLoggerProxy(byref(cb))
+    yield
 
 
 @pytest.fixture(scope="session")

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from native_kit import native_fmus, native_unzipped  # noqa: F401  (fixtures)
+from native_kit import live_fmpy_logger, native_fmus, native_unzipped  # noqa: F401  (fixtures)
 
 from cosim.door import robot
 from cosim.door.plant import DoorRobotPlant

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from cosim.door.native import build as nbuild
-from native_kit import native_fmus, native_unzipped  # noqa: F401  (fixtures)
+from native_kit import live_fmpy_logger, native_fmus, native_unzipped  # noqa: F401  (fixtures)
 
 OUTS = [f"q[{i}]" for i in range(1, 6)] + [f"qd[{i}]" for i in range(1, 6)] + \
        [f"base_pose[{i}]" for i in range(1, 4)] + [f"ee_pos[{i}]" for i in range(1, 4)] + \

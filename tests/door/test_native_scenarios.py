@@ -9,7 +9,7 @@ import pathlib
 
 import pytest
 import yaml
-from native_kit import native_fmus, native_unzipped  # noqa: F401  (fixtures)
+from native_kit import live_fmpy_logger, native_fmus, native_unzipped  # noqa: F401  (fixtures)
 
 from cosim.api import run_scenario
 

@@ -65,22 +65,22 @@ static void dr_unhook(void) {
   if (mjcb_control == dr_control) mjcb_control = NULL;
 }
 
+/* guarded calls are not nested; the thread-locals are cleared after each one, so that nothing
+ * stale survives (e.g. across a dlclose/dlopen of this library) */
 #define GUARD_BEGIN(p)                                                   \
   dr_hooks();                                                            \
   jmp_buf jb_;                                                           \
-  jmp_buf* prev_jmp_ = dr_jmp;                                           \
-  dr_plant* prev_cur_ = dr_current;                                      \
   dr_jmp = &jb_;                                                         \
   dr_current = (p);                                                      \
   if (setjmp(jb_)) {                                                     \
-    dr_jmp = prev_jmp_;                                                  \
-    dr_current = prev_cur_;                                              \
+    dr_jmp = NULL;                                                       \
+    dr_current = NULL;                                                   \
     dr_logf((p), DR_ERROR, "MuJoCo error: %s", dr_errmsg);               \
     return DR_ERROR;                                                     \
   }
 #define GUARD_END()        \
-  dr_jmp = prev_jmp_;      \
-  dr_current = prev_cur_;
+  dr_jmp = NULL;           \
+  dr_current = NULL;
 
 /* ------------------------------------------------------------------ forces */
 static dr_plant* plant_of(const mjData* d) {
