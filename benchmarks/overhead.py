@@ -8,6 +8,7 @@ preallocated numpy array. Prints wall time per step and the ratio a / b (target 
 
     python benchmarks/overhead.py [--steps 20000] [--repeat 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,12 +34,23 @@ KC, CC, STEP = 5.0, 0.5, 0.001
 def scenario_file(folder: Path, fmu: Path, steps: int) -> Path:
     (folder / "fmus").mkdir(parents=True, exist_ok=True)
     shutil.copy(fmu, folder / "fmus" / fmu.name)
-    data = {"name": "overhead", "time": {"start": 0.0, "stop": steps * STEP, "step": STEP},
-            "components": {"m1": {"fmu": f"fmus/{fmu.name}", "parameters": M1},
-                           "m2": {"fmu": f"fmus/{fmu.name}", "parameters": M2},
-                           "spring": {"python": "cosim.blocks:Spring", "parameters": {"k": KC, "c": CC}}},
-            "connections": ["m1.x -> spring.x1", "m1.v -> spring.v1", "m2.x -> spring.x2",
-                            "m2.v -> spring.v2", "spring.f1 -> m1.F", "spring.f2 -> m2.F"]}
+    data = {
+        "name": "overhead",
+        "time": {"start": 0.0, "stop": steps * STEP, "step": STEP},
+        "components": {
+            "m1": {"fmu": f"fmus/{fmu.name}", "parameters": M1},
+            "m2": {"fmu": f"fmus/{fmu.name}", "parameters": M2},
+            "spring": {"python": "cosim.blocks:Spring", "parameters": {"k": KC, "c": CC}},
+        },
+        "connections": [
+            "m1.x -> spring.x1",
+            "m1.v -> spring.v1",
+            "m2.x -> spring.x2",
+            "m2.v -> spring.v2",
+            "spring.f1 -> m1.F",
+            "spring.f2 -> m2.F",
+        ],
+    }
     path = folder / "overhead.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
@@ -58,8 +70,12 @@ def run_fmpy(fmu: Path, steps: int) -> float:
     unzip = extract(str(fmu))
     masses = []
     for name, params in (("m1", M1), ("m2", M2)):
-        s = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        s = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=unzip,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         s.instantiate()
         s.setReal([vr[k] for k in params], list(params.values()))
         s.setupExperiment(startTime=0.0)
@@ -77,7 +93,7 @@ def run_fmpy(fmu: Path, steps: int) -> float:
         t = k * STEP
         m1.setReal(f_vr, [f])
         m2.setReal(f_vr, [-f])
-        f_next = KC * (y2[0] - y1[0]) + CC * (y2[1] - y1[1])   # the spring sees x(t)
+        f_next = KC * (y2[0] - y1[0]) + CC * (y2[1] - y1[1])  # the spring sees x(t)
         m1.doStep(t, STEP)
         m2.doStep(t, STEP)
         y1, y2 = m1.getReal(out_vrs), m2.getReal(out_vrs)
@@ -97,7 +113,9 @@ def run_fmpy(fmu: Path, steps: int) -> float:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()

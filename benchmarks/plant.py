@@ -18,6 +18,7 @@ the lever between the pads (gamma = pi/2 + theta) and adds the fingers' weight t
 
     python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,13 +45,15 @@ K_HANDLE = 16.5 * 0.1 / math.radians(60.0)
 def open_fmu(path, params):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
+
     d = extract(str(path))
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     bouts = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Boolean"]
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="bench")
+    fmu = FMU2Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench"
+    )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -68,11 +71,14 @@ def output_reader(fmu, outs, mode):
     ctypes arrays, one fmi2GetReal and one fmi2GetBoolean call)."""
     reals, bools = outs
     if mode == "fmpy":
+
         def read():
             fmu.getReal(reals)
             fmu.getBoolean(bools)
+
         return read
     from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
+
     vr_r = (fmi2ValueReference * len(reals))(*reals)
     vr_b = (fmi2ValueReference * len(bools))(*bools)
     val_r = (fmi2Real * len(reals))()
@@ -83,6 +89,7 @@ def output_reader(fmu, outs, mode):
     def read():
         get_r(comp, vr_r, nr, val_r)
         get_b(comp, vr_b, nb, val_b)
+
     return read
 
 
@@ -148,7 +155,7 @@ def run_python(seconds, substep, case, read_outputs=False):
         params, q = grasp_params(substep)
         p.params.update(params)
     p.initialize()
-    outputs = getattr(p, "output_values", p.refresh)    # refresh(): plants before output_values()
+    outputs = getattr(p, "output_values", p.refresh)  # refresh(): plants before output_values()
     n = int(round(seconds / H))
     th = -math.radians(60.0)
     f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
@@ -179,13 +186,15 @@ def native_params(case, model, substep, integrator=2):
 def open_native(path, params):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
+
     d = extract(str(path))
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     bouts = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Boolean"]
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="bench")
+    fmu = FMU2Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench"
+    )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -217,7 +226,7 @@ def run_native(path, seconds, substep, case, model, read_outputs, integrator=2):
         if case == "grasp" and k % 10 == 0:
             q = np.array(fmu.getReal(vq))
             tau = pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers
-            if model == "contact":      # the pads transmit no moment to speak of: damp the wrist
+            if model == "contact":  # the pads transmit no moment to speak of: damp the wrist
                 tau = tau - np.array([0.0, 0.0, 0.0, 1.0, 0.02]) * np.array(fmu.getReal(vqd))
             fmu.setReal(vt, list(tau))
         t0, c0 = time.perf_counter(), time.process_time()
@@ -238,22 +247,40 @@ def run_c_host(path, seconds, substep, case, model, integrator=2):
     import tempfile
     from cosim.testing.cfmu import fmi_headers_dir
     from cosim.door.native.build import HERE as NATIVE
+
     with tempfile.TemporaryDirectory() as td:
         exe = pathlib.Path(td) / "host"
-        subprocess.run(["gcc", "-O2", f"-I{fmi_headers_dir()}", str(NATIVE / "host" / "fmi2_host.c"),
-                        "-o", str(exe), "-ldl"], check=True)
+        subprocess.run(
+            [
+                "gcc",
+                "-O2",
+                f"-I{fmi_headers_dir()}",
+                str(NATIVE / "host" / "fmi2_host.c"),
+                "-o",
+                str(exe),
+                "-ldl",
+            ],
+            check=True,
+        )
         prm = native_params(case, model, substep, integrator)
         fmu, vr, (reals, _), d, md = open_native(path, prm)
         fmu.terminate()
         fmu.freeInstance()
         args = [str(exe), d, md.coSimulation.modelIdentifier, md.guid, str(int(round(seconds / H)))]
         for k, v in prm.items():
-            args.append(f"b{vr[k]}={int(v)}" if isinstance(v, bool) else f"i{vr[k]}={v}" if isinstance(v, int)
-                        else f"r{vr[k]}={float(v)!r}")
+            args.append(
+                f"b{vr[k]}={int(v)}"
+                if isinstance(v, bool)
+                else f"i{vr[k]}={v}"
+                if isinstance(v, int)
+                else f"r{vr[k]}={float(v)!r}"
+            )
         if case == "grasp":
             q = np.array([prm[f"q0[{i + 1}]"] for i in range(5)])
             th = -math.radians(60.0)
-            f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
+            f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array(
+                [-4.0, 0.0, 0.0]
+            )
             fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
             tau = pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers
             args += [f"r{vr[f'tau[{i + 1}]']}={tau[i]!r}" for i in range(5)] + [f"b{vr['grasp']}=1"]
@@ -278,30 +305,56 @@ def main(argv=None):
         load = " (load average %.2f %.2f %.2f)" % os.getloadavg()
     except OSError:
         load = ""
-    print(f"communication step {H * 1e3:g} ms, sub-step {args.substep * 1e3:g} ms, "
-          f"{args.seconds:g} s simulated per case, {os.cpu_count()} cores{load}")
-    print(f"{'case':<14}{'plant / layer':<66}{'wall s/sim s':>13}{'x real time':>12}{'CPU s/sim s':>13}{'x (CPU)':>9}")
+    print(
+        f"communication step {H * 1e3:g} ms, sub-step {args.substep * 1e3:g} ms, "
+        f"{args.seconds:g} s simulated per case, {os.cpu_count()} cores{load}"
+    )
+    print(
+        f"{'case':<14}{'plant / layer':<66}{'wall s/sim s':>13}{'x real time':>12}{'CPU s/sim s':>13}{'x (CPU)':>9}"
+    )
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
         rows = []
         if not args.no_pinocchio:
             rows += [
-                ("DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
-                ("DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)", run_fmu(fmu2, args.seconds, args.substep, case, "fmpy")),
-                ("DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)", run_fmu(fmu2, args.seconds, args.substep, case, "raw")),
+                (
+                    "DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only",
+                    run_fmu(fmu2, args.seconds, args.substep, case, None),
+                ),
+                (
+                    "DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)",
+                    run_fmu(fmu2, args.seconds, args.substep, case, "fmpy"),
+                ),
+                (
+                    "DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)",
+                    run_fmu(fmu2, args.seconds, args.substep, case, "raw"),
+                ),
                 ("plain Python plant", run_python(args.seconds, args.substep, case)),
-                ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True))]
-        for model, integ, iname in (("contact", 2, "RK4"), ("contact", 0, "implicitfast"),
-                                    ("ideal", 2, "RK4"), ("ideal", 0, "implicitfast")):
+                ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
+            ]
+        for model, integ, iname in (
+            ("contact", 2, "RK4"),
+            ("contact", 0, "implicitfast"),
+            ("ideal", 2, "RK4"),
+            ("ideal", 0, "implicitfast"),
+        ):
             tag = f"DoorRobotNative.fmu ({model}, {iname})"
             # best of 3 (the native runs are short; a shared machine scatters single runs)
-            (w, ok) = min(run_native(native, args.seconds, args.substep, case, model, None, integ) for _ in range(3))
+            (w, ok) = min(
+                run_native(native, args.seconds, args.substep, case, model, None, integ) for _ in range(3)
+            )
             rows.append((f"{tag}, fmpy, doStep only", w))
-            (w, ok) = min(run_native(native, args.seconds, args.substep, case, model, "raw", integ) for _ in range(3))
+            (w, ok) = min(
+                run_native(native, args.seconds, args.substep, case, model, "raw", integ) for _ in range(3)
+            )
             rows.append((f"{tag}, fmpy, doStep + all outputs", w))
             if case == "grasp" and not ok:
                 print(f"  ({tag}: the open-loop pull worked the lever out of the pads)")
-            rows.append((f"{tag}, plain C host, doStep + all outputs",
-                         min(run_c_host(native, args.seconds, args.substep, case, model, integ) for _ in range(3))))
+            rows.append(
+                (
+                    f"{tag}, plain C host, doStep + all outputs",
+                    min(run_c_host(native, args.seconds, args.substep, case, model, integ) for _ in range(3)),
+                )
+            )
         for layer, (w, c) in rows:
             print(f"{label:<14}{layer:<66}{w:>13.4f}{1.0 / w:>12.1f}{c:>13.4f}{1.0 / max(c, 1e-9):>9.1f}")
 

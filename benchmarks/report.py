@@ -34,10 +34,11 @@ def main() -> None:
     out = write_report(root)
     t3 = time.perf_counter()
     rows = max(v.time.size for v in results.variants)
-    print(f"results: {len(results.variants)} variants x {rows} rows x "
-          f"{len(results.names)} columns ({root})")
-    print(f"load {t1 - t0:.2f} s, build {t2 - t1:.2f} s; write_report (load+build+write) "
-          f"{t3 - t2:.2f} s  [target < 5 s]")
+    print(f"results: {len(results.variants)} variants x {rows} rows x {len(results.names)} columns ({root})")
+    print(
+        f"load {t1 - t0:.2f} s, build {t2 - t1:.2f} s; write_report (load+build+write) "
+        f"{t3 - t2:.2f} s  [target < 5 s]"
+    )
     print(f"report.html {out.stat().st_size / 1e6:.2f} MB  [target < 10 MB]  {out}")
 
 

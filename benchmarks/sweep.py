@@ -10,6 +10,7 @@ Carlo over the plant), long enough (about 0.2 s each) for the parallel part to d
 transfer, journal and tables. Each timing is the best of ``--repeat`` (other load on the machine
 only ever makes a timing longer). ``--dask`` also times a ``distributed.LocalCluster`` (processes).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,10 +37,19 @@ def setup(folder: Path, runs: int, stop: float) -> Path:
     scenario["time"] = {"start": 0.0, "stop": stop, "step": 0.001}
     scenario["components"]["plant"]["parameters"]["substeps"] = 8
     (folder / "tracking.yaml").write_text(yaml.safe_dump(scenario, sort_keys=False))
-    sweep = {"name": "bench", "scenario": "tracking.yaml", "variants": ["robust_adaptive"],
-             "monte_carlo": {"samples": runs, "seed": 1, "parameters": {
-                 "components.plant.parameters.m": {"uniform": [1.5, 2.5]},
-                 "components.plant.parameters.mu": {"uniform": [0.0, 0.1]}}}}
+    sweep = {
+        "name": "bench",
+        "scenario": "tracking.yaml",
+        "variants": ["robust_adaptive"],
+        "monte_carlo": {
+            "samples": runs,
+            "seed": 1,
+            "parameters": {
+                "components.plant.parameters.m": {"uniform": [1.5, 2.5]},
+                "components.plant.parameters.mu": {"uniform": [0.0, 0.1]},
+            },
+        },
+    }
     path = folder / "sweep.yaml"
     path.write_text(yaml.safe_dump(sweep, sort_keys=False))
     return path
@@ -49,8 +59,7 @@ def direct(path: Path, out: Path) -> float:
     plan = make_plan(load_sweep(path))
     t0 = time.perf_counter()
     for run in plan.runs:
-        run_variant(plan.scenario.with_overrides(run.overrides), run.variant, out / run.key,
-                    progress=False)
+        run_variant(plan.scenario.with_overrides(run.overrides), run.variant, out / run.key, progress=False)
     return time.perf_counter() - t0
 
 
@@ -73,29 +82,49 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         path = setup(tmp, args.runs, args.stop)
-        timed_sweep(path, tmp / "warm", workers=1)           # warm caches (imports, files)
-        t_direct, t1, t2 = (min(ts) for ts in zip(*[
-            (direct(path, tmp / f"direct{i}"), timed_sweep(path, tmp / "w1", workers=1),
-             timed_sweep(path, tmp / "w2", workers=2)) for i in range(max(1, args.repeat))]))
+        timed_sweep(path, tmp / "warm", workers=1)  # warm caches (imports, files)
+        t_direct, t1, t2 = (
+            min(ts)
+            for ts in zip(
+                *[
+                    (
+                        direct(path, tmp / f"direct{i}"),
+                        timed_sweep(path, tmp / "w1", workers=1),
+                        timed_sweep(path, tmp / "w2", workers=2),
+                    )
+                    for i in range(max(1, args.repeat))
+                ]
+            )
+        )
         n = args.runs
-        print(f"{n} runs of {args.stop:g} s simulated ({os.cpu_count()} cores, best of {args.repeat}, "
-              f"load average {os.getloadavg()[0]:.1f})")
-        print(f"  direct (run_variant in-process, sequential): {t_direct:6.2f} s  "
-              f"({1000 * t_direct / n:.0f} ms per run)")
+        print(
+            f"{n} runs of {args.stop:g} s simulated ({os.cpu_count()} cores, best of {args.repeat}, "
+            f"load average {os.getloadavg()[0]:.1f})"
+        )
+        print(
+            f"  direct (run_variant in-process, sequential): {t_direct:6.2f} s  "
+            f"({1000 * t_direct / n:.0f} ms per run)"
+        )
         print(f"  sweep, 1 local worker:                      {t1:6.2f} s")
         print(f"  sweep, 2 local workers:                     {t2:6.2f} s")
         print(f"speed-up 2 workers vs 1: {t1 / t2:.2f}x")
-        print(f"per-run overhead of the sweep machinery (1 worker vs direct): "
-              f"{1000 * (t1 - t_direct) / n:+.1f} ms per run "
-              f"({100 * (t1 - t_direct) / t_direct:+.1f} %)")
+        print(
+            f"per-run overhead of the sweep machinery (1 worker vs direct): "
+            f"{1000 * (t1 - t_direct) / n:+.1f} ms per run "
+            f"({100 * (t1 - t_direct) / t_direct:+.1f} %)"
+        )
         if args.dask:
             from distributed import LocalCluster
+
             for workers in (1, 2):
-                with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                with LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster:
                     td = timed_sweep(path, tmp / f"d{workers}", scheduler=cluster.scheduler_address)
-                print(f"  sweep, Dask LocalCluster {workers} worker(s):         {td:6.2f} s "
-                      f"({1000 * (td - t_direct) / n:+.1f} ms per run vs direct)")
+                print(
+                    f"  sweep, Dask LocalCluster {workers} worker(s):         {td:6.2f} s "
+                    f"({1000 * (td - t_direct) / n:+.1f} ms per run vs direct)"
+                )
     return 0
 
 

@@ -29,6 +29,7 @@ __all__ = list(_LAZY)
 def __getattr__(name):
     if name in _LAZY:
         import importlib
+
         module, attr = _LAZY[name]
         return getattr(importlib.import_module(module), attr)
     raise AttributeError(f"module 'cosim' has no attribute {name!r}")

@@ -1,4 +1,5 @@
 """The library API behind the CLI: load, run variants, write results, metrics and report."""
+
 from __future__ import annotations
 
 import importlib
@@ -45,8 +46,13 @@ def _load_metrics_function(spec: str, loaded: LoadedScenario):
         raise ScenarioError(f"metrics: cannot load {spec!r}: {exc}", where=str(loaded.path)) from None
 
 
-def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
-                progress: bool = True, system: System | None = None) -> RunResult:
+def run_variant(
+    loaded: LoadedScenario,
+    variant: str | None,
+    out: Path,
+    progress: bool = True,
+    system: System | None = None,
+) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
@@ -88,9 +94,14 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
     metrics_meta.setdefault("wall_time_s", {"unit": "s", "better": "lower", "label": "wall time"})
     sim_time = outcome.stopped_at - sc.time.start
     run_meta = {
-        "scenario": {"name": loaded.name, "description": loaded.base.description,
-                     "variant_description": sc.description, "file": str(loaded.path),
-                     "hash": loaded.hash, "fingerprint": scenario_fingerprint(sc)},
+        "scenario": {
+            "name": loaded.name,
+            "description": loaded.base.description,
+            "variant_description": sc.description,
+            "file": str(loaded.path),
+            "hash": loaded.hash,
+            "fingerprint": scenario_fingerprint(sc),
+        },
         "variant": name,
         "overrides": loaded.overrides(variant),
         "algorithm": sc.algorithm,
@@ -117,9 +128,14 @@ def run_variant(loaded: LoadedScenario, variant: str | None, out: Path,
     return RunResult(name, outcome, folder, results, metrics)
 
 
-def run_scenario(path: str | Path, variant: str | None = None, out: str | Path | None = None,
-                 progress: bool = True, report: bool = True,
-                 overrides: dict | None = None) -> list[RunResult]:
+def run_scenario(
+    path: str | Path,
+    variant: str | None = None,
+    out: str | Path | None = None,
+    progress: bool = True,
+    report: bool = True,
+    overrides: dict | None = None,
+) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
@@ -132,7 +148,7 @@ def run_scenario(path: str | Path, variant: str | None = None, out: str | Path |
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names = [variant] if variant is not None else (list(loaded.variants) or [None])
-    systems = build_systems(loaded, names)   # fail on bad input before anything runs
+    systems = build_systems(loaded, names)  # fail on bad input before anything runs
     runs = []
     for v in names:
         runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v]))
@@ -160,10 +176,12 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
     names = variants if variants is not None else (list(loaded.variants) or [None])
     summaries = []
     for v, system in build_systems(loaded, names).items():
-        summaries.append(f"{v or 'base'}: {len(system.components)} components, "
-                         f"{len(system.connections)} connections, {len(system.record_names)} recorded "
-                         f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
-                         f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})")
+        summaries.append(
+            f"{v or 'base'}: {len(system.components)} components, "
+            f"{len(system.connections)} connections, {len(system.record_names)} recorded "
+            f"signals, {system.n_steps} steps of {system.scenario.time.step:g} s "
+            f"({system.scenario.algorithm}; order {' -> '.join(c.name for c in system.order)})"
+        )
     return summaries
 
 

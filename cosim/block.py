@@ -23,6 +23,7 @@ per-step allocation or name lookup happens. Scalar ports read as ``float`` (or `
 copy it if you keep it past the step. Parameters are plain attributes, set from the
 scenario's ``parameters:`` before ``setup`` and changeable by scenario events.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,8 +36,7 @@ class _PortDecl:
 
     causality = ""
 
-    def __init__(self, size: int = 1, unit: str = "", description: str = "",
-                 type: str = REAL, start=0.0):
+    def __init__(self, size: int = 1, unit: str = "", description: str = "", type: str = REAL, start=0.0):
         if int(size) < 1:
             raise ValueError(f"port size must be >= 1, got {size}")
         self.size = int(size)

@@ -1,4 +1,5 @@
 """Small general-purpose Python blocks for wiring scenarios (sources, gains, couplings)."""
+
 from __future__ import annotations
 
 import math

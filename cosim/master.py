@@ -5,6 +5,7 @@ and the last one is exactly ``stop``. Per step the master only moves numbers bet
 preallocated buffers (``np.take`` into each component's input buffer) and calls the
 components; every name was resolved by ``system.build_system``.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,10 +23,10 @@ from .system import System
 class Outcome:
     """How a run ended."""
 
-    status: str              # "completed" | "failed" | "interrupted"
+    status: str  # "completed" | "failed" | "interrupted"
     stop_reason: str
-    steps: int               # communication steps completed
-    stopped_at: float        # simulated time reached
+    steps: int  # communication steps completed
+    stopped_at: float  # simulated time reached
     wall_time_s: float
     error_where: str | None = None
 
@@ -40,15 +41,23 @@ class _Progress:
         if enabled:
             try:
                 from tqdm import tqdm
+
                 # disable=None: no bar when stderr is not a terminal (CI logs, pipes)
-                self.bar = tqdm(total=total, desc=label, unit="step", delay=1.0, leave=False,
-                                dynamic_ncols=True, disable=None)
+                self.bar = tqdm(
+                    total=total,
+                    desc=label,
+                    unit="step",
+                    delay=1.0,
+                    leave=False,
+                    dynamic_ncols=True,
+                    disable=None,
+                )
             except ImportError:  # pragma: no cover - tqdm is a dependency
                 self.bar = None
 
     def update(self, k: int):
         if self.bar is not None and k % self.every == 0:
-            self.bar.update(k - self.done)   # tqdm honours ``delay`` and its refresh rate
+            self.bar.update(k - self.done)  # tqdm honours ``delay`` and its refresh rate
             self.done = k
 
     def close(self):
@@ -78,13 +87,12 @@ class Master:
         if math.isfinite(bus.sum()):
             return
         bad = np.flatnonzero(~np.isfinite(bus))
-        if not len(bad):   # the sum overflowed but every value is finite
+        if not len(bad):  # the sum overflowed but every value is finite
             return
         slot = int(bad[0])
         name = self.system.slot_name(slot)
         comp = name.partition(".")[0]
-        raise ComponentError(f"output {name} is {bus[slot]} at t={t:g}",
-                             where=f"component {comp!r}", time=t)
+        raise ComponentError(f"output {name} is {bus[slot]} at t={t:g}", where=f"component {comp!r}", time=t)
 
     # -- the run ---------------------------------------------------------------------------
     def run(self) -> Outcome:
@@ -107,10 +115,10 @@ class Master:
                 c.initialize(start, stop)
             if 0 in events:
                 self._apply(events[0])
-            for c in sysm.order:   # initial outputs, sources before their targets
+            for c in sysm.order:  # initial outputs, sources before their targets
                 np.take(bus, gather[c.name], out=c.in_buf)
                 c.start(start)
-            rec.record(0, bus)          # recorded before the check, so a NaN row is kept
+            rec.record(0, bus)  # recorded before the check, so a NaN row is kept
             self._check_finite(start)
             jacobi = sc.algorithm == "jacobi"
             while k < n:

@@ -3,6 +3,7 @@
 A port is a named, typed, fixed-size vector of scalars. FMU scalars named ``q[1]`` ...
 ``q[5]`` form one port ``q`` of size 5; a Python block declares its ports directly.
 """
+
 from __future__ import annotations
 
 import re
@@ -14,11 +15,18 @@ REAL, INTEGER, BOOLEAN = "Real", "Integer", "Boolean"
 DTYPES = (REAL, INTEGER, BOOLEAN)
 
 _TYPE_ALIASES = {
-    "real": REAL, "float": REAL, "float64": REAL, "float32": REAL, "double": REAL,
-    "integer": INTEGER, "int": INTEGER, "enumeration": INTEGER,
+    "real": REAL,
+    "float": REAL,
+    "float64": REAL,
+    "float32": REAL,
+    "double": REAL,
+    "integer": INTEGER,
+    "int": INTEGER,
+    "enumeration": INTEGER,
     **{f"int{n}": INTEGER for n in (8, 16, 32, 64)},
     **{f"uint{n}": INTEGER for n in (8, 16, 32, 64)},
-    "boolean": BOOLEAN, "bool": BOOLEAN,
+    "boolean": BOOLEAN,
+    "bool": BOOLEAN,
 }
 
 
@@ -35,14 +43,14 @@ class Port:
     """One port of a component, as the system builder sees it."""
 
     name: str
-    dtype: str                      # Real / Integer / Boolean
-    causality: str                  # input / output / parameter
+    dtype: str  # Real / Integer / Boolean
+    causality: str  # input / output / parameter
     size: int = 1
     unit: str = ""
     description: str = ""
-    refs: list = field(default_factory=list)   # FMU value references, one per element
+    refs: list = field(default_factory=list)  # FMU value references, one per element
     start: list | None = None
-    fmi_type: str = ""              # the FMU's own type name (Float64, Int32, ...), if any
+    fmi_type: str = ""  # the FMU's own type name (Float64, Int32, ...), if any
 
     def element_names(self, component: str) -> list[str]:
         """Column names: ``comp.port`` for scalars, ``comp.port[i]`` (1-based) for arrays."""

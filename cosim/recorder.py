@@ -1,4 +1,5 @@
 """Preallocated recording of selected bus slots, one row per communication point."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,4 +23,4 @@ class Recorder:
 
     def filled(self) -> tuple[np.ndarray, np.ndarray]:
         """(ticks, data) of the rows written so far."""
-        return self.ticks[:self.rows], self.data[:self.rows]
+        return self.ticks[: self.rows], self.data[: self.rows]

@@ -1,4 +1,5 @@
 """Writing and reading a run's results: ``signals.csv`` and ``run.json`` per variant."""
+
 from __future__ import annotations
 
 import json
@@ -48,6 +49,7 @@ def write_signals(path: Path, time: np.ndarray, names: list[str], data: np.ndarr
     """CSV with a ``time`` column; written by pyarrow (fast for 40 000 x 60 values)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
+
     columns = [pa.array(time)] + [pa.array(data[:, i]) for i in range(data.shape[1])]
     table = pa.Table.from_arrays(columns, names=["time", *names])
     pacsv.write_csv(table, str(path))
@@ -55,12 +57,14 @@ def write_signals(path: Path, time: np.ndarray, names: list[str], data: np.ndarr
 
 def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
     import pyarrow.csv as pacsv
+
     table = pacsv.read_csv(str(path))
     names = table.column_names
     if not names or names[0] != "time":
         raise ValueError(f"{path}: the first column must be 'time'")
-    cols = [np.asarray(table.column(i).to_numpy(zero_copy_only=False), dtype=float)
-            for i in range(len(names))]
+    cols = [
+        np.asarray(table.column(i).to_numpy(zero_copy_only=False), dtype=float) for i in range(len(names))
+    ]
     data = np.column_stack(cols[1:]) if len(cols) > 1 else np.zeros((len(cols[0]), 0))
     return cols[0], names[1:], data
 

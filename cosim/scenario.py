@@ -4,6 +4,7 @@ A scenario names components, wires their ports and fixes the communication step;
 are named partial scenarios deep-merged onto the base. Everything a user can get wrong
 is reported with the file, the line and what would be valid.
 """
+
 from __future__ import annotations
 
 import copy
@@ -45,7 +46,8 @@ class TimeSpec(BaseModel):
         n = (self.stop - self.start) / self.step
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ValueError(
-                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}")
+                f"stop - start ({self.stop - self.start}) is not a whole number of steps of {self.step}"
+            )
         return self
 
     @property
@@ -182,7 +184,7 @@ class LoadedScenario:
         self.base = base
         self.variants = variants
         self.hash = hashlib.sha256(source.text.encode()).hexdigest()
-        self.extra_overrides: dict = {}   # applied on top of every variant (sweeps, --set)
+        self.extra_overrides: dict = {}  # applied on top of every variant (sweeps, --set)
 
     @property
     def name(self) -> str:
@@ -197,8 +199,9 @@ class LoadedScenario:
             return self.base
         if variant not in self.variants:
             valid = ", ".join(["base", *self.variants])
-            raise ScenarioError(f"unknown variant {variant!r}; this scenario has: {valid}",
-                                where=str(self.path))
+            raise ScenarioError(
+                f"unknown variant {variant!r}; this scenario has: {valid}", where=str(self.path)
+            )
         return self.variants[variant]
 
     def overrides(self, variant: str | None) -> dict:
@@ -226,8 +229,10 @@ class LoadedScenario:
             try:
                 models[name] = Scenario.model_validate(scenario)
             except ValidationError as exc:
-                raise ScenarioError(f"with overrides {json.dumps(overrides, sort_keys=True)} "
-                                    f"({name}):\n" + _format_errors(exc, self.source)) from None
+                raise ScenarioError(
+                    f"with overrides {json.dumps(overrides, sort_keys=True)} "
+                    f"({name}):\n" + _format_errors(exc, self.source)
+                ) from None
         new = copy.copy(self)
         new.base = models.pop("base")
         new.variants = models
@@ -256,7 +261,9 @@ def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ())
 
 
 _KEYS = {
-    (): Scenario, ("time",): TimeSpec, ("report",): ReportSpec,
+    (): Scenario,
+    ("time",): TimeSpec,
+    ("report",): ReportSpec,
 }
 
 
@@ -280,8 +287,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
-        raise ScenarioError("a scenario must be a YAML mapping (name:, time:, components:, ...)",
-                            where=str(source.path))
+        raise ScenarioError(
+            "a scenario must be a YAML mapping (name:, time:, components:, ...)", where=str(source.path)
+        )
     try:
         base = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -293,8 +301,9 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         try:
             variants[name] = Scenario.model_validate(merged)
         except ValidationError as exc:
-            raise ScenarioError(f"in variant {name!r}:\n"
-                                + _format_errors(exc, source, ("variants", name))) from None
+            raise ScenarioError(
+                f"in variant {name!r}:\n" + _format_errors(exc, source, ("variants", name))
+            ) from None
     return LoadedScenario(source, base, variants)
 
 
@@ -305,10 +314,12 @@ def parse_assignment(text: str) -> dict:
     the rest is one parameter name, so FMU names with dots or brackets work.
     """
     import yaml
+
     path, eq, raw = text.partition("=")
     if not eq or not path.strip():
-        raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. "
-                            "components.controller.parameters.model_error=0.0")
+        raise ScenarioError(
+            f"--set {text!r}: expected PATH=VALUE, e.g. components.controller.parameters.model_error=0.0"
+        )
     keys = path.strip().split(".")
     if len(keys) > 4 and keys[0] == "components" and keys[2] == "parameters":
         keys = keys[:3] + [".".join(keys[3:])]

@@ -4,6 +4,7 @@ Everything name-based happens here, once: connections are resolved to integer sl
 one shared float64 signal bus, recorded signals to a slot index array, events to ticks.
 The master then only moves numbers.
 """
+
 from __future__ import annotations
 
 import fnmatch
@@ -24,7 +25,7 @@ from .scenario import CONNECTION, LoadedScenario, Scenario
 class Endpoint:
     component: Component
     port: Port
-    index: int | None          # 1-based element, or None for the whole port
+    index: int | None  # 1-based element, or None for the whole port
     text: str
 
     @property
@@ -49,7 +50,7 @@ class Connection:
 class Event:
     tick: int
     time: float
-    actions: list = field(default_factory=list)   # (kind, component, name, value, bus slots)
+    actions: list = field(default_factory=list)  # (kind, component, name, value, bus slots)
 
 
 @dataclass
@@ -65,7 +66,7 @@ class System:
     record_units: dict[str, str]
     events: list[Event]
     n_steps: int
-    slot_names: list[str] = field(default_factory=list)   # bus slot -> signal, for messages
+    slot_names: list[str] = field(default_factory=list)  # bus slot -> signal, for messages
 
     def component(self, name: str) -> Component:
         return next(c for c in self.components if c.name == name)
@@ -96,10 +97,12 @@ def _missing_ports_message(missing: list[PortNotFound]) -> str:
             continue
         lacks = {k: sorted({e.port for e in excs if e.kind == k}) for k in ("input", "output")}
         wanted = "; ".join(f"{k}s {', '.join(v)}" for k, v in lacks.items() if v)
-        lines.append(f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
-                     f"  {name} has inputs: {', '.join(comp.inputs) or '(none)'}\n"
-                     f"  {name} has outputs: {', '.join(comp.outputs) or '(none)'}\n"
-                     f"  first use: {excs[0].where}")
+        lines.append(
+            f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
+            f"  {name} has inputs: {', '.join(comp.inputs) or '(none)'}\n"
+            f"  {name} has outputs: {', '.join(comp.outputs) or '(none)'}\n"
+            f"  first use: {excs[0].where}"
+        )
     return "\n".join(lines)
 
 
@@ -109,8 +112,10 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         raise ScenarioError(f"{text!r} must be 'component.port'", where=where)
     comp = comps.get(comp_name)
     if comp is None:
-        raise ScenarioError(f"unknown component {comp_name!r}{closest(comp_name, comps)}; "
-                            f"components: {', '.join(comps)}", where=where)
+        raise ScenarioError(
+            f"unknown component {comp_name!r}{closest(comp_name, comps)}; components: {', '.join(comps)}",
+            where=where,
+        )
     wanted, other = (comp.outputs, comp.inputs) if role == "source" else (comp.inputs, comp.outputs)
     kind = "output" if role == "source" else "input"
     base, index = port_text, None
@@ -119,39 +124,52 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
         if i is not None and (b in wanted or b in other):
             base, index = b, i
     if port_text in comp.parameters and port_text not in wanted and port_text not in other:
-        raise ScenarioError(f"{comp_name}.{port_text} is a parameter, not a port; set it under "
-                            f"components.{comp_name}.parameters (or change it with an event)",
-                            where=where)
+        raise ScenarioError(
+            f"{comp_name}.{port_text} is a parameter, not a port; set it under "
+            f"components.{comp_name}.parameters (or change it with an event)",
+            where=where,
+        )
     if base in other and base not in wanted:
         if role == "source":
-            msg = (f"{comp_name}.{base} is an input; a connection's source must be an output "
-                   f"(outputs of {comp_name}: {', '.join(comp.outputs) or '(none)'})")
+            msg = (
+                f"{comp_name}.{base} is an input; a connection's source must be an output "
+                f"(outputs of {comp_name}: {', '.join(comp.outputs) or '(none)'})"
+            )
         else:
-            msg = (f"{comp_name}.{base} is an output and cannot be connected as a sink; "
-                   f"the target must be an input (inputs of {comp_name}: {', '.join(comp.inputs) or '(none)'})")
+            msg = (
+                f"{comp_name}.{base} is an output and cannot be connected as a sink; "
+                f"the target must be an input (inputs of {comp_name}: {', '.join(comp.inputs) or '(none)'})"
+            )
         raise ScenarioError(msg, where=where)
     port = wanted.get(base)
     if port is None:
-        raise PortNotFound(f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
-                           f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}", where=where,
-                           component=comp, kind=kind, port=port_text)
+        raise PortNotFound(
+            f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
+            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}",
+            where=where,
+            component=comp,
+            kind=kind,
+            port=port_text,
+        )
     if index is not None and not (1 <= index <= port.size):
-        raise ScenarioError(f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range",
-                            where=where)
+        raise ScenarioError(
+            f"{comp_name}.{base} has elements 1..{port.size}; [{index}] is out of range", where=where
+        )
     return Endpoint(comp, port, index, text)
 
 
 def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection]:
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
-    problems: list[PortNotFound] = []   # all at once: a swapped plant shows every misfit
+    problems: list[PortNotFound] = []  # all at once: a swapped plant shows every misfit
     parsed = []
     for i, text in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         m = CONNECTION.match(text)
         if not m:
-            raise ScenarioError(f"connection {text!r} must look like 'comp.output -> comp.input'",
-                                where=where)
+            raise ScenarioError(
+                f"connection {text!r} must look like 'comp.output -> comp.input'", where=where
+            )
         ends = []
         for side, role in (("src", "source"), ("dst", "target")):
             try:
@@ -164,19 +182,26 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
         raise ScenarioError(_missing_ports_message(problems))
     for where, src, dst in parsed:
         if src.port.dtype != dst.port.dtype:
-            raise ScenarioError(f"type mismatch: {src.text} is {src.port.dtype} but {dst.text} is "
-                                f"{dst.port.dtype}", where=where)
+            raise ScenarioError(
+                f"type mismatch: {src.text} is {src.port.dtype} but {dst.text} is {dst.port.dtype}",
+                where=where,
+            )
         if src.size != dst.size:
-            raise ScenarioError(f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} "
-                                f"has {dst.size}", where=where)
+            raise ScenarioError(
+                f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} has {dst.size}",
+                where=where,
+            )
         conn = Connection(src, dst, where)
         elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
         for e in elements:
             key = (dst.component.name, dst.port.name, e)
             if key in driven:
                 first = driven[key]
-                raise ScenarioError(f"input {dst.component.name}.{dst.port.name} is driven twice: "
-                                    f"by {first.src.text} ({first.where}) and by {src.text}", where=where)
+                raise ScenarioError(
+                    f"input {dst.component.name}.{dst.port.name} is driven twice: "
+                    f"by {first.src.text} ({first.where}) and by {src.text}",
+                    where=where,
+                )
             driven[key] = conn
         result.append(conn)
     return result
@@ -221,10 +246,13 @@ def _check_algebraic_loops(components, ft_edges, loaded):
                 cycle = stack[start:]
                 spelled = " -> ".join(f"{c.src.text} -> {c.dst.text}" for c in cycle)
                 raise ScenarioError(
-                    "algebraic loop: these direct-feedthrough connections form a cycle: " + spelled
+                    "algebraic loop: these direct-feedthrough connections form a cycle: "
+                    + spelled
                     + ". Break it with a component that is not direct feedthrough (a delay, an FMU), "
                     "or declare direct_feedthrough = False where an output does not depend on the "
-                    "inputs of the same step", where=str(loaded.path))
+                    "inputs of the same step",
+                    where=str(loaded.path),
+                )
             if state.get(nxt) is None:
                 visit(nxt)
             stack.pop()
@@ -239,8 +267,9 @@ def _glob_escape(name: str) -> str:
     return re.sub(r"([\[\]])", r"[\1]", name)
 
 
-def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
-                    inputs: list[tuple[str, str, int]]) -> list[int]:
+def _select_records(
+    sc: Scenario, loaded, outputs: list[tuple[str, str, int]], inputs: list[tuple[str, str, int]]
+) -> list[int]:
     """Indices into ``outputs + inputs`` (element name, port name, slot) for the record list."""
     if sc.record is None:
         return list(range(len(outputs)))
@@ -254,15 +283,21 @@ def _select_records(sc: Scenario, loaded, outputs: list[tuple[str, str, int]],
             hits = [k for k, (el, port, _) in enumerate(both) if pattern in (el, port)]
         if not hits and any(ch in pattern for ch in "*?["):
             if pattern.count("[") != pattern.count("]"):
-                raise ScenarioError(f"record pattern {pattern!r} is not a valid glob (unbalanced '[')",
-                                    where=where)
-            hits = [k for k, (el, port, _) in enumerate(outputs)
-                    if fnmatch.fnmatchcase(port, pattern) or fnmatch.fnmatchcase(el, pattern)]
+                raise ScenarioError(
+                    f"record pattern {pattern!r} is not a valid glob (unbalanced '[')", where=where
+                )
+            hits = [
+                k
+                for k, (el, port, _) in enumerate(outputs)
+                if fnmatch.fnmatchcase(port, pattern) or fnmatch.fnmatchcase(el, pattern)
+            ]
         if not hits:
             names = sorted({port for _, port, _ in outputs})
-            raise ScenarioError(f"record pattern {pattern!r} matches no signal{closest(pattern, names)}; "
-                                f"outputs: {', '.join(names[:30])}{' ...' if len(names) > 30 else ''}",
-                                where=where)
+            raise ScenarioError(
+                f"record pattern {pattern!r} matches no signal{closest(pattern, names)}; "
+                f"outputs: {', '.join(names[:30])}{' ...' if len(names) > 30 else ''}",
+                where=where,
+            )
         for k in hits:
             if k not in seen:
                 seen.add(k)
@@ -275,8 +310,9 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
     for i, ev in enumerate(sc.events):
         where = loaded.source.where(("events", i))
         if not (sc.time.start <= ev.at <= sc.time.stop):
-            raise ScenarioError(f"event at t={ev.at} lies outside the run [{sc.time.start}, {sc.time.stop}]",
-                                where=where)
+            raise ScenarioError(
+                f"event at t={ev.at} lies outside the run [{sc.time.start}, {sc.time.stop}]", where=where
+            )
         # applied at the first communication point at or after ``at``
         tick = math.ceil((ev.at - sc.time.start) / sc.time.step - 1e-9)
         event = events.setdefault(tick, Event(tick, sc.time.start + tick * sc.time.step))
@@ -284,28 +320,39 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
             comp_name, _, name = target.partition(".")
             comp = comps.get(comp_name)
             if comp is None:
-                raise ScenarioError(f"event target {target!r}: unknown component {comp_name!r}"
-                                    f"{closest(comp_name, comps)}", where=where)
+                raise ScenarioError(
+                    f"event target {target!r}: unknown component {comp_name!r}{closest(comp_name, comps)}",
+                    where=where,
+                )
             if name in comp.inputs:
                 if (comp_name, name) in connected_inputs:
-                    raise ScenarioError(f"event target {target!r} is a connected input; the connection "
-                                        "would overwrite it. Set a parameter or an unconnected input",
-                                        where=where)
+                    raise ScenarioError(
+                        f"event target {target!r} is a connected input; the connection "
+                        "would overwrite it. Set a parameter or an unconnected input",
+                        where=where,
+                    )
                 port = comp.inputs[name]
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
                 event.actions.append(("input", comp, name, values, input_slots[(comp_name, name)]))
             elif name in comp.parameters:
                 var = getattr(comp, "_settable", {}).get(name) if comp.kind == "fmu" else None
                 if var is not None and var.variability != "tunable":
-                    raise ScenarioError(f"event target {target!r} is a {var.variability} parameter; only "
-                                        "tunable parameters can change during a run", where=where)
+                    raise ScenarioError(
+                        f"event target {target!r} is a {var.variability} parameter; only "
+                        "tunable parameters can change during a run",
+                        where=where,
+                    )
                 event.actions.append(("parameter", comp, name, value, None))
             else:
-                valid = sorted(set(comp.parameters) | {n for n in comp.inputs
-                                                       if (comp_name, n) not in connected_inputs})
-                raise ScenarioError(f"event target {target!r}: {comp_name} has no tunable parameter or "
-                                    f"unconnected input {name!r}{closest(name, valid)}; valid: "
-                                    f"{', '.join(valid) or '(none)'}", where=where)
+                valid = sorted(
+                    set(comp.parameters) | {n for n in comp.inputs if (comp_name, n) not in connected_inputs}
+                )
+                raise ScenarioError(
+                    f"event target {target!r}: {comp_name} has no tunable parameter or "
+                    f"unconnected input {name!r}{closest(name, valid)}; valid: "
+                    f"{', '.join(valid) or '(none)'}",
+                    where=where,
+                )
     return [events[k] for k in sorted(events)]
 
 
@@ -382,8 +429,18 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
     record_index = np.asarray([both[k][2] for k in chosen], dtype=np.intp)
     connected_inputs = {(k[0], k[1]) for k in src_of}
     events = _events(sc, comps, connected_inputs, input_slots, loaded)
-    system = System(scenario=sc, components=components, order=_order(components, connections, loaded),
-                    connections=connections, bus=bus, gathers=gathers, record_names=record_names,
-                    record_index=record_index, record_units={n: units.get(n, "") for n in record_names},
-                    events=events, n_steps=sc.time.n_steps, slot_names=slot_names)
+    system = System(
+        scenario=sc,
+        components=components,
+        order=_order(components, connections, loaded),
+        connections=connections,
+        bus=bus,
+        gathers=gathers,
+        record_names=record_names,
+        record_index=record_index,
+        record_units={n: units.get(n, "") for n in record_names},
+        events=events,
+        n_steps=sc.time.n_steps,
+        slot_names=slot_names,
+    )
     return system

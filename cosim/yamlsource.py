@@ -1,4 +1,5 @@
 """Read YAML while remembering where each value came from, for error messages."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -26,8 +27,12 @@ class YamlSource:
             mark = exc.problem_mark or exc.context_mark
             line = f":{mark.line + 1}" if mark else ""
             problem = exc.problem or exc.context or "invalid YAML"
-            if exc.context and exc.context_mark and exc.problem_mark \
-                    and exc.context_mark.line != exc.problem_mark.line:
+            if (
+                exc.context
+                and exc.context_mark
+                and exc.problem_mark
+                and exc.context_mark.line != exc.problem_mark.line
+            ):
                 problem += f" ({exc.context} started at line {exc.context_mark.line + 1})"
             raise ScenarioError(f"YAML syntax error: {problem}", where=f"{self.path}{line}") from None
         except yaml.YAMLError as exc:

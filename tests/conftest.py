@@ -3,6 +3,7 @@
 The test FMUs are built once per session into a temporary directory, so the
 suite needs only gcc and the pip packages, and never reuses stale binaries.
 """
+
 import pytest
 
 from cosim.testing import build_msd_fmu, build_vdp_fmu
@@ -50,6 +51,7 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     import os
     import sys
+
     if _exit_status is not None and not hasattr(config, "workerinput"):
         sys.stdout.flush()
         sys.stderr.flush()

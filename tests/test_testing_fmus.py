@@ -3,6 +3,7 @@
 Everything is checked through fmpy only (an independent importer), so a
 later failure in cosim's own FMU tests points at cosim, not at these FMUs.
 """
+
 import ctypes
 import re
 import zipfile
@@ -94,8 +95,12 @@ def test_msd_exact_for_constant_force(msd_fmu, dt):
 
 def test_msd_integer_and_boolean_outputs(msd_fmu):
     # critically damped: starts moving, comes to rest well before t = 10
-    r = simulate_fmu(str(msd_fmu), stop_time=10.0, output_interval=0.1,
-                     start_values=dict(m=1.0, k=4.0, c=4.0, x0=1.0, v0=0.0))
+    r = simulate_fmu(
+        str(msd_fmu),
+        stop_time=10.0,
+        output_interval=0.1,
+        start_values=dict(m=1.0, k=4.0, c=4.0, x0=1.0, v0=0.0),
+    )
     assert r["steps"].dtype.kind == "i" and r["moving"].dtype == bool
     np.testing.assert_array_equal(r["steps"], np.arange(len(r)))
     np.testing.assert_array_equal(r["moving"], np.abs(r["v"]) > 1e-3)
@@ -105,8 +110,13 @@ def test_msd_integer_and_boolean_outputs(msd_fmu):
 def test_msd_fail_at_returns_error_and_logs(msd_fmu):
     messages = []
     with pytest.raises(Exception, match="DoStep"):
-        simulate_fmu(str(msd_fmu), stop_time=1.0, output_interval=0.01,
-                     start_values={"fail_at": 0.5}, logger=_logger(messages))
+        simulate_fmu(
+            str(msd_fmu),
+            stop_time=1.0,
+            output_interval=0.01,
+            start_values={"fail_at": 0.5},
+            logger=_logger(messages),
+        )
     assert [s for s, m in messages if "fail_at" in m] == [3]  # one Error message
 
 
@@ -119,8 +129,13 @@ def test_msd_nan_at_gives_nan(msd_fmu):
 
 def test_msd_warn_at_warns_once_and_continues(msd_fmu):
     messages = []
-    r = simulate_fmu(str(msd_fmu), stop_time=1.0, output_interval=0.1,
-                     start_values={"warn_at": 0.3}, logger=_logger(messages))
+    r = simulate_fmu(
+        str(msd_fmu),
+        stop_time=1.0,
+        output_interval=0.1,
+        start_values={"warn_at": 0.3},
+        logger=_logger(messages),
+    )
     assert r["time"][-1] == pytest.approx(1.0)
     assert [s for s, m in messages if "warn_at" in m] == [1]  # one Warning message
 
@@ -196,22 +211,26 @@ def test_msd_build_is_cached(msd2_fmu):
 
 def _vdp_reference(t, mu, u, x0=2.0, x1=0.0):
     rhs = lambda _, x: [x[1], mu * (1 - x[0] ** 2) * x[1] - x[0] + u]  # noqa: E731
-    return solve_ivp(rhs, (t[0], t[-1]), [x0, x1], method="DOP853",
-                     t_eval=t, rtol=1e-12, atol=1e-12).y
+    return solve_ivp(rhs, (t[0], t[-1]), [x0, x1], method="DOP853", t_eval=t, rtol=1e-12, atol=1e-12).y
 
 
 def test_vdp_validates(vdp_fmu):
     assert validate_fmu(str(vdp_fmu)) == []
     md = read_model_description(str(vdp_fmu))
     assert {u.variable.name: u.dependencies for u in md.outputs} == {
-        "x0": [], "x1": [], "xs[1]": [], "xs[2]": []}
+        "x0": [],
+        "x1": [],
+        "xs[1]": [],
+        "xs[2]": [],
+    }
 
 
 @pytest.mark.parametrize("mu, u", [(1.0, 0.0), (2.5, 0.5)])
 def test_vdp_matches_solve_ivp(vdp_fmu, mu, u):
     forcing = np.array([(0.0, u), (10.0, u)], dtype=[("time", float), ("u", float)])
-    r = simulate_fmu(str(vdp_fmu), stop_time=5.0, output_interval=0.01,
-                     start_values={"mu": mu}, input=forcing)
+    r = simulate_fmu(
+        str(vdp_fmu), stop_time=5.0, output_interval=0.01, start_values={"mu": mu}, input=forcing
+    )
     ref = _vdp_reference(r["time"], mu, u)
     np.testing.assert_allclose(r["x0"], ref[0], rtol=0, atol=1e-7)
     np.testing.assert_allclose(r["x1"], ref[1], rtol=0, atol=1e-7)
@@ -220,8 +239,12 @@ def test_vdp_matches_solve_ivp(vdp_fmu, mu, u):
 
 
 def test_vdp_start_values_and_substeps(vdp_fmu):
-    r = simulate_fmu(str(vdp_fmu), stop_time=2.0, output_interval=0.05,
-                     start_values={"x0_start": 0.5, "x1_start": -1.0, "substeps": 50})
+    r = simulate_fmu(
+        str(vdp_fmu),
+        stop_time=2.0,
+        output_interval=0.05,
+        start_values={"x0_start": 0.5, "x1_start": -1.0, "substeps": 50},
+    )
     assert (r["x0"][0], r["x1"][0]) == (0.5, -1.0)
     ref = _vdp_reference(r["time"], 1.0, 0.0, x0=0.5, x1=-1.0)
     np.testing.assert_allclose(r["x0"], ref[0], rtol=0, atol=1e-8)

@@ -1,4 +1,5 @@
 """Component adapters: one interface for FMUs and Python blocks, as the master sees them."""
+
 from .base import Component
 from .factory import build_component
 

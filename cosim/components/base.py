@@ -12,6 +12,7 @@ Call order, once per run (owned by the master):
    ``pull_outputs()`` (component -> bus).
 5. ``terminate()`` -- always, also after a failure.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """Build the right adapter for a scenario's component entry."""
+
 from __future__ import annotations
 
 from ..scenario import ComponentSpec, LoadedScenario

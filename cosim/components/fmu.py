@@ -5,6 +5,7 @@ step there is one get call and one set call per FMI data type, straight into the
 signal bus. Status codes are checked on every call: Warning is logged, anything worse
 stops the run with the component, the call, the time and the FMU's last log message.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -15,8 +16,13 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-    fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+)
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy import calloc, free
 
@@ -41,10 +47,14 @@ FMI2_TYPES = {
 FMI3_TYPES = {
     "Float64": (ctypes.c_double, np.float64, "Float64"),
     "Float32": (ctypes.c_float, np.float32, "Float32"),
-    "Int8": (ctypes.c_int8, np.int8, "Int8"), "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
-    "Int16": (ctypes.c_int16, np.int16, "Int16"), "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
-    "Int32": (ctypes.c_int32, np.int32, "Int32"), "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
-    "Int64": (ctypes.c_int64, np.int64, "Int64"), "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
+    "Int8": (ctypes.c_int8, np.int8, "Int8"),
+    "UInt8": (ctypes.c_uint8, np.uint8, "UInt8"),
+    "Int16": (ctypes.c_int16, np.int16, "Int16"),
+    "UInt16": (ctypes.c_uint16, np.uint16, "UInt16"),
+    "Int32": (ctypes.c_int32, np.int32, "Int32"),
+    "UInt32": (ctypes.c_uint32, np.uint32, "UInt32"),
+    "Int64": (ctypes.c_int64, np.int64, "Int64"),
+    "UInt64": (ctypes.c_uint64, np.uint64, "UInt64"),
     "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
     "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
 }
@@ -93,8 +103,10 @@ class FmuComponent(Component):
             if port is not None and port.is_array:
                 values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
                 if len(values) != port.size:
-                    raise ScenarioError(f"parameter {key!r} has {port.size} elements, got {len(values)}",
-                                        where=f"{self.where}.parameters")
+                    raise ScenarioError(
+                        f"parameter {key!r} has {port.size} elements, got {len(values)}",
+                        where=f"{self.where}.parameters",
+                    )
                 for i, v in enumerate(values, 1):
                     resolved.append((self._settable[f"{key}[{i}]"], v))
             elif key in self._settable:
@@ -107,7 +119,9 @@ class FmuComponent(Component):
             hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
             raise ScenarioError(
                 f"{self.md.modelName} has no parameter or input {names}{hint}; "
-                f"valid: {', '.join(valid) or '(none)'}", where=f"{self.where}.parameters")
+                f"valid: {', '.join(valid) or '(none)'}",
+                where=f"{self.where}.parameters",
+            )
         return resolved
 
     def output_layout(self) -> list[Port]:
@@ -124,17 +138,20 @@ class FmuComponent(Component):
         level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
         if status >= 1:
             self._last_message = text
-        self.log.log(level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status,
-                     f"{cat}: " if cat else "", text)
+        self.log.log(
+            level, "[%s] %s%s", STATUS[status] if 0 <= status < 6 else status, f"{cat}: " if cat else "", text
+        )
 
     def _fmi2_callbacks(self):
         def logger(env, instance, status, category, message):
             self._on_log(status, category, message)
+
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         from fmpy.logging import addLoggerProxy
+
         addLoggerProxy(byref(cb))
         self._callbacks = cb  # keep alive
         return cb
@@ -149,8 +166,11 @@ class FmuComponent(Component):
             self.log.warning("%s returned Warning at t=%g%s", call, self._t, detail)
             self._last_message = ""
             return
-        raise ComponentError(f"{call} returned {label} at t={self._t:g}{detail}",
-                             where=f"component {self.name!r} ({self.path.name})", time=self._t)
+        raise ComponentError(
+            f"{call} returned {label} at t={self._t:g}{detail}",
+            where=f"component {self.name!r} ({self.path.name})",
+            time=self._t,
+        )
 
     def _guard(self, call: str, fn, *args):
         """Run an fmpy high-level call, turning its exceptions into ComponentError."""
@@ -160,9 +180,11 @@ class FmuComponent(Component):
             raise
         except Exception as exc:
             detail = f": {self._last_message}" if self._last_message else ""
-            raise ComponentError(f"{call} failed at t={self._t:g}: {exc}{detail}",
-                                 where=f"component {self.name!r} ({self.path.name})",
-                                 time=self._t) from None
+            raise ComponentError(
+                f"{call} failed at t={self._t:g}: {exc}{detail}",
+                where=f"component {self.name!r} ({self.path.name})",
+                time=self._t,
+            ) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
@@ -171,12 +193,23 @@ class FmuComponent(Component):
         self._unzipdir = extract(str(self.path))
         if not self._may_unload():
             embedded_python_loaded = True
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        kwargs = dict(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         if self.fmi3:
             self.fmu = FMU3Slave(**kwargs)
-            self._guard("instantiate", self.fmu.instantiate, False, True, False, False,
-                        lambda env, status, category, message: self._on_log(status, category, message))
+            self._guard(
+                "instantiate",
+                self.fmu.instantiate,
+                False,
+                True,
+                False,
+                False,
+                lambda env, status, category, message: self._on_log(status, category, message),
+            )
             self._apply_parameters()
             self._guard("enterInitializationMode", self.fmu.enterInitializationMode, None, t0, t_stop)
             self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
@@ -235,13 +268,13 @@ class FmuComponent(Component):
         self._pulls = []
         for fmi_type, vrs, start in groups(self.output_layout(), self.out_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            view = self.bus[start:start + len(vrs)]
+            view = self.bus[start : start + len(vrs)]
             name = f"{prefix}Get{suffix}"
             self._pulls.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
         self._pushes = []
         for fmi_type, vrs, start in groups(self.input_layout(), self.in_offsets):
             ctype, dtype, suffix = table[fmi_type]
-            view = self.in_buf[start:start + len(vrs)]
+            view = self.in_buf[start : start + len(vrs)]
             name = f"{prefix}Set{suffix}"
             self._pushes.append(_Transfer(funcs[name], name, inst, vrs, ctype, dtype, self.fmi3, view))
         if self.fmi3:
@@ -267,8 +300,11 @@ class FmuComponent(Component):
             if status:
                 self._check(status, "fmi3DoStep")
             if self._flags[1].value:
-                raise ComponentError(f"the FMU asked to terminate the simulation at t={t + dt:g}",
-                                     where=f"component {self.name!r} ({self.path.name})", time=t + dt)
+                raise ComponentError(
+                    f"the FMU asked to terminate the simulation at t={t + dt:g}",
+                    where=f"component {self.name!r} ({self.path.name})",
+                    time=t + dt,
+                )
         else:
             status = self._do_step_fn(self._inst, t, dt, 1)
             if status:
@@ -286,7 +322,7 @@ class FmuComponent(Component):
         if self.fmu is not None:
             try:
                 self.fmu.terminate()
-            except Exception as exc:   # a failed FMU may refuse; free it regardless
+            except Exception as exc:  # a failed FMU may refuse; free it regardless
                 self.log.debug("terminate failed: %s", exc)
             try:
                 free = self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance
@@ -307,6 +343,12 @@ class FmuComponent(Component):
         return "pythonfmu" not in (self.md.generationTool or "").lower()
 
     def metadata(self) -> dict:
-        return {"name": self.name, "kind": "fmu", "source": str(self.path),
-                "model_name": self.md.modelName, "guid": self.md.guid,
-                "fmi_version": self.md.fmiVersion, "generation_tool": self.md.generationTool}
+        return {
+            "name": self.name,
+            "kind": "fmu",
+            "source": str(self.path),
+            "model_name": self.md.modelName,
+            "guid": self.md.guid,
+            "fmi_version": self.md.fmiVersion,
+            "generation_tool": self.md.generationTool,
+        }

@@ -1,4 +1,5 @@
 """Read an FMU's model description once and turn its variables into ports."""
+
 from __future__ import annotations
 
 import difflib
@@ -14,8 +15,22 @@ from ..ports import Port, canonical_type, split_element
 #: FMUs that ``cosim build-fmus`` writes into fmus/
 BUILT_BY_COSIM = {"DoorRobot.fmu", "DoorRobot3.fmu", "MassSpringDamper.fmu", "MassSpringDamper3.fmu"}
 
-SUPPORTED_TYPES = {"Real", "Integer", "Enumeration", "Boolean", "Float64", "Float32",
-                   "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"}
+SUPPORTED_TYPES = {
+    "Real",
+    "Integer",
+    "Enumeration",
+    "Boolean",
+    "Float64",
+    "Float32",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+}
 
 
 def read_description(path: Path, where: str):
@@ -43,11 +58,14 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0",
-                            where=where)
+        raise ScenarioError(
+            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
+        )
     if md.coSimulation is None:
-        raise ScenarioError(f"{path} has no Co-Simulation interface (Model Exchange only); "
-                            "export it as a Co-Simulation FMU", where=where)
+        raise ScenarioError(
+            f"{path} has no Co-Simulation interface (Model Exchange only); export it as a Co-Simulation FMU",
+            where=where,
+        )
     return md
 
 
@@ -55,11 +73,23 @@ def _port_of(var, name: str, size: int, refs: list, starts: list, is_array: bool
     causality = var.causality
     if causality == "parameter" or (causality == "local" and var.variability in ("tunable", "fixed")):
         causality = "parameter"
-    unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) is not None
-                        and getattr(var.declaredType, "unit", None) else "")
-    return Port(name=name, dtype=canonical_type(var.type), causality=causality, size=size,
-                unit=unit or "", description=var.description or "", refs=refs, start=starts,
-                fmi_type=var.type, is_array=is_array)
+    unit = var.unit or (
+        var.declaredType.unit
+        if getattr(var, "declaredType", None) is not None and getattr(var.declaredType, "unit", None)
+        else ""
+    )
+    return Port(
+        name=name,
+        dtype=canonical_type(var.type),
+        causality=causality,
+        size=size,
+        unit=unit or "",
+        description=var.description or "",
+        refs=refs,
+        start=starts,
+        fmi_type=var.type,
+        is_array=is_array,
+    )
 
 
 def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
@@ -88,14 +118,17 @@ def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], di
     for base, elements in groups.items():
         indices = sorted(elements)
         first = elements[indices[0]]
-        uniform = (indices == list(range(1, len(indices) + 1)) and base not in ports
-                   and all(v.type == first.type and v.causality == first.causality
-                           for v in elements.values()))
+        uniform = (
+            indices == list(range(1, len(indices) + 1))
+            and base not in ports
+            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        )
         if uniform:
             vs = [elements[i] for i in indices]
-            ports[base] = _port_of(first, base, len(vs), [v.valueReference for v in vs],
-                                   [v.start for v in vs], True)
-        else:   # irregular: keep each element as a scalar port under its own name
+            ports[base] = _port_of(
+                first, base, len(vs), [v.valueReference for v in vs], [v.start for v in vs], True
+            )
+        else:  # irregular: keep each element as a scalar port under its own name
             for i in indices:
                 v = elements[i]
                 ports[v.name] = _port_of(v, v.name, 1, [v.valueReference], [v.start], False)

@@ -1,4 +1,5 @@
 """Python component: a ``cosim.block.Block`` subclass loaded from ``module:Class``."""
+
 from __future__ import annotations
 
 import importlib
@@ -38,15 +39,21 @@ def load_class(spec: str, folder: Path, where: str) -> type:
     except ScenarioError:
         raise
     except Exception as exc:
-        raise ScenarioError(f"importing {module_name!r} failed: {type(exc).__name__}: {exc}",
-                            where=where) from None
+        raise ScenarioError(
+            f"importing {module_name!r} failed: {type(exc).__name__}: {exc}", where=where
+        ) from None
     cls = getattr(module, class_name, None)
     if cls is None:
-        names = [n for n, v in vars(module).items() if isinstance(v, type) and issubclass(v, Block)
-                 and v is not Block]
-        raise ScenarioError(f"module {module_name!r} has no class {class_name!r}"
-                            f"{closest(class_name, names)}; blocks there: {', '.join(names) or '(none)'}",
-                            where=where)
+        names = [
+            n
+            for n, v in vars(module).items()
+            if isinstance(v, type) and issubclass(v, Block) and v is not Block
+        ]
+        raise ScenarioError(
+            f"module {module_name!r} has no class {class_name!r}"
+            f"{closest(class_name, names)}; blocks there: {', '.join(names) or '(none)'}",
+            where=where,
+        )
     if not (isinstance(cls, type) and issubclass(cls, Block)):
         raise ScenarioError(f"{spec} is not a cosim.block.Block subclass", where=where)
     return cls
@@ -65,8 +72,12 @@ def describe_block(spec: str, folder: Path) -> str:
     """A human-readable summary of a Python block class for ``cosim inspect module:Class``."""
     cls = load_class(spec, folder, where=spec)
     doc = (cls.__doc__ or "").strip().split("\n")[0]
-    lines = [spec, f"  class:        {cls.__name__}", f"  description:  {doc or '-'}",
-             f"  direct feedthrough: {bool(getattr(cls, 'direct_feedthrough', False))}"]
+    lines = [
+        spec,
+        f"  class:        {cls.__name__}",
+        f"  description:  {doc or '-'}",
+        f"  direct feedthrough: {bool(getattr(cls, 'direct_feedthrough', False))}",
+    ]
     ports = cls.port_declarations()
     for title, causality in (("inputs", "input"), ("outputs", "output")):
         group = [d for d in ports.values() if d.causality == causality]
@@ -100,24 +111,36 @@ class PythonComponent(Component):
         unknown = [k for k in parameters if k not in declared]
         if unknown:
             key = unknown[0]
-            raise ScenarioError(f"{cls.__name__} has no parameter {key!r}{closest(key, declared)}; "
-                                f"valid: {', '.join(declared) or '(none)'}", where=f"{where}.parameters")
+            raise ScenarioError(
+                f"{cls.__name__} has no parameter {key!r}{closest(key, declared)}; "
+                f"valid: {', '.join(declared) or '(none)'}",
+                where=f"{where}.parameters",
+            )
         try:
             self.block: Block = cls(**parameters)
         except ScenarioError:
             raise
         except Exception as exc:
-            raise ScenarioError(f"creating {cls.__name__} failed: {type(exc).__name__}: {exc}"
-                                f"{_user_frame(exc)}", where=where) from None
+            raise ScenarioError(
+                f"creating {cls.__name__} failed: {type(exc).__name__}: {exc}{_user_frame(exc)}", where=where
+            ) from None
         self.direct_feedthrough = bool(getattr(self.block, "direct_feedthrough", False))
         for pname, decl in cls.port_declarations().items():
-            port = Port(name=pname, dtype=decl.dtype, causality=decl.causality, size=decl.size,
-                        unit=decl.unit, description=decl.description, is_array=decl.is_array,
-                        start=list(np.broadcast_to(decl.start, decl.size)))
+            port = Port(
+                name=pname,
+                dtype=decl.dtype,
+                causality=decl.causality,
+                size=decl.size,
+                unit=decl.unit,
+                description=decl.description,
+                is_array=decl.is_array,
+                start=list(np.broadcast_to(decl.start, decl.size)),
+            )
             (self.inputs if decl.causality == "input" else self.outputs)[pname] = port
         for pname, decl in declared.items():
-            self.parameters[pname] = Port(name=pname, dtype="Real", causality="parameter",
-                                          unit=decl.unit, description=decl.description)
+            self.parameters[pname] = Port(
+                name=pname, dtype="Real", causality="parameter", unit=decl.unit, description=decl.description
+            )
         self._t = 0.0
 
     def bind(self, bus, out_start, in_buf):
@@ -126,7 +149,7 @@ class PythonComponent(Component):
         for pname, port in self.outputs.items():
             a = self.out_offsets[pname]
             slots[pname] = (bus, a, a + port.size)
-            bus[a:a + port.size] = port.start
+            bus[a : a + port.size] = port.start
         for pname, port in self.inputs.items():
             a = self.in_offsets[pname]
             slots[pname] = (in_buf, a, a + port.size)
@@ -138,8 +161,11 @@ class PythonComponent(Component):
         except ComponentError:
             raise
         except Exception as exc:
-            raise ComponentError(f"{what} raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
-                                 where=f"component {self.name!r} ({self.spec})", time=self._t) from exc
+            raise ComponentError(
+                f"{what} raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
+                where=f"component {self.name!r} ({self.spec})",
+                time=self._t,
+            ) from exc
 
     def initialize(self, t0, t_stop):
         self._t = t0
@@ -155,8 +181,11 @@ class PythonComponent(Component):
         try:
             self.block.step(t, dt)
         except Exception as exc:
-            raise ComponentError(f"step raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
-                                 where=f"component {self.name!r} ({self.spec})", time=t) from exc
+            raise ComponentError(
+                f"step raised {type(exc).__name__}: {exc}{_user_frame(exc)}",
+                where=f"component {self.name!r} ({self.spec})",
+                time=t,
+            ) from exc
 
     def pull_outputs(self):
         pass  # outputs are written straight into the bus
@@ -167,7 +196,7 @@ class PythonComponent(Component):
         else:
             port = self.inputs[name]
             a = self.in_offsets[name]
-            self.in_buf[a:a + port.size] = value
+            self.in_buf[a : a + port.size] = value
 
     def terminate(self):
         try:
@@ -176,6 +205,10 @@ class PythonComponent(Component):
             self.log.warning("finish raised %s: %s", type(exc).__name__, exc)
 
     def metadata(self):
-        return {"name": self.name, "kind": "python", "source": self.spec,
-                "class": type(self.block).__name__,
-                "description": (type(self.block).__doc__ or "").strip().split("\n")[0]}
+        return {
+            "name": self.name,
+            "kind": "python",
+            "source": self.spec,
+            "class": type(self.block).__name__,
+            "description": (type(self.block).__doc__ or "").strip().split("\n")[0],
+        }

@@ -6,6 +6,7 @@ wrappers' shared part (``fmu_common.py``) travel inside each FMU as the package 
 in ``resources/`` so the FMU never imports ``cosim``; the host Python needs numpy, scipy and
 pinocchio (``pin``).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -16,14 +17,17 @@ import sys
 import tempfile
 
 HERE = pathlib.Path(__file__).resolve().parent
-MODEL_FILES = ("plant.py", "robot.py", "fmu_common.py")   # copied into doorrobot_model/
+MODEL_FILES = ("plant.py", "robot.py", "fmu_common.py")  # copied into doorrobot_model/
 FMUS = (("DoorRobot.fmu", "plant_fmu.py", "pythonfmu"), ("DoorRobot3.fmu", "plant_fmu3.py", "pythonfmu3"))
 
 
 def sources() -> list[pathlib.Path]:
     """Every file whose change makes the FMUs stale."""
-    files = [HERE / f for f in MODEL_FILES] + [HERE / "plant_fmu.py", HERE / "plant_fmu3.py",
-                                               pathlib.Path(__file__).resolve()]
+    files = [HERE / f for f in MODEL_FILES] + [
+        HERE / "plant_fmu.py",
+        HERE / "plant_fmu3.py",
+        pathlib.Path(__file__).resolve(),
+    ]
     files += sorted((HERE / "urdf").glob("*.urdf"))
     return files
 
@@ -38,7 +42,9 @@ def is_stale(fmu: pathlib.Path) -> bool:
 def _stage(tmp: pathlib.Path, script: str) -> pathlib.Path:
     pkg = tmp / "doorrobot_model"
     pkg.mkdir()
-    (pkg / "__init__.py").write_text('"""Door-and-robot plant model (copied from cosim.door at FMU build time)."""\n')
+    (pkg / "__init__.py").write_text(
+        '"""Door-and-robot plant model (copied from cosim.door at FMU build time)."""\n'
+    )
     for f in MODEL_FILES:
         shutil.copy2(HERE / f, pkg / f)
     shutil.copytree(HERE / "urdf", pkg / "urdf", ignore=shutil.ignore_patterns("READY"))
@@ -51,9 +57,11 @@ def _build_one(fmu: pathlib.Path, script: str, tool: str) -> pathlib.Path:
     with tempfile.TemporaryDirectory(prefix="doorrobot_build_") as td:
         tmp = pathlib.Path(td)
         pkg = _stage(tmp, script)
-        saved_modules = {k: v for k, v in sys.modules.items()
-                         if k == "doorrobot_model" or k.startswith("doorrobot_model.")
-                         or k == pathlib.Path(script).stem}
+        saved_modules = {
+            k: v
+            for k, v in sys.modules.items()
+            if k == "doorrobot_model" or k.startswith("doorrobot_model.") or k == pathlib.Path(script).stem
+        }
         for k in saved_modules:
             del sys.modules[k]
         saved_path = list(sys.path)
@@ -66,8 +74,13 @@ def _build_one(fmu: pathlib.Path, script: str, tool: str) -> pathlib.Path:
             shutil.move(str(out), str(fmu))
         finally:
             sys.path[:] = saved_path
-            for k in [k for k in sys.modules if k == "doorrobot_model" or k.startswith("doorrobot_model.")
-                      or k == pathlib.Path(script).stem]:
+            for k in [
+                k
+                for k in sys.modules
+                if k == "doorrobot_model"
+                or k.startswith("doorrobot_model.")
+                or k == pathlib.Path(script).stem
+            ]:
                 del sys.modules[k]
             sys.modules.update(saved_modules)
     return fmu
@@ -82,7 +95,7 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     import zipfile
     import xml.etree.ElementTree as ET
 
-    from .fmu_common import UNIT_DEFS   # the table the FMI 3 wrapper declares its units from
+    from .fmu_common import UNIT_DEFS  # the table the FMI 3 wrapper declares its units from
 
     with zipfile.ZipFile(fmu) as z:
         items = {n: z.read(n) for n in z.namelist()}
@@ -131,17 +144,19 @@ def build_door_fmus(out_dir="fmus", force: bool = False) -> list[pathlib.Path]:
             _build_one(tmp_fmu, script, tool)
             if tool == "pythonfmu":
                 _patch_fmi2_description(tmp_fmu)
-            os.replace(tmp_fmu, fmu)   # atomic: a half-written FMU is never seen under its name
+            os.replace(tmp_fmu, fmu)  # atomic: a half-written FMU is never seen under its name
         result.append(fmu)
     # the native (MuJoCo, C) plant, DoorRobotNative(3).fmu: built beside them, not in the result
     # (callers unpack the two pythonfmu FMUs); cosim.door.native.build.build_native_fmus returns it
     from .native.build import build_native_fmus
+
     build_native_fmus(out_dir, force)
     return result
 
 
 def main(argv=None):
     import argparse
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir", nargs="?", default="fmus")
     ap.add_argument("--force", action="store_true")

@@ -56,6 +56,7 @@ chosen so that its largest gain rho^2/delta stays below what the light wrist tol
 The force law is the model-based one with the nominal model (NOTES' fix of eq. 16: the scalar
 chi^2/(chi+delta) feed-forward becomes the constraint-space reaction Z^ (...)).
 """
+
 from __future__ import annotations
 
 import math
@@ -82,7 +83,9 @@ class HybridController(Block):
     qd = Input(size=5, unit="rad/s")
     base_pose = Input(size=3, unit="m")
     base_vel = Input(size=2, unit="m/s")
-    contact_force = Input(size=3, unit="N", description="gripper force on the handle (radial, tangential, vertical)")
+    contact_force = Input(
+        size=3, unit="N", description="gripper force on the handle (radial, tangential, vertical)"
+    )
     door_angle = Input(unit="rad")
     grasped = Input(type="Boolean", start=False)
     # references (planner outputs)
@@ -180,7 +183,7 @@ class HybridController(Block):
             J1 = N @ nom.Jp
             MiJT = np.linalg.solve(M, J1.T)
             S = J1 @ MiJT
-            Z = np.linalg.solve(S, MiJT.T)               # (m, 7)
+            Z = np.linalg.solve(S, MiJT.T)  # (m, 7)
             s_f = s - Z.T @ (J1 @ s)
         else:
             s_f = s
@@ -230,7 +233,9 @@ class RobustAdaptive(HybridController):
     rho_hat = Output(size=3, unit="1", description="estimated bounds a^_r = [rho1, rho2, rho3]")
     um_norm = Output(unit="N.m", description="|u_m Theta|, the learned model-error correction")
 
-    k_adapt = Parameter(200.0, "1/s2", "adaptation gain of u_m per unit inertia (K_m = k diag M^(zeta_0) + floor)")
+    k_adapt = Parameter(
+        200.0, "1/s2", "adaptation gain of u_m per unit inertia (K_m = k diag M^(zeta_0) + floor)"
+    )
     k_adapt_floor = Parameter(5.0, "N.m/rad", "floor of the u_m adaptation gains")
     sigma = Parameter(0.0, "1/s", "leakage of u_m (0: the paper's pure integral)")
     Gamma = Parameter([5.0, 5.0, 5.0], "1", "adaptation gains of a^_r")
@@ -238,7 +243,9 @@ class RobustAdaptive(HybridController):
     a_max = Parameter([2.0, 1.0, 2.0], "", "upper bounds of a^_r (projection)")
     delta = Parameter(10.0, "", "boundary-layer constant delta of the robust term")
     adapt = Parameter(True, "", "switch the u_m adaptation and a^_r update on")
-    regressor = Parameter("desired", "", "Theta from the desired ('desired') or the reference ('reference', paper) motion")
+    regressor = Parameter(
+        "desired", "", "Theta from the desired ('desired') or the reference ('reference', paper) motion"
+    )
 
     def setup_law(self):
         self._U = np.zeros((NZ, 2 * NZ + 1))
@@ -249,15 +256,15 @@ class RobustAdaptive(HybridController):
         self._Y = np.zeros(3)
 
     def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp, dt):
-        if self._Km is None:           # gains from the inertia at the first configuration
+        if self._Km is None:  # gains from the inertia at the first configuration
             self._Km = float(self.k_adapt) * np.diag(M).copy() + float(self.k_adapt_floor)
         th = self._theta
         if self.regressor == "reference":
             th[:NZ] = zr_dd
-            th[NZ:2 * NZ] = zr_d
-        else:                           # desired-compensation regressor (see the docstring)
+            th[NZ : 2 * NZ] = zr_d
+        else:  # desired-compensation regressor (see the docstring)
             th[:NZ] = self._zdd_d
-            th[NZ:2 * NZ] = self._zd_d
+            th[NZ : 2 * NZ] = self._zd_d
         um = self._U @ th
         zd = self._zd
         Y = self._Y
@@ -269,7 +276,7 @@ class RobustAdaptive(HybridController):
         robust = -s_f * (rho * rho / (ns * rho + float(self.delta))) if rho > 0 else 0.0 * s_f
         w = M @ zr_dd + C @ zr_d + G - Kp @ s_f + um + robust
         if self.adapt and dt > 0:
-            g = dt / float(th @ th)                        # normalised gradient (th[-1] = 1 >= 1)
+            g = dt / float(th @ th)  # normalised gradient (th[-1] = 1 >= 1)
             self._U -= g * np.outer(self._Km * s_f, th) + dt * float(self.sigma) * self._U
             a = self._a + dt * np.asarray(self.Gamma, float) * Y * ns
             self._a = np.clip(a, 0.0, np.asarray(self.a_max, float))

@@ -7,6 +7,7 @@ the plant instance, the list of scalar variables, the fast paths of the per-step
 initialisation and the step. Each wrapper keeps only its variable classes, units and the names of
 its FMI entry points.
 """
+
 from __future__ import annotations
 
 import operator
@@ -19,10 +20,20 @@ from .plant import BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUT
 # SI decomposition (exponents of kg, m, s, rad) of the units the plant declares: FMI 3 unit
 # definitions (plant_fmu3.py) and the units patched into the FMI 2 description (build.py)
 UNIT_DEFS = {
-    "m": dict(m=1), "rad": dict(rad=1), "s": dict(s=1), "kg": dict(kg=1), "J": dict(kg=1, m=2, s=-2),
-    "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2), "m/s": dict(m=1, s=-1),
-    "rad/s": dict(rad=1, s=-1), "1/s": dict(s=-1), "N.s/m": dict(kg=1, s=-1),
-    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1), "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1), "1": dict(),
+    "m": dict(m=1),
+    "rad": dict(rad=1),
+    "s": dict(s=1),
+    "kg": dict(kg=1),
+    "J": dict(kg=1, m=2, s=-2),
+    "N": dict(kg=1, m=1, s=-2),
+    "N.m": dict(kg=1, m=2, s=-2),
+    "m/s": dict(m=1, s=-1),
+    "rad/s": dict(rad=1, s=-1),
+    "1/s": dict(s=-1),
+    "N.s/m": dict(kg=1, s=-1),
+    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1),
+    "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
+    "1": dict(),
 }
 
 
@@ -42,13 +53,14 @@ def _units(unit: str, n: int):
 class PlantVariable(NamedTuple):
     """One scalar FMU variable, FMI-neutral: causality and variability are the enum member names
     (the same in FMI 2 and 3), ``kind`` a key of the wrapper's variable classes."""
+
     name: str
-    causality: str          # "input" | "output" | "parameter"
-    variability: str        # "continuous" | "discrete" | "fixed" | "tunable"
-    kind: str               # "real" | "bool" | "int" | "str"
+    causality: str  # "input" | "output" | "parameter"
+    variability: str  # "continuous" | "discrete" | "fixed" | "tunable"
+    kind: str  # "real" | "bool" | "int" | "str"
     unit: str
-    description: str        # without the unit
-    start: Optional[Any]    # None: no start value
+    description: str  # without the unit
+    start: Optional[Any]  # None: no start value
     getter: Callable
     setter: Optional[Callable]
 
@@ -68,7 +80,7 @@ class PlantSlaveMixin:
         urdf_dir = None
         if self.resources:
             cand = pathlib.Path(self.resources) / "doorrobot_model" / "urdf"
-            if cand.is_dir():   # the URDFs that travel with the FMU (else the plant's default)
+            if cand.is_dir():  # the URDFs that travel with the FMU (else the plant's default)
                 urdf_dir = cand
         self.plant = DoorRobotPlant(urdf_dir=urdf_dir, log=self._plant_log)
         self._t0 = 0.0
@@ -80,31 +92,70 @@ class PlantSlaveMixin:
         for name, n, typ, unit, desc in INPUT_PORTS:
             units = _units(unit, n)
             if n == 0:
-                yield PlantVariable(name, "input", "discrete", typ, unit, desc, False,
-                                    lambda a=name: getattr(P, a),
-                                    lambda v, a=name: setattr(P, a, bool(v)))
+                yield PlantVariable(
+                    name,
+                    "input",
+                    "discrete",
+                    typ,
+                    unit,
+                    desc,
+                    False,
+                    lambda a=name: getattr(P, a),
+                    lambda v, a=name: setattr(P, a, bool(v)),
+                )
             else:
                 for i in range(n):
-                    yield PlantVariable(f"{name}[{i + 1}]", "input", "continuous", typ, units[i],
-                                        f"{desc} ({i + 1})", 0.0,
-                                        lambda a=name, i=i: getattr(P, a)[i],
-                                        lambda v, a=name, i=i: getattr(P, a).__setitem__(i, v))
+                    yield PlantVariable(
+                        f"{name}[{i + 1}]",
+                        "input",
+                        "continuous",
+                        typ,
+                        units[i],
+                        f"{desc} ({i + 1})",
+                        0.0,
+                        lambda a=name, i=i: getattr(P, a)[i],
+                        lambda v, a=name, i=i: getattr(P, a).__setitem__(i, v),
+                    )
         for name, n, typ, unit, desc in OUTPUT_PORTS:
             units = _units(unit, n)
             var = "discrete" if typ == "bool" else "continuous"
             if n == 0:
-                yield PlantVariable(name, "output", var, typ, units[0], desc, None,
-                                    lambda a=name: getattr(self._out(), a), None)
+                yield PlantVariable(
+                    name,
+                    "output",
+                    var,
+                    typ,
+                    units[0],
+                    desc,
+                    None,
+                    lambda a=name: getattr(self._out(), a),
+                    None,
+                )
             else:
                 for i in range(n):
-                    yield PlantVariable(f"{name}[{i + 1}]", "output", var, typ, units[i],
-                                        f"{desc} ({i + 1})", None,
-                                        lambda a=name, i=i: getattr(self._out(), a)[i], None)
+                    yield PlantVariable(
+                        f"{name}[{i + 1}]",
+                        "output",
+                        var,
+                        typ,
+                        units[i],
+                        f"{desc} ({i + 1})",
+                        None,
+                        lambda a=name, i=i: getattr(self._out(), a)[i],
+                        None,
+                    )
         for p in PARAMETERS:
-            yield PlantVariable(p.name, "parameter", "tunable" if p.tunable else "fixed", p.kind,
-                                p.unit, p.description, p.default,
-                                lambda n=p.name: P.params[n],
-                                lambda v, n=p.name: P.set_param(n, v))
+            yield PlantVariable(
+                p.name,
+                "parameter",
+                "tunable" if p.tunable else "fixed",
+                p.kind,
+                p.unit,
+                p.description,
+                p.default,
+                lambda n=p.name: P.params[n],
+                lambda v, n=p.name: P.set_param(n, v),
+            )
 
     def _init_fast_paths(self):
         """Per-step traffic bypasses the registered getters/setters: outputs are served from the
@@ -113,13 +164,17 @@ class PlantSlaveMixin:
         by_name = {v.name: vr for vr, v in self.vars.items()}
         self._real_out = {by_name[n]: k for k, n in enumerate(REAL_OUTPUTS)}
         self._bool_out = {by_name[n]: k for k, n in enumerate(BOOL_OUTPUTS)}
-        self._real_in = {by_name[f"{name}[{i + 1}]"]: (name, i)
-                         for name, n, typ, _, _ in INPUT_PORTS if typ == "real" for i in range(n)}
+        self._real_in = {
+            by_name[f"{name}[{i + 1}]"]: (name, i)
+            for name, n, typ, _, _ in INPUT_PORTS
+            if typ == "real"
+            for i in range(n)
+        }
         self._real_index_cache = {}
 
     # ------------------------------------------------------------ fast paths
     def _values(self):
-        if not self.plant.initialized:   # outputs asked for during initialisation
+        if not self.plant.initialized:  # outputs asked for during initialisation
             self._out()
         return self.plant.output_values()
 
@@ -134,12 +189,12 @@ class PlantSlaveMixin:
                 return fallback(vrs)
             idx = [out[vr] for vr in key]
             if idx == list(range(len(self._real_out))):
-                pick = list.copy                        # all outputs in declaration order
+                pick = list.copy  # all outputs in declaration order
             elif len(idx) < 2:
-                pick = (lambda vals, idx=idx: [vals[k] for k in idx])
+                pick = lambda vals, idx=idx: [vals[k] for k in idx]
             else:
                 getter = operator.itemgetter(*idx)
-                pick = (lambda vals: list(getter(vals)))
+                pick = lambda vals: list(getter(vals))
             if len(self._real_index_cache) > 256:
                 self._real_index_cache.clear()
             self._real_index_cache[key] = pick
@@ -170,7 +225,7 @@ class PlantSlaveMixin:
         self.log(msg, {"info": S.ok, "warning": S.warning, "error": S.error}.get(level, S.ok))
 
     def _out(self):
-        if not self.plant.initialized:   # outputs asked for during initialisation
+        if not self.plant.initialized:  # outputs asked for during initialisation
             self.plant.initialize(self._t0)
             self.plant.initialized = False
         return self.plant.refresh()

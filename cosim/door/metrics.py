@@ -6,6 +6,7 @@ the first ``SETTLE`` seconds (the initial transient from the plant's start state
 ``GRASP_SETTLE`` seconds after the grasp closes (the plastic impact). Force errors are taken while
 the controller has active constraints, on the active normals only.
 """
+
 from __future__ import annotations
 
 import math
@@ -68,14 +69,18 @@ def compute(results, scenario=None) -> dict:
     if "controller.n_constraints" in results:
         m = results["controller.n_constraints"]
         act = m > 0.5
-        fe = np.linalg.norm(results.port("controller.lambda_a") - results.port("controller.lambda_ref"), axis=1)
+        fe = np.linalg.norm(
+            results.port("controller.lambda_a") - results.port("controller.lambda_ref"), axis=1
+        )
         out["force_rms_N"] = _rms(fe[act])
         out["force_max_N"] = _max(fe[act])
         out["force_max_settled_N"] = _max(fe[act & settled])
     out["contact_force_peak_N"] = _max(results["plant.contact_force_norm"])
     if "planner.phase" in results:
         pull = (results["planner.phase"] > 2.5) & grasped
-        out["contact_force_mean_pull_N"] = float(np.mean(results["plant.contact_force_norm"][pull])) if pull.any() else 0.0
+        out["contact_force_mean_pull_N"] = (
+            float(np.mean(results["plant.contact_force_norm"][pull])) if pull.any() else 0.0
+        )
     tau = results.port("controller.tau")
     out["tau_rms_Nm"] = _rms(np.linalg.norm(tau, axis=1))
     target = float(_param(scenario, "planner", "door_angle_target", math.radians(45.0)))
@@ -89,19 +94,35 @@ def compute(results, scenario=None) -> dict:
 compute.meta = {
     "ee_rms_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, RMS"},
     "ee_max_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, max"},
-    "ee_rms_settled_mm": {"unit": "mm", "better": "lower", "label": "end-effector error after convergence, RMS"},
-    "ee_max_settled_mm": {"unit": "mm", "better": "lower", "label": "end-effector error after convergence, max"},
+    "ee_rms_settled_mm": {
+        "unit": "mm",
+        "better": "lower",
+        "label": "end-effector error after convergence, RMS",
+    },
+    "ee_max_settled_mm": {
+        "unit": "mm",
+        "better": "lower",
+        "label": "end-effector error after convergence, max",
+    },
     "waist_rms_deg": {"unit": "deg", "better": "lower", "label": "waist joint q1 error, RMS"},
     "waist_max_deg": {"unit": "deg", "better": "lower", "label": "waist joint q1 error, max"},
     "euler_rms_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error (norm), RMS"},
     "euler_max_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error (norm), max"},
-    "euler_max_settled_deg": {"unit": "deg", "better": "lower", "label": "Euler angle error after convergence, max"},
+    "euler_max_settled_deg": {
+        "unit": "deg",
+        "better": "lower",
+        "label": "Euler angle error after convergence, max",
+    },
     "base_rms_mm": {"unit": "mm", "better": "lower", "label": "base position error, RMS"},
     "base_max_mm": {"unit": "mm", "better": "lower", "label": "base position error, max"},
     "base_heading_max_deg": {"unit": "deg", "better": "lower", "label": "base heading error, max"},
     "force_rms_N": {"unit": "N", "better": "lower", "label": "constraint force error, RMS"},
     "force_max_N": {"unit": "N", "better": "lower", "label": "constraint force error, max"},
-    "force_max_settled_N": {"unit": "N", "better": "lower", "label": "constraint force error after the grasp transient, max"},
+    "force_max_settled_N": {
+        "unit": "N",
+        "better": "lower",
+        "label": "constraint force error after the grasp transient, max",
+    },
     "contact_force_peak_N": {"unit": "N", "better": "lower", "label": "peak contact force"},
     "contact_force_mean_pull_N": {"unit": "N", "better": None, "label": "mean contact force while pulling"},
     "tau_rms_Nm": {"unit": "N.m", "better": "lower", "label": "arm torque (norm), RMS"},

@@ -27,6 +27,7 @@ Reduced dynamics helpers (the paper's eq. 5): ``null_space_basis(J)`` gives an o
 J L = 0, ``reduced_dynamics(M, C, G, L)`` returns M_L = L^T M L, C_L = L^T C L, G_L = L^T G, and
 ``weighted_inverse(M, J)`` returns Z = (J M^-1 J^T)^-1 J M^-1.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,7 +37,7 @@ import pinocchio as pin
 
 from . import robot as R
 
-ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])   # Pinocchio velocity indices of zeta' (drop v_lateral)
+ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])  # Pinocchio velocity indices of zeta' (drop v_lateral)
 NZ = 7
 
 
@@ -100,12 +101,18 @@ class DoorGeometry:
         off = R.ARM_BASE_IN_BASE
         Mo = np.array([x0 + c * off[0] - s * off[1], y0 + s * off[0] + c * off[1], off[2]])
         hx, hy = R.HINGE_IN_M
-        self.hinge = (np.array(hinge_xy, float) if hinge_xy is not None
-                      else Mo[:2] + np.array([c * hx - s * hy, s * hx + c * hy]))
-        self.z_spindle = float(spindle_height if spindle_height is not None else Mo[2] + R.HANDLE_PIVOT_IN_M[2])
-        self.handle_distance = float(handle_distance if handle_distance is not None
-                                     else R.HINGE_IN_M[1] - R.HANDLE_PIVOT_IN_M[1])
-        self.yaw0 = h0      # door normal along the initial heading
+        self.hinge = (
+            np.array(hinge_xy, float)
+            if hinge_xy is not None
+            else Mo[:2] + np.array([c * hx - s * hy, s * hx + c * hy])
+        )
+        self.z_spindle = float(
+            spindle_height if spindle_height is not None else Mo[2] + R.HANDLE_PIVOT_IN_M[2]
+        )
+        self.handle_distance = float(
+            handle_distance if handle_distance is not None else R.HINGE_IN_M[1] - R.HANDLE_PIVOT_IN_M[1]
+        )
+        self.yaw0 = h0  # door normal along the initial heading
 
     def door_normal(self, phi: float) -> np.ndarray:
         """Door normal (closing direction, away from the robot) at door angle phi."""
@@ -116,8 +123,13 @@ class DoorGeometry:
         """Handle spindle point at door angle phi (hinge -> handle is the normal turned by -90 deg)."""
         n = self.door_normal(phi)
         u = np.array([n[1], -n[0], 0.0])
-        return np.array([self.hinge[0] + self.handle_distance * u[0],
-                         self.hinge[1] + self.handle_distance * u[1], self.z_spindle])
+        return np.array(
+            [
+                self.hinge[0] + self.handle_distance * u[0],
+                self.hinge[1] + self.handle_distance * u[1],
+                self.z_spindle,
+            ]
+        )
 
     def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
         """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""

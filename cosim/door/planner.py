@@ -50,6 +50,7 @@ Base: still (``base_excursion = 0``), or one backward-and-forward excursion of t
 its heading between ``base_excursion_time[0]`` and ``[1]`` (two Hermite cubics), ending before the
 grasp so that the handle is where the arm's references expect it.
 """
+
 from __future__ import annotations
 
 import math
@@ -62,7 +63,7 @@ from . import robot as R
 PHASE_APPROACH, PHASE_ROTATE, PHASE_CLENCH, PHASE_PULL = 0, 1, 2, 3
 PHASE_NAMES = ("approach", "rotate", "clench", "pull")
 
-HANDLE_SPRING_DEFAULT = 16.5 * R.HANDLE_LEVER / math.radians(60.0)   # the plant's default
+HANDLE_SPRING_DEFAULT = 16.5 * R.HANDLE_LEVER / math.radians(60.0)  # the plant's default
 
 
 def hermite(t: float, t0: float, t1: float) -> tuple[float, float, float]:
@@ -73,7 +74,7 @@ def hermite(t: float, t0: float, t1: float) -> tuple[float, float, float]:
         return 1.0, 0.0, 0.0
     T = t1 - t0
     u = (t - t0) / T
-    return 3 * u * u - 2 * u ** 3, (6 * u - 6 * u * u) / T, (6 - 12 * u) / (T * T)
+    return 3 * u * u - 2 * u**3, (6 * u - 6 * u * u) / T, (6 - 12 * u) / (T * T)
 
 
 def satlin(u: float) -> float:
@@ -87,12 +88,24 @@ class DoorPath:
     the planned handle and door angles, and the phase index.
     """
 
-    def __init__(self, approach_start=(0.5, -0.09, 0.76), approach_end=tuple(R.HANDLE_TIP_REST_IN_M),
-                 t_approach=(0.0, 4.0), grasp_time=None, t_rotate=(5.0, 11.0), t_clench=None,
-                 t_pull=(12.0, 22.0), handle_angle_target=math.radians(-60.0),
-                 door_angle_target=math.radians(45.0), beta=math.pi / 2, gamma0=math.pi / 2,
-                 gamma_law="handle", hinge=tuple(R.HINGE_IN_M), spindle=tuple(R.HANDLE_PIVOT_IN_M),
-                 lever=R.HANDLE_LEVER):
+    def __init__(
+        self,
+        approach_start=(0.5, -0.09, 0.76),
+        approach_end=tuple(R.HANDLE_TIP_REST_IN_M),
+        t_approach=(0.0, 4.0),
+        grasp_time=None,
+        t_rotate=(5.0, 11.0),
+        t_clench=None,
+        t_pull=(12.0, 22.0),
+        handle_angle_target=math.radians(-60.0),
+        door_angle_target=math.radians(45.0),
+        beta=math.pi / 2,
+        gamma0=math.pi / 2,
+        gamma_law="handle",
+        hinge=tuple(R.HINGE_IN_M),
+        spindle=tuple(R.HANDLE_PIVOT_IN_M),
+        lever=R.HANDLE_LEVER,
+    ):
         self.p0 = np.asarray(approach_start, float)
         self.p1 = np.asarray(approach_end, float)
         self.ta = tuple(float(v) for v in t_approach)
@@ -100,11 +113,21 @@ class DoorPath:
         self.tr = tuple(float(v) for v in t_rotate)
         self.tp = tuple(float(v) for v in t_pull)
         self.tc = float(self.tr[1] if t_clench is None else t_clench)
-        if not (self.ta[0] <= self.ta[1] <= self.tg <= self.tr[0] <= self.tr[1] <= self.tc
-                <= self.tp[0] <= self.tp[1]):
-            raise ValueError("schedule must satisfy approach <= grasp <= rotate <= clench <= pull "
-                             f"(got approach {self.ta}, grasp {self.tg}, rotate {self.tr}, "
-                             f"clench {self.tc}, pull {self.tp})")
+        if not (
+            self.ta[0]
+            <= self.ta[1]
+            <= self.tg
+            <= self.tr[0]
+            <= self.tr[1]
+            <= self.tc
+            <= self.tp[0]
+            <= self.tp[1]
+        ):
+            raise ValueError(
+                "schedule must satisfy approach <= grasp <= rotate <= clench <= pull "
+                f"(got approach {self.ta}, grasp {self.tg}, rotate {self.tr}, "
+                f"clench {self.tc}, pull {self.tp})"
+            )
         self.th_end = float(handle_angle_target)
         self.phi_end = float(door_angle_target)
         self.beta = float(beta)
@@ -120,7 +143,7 @@ class DoorPath:
         tip = self._handle_tip(self.th_end)
         d = tip[:2] - self.hinge
         self.pull_radius = float(np.hypot(*d))
-        self.pull_angle0 = float(math.atan2(d[1], d[0]))     # -90 deg for the paper's door
+        self.pull_angle0 = float(math.atan2(d[1], d[0]))  # -90 deg for the paper's door
         self.pull_z = float(tip[2])
 
     # geometry --------------------------------------------------------------------------
@@ -148,18 +171,18 @@ class DoorPath:
     def at(self, t: float) -> dict:
         th, thd, thdd = self.handle_angle(t)
         phi, phid, phidd = self.door_angle(t)
-        if t < self.tr[0]:                                   # a) approach line (and hold)
+        if t < self.tr[0]:  # a) approach line (and hold)
             s, sd, sdd = hermite(t, *self.ta)
             dp = self.p1 - self.p0
             p, v, a = self.p0 + s * dp, sd * dp, sdd * dp
-        elif t < self.tp[0]:                                 # b) handle arc (and hold)
+        elif t < self.tp[0]:  # b) handle arc (and hold)
             c, sn = math.cos(th), math.sin(th)
             L = self.lever
             p = self.spindle + L * np.array([0.0, c, sn])
             v = L * thd * np.array([0.0, -sn, c])
             a = L * thdd * np.array([0.0, -sn, c]) - L * thd * thd * np.array([0.0, c, sn])
-        else:                                                # c) door arc (and hold)
-            ang = self.pull_angle0 - phi          # opening turns the grasp point clockwise (seen from +z)
+        else:  # c) door arc (and hold)
+            ang = self.pull_angle0 - phi  # opening turns the grasp point clockwise (seen from +z)
             angd, angdd = -phid, -phidd
             Rr = self.pull_radius
             c, sn = math.cos(ang), math.sin(ang)
@@ -173,8 +196,18 @@ class DoorPath:
             gamma = math.pi / 2 - math.pi * satlin(u) / 2
             gammad = -math.pi / 4 if 0.0 < u < 1.0 else 0.0
             gammadd = 0.0
-        return {"p": p, "v": v, "a": a, "beta": self.beta, "gamma": gamma, "gammad": gammad,
-                "gammadd": gammadd, "handle": th, "door": phi, "phase": self.phase(t)}
+        return {
+            "p": p,
+            "v": v,
+            "a": a,
+            "beta": self.beta,
+            "gamma": gamma,
+            "gammad": gammad,
+            "gammadd": gammadd,
+            "handle": th,
+            "door": phi,
+            "phase": self.phase(t),
+        }
 
 
 class ArmIK:
@@ -187,6 +220,7 @@ class ArmIK:
 
     def __init__(self, elbow: int = 1, damping: float = 1e-4):
         import pinocchio as pin
+
         self._pin = pin
         self.arm = R.ArmModel()
         self.elbow = int(elbow)
@@ -194,8 +228,8 @@ class ArmIK:
         self.lower = R.JOINT_LOWER.copy()
         self.upper = R.JOINT_UPPER.copy()
         self._J = np.zeros((5, 5))
-        self._J[3, 1:4] = 1.0      # beta = q2 + q3 + q4
-        self._J[4, 4] = 1.0        # gamma = q5
+        self._J[3, 1:4] = 1.0  # beta = q2 + q3 + q4
+        self._J[4, 4] = 1.0  # gamma = q5
         self._eye = np.eye(5)
 
     def within_limits(self, q, margin=0.0) -> bool:
@@ -288,10 +322,20 @@ class DoorPlanner(Block):
     def _build(self):
         tg = None if float(self.grasp_time) < 0 else float(self.grasp_time)
         tc = None if float(self.t_clench) < 0 else float(self.t_clench)
-        self.path = DoorPath(self.approach_start, self.approach_end, self.t_approach, tg,
-                             self.t_rotate, tc, self.t_pull, float(self.handle_angle_target),
-                             float(self.door_angle_target), float(self.beta), float(self.gamma0),
-                             str(self.gamma_law))
+        self.path = DoorPath(
+            self.approach_start,
+            self.approach_end,
+            self.t_approach,
+            tg,
+            self.t_rotate,
+            tc,
+            self.t_pull,
+            float(self.handle_angle_target),
+            float(self.door_angle_target),
+            float(self.beta),
+            float(self.gamma0),
+            str(self.gamma_law),
+        )
         self.ik = ArmIK(int(self.elbow))
         self._q_prev = None
         self._lam = np.asarray(self.lambda_ad, float).reshape(2)
@@ -307,12 +351,16 @@ class DoorPlanner(Block):
             ref = self.path.at(float(t))
             q = self.ik.position(ref["p"], ref["beta"], ref["gamma"], q)
             if not self.ik.within_limits(q, margin):
-                raise ValueError(f"planned joint angles leave the limits at t={t:.2f} s: "
-                                 f"{np.rad2deg(q).round(1).tolist()} deg")
+                raise ValueError(
+                    f"planned joint angles leave the limits at t={t:.2f} s: "
+                    f"{np.rad2deg(q).round(1).tolist()} deg"
+                )
             miss = float(np.linalg.norm(self.ik.arm.position(q) - ref["p"]))
             if miss > 1e-6:
-                raise ValueError(f"planned gripper position {np.round(ref['p'], 4).tolist()} at t={t:.2f} s "
-                                 f"is out of reach within the joint limits (misses by {miss * 1e3:.1f} mm)")
+                raise ValueError(
+                    f"planned gripper position {np.round(ref['p'], 4).tolist()} at t={t:.2f} s "
+                    f"is out of reach within the joint limits (misses by {miss * 1e3:.1f} mm)"
+                )
             qs.append(q)
         return np.array(qs)
 
@@ -325,7 +373,7 @@ class DoorPlanner(Block):
             tm = 0.5 * (tb0 + tb1)
             if t < tm:
                 s, sd, sdd = hermite(t, tb0, tm)
-                s, sd, sdd = -A * s, -A * sd, -A * sdd          # backwards first
+                s, sd, sdd = -A * s, -A * sd, -A * sdd  # backwards first
             else:
                 s, sd, sdd = hermite(t, tm, tb1)
                 s, sd, sdd = -A * (1 - s), A * sd, A * sdd
@@ -350,13 +398,26 @@ class DoorPlanner(Block):
             if ph == PHASE_PULL:
                 lam[1] = 0.0
         f_spring = float(self.handle_spring) * abs(ref["handle"]) / self.path.lever
-        force = math.sqrt(f_spring ** 2 + float(lam @ lam)) if ph >= PHASE_ROTATE else 0.0
+        force = math.sqrt(f_spring**2 + float(lam @ lam)) if ph >= PHASE_ROTATE else 0.0
         bp, bv, ba = self.base_reference(t)
-        return {"x_d": ref["p"], "xd_d": ref["v"], "xdd_d": ref["a"],
-                "euler_d": np.array([q[0], ref["beta"], ref["gamma"]]),
-                "q_d": q, "qd_d": qd, "qdd_d": qdd, "base_d": bp, "base_vel_d": bv, "base_acc_d": ba,
-                "grasp": t >= self.path.tg - 1e-12, "force_d": force, "lambda_d": lam,
-                "handle_angle_d": ref["handle"], "door_angle_d": ref["door"], "phase": ph}
+        return {
+            "x_d": ref["p"],
+            "xd_d": ref["v"],
+            "xdd_d": ref["a"],
+            "euler_d": np.array([q[0], ref["beta"], ref["gamma"]]),
+            "q_d": q,
+            "qd_d": qd,
+            "qdd_d": qdd,
+            "base_d": bp,
+            "base_vel_d": bv,
+            "base_acc_d": ba,
+            "grasp": t >= self.path.tg - 1e-12,
+            "force_d": force,
+            "lambda_d": lam,
+            "handle_angle_d": ref["handle"],
+            "door_angle_d": ref["door"],
+            "phase": ph,
+        }
 
     def _write(self, t):
         r = self.references(t)

@@ -53,6 +53,7 @@ exactly; the frozen accelerations are set to 0. The terms of the state reached a
 sub-step serve the next sub-step's first stage. Outputs are computed once per step, on first use
 (``refresh`` / ``output_values``).
 """
+
 from __future__ import annotations
 
 import math
@@ -73,7 +74,7 @@ class Param:
     default: object
     unit: str
     description: str
-    tunable: bool = False   # may change between steps (otherwise fixed after initialisation)
+    tunable: bool = False  # may change between steps (otherwise fixed after initialisation)
 
     @property
     def kind(self) -> str:
@@ -96,7 +97,12 @@ _HINGE_WORLD = _robot.ARM_BASE_IN_BASE[:2] + _robot.HINGE_IN_M
 
 PARAMETERS: tuple[Param, ...] = (
     # files
-    Param("robot_urdf", "mobile_manipulator.urdf", "", "robot URDF (file name in the URDF folder or absolute path)"),
+    Param(
+        "robot_urdf",
+        "mobile_manipulator.urdf",
+        "",
+        "robot URDF (file name in the URDF folder or absolute path)",
+    ),
     Param("door_urdf", "door.urdf", "", "door URDF (file name in the URDF folder or absolute path)"),
     # robot
     Param("arm_mass_scale", 1.0, "1", "factor on the arm links' masses and inertias"),
@@ -109,11 +115,18 @@ PARAMETERS: tuple[Param, ...] = (
     Param("friction_coulomb", 0.5, "N.m", "Coulomb joint friction c_c (paper: 0.5)", True),
     Param("friction_smooth", False, "", "use tanh(qd/v_s) instead of sgn(qd)", True),
     Param("friction_smooth_velocity", 0.01, "rad/s", "v_s of the smooth sign", True),
-    Param("friction_zero_velocity", 1e-6, "rad/s",
-          "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)", True),
+    Param(
+        "friction_zero_velocity",
+        1e-6,
+        "rad/s",
+        "|qd| below which sgn(qd) = 0 (keeps round-off from kicking a body at rest)",
+        True,
+    ),
     Param("disturbance_amplitude", 1.0, "N.m", "A of the joint disturbance A sin(w t) (paper: 1)", True),
     Param("disturbance_frequency", 3.0, "rad/s", "w of the joint disturbance (paper: 3)", True),
-    Param("joint_limit_stiffness", 0.0, "N.m/rad", "soft joint-limit stiffness (0 = limits not enforced)", True),
+    Param(
+        "joint_limit_stiffness", 0.0, "N.m/rad", "soft joint-limit stiffness (0 = limits not enforced)", True
+    ),
     Param("joint_limit_damping", 0.0, "N.m.s/rad", "soft joint-limit damping inside the limit", True),
     # door
     Param("door_hinge_x", float(_HINGE_WORLD[0]), "m", "hinge axis x in the world"),
@@ -130,15 +143,32 @@ PARAMETERS: tuple[Param, ...] = (
     Param("handle_height", _robot.HANDLE_HEIGHT_ABOVE_FLOOR, "m", "handle spindle height above the floor"),
     Param("handle_lever", _robot.HANDLE_LEVER, "m", "handle lever (spindle to tip)"),
     Param("handle_mass", 0.3, "kg", "handle mass (balanced about its spindle)"),
-    Param("handle_spring", 16.5 * 0.1 / math.radians(60.0), "N.m/rad",
-          "handle torsional spring k (k * 60 deg / lever = 16.5 N)", True),
+    Param(
+        "handle_spring",
+        16.5 * 0.1 / math.radians(60.0),
+        "N.m/rad",
+        "handle torsional spring k (k * 60 deg / lever = 16.5 N)",
+        True,
+    ),
     Param("handle_damping", 0.02, "N.m.s/rad", "handle spindle damping", True),
     Param("latch_enabled", True, "", "door held shut by a latch until the handle is pressed"),
-    Param("latch_threshold", math.radians(45.0), "rad", "handle angle (pressed down) that releases the latch", True),
+    Param(
+        "latch_threshold",
+        math.radians(45.0),
+        "rad",
+        "handle angle (pressed down) that releases the latch",
+        True,
+    ),
     # grasp and constraint
     Param("grasp_tolerance", 0.02, "m", "largest tip-to-handle distance at which a grasp closes", True),
     Param("baumgarte_omega", 50.0, "1/s", "Baumgarte stabilisation frequency (critically damped)", True),
-    Param("constraint_projection", True, "", "project positions/velocities onto the grasp constraint after each sub-step", True),
+    Param(
+        "constraint_projection",
+        True,
+        "",
+        "project positions/velocities onto the grasp constraint after each sub-step",
+        True,
+    ),
     # integration
     Param("integrator", "rk4", "", "'rk4' (fixed sub-steps) or 'solve_ivp' (scipy)"),
     Param("substep", 1e-3, "s", "RK4 sub-step (upper bound; steps are split evenly)", True),
@@ -205,14 +235,19 @@ class DoorRobotPlant:
         m, w, hgt, t = P["door_mass"], P["door_width"], P["door_height"], P["door_thickness"]
         Ic = np.diag([m * (w * w + hgt * hgt) / 12, m * (t * t + hgt * hgt) / 12, m * (t * t + w * w) / 12])
         door.inertias[jd] = pin.Inertia(m, np.array([P["door_leaf_offset"], -w / 2, hgt / 2]), Ic)
-        door.jointPlacements[jh] = pin.SE3(np.eye(3), np.array([0.0, -P["handle_distance"], P["handle_height"]]))
+        door.jointPlacements[jh] = pin.SE3(
+            np.eye(3), np.array([0.0, -P["handle_distance"], P["handle_height"]])
+        )
         Ih = door.inertias[jh]
         mh = P["handle_mass"]
         door.inertias[jh] = pin.Inertia(mh, np.zeros(3), Ih.inertia * (mh / Ih.mass))
         ftip = door.getFrameId(_robot.HANDLE_TIP_FRAME)
         door.frames[ftip].placement = pin.SE3(np.eye(3), np.array([0.0, P["handle_lever"], 0.0]))
-        door.addFrame(pin.Frame("grasp_anchor", jh, door.getFrameId("handle"), pin.SE3.Identity(),
-                                pin.FrameType.OP_FRAME))
+        door.addFrame(
+            pin.Frame(
+                "grasp_anchor", jh, door.getFrameId("handle"), pin.SE3.Identity(), pin.FrameType.OP_FRAME
+            )
+        )
         c, s = math.cos(P["door_yaw"]), math.sin(P["door_yaw"])
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         wMd = pin.SE3(R, np.array([P["door_hinge_x"], P["door_hinge_y"], 0.0]))
@@ -269,8 +304,9 @@ class DoorRobotPlant:
 
     def initialize(self, start_time=0.0):
         P = self.params
-        key = tuple(P[p.name] for p in PARAMETERS if not p.tunable and not p.name.endswith("0")
-                    and "0[" not in p.name)
+        key = tuple(
+            P[p.name] for p in PARAMETERS if not p.tunable and not p.name.endswith("0") and "0[" not in p.name
+        )
         if key != self._built_key:
             self._build_model()
             self._built_key = key
@@ -281,10 +317,10 @@ class DoorRobotPlant:
         self.time = float(start_time)
         y = np.zeros(NPOS + NVEL)
         y[IX], y[IY], y[ITH] = P["base_x0"], P["base_y0"], P["base_heading0"]
-        y[IQ:IQ + 5] = [P[f"q0[{i + 1}]"] for i in range(5)]
+        y[IQ : IQ + 5] = [P[f"q0[{i + 1}]"] for i in range(5)]
         y[IDOOR], y[IHANDLE] = P["door_angle0"], P["handle_angle0"]
         y[IV], y[IW] = P["base_v0"], P["base_omega0"]
-        y[IQD:IQD + 5] = [P[f"qd0[{i + 1}]"] for i in range(5)]
+        y[IQD : IQD + 5] = [P[f"qd0[{i + 1}]"] for i in range(5)]
         self.y = y
         self.latched = bool(P["latch_enabled"]) and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr
         if self.latched:
@@ -311,8 +347,13 @@ class DoorRobotPlant:
                 C = np.zeros((len(frozen) + (3 if grasped else 0), nv))
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
-                self._cons[grasped, latched] = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]),
-                                                len(frozen), C[len(frozen):])
+                self._cons[grasped, latched] = (
+                    C,
+                    np.zeros(C.shape[0]),
+                    np.zeros(C.shape[0]),
+                    len(frozen),
+                    C[len(frozen) :],
+                )
         self.err = [0.0, 0.0, 0.0]
         self.edot = [0.0, 0.0, 0.0]
         self._outs_real = None
@@ -339,14 +380,15 @@ class DoorRobotPlant:
 
     def _select_constraints(self):
         """Constraint rows for the current (grasped, latched) combination."""
-        self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = \
-            self._cons[bool(self.grasped), bool(self.latched)]
+        self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = self._cons[
+            bool(self.grasped), bool(self.latched)
+        ]
         self._cache_valid = False
 
     def _load(self, yl):
         """Pinocchio configuration and velocity from the state (as a list)."""
         th = yl[ITH]
-        self.qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        self.qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
         self.vp[:] = [yl[IV], 0.0, *yl[IW:]]
 
     def _terms(self, yl):
@@ -356,28 +398,38 @@ class DoorRobotPlant:
         model, data = self.model, self.data
         qp, vp = self.qp, self.vp
         th = yl[ITH]
-        qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+        qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
         vp[:] = [yl[IV], 0.0, *yl[IW:]]
         if not self.grasped:
             pin.crba(model, data, qp)
             pin.nonLinearEffects(model, data, qp, vp)
             return
-        pin.computeAllTerms(model, data, qp, vp)     # M, h, kinematics with zero acceleration, J
+        pin.computeAllTerms(model, data, qp, vp)  # M, h, kinematics with zero acceleration, J
         fg, fa = self.f_grip, self.f_anchor
         Jv = self._Jv
-        np.subtract(pin.getFrameJacobian(model, data, fg, _LWA)[:3],
-                    pin.getFrameJacobian(model, data, fa, _LWA)[:3], out=Jv)
+        np.subtract(
+            pin.getFrameJacobian(model, data, fg, _LWA)[:3],
+            pin.getFrameJacobian(model, data, fa, _LWA)[:3],
+            out=Jv,
+        )
         if self.latched:
-            Jv[:, 8] = 0.0                # the door does not move while latched
-        g0, g1, g2 = (pin.getFrameClassicalAcceleration(model, data, fg, _LWA).linear
-                      - pin.getFrameClassicalAcceleration(model, data, fa, _LWA).linear).tolist()
-        e0, e1, e2 = self.err = (pin.updateFramePlacement(model, data, fg).translation
-                                 - pin.updateFramePlacement(model, data, fa).translation).tolist()
+            Jv[:, 8] = 0.0  # the door does not move while latched
+        g0, g1, g2 = (
+            pin.getFrameClassicalAcceleration(model, data, fg, _LWA).linear
+            - pin.getFrameClassicalAcceleration(model, data, fa, _LWA).linear
+        ).tolist()
+        e0, e1, e2 = self.err = (
+            pin.updateFramePlacement(model, data, fg).translation
+            - pin.updateFramePlacement(model, data, fa).translation
+        ).tolist()
         d0, d1, d2 = self.edot = (Jv @ vp).tolist()
         kp, kd = self.bg_kp, self.bg_kd
         # J a = -(gamma + kd edot + kp err): pinocchio's drift convention is J a + drift = 0
-        self._drift[self._nfrozen:] = [g0 + kd * d0 + kp * e0, g1 + kd * d1 + kp * e1,
-                                       g2 + kd * d2 + kp * e2]
+        self._drift[self._nfrozen :] = [
+            g0 + kd * d0 + kp * e0,
+            g1 + kd * d1 + kp * e1,
+            g2 + kd * d2 + kp * e2,
+        ]
 
     def _forces(self, t, yl):
         """Generalised forces (10 Pinocchio coordinates, into self.Q) from the inputs, friction,
@@ -385,7 +437,7 @@ class DoorRobotPlant:
         faster than a chain of small numpy operations."""
         cv, cc, fz = self.cv, self.cc, self.fzero
         dist = self.dA * math.sin(self.dw * t) if self.dA != 0.0 else 0.0
-        qd = yl[IQD:IQD + 5]
+        qd = yl[IQD : IQD + 5]
         fa = [ti - cv * w - dist for ti, w in zip(self._tau_list, qd)]
         if cc != 0.0:
             if self.fsmooth:
@@ -394,7 +446,7 @@ class DoorRobotPlant:
             else:
                 fa = [f - cc if w > fz else (f + cc if w < -fz else f) for f, w in zip(fa, qd)]
         if self.klim != 0.0:
-            q = yl[IQ:IQ + 5]
+            q = yl[IQ : IQ + 5]
             for i in range(5):
                 pen = min(q[i] - self.q_lower[i], 0.0) + max(q[i] - self.q_upper[i], 0.0)
                 if pen != 0.0:
@@ -402,10 +454,14 @@ class DoorRobotPlant:
         tl, tr = self._tw
         rw = self.rw
         Q = self.Q
-        Q[:] = [(tl + tr) / rw - self.cbase * yl[IV], 0.0,
-                (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW], *fa,
-                0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
-                -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED]]
+        Q[:] = [
+            (tl + tr) / rw - self.cbase * yl[IV],
+            0.0,
+            (tr - tl) * 0.5 * self.track / rw - self.cyaw * yl[IW],
+            *fa,
+            0.0 if self.latched else -self.cdoor * yl[IDOORD] - self.kdoor * yl[IDOOR],
+            -self.kh * yl[IHANDLE] - self.ch * yl[IHANDLED],
+        ]
         return Q
 
     def _accel(self, t, yl):
@@ -414,7 +470,7 @@ class DoorRobotPlant:
         (sparse Cholesky of M, Schur complement of the constraint rows)."""
         a = pin.forwardDynamics(self.model, self.data, self._forces(t, yl), self._C, self._drift).tolist()
         if self.grasped:
-            self.lam = self.data.lambda_c[self._nfrozen:].copy()
+            self.lam = self.data.lambda_c[self._nfrozen :].copy()
         a[1] = 0.0
         if self.latched:
             a[8] = 0.0
@@ -431,14 +487,14 @@ class DoorRobotPlant:
             else:
                 qp, vp = self.qp, self.vp
                 th = yl[ITH]
-                qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ:IQ + 7]]
+                qp[:] = [yl[IX], yl[IY], math.cos(th), math.sin(th), *yl[IQ : IQ + 7]]
                 vp[:] = [yl[IV], 0.0, *yl[IW:]]
                 pin.crba(model, data, qp)
                 pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
         a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
         if self.grasped:
-            self.lam = data.lambda_c[self._nfrozen:].copy()
+            self.lam = data.lambda_c[self._nfrozen :].copy()
         v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
         if self.latched:
@@ -468,7 +524,7 @@ class DoorRobotPlant:
             for k in range(n):
                 y = self.y
                 tk = t + k * dt
-                self._deriv(tk, y, k1)           # uses the cached terms of y when valid
+                self._deriv(tk, y, k1)  # uses the cached terms of y when valid
                 np.multiply(k1, hdt, out=yt)
                 yt += y
                 self._deriv(tk + hdt, yt, k2)
@@ -488,10 +544,16 @@ class DoorRobotPlant:
                 self._after_substep()
         else:
             from scipy.integrate import solve_ivp
+
             P = self.params
-            sol = solve_ivp(lambda tt, yy: self._deriv(tt, yy), (t, t + h), self.y,
-                            method=str(P["ivp_method"]), rtol=float(P["ivp_rtol"]),
-                            atol=float(P["ivp_atol"]))
+            sol = solve_ivp(
+                lambda tt, yy: self._deriv(tt, yy),
+                (t, t + h),
+                self.y,
+                method=str(P["ivp_method"]),
+                rtol=float(P["ivp_rtol"]),
+                atol=float(P["ivp_atol"]),
+            )
             if not sol.success:
                 self.log(f"solve_ivp failed at t={t}: {sol.message}", "error")
                 return False
@@ -517,7 +579,7 @@ class DoorRobotPlant:
                 if y[IDOORD] < 0.0:
                     y[IDOORD] = 0.0
                 self._cache_valid = False
-            if (self.params["latch_enabled"] and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr):
+            if self.params["latch_enabled"] and y[IDOOR] <= 0.0 and y[IHANDLE] > -self.latch_thr:
                 y[IDOOR] = 0.0
                 y[IDOORD] = 0.0
                 self.latched = True
@@ -529,8 +591,7 @@ class DoorRobotPlant:
         if self.grasped and self.project:
             e0, e1, e2 = self.err
             d0, d1, d2 = self.edot
-            if (max(abs(e0), abs(e1), abs(e2)) > 1e-10
-                    or max(abs(d0), abs(d1), abs(d2)) > 1e-9):
+            if max(abs(e0), abs(e1), abs(e2)) > 1e-10 or max(abs(d0), abs(d1), abs(d2)) > 1e-9:
                 self._project()
                 self._ensure_terms()
 
@@ -539,7 +600,7 @@ class DoorRobotPlant:
         in the 10 velocity coordinates (terms must be current): the KKT solve with a zero
         right-hand side (tau = h) and the drift r on the grasp rows."""
         rd = self._rdrift
-        rd[self._nfrozen:] = r
+        rd[self._nfrozen :] = r
         data = self.data
         dv = pin.forwardDynamics(self.model, data, data.nle.copy(), self._C, rd).tolist()
         dv[1] = 0.0
@@ -555,18 +616,17 @@ class DoorRobotPlant:
             y[IX] += dq[0] * math.cos(th)
             y[IY] += dq[0] * math.sin(th)
             y[ITH] += dq[2]
-            y[IQ:IQ + 7] += dq[3:10]
+            y[IQ : IQ + 7] += dq[3:10]
         if dv is not None:
             y[IV] += dv[0]
             y[IW] += dv[2]
-            y[IQD:IQD + 7] += dv[3:10]
+            y[IQD : IQD + 7] += dv[3:10]
         self._cache_valid = False
 
     def _project(self):
         """One Gauss-Newton step on the positions (mass-weighted, along admissible motions) and
         an exact projection of the velocities onto J v = 0. Uses the current terms."""
-        self._apply_increment(self._constraint_correction(self.err),
-                              self._constraint_correction(self.edot))
+        self._apply_increment(self._constraint_correction(self.err), self._constraint_correction(self.edot))
 
     def _handle_grasp(self):
         cmd = bool(self.grasp)
@@ -602,8 +662,11 @@ class DoorRobotPlant:
             self.log(f"t={self.time:.4f}: grasp closed ({dist * 1000:.2f} mm from the handle tip)")
         else:
             if not self.grasp_refused:
-                self.log(f"t={self.time:.4f}: grasp refused: gripper {dist * 1000:.1f} mm from the handle tip "
-                         f"(tolerance {self.grasp_tol * 1000:.1f} mm)", "warning")
+                self.log(
+                    f"t={self.time:.4f}: grasp refused: gripper {dist * 1000:.1f} mm from the handle tip "
+                    f"(tolerance {self.grasp_tol * 1000:.1f} mm)",
+                    "warning",
+                )
             self.grasp_refused = True
         self._grasp_prev = cmd
 
@@ -613,13 +676,14 @@ class DoorRobotPlant:
         step) is computed now; the state-only outputs lazily, on the first ``refresh()``."""
         y = self.y
         if not math.isfinite(y @ y):
-            raise FloatingPointError(f"non-finite state at t={self.time} (singular mass matrix or "
-                                     "constraint Jacobian?)")
-        self._ensure_terms()      # also kept for the next step's first stage
-        self.q = y[IQ:IQ + 5]
-        self.qd = y[IQD:IQD + 5]
-        self.base_pose = y[IX:ITH + 1]
-        self.base_vel = y[IV:IW + 1]
+            raise FloatingPointError(
+                f"non-finite state at t={self.time} (singular mass matrix or constraint Jacobian?)"
+            )
+        self._ensure_terms()  # also kept for the next step's first stage
+        self.q = y[IQ : IQ + 5]
+        self.qd = y[IQD : IQD + 5]
+        self.base_pose = y[IX : ITH + 1]
+        self.base_vel = y[IV : IW + 1]
         self.handle_angle = float(y[IHANDLE])
         self.door_angle = float(y[IDOOR])
         self.latch_closed = bool(self.latched)
@@ -652,7 +716,8 @@ class DoorRobotPlant:
         self._load(yl)
         pin.forwardKinematics(model, data, qp, vp)
         Mg = pin.updateFramePlacement(model, data, self.f_M).actInv(
-            pin.updateFramePlacement(model, data, self.f_grip))      # gripper in {M}
+            pin.updateFramePlacement(model, data, self.f_grip)
+        )  # gripper in {M}
         ee_pos = Mg.translation.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Mg.rotation.tolist()
         # ZYZ Euler angles, as robot.zyz_euler
@@ -661,12 +726,11 @@ class DoorRobotPlant:
         if sb > 1e-12:
             ee_euler = [math.atan2(r12, r02), math.atan2(sb, c), math.atan2(r21, -r20)]
         else:
-            ee_euler = [0.0, math.atan2(sb, c),
-                        math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
+            ee_euler = [0.0, math.atan2(sb, c), math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
         lat = pin.getFrameVelocity(model, data, self.f_base, pin.LOCAL).linear[1]
-        ke = pin.computeKineticEnergy(model, data)                # from the kinematics above
+        ke = pin.computeKineticEnergy(model, data)  # from the kinematics above
         if self.grasped:
-            l0, l1, l2 = self.lam.tolist()   # -lam: the force of the gripper on the handle, world axes
+            l0, l1, l2 = self.lam.tolist()  # -lam: the force of the gripper on the handle, world axes
             pa0, pa1, _ = pin.updateFramePlacement(model, data, self.f_anchor).translation.tolist()
             r0, r1 = pa0 - self.hinge_xy[0], pa1 - self.hinge_xy[1]
             nr = math.hypot(r0, r1)
@@ -675,7 +739,7 @@ class DoorRobotPlant:
             cf = [-l0 * er0 - l1 * er1, -l0 * er1 + l1 * er0, -l2]
         else:
             cf = [0.0, 0.0, 0.0]
-        pe = pin.computePotentialEnergy(model, data)             # from the kinematics above
+        pe = pin.computePotentialEnergy(model, data)  # from the kinematics above
         energy = ke + pe + 0.5 * self.kh * yl[IHANDLE] ** 2 + 0.5 * self.kdoor * yl[IDOOR] ** 2
         self.ee_pos = np.array(ee_pos)
         self.ee_euler = np.array(ee_euler)
@@ -683,9 +747,22 @@ class DoorRobotPlant:
         self.contact_force = np.array(cf)
         self.energy = energy
         self._outs_real = [
-            *yl[IQ:IQ + 5], *yl[IQD:IQD + 5], *yl[IX:ITH + 1], yl[IV], yl[IW], self.base_lateral_velocity,
-            *ee_pos, *ee_euler, *cf, self.contact_force_norm, self.constraint_residual,
-            self.handle_angle, self.door_angle, energy, *self.tau_contact.tolist()]
+            *yl[IQ : IQ + 5],
+            *yl[IQD : IQD + 5],
+            *yl[IX : ITH + 1],
+            yl[IV],
+            yl[IW],
+            self.base_lateral_velocity,
+            *ee_pos,
+            *ee_euler,
+            *cf,
+            self.contact_force_norm,
+            self.constraint_residual,
+            self.handle_angle,
+            self.door_angle,
+            energy,
+            *self.tau_contact.tolist(),
+        ]
         self._outs_bool = [bool(self.latched), bool(self.grasped), bool(self.grasp_refused)]
         return self
 
@@ -740,10 +817,30 @@ OUTPUT_PORTS = (
 )
 
 # scalar output names (arrays flattened as name[1..n]) in OUTPUT_PORTS order, per type
-REAL_OUTPUTS = tuple(nm if n == 0 else f"{nm}[{i + 1}]" for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "real"
-                     for i in range(max(n, 1)))
+REAL_OUTPUTS = tuple(
+    nm if n == 0 else f"{nm}[{i + 1}]"
+    for nm, n, typ, _, _ in OUTPUT_PORTS
+    if typ == "real"
+    for i in range(max(n, 1))
+)
 BOOL_OUTPUTS = tuple(nm for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "bool")
 
-OUTPUTS = ("q", "qd", "base_pose", "base_vel", "base_lateral_velocity", "ee_pos", "ee_euler",
-           "contact_force", "contact_force_norm", "constraint_residual", "handle_angle", "door_angle",
-           "latch_closed", "grasped", "grasp_refused", "energy", "tau_contact")
+OUTPUTS = (
+    "q",
+    "qd",
+    "base_pose",
+    "base_vel",
+    "base_lateral_velocity",
+    "ee_pos",
+    "ee_euler",
+    "contact_force",
+    "contact_force_norm",
+    "constraint_residual",
+    "handle_angle",
+    "door_angle",
+    "latch_closed",
+    "grasped",
+    "grasp_refused",
+    "energy",
+    "tau_contact",
+)

@@ -9,6 +9,7 @@ Ports: inputs tau[1..5], tau_wheel[1..2], grasp; outputs and parameters as liste
 ``doorrobot_model.plant.OUTPUT_PORTS`` / ``PARAMETERS`` (units in each description). All that
 does not depend on the FMI version is in ``doorrobot_model.fmu_common``.
 """
+
 from __future__ import annotations
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
@@ -22,8 +23,10 @@ _CLS = {"real": Real, "bool": Boolean, "int": Integer, "str": String}
 
 class DoorRobot(PlantSlaveMixin, Fmi2Slave):
     author = "cosim"
-    description = ("Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a "
-                   "sprung lever handle; Pinocchio rigid-body dynamics, RK4 sub-steps")
+    description = (
+        "Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a "
+        "sprung lever handle; Pinocchio rigid-body dynamics, RK4 sub-steps"
+    )
     _STATUS = Fmi2Status
 
     def __init__(self, **kwargs):
@@ -33,11 +36,17 @@ class DoorRobot(PlantSlaveMixin, Fmi2Slave):
             # FMI 2 (pythonfmu 0.7) has no units of its own: "[unit] " leads the description
             # (build.py turns it into unit attributes and definitions)
             kw = {} if v.start is None else {"start": v.start}
-            self.register_variable(_CLS[v.kind](
-                v.name, causality=Fmi2Causality[v.causality],
-                variability=Fmi2Variability[v.variability],
-                description=f"[{v.unit}] {v.description}" if v.unit else v.description,
-                getter=v.getter, setter=v.setter, **kw))
+            self.register_variable(
+                _CLS[v.kind](
+                    v.name,
+                    causality=Fmi2Causality[v.causality],
+                    variability=Fmi2Variability[v.variability],
+                    description=f"[{v.unit}] {v.description}" if v.unit else v.description,
+                    getter=v.getter,
+                    setter=v.setter,
+                    **kw,
+                )
+            )
         self._init_fast_paths()
 
     def get_real(self, vrs):

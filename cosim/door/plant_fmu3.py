@@ -5,6 +5,7 @@ tau[1..5], tau_wheel[1..2], grasp; outputs and parameters from ``doorrobot_model
 are declared as FMI 3 unit definitions. All that does not depend on the FMI version is in
 ``doorrobot_model.fmu_common``. Built by ``cosim.door.build.build_door_fmus``.
 """
+
 from __future__ import annotations
 
 from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3Variability
@@ -18,16 +19,19 @@ _CLS = {"real": Float64, "bool": Boolean, "int": Int32, "str": String}
 
 class DoorRobot3(PlantSlaveMixin, Fmi3Slave):
     author = "cosim"
-    description = ("Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a "
-                   "sprung lever handle; Pinocchio rigid-body dynamics, RK4 sub-steps (FMI 3.0)")
+    description = (
+        "Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a "
+        "sprung lever handle; Pinocchio rigid-body dynamics, RK4 sub-steps (FMI 3.0)"
+    )
     _STATUS = Fmi3Status
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._init_plant()
         self.time = 0.0
-        self.register_variable(Float64("time", causality=Fmi3Causality.independent,
-                                       variability=Fmi3Variability.continuous))
+        self.register_variable(
+            Float64("time", causality=Fmi3Causality.independent, variability=Fmi3Variability.continuous)
+        )
         used = set()
         for v in self.plant_variables():
             kw = {} if v.start is None else {"start": v.start}
@@ -40,10 +44,17 @@ class DoorRobot3(PlantSlaveMixin, Fmi3Slave):
                     kw["unit"] = v.unit
                 elif v.unit:
                     desc = f"[{v.unit}] {desc}"
-            self.register_variable(_CLS[v.kind](
-                v.name, causality=Fmi3Causality[v.causality],
-                variability=Fmi3Variability[v.variability],
-                description=desc, getter=v.getter, setter=v.setter, **kw))
+            self.register_variable(
+                _CLS[v.kind](
+                    v.name,
+                    causality=Fmi3Causality[v.causality],
+                    variability=Fmi3Variability[v.variability],
+                    description=desc,
+                    getter=v.getter,
+                    setter=v.setter,
+                    **kw,
+                )
+            )
         self.register_units([Unit(u, **UNIT_DEFS[u]) for u in sorted(used)])
         self._init_fast_paths()
 
@@ -58,6 +69,6 @@ class DoorRobot3(PlantSlaveMixin, Fmi3Slave):
         self.time = self._t0
 
     def do_step(self, current_time, step_size):
-        ok = super().do_step(current_time, step_size)   # errors are logged, not raised
+        ok = super().do_step(current_time, step_size)  # errors are logged, not raised
         self.time = current_time + step_size
         return ok

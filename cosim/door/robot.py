@@ -53,6 +53,7 @@ ArmModel(mass_scale=1.0): convenience wrapper owning a model and data with metho
     position(q), euler(q), rotation(q), jacobian(q) (6x5), position_jacobian(q) (3x5),
     jacobian_dot_times_v(q, qd) (6,) (classical acceleration of the tip at qdd = 0).
 """
+
 from __future__ import annotations
 
 import math
@@ -94,8 +95,7 @@ def _scale_inertias(model: pin.Model, mass_scale: float) -> pin.Model:
     if mass_scale != 1.0:
         for i in range(1, model.njoints):
             I = model.inertias[i]
-            model.inertias[i] = pin.Inertia(I.mass * mass_scale, I.lever.copy(),
-                                            I.inertia * mass_scale)
+            model.inertias[i] = pin.Inertia(I.mass * mass_scale, I.lever.copy(), I.inertia * mass_scale)
     return model
 
 
@@ -157,8 +157,7 @@ def gripper_euler(model, data, q) -> np.ndarray:
 def gripper_jacobian(model, data, q) -> np.ndarray:
     """(6, nv) Jacobian of the gripper, [linear; angular], axes of {M} (LOCAL_WORLD_ALIGNED)."""
     ig = model.getFrameId(GRIPPER_FRAME)
-    return pin.computeFrameJacobian(model, data, np.asarray(q, dtype=float), ig,
-                                    pin.LOCAL_WORLD_ALIGNED)
+    return pin.computeFrameJacobian(model, data, np.asarray(q, dtype=float), ig, pin.LOCAL_WORLD_ALIGNED)
 
 
 def inverse_kinematics(p, beta: float, gamma: float = 0.0, elbow: int = 1) -> np.ndarray:
@@ -203,15 +202,15 @@ class ArmModel:
         return np.triu(M) + np.triu(M, 1).T
 
     def nonlinear_effects(self, q, qd) -> np.ndarray:
-        return pin.nonLinearEffects(self.model, self.data, np.asarray(q, float),
-                                    np.asarray(qd, float)).copy()
+        return pin.nonLinearEffects(self.model, self.data, np.asarray(q, float), np.asarray(qd, float)).copy()
 
     def gravity(self, q) -> np.ndarray:
         return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, float)).copy()
 
     def coriolis_matrix(self, q, qd) -> np.ndarray:
-        return pin.computeCoriolisMatrix(self.model, self.data, np.asarray(q, float),
-                                         np.asarray(qd, float)).copy()
+        return pin.computeCoriolisMatrix(
+            self.model, self.data, np.asarray(q, float), np.asarray(qd, float)
+        ).copy()
 
     def position(self, q) -> np.ndarray:
         return gripper_position(self.model, self.data, q).copy()
@@ -233,6 +232,5 @@ class ArmModel:
         qd = np.asarray(qd, float)
         pin.forwardKinematics(self.model, self.data, q, qd, self._zero)
         pin.updateFramePlacements(self.model, self.data)
-        a = pin.getFrameClassicalAcceleration(self.model, self.data, self.gripper_id,
-                                              pin.LOCAL_WORLD_ALIGNED)
+        a = pin.getFrameClassicalAcceleration(self.model, self.data, self.gripper_id, pin.LOCAL_WORLD_ALIGNED)
         return np.concatenate([a.linear, a.angular])

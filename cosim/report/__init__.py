@@ -28,11 +28,28 @@ def _summary(results: Results, rows, generated: str) -> dict:
         "generated": generated,
         "scenario": {k: (run.get("scenario") or {}).get(k) for k in ("name", "description")},
         "status": "partial" if any(v.partial for v in results.variants) else "completed",
-        "variants": [{"name": v.name, "status": v.status, "partial": v.partial,
-                      "stop_reason": v.run.get("stop_reason"), "stopped_at": v.stopped_at,
-                      "stop": v.stop_time} for v in results.variants],
-        "metrics": [{"name": r.name, "label": r.label, "unit": r.unit, "better": r.better,
-                     "values": r.values, "best": sorted(r.best)} for r in rows],
+        "variants": [
+            {
+                "name": v.name,
+                "status": v.status,
+                "partial": v.partial,
+                "stop_reason": v.run.get("stop_reason"),
+                "stopped_at": v.stopped_at,
+                "stop": v.stop_time,
+            }
+            for v in results.variants
+        ],
+        "metrics": [
+            {
+                "name": r.name,
+                "label": r.label,
+                "unit": r.unit,
+                "better": r.better,
+                "values": r.values,
+                "best": sorted(r.best),
+            }
+            for r in rows
+        ],
     }
 
 
@@ -55,11 +72,16 @@ def build_report(results: Results) -> str:
     for block in blocks:
         if block.figure:
             pack_figure(block.figure, per_trace)
-    rows = metric_rows(results.metrics, results.metrics_meta, [v.name for v in results.variants],
-                       {v.name for v in results.variants if v.partial})
+    rows = metric_rows(
+        results.metrics,
+        results.metrics_meta,
+        [v.name for v in results.variants],
+        {v.name for v in results.variants if v.partial},
+    )
     generated = now_text()
-    return render_page(results, colours, paper, plots, rows, _summary(results, rows, generated),
-                       get_plotlyjs(), generated)
+    return render_page(
+        results, colours, paper, plots, rows, _summary(results, rows, generated), get_plotlyjs(), generated
+    )
 
 
 def write_report(results_dir: str | Path) -> Path:

@@ -69,8 +69,10 @@ def typed_array(values: np.ndarray) -> dict | list:
         if scale > 0 and (scale > 1e30 or 0 < spread < 1e-4 * scale):
             dtype = np.float64
     packed = np.ascontiguousarray(a, dtype=dtype)
-    return {"dtype": "f4" if dtype is np.float32 else "f8",
-            "bdata": base64.b64encode(packed.tobytes()).decode("ascii")}
+    return {
+        "dtype": "f4" if dtype is np.float32 else "f8",
+        "bdata": base64.b64encode(packed.tobytes()).decode("ascii"),
+    }
 
 
 def pack_figure(figure: dict, max_points: int) -> dict:

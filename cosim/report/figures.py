@@ -15,8 +15,18 @@ import numpy as np
 
 from cosim.report.load import Results, VariantResult, group_ports, match_signals
 
-PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
-           "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"]
+PALETTE = [
+    "#1f77b4",
+    "#d62728",
+    "#2ca02c",
+    "#ff7f0e",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#17becf",
+    "#7f7f7f",
+    "#bcbd22",
+]
 DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"]
 PHASE_FILLS = ["#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2", "#eeca3b"]
 REFERENCE_COLOUR = "#111111"
@@ -73,6 +83,7 @@ def with_unit(text: str, unit: str | None) -> str:
 
 # -- values ---------------------------------------------------------------------------------
 
+
 def _value(variant: VariantResult, names: tuple[str, ...]) -> np.ndarray | None:
     if not names or any(n not in variant.columns for n in names):
         return None
@@ -95,13 +106,16 @@ def _shared_reference(results: Results, names: tuple[str, ...]):
     if not refs:
         return []
     first = refs[0][2]
-    same = all(np.allclose(r[: min(r.size, first.size)], first[: min(r.size, first.size)],
-                           equal_nan=True) for _, _, r in refs)
+    same = all(
+        np.allclose(r[: min(r.size, first.size)], first[: min(r.size, first.size)], equal_nan=True)
+        for _, _, r in refs
+    )
     _, t, longest = max(refs, key=lambda item: item[2].size)
     return [(None, t, longest)] if same else refs
 
 
 # -- layout pieces --------------------------------------------------------------------------
+
 
 def _base_layout(title: str, height: int) -> dict:
     return {
@@ -113,16 +127,29 @@ def _base_layout(title: str, height: int) -> dict:
         "plot_bgcolor": "white",
         "hovermode": "x unified",
         "hoverlabel": {"namelength": -1},
-        "legend": {"orientation": "v", "x": 1.01, "y": 1, "xanchor": "left",
-                   "font": {"size": 11}, "groupclick": "togglegroup"},
+        "legend": {
+            "orientation": "v",
+            "x": 1.01,
+            "y": 1,
+            "xanchor": "left",
+            "font": {"size": 11},
+            "groupclick": "togglegroup",
+        },
         "shapes": [],
         "annotations": [],
     }
 
 
 def _axis(**extra) -> dict:
-    axis = {"showline": True, "linecolor": "#888", "mirror": True, "ticks": "outside",
-            "gridcolor": "#e6e6e6", "zerolinecolor": "#bbb", "automargin": True}
+    axis = {
+        "showline": True,
+        "linecolor": "#888",
+        "mirror": True,
+        "ticks": "outside",
+        "gridcolor": "#e6e6e6",
+        "zerolinecolor": "#bbb",
+        "automargin": True,
+    }
     axis.update(extra)
     return axis
 
@@ -142,8 +169,9 @@ def _event_text(event: dict) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _decorate_time_axis(layout: dict, results: Results, colours: dict[str, str],
-                        rows: list[tuple[str, str]]) -> None:
+def _decorate_time_axis(
+    layout: dict, results: Results, colours: dict[str, str], rows: list[tuple[str, str]]
+) -> None:
     """Shade phases, mark events and where each partial variant stopped, in every row.
 
     ``rows`` are (x axis, y axis) ids top to bottom, e.g. [("x", "y"), ("x2", "y2")]; labels go
@@ -163,46 +191,99 @@ def _decorate_time_axis(layout: dict, results: Results, colours: dict[str, str],
             continue
         colour = PHASE_FILLS[i % len(PHASE_FILLS)]
         for xref, yref in rows:
-            span(xref, yref, type="rect", x0=start, x1=stop, fillcolor=colour, opacity=0.09,
-                 line={"width": 0}, layer="below")
-        notes.append({"x": (start + stop) / 2, "y": 1, "xref": top_x, "yref": f"{top_y} domain",
-                      "yanchor": "top", "text": str(phase.get("name", f"phase {i + 1}")),
-                      "showarrow": False, "font": {"size": 11, "color": colour}})
+            span(
+                xref,
+                yref,
+                type="rect",
+                x0=start,
+                x1=stop,
+                fillcolor=colour,
+                opacity=0.09,
+                line={"width": 0},
+                layer="below",
+            )
+        notes.append(
+            {
+                "x": (start + stop) / 2,
+                "y": 1,
+                "xref": top_x,
+                "yref": f"{top_y} domain",
+                "yanchor": "top",
+                "text": str(phase.get("name", f"phase {i + 1}")),
+                "showarrow": False,
+                "font": {"size": 11, "color": colour},
+            }
+        )
     for event in run.get("events") or []:
         if "at" not in event:
             continue
         at = float(event["at"])
         for xref, yref in rows:
-            span(xref, yref, type="line", x0=at, x1=at, line={"color": "#555", "width": 1,
-                                                                "dash": "dot"})
-        notes.append({"x": at, "y": 1, "xref": top_x, "yref": f"{top_y} domain",
-                      "yanchor": "bottom", "xanchor": "center", "text": f"⚑ {_event_text(event)}",
-                      "showarrow": False, "font": {"size": 10, "color": "#555"},
-                      "hovertext": f"event at t = {at:g} s: {event.get('set', event)}"})
+            span(xref, yref, type="line", x0=at, x1=at, line={"color": "#555", "width": 1, "dash": "dot"})
+        notes.append(
+            {
+                "x": at,
+                "y": 1,
+                "xref": top_x,
+                "yref": f"{top_y} domain",
+                "yanchor": "bottom",
+                "xanchor": "center",
+                "text": f"⚑ {_event_text(event)}",
+                "showarrow": False,
+                "font": {"size": 10, "color": "#555"},
+                "hovertext": f"event at t = {at:g} s: {event.get('set', event)}",
+            }
+        )
     for v in results.variants:
         if v.partial and v.stopped_at is not None and v.time.size:
             at = float(v.stopped_at)
             for xref, yref in rows:
-                span(xref, yref, type="line", x0=at, x1=at,
-                     line={"color": colours[v.name], "width": 2, "dash": "dash"})
-            notes.append({"x": at, "y": 0, "xref": bottom_x, "yref": f"{bottom_y} domain",
-                          "yanchor": "bottom", "xanchor": "right",
-                          "text": f"{v.name} stopped ({v.status})", "showarrow": False,
-                          "font": {"size": 10, "color": colours[v.name]},
-                          "bgcolor": "rgba(255,255,255,0.85)"})
+                span(
+                    xref,
+                    yref,
+                    type="line",
+                    x0=at,
+                    x1=at,
+                    line={"color": colours[v.name], "width": 2, "dash": "dash"},
+                )
+            notes.append(
+                {
+                    "x": at,
+                    "y": 0,
+                    "xref": bottom_x,
+                    "yref": f"{bottom_y} domain",
+                    "yanchor": "bottom",
+                    "xanchor": "right",
+                    "text": f"{v.name} stopped ({v.status})",
+                    "showarrow": False,
+                    "font": {"size": 10, "color": colours[v.name]},
+                    "bgcolor": "rgba(255,255,255,0.85)",
+                }
+            )
 
 
-def _line(x, y, name, colour, dash="solid", width=1.8, group=None, legend=True, xaxis="x",
-          yaxis="y", opacity=1.0) -> dict:
-    return {"type": "scatter", "mode": "lines", "x": x, "y": y, "name": name,
-            "line": {"color": colour, "dash": dash, "width": width}, "opacity": opacity,
-            "legendgroup": group or name, "showlegend": legend, "xaxis": xaxis, "yaxis": yaxis}
+def _line(
+    x, y, name, colour, dash="solid", width=1.8, group=None, legend=True, xaxis="x", yaxis="y", opacity=1.0
+) -> dict:
+    return {
+        "type": "scatter",
+        "mode": "lines",
+        "x": x,
+        "y": y,
+        "name": name,
+        "line": {"color": colour, "dash": dash, "width": width},
+        "opacity": opacity,
+        "legendgroup": group or name,
+        "showlegend": legend,
+        "xaxis": xaxis,
+        "yaxis": yaxis,
+    }
 
 
 # -- time figures ---------------------------------------------------------------------------
 
-def time_figure(results: Results, colours: dict[str, str], title: str,
-                panels: list[Panel]) -> dict | None:
+
+def time_figure(results: Results, colours: dict[str, str], title: str, panels: list[Panel]) -> dict | None:
     """Stacked value rows (variants overlaid, reference dashed in black), each with an error row
     beneath when it has references; one zoom for all rows. None when nothing is recorded."""
     rows: list[tuple[str, Panel]] = []  # ("value" | "error", panel)
@@ -210,8 +291,7 @@ def time_figure(results: Results, colours: dict[str, str], title: str,
         if not any(_value(v, c.signals) is not None for v in results.variants for c in panel.curves):
             continue
         rows.append(("value", panel))
-        has_ref = any(_value(v, c.reference) is not None
-                      for v in results.variants for c in panel.curves)
+        has_ref = any(_value(v, c.reference) is not None for v in results.variants for c in panel.curves)
         if panel.error and has_ref:
             rows.append(("error", panel))
     if not rows:
@@ -228,15 +308,22 @@ def time_figure(results: Results, colours: dict[str, str], title: str,
         top = domain[0] - GAP_PX / area
         last = r == len(rows)
         layout[f"xaxis{suffix}"] = _axis(
-            anchor=f"y{suffix}", showticklabels=last, hoverformat=".4~f",
+            anchor=f"y{suffix}",
+            showticklabels=last,
+            hoverformat=".4~f",
             **({"title": {"text": "time [s]"}} if last else {}),
-            **({} if r == 1 else {"matches": "x"}))
-        ytitle = (panel.title if kind == "value" else
-                  f"{panel.title} error" if len(panel.title) <= 10 else "error")
+            **({} if r == 1 else {"matches": "x"}),
+        )
+        ytitle = (
+            panel.title if kind == "value" else f"{panel.title} error" if len(panel.title) <= 10 else "error"
+        )
         layout[f"yaxis{suffix}"] = _axis(
-            anchor=f"x{suffix}", domain=domain, hoverformat=".5~g",
+            anchor=f"x{suffix}",
+            domain=domain,
+            hoverformat=".5~g",
             title={"text": with_unit(ytitle, panel.unit), "font": {"size": 12}},
-            **({"zeroline": True, "zerolinecolor": "#999"} if kind == "error" else {}))
+            **({"zeroline": True, "zerolinecolor": "#999"} if kind == "error" else {}),
+        )
         axes = {"xaxis": f"x{suffix}", "yaxis": f"y{suffix}"}
         multi = len(panel.curves) > 1
         for j, curve in enumerate(panel.curves):
@@ -248,78 +335,144 @@ def time_figure(results: Results, colours: dict[str, str], title: str,
                 name = f"{v.name} · {curve.name}" if multi else v.name
                 if kind == "value":
                     group = name
-                    data.append(_line(v.time, y, name, colours[v.name], dash, group=group,
-                                      legend=group not in seen_legend, **axes))
+                    data.append(
+                        _line(
+                            v.time,
+                            y,
+                            name,
+                            colours[v.name],
+                            dash,
+                            group=group,
+                            legend=group not in seen_legend,
+                            **axes,
+                        )
+                    )
                 else:
                     ref = _value(v, curve.reference)
                     if ref is None:
                         continue
                     group = name
-                    data.append(_line(v.time, _error(y, ref, curve.angle),
-                                      f"error · {name}", colours[v.name], dash, width=1.4,
-                                      group=group, legend=False, **axes))
+                    data.append(
+                        _line(
+                            v.time,
+                            _error(y, ref, curve.angle),
+                            f"error · {name}",
+                            colours[v.name],
+                            dash,
+                            width=1.4,
+                            group=group,
+                            legend=False,
+                            **axes,
+                        )
+                    )
                 seen_legend.add(group)
             if kind == "value" and curve.reference:
                 for owner, t, ref in _shared_reference(results, curve.reference):
                     ref_name = "reference" + (f" · {curve.name}" if multi else "")
                     if owner is None:
-                        data.append(_line(t, ref, ref_name, REFERENCE_COLOUR,
-                                          dash if multi else "dash", width=1.3,
-                                          group=ref_name, legend=ref_name not in seen_legend,
-                                          opacity=0.85, **axes))
+                        data.append(
+                            _line(
+                                t,
+                                ref,
+                                ref_name,
+                                REFERENCE_COLOUR,
+                                dash if multi else "dash",
+                                width=1.3,
+                                group=ref_name,
+                                legend=ref_name not in seen_legend,
+                                opacity=0.85,
+                                **axes,
+                            )
+                        )
                         seen_legend.add(ref_name)
                     else:
                         name = f"{ref_name} ({owner.name})"
-                        data.append(_line(owner.time, ref, name, colours[owner.name], "dot",
-                                          width=1.2, group=name, legend=name not in seen_legend,
-                                          opacity=0.6, **axes))
+                        data.append(
+                            _line(
+                                owner.time,
+                                ref,
+                                name,
+                                colours[owner.name],
+                                "dot",
+                                width=1.2,
+                                group=name,
+                                legend=name not in seen_legend,
+                                opacity=0.6,
+                                **axes,
+                            )
+                        )
                         seen_legend.add(name)
     start, stop = _time_span(results)
     layout["xaxis"]["range"] = [start, stop]
-    _decorate_time_axis(layout, results, colours,
-                        [("x" if r == 1 else f"x{r}", "y" if r == 1 else f"y{r}")
-                         for r in range(1, len(rows) + 1)])
+    _decorate_time_axis(
+        layout,
+        results,
+        colours,
+        [("x" if r == 1 else f"x{r}", "y" if r == 1 else f"y{r}") for r in range(1, len(rows) + 1)],
+    )
     return {"data": data, "layout": layout}
 
 
 # -- x-y paths ------------------------------------------------------------------------------
 
+
 def _comparable_extents(paths, max_ratio: float = 20.0) -> bool:
     """True when the x and y extents of all paths are within ``max_ratio`` of each other."""
+
     def extent(arrays):
         finite = [a[np.isfinite(a)] for a in arrays if a.size]
         finite = [a for a in finite if a.size]
         return float(max(a.max() for a in finite) - min(a.min() for a in finite)) if finite else 0.0
+
     dx = extent([xv for _, xv, _ in paths])
     dy = extent([yv for _, _, yv in paths])
     small, large = sorted((dx, dy))
     return large == 0.0 or small * max_ratio >= large
 
 
-def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y: Curve,
-              unit: str | None = None, error: bool = True) -> dict | None:
+def xy_figure(
+    results: Results,
+    colours: dict[str, str],
+    title: str,
+    x: Curve,
+    y: Curve,
+    unit: str | None = None,
+    error: bool = True,
+) -> dict | None:
     """A path in the plane (equal axes), variants overlaid on the reference path, phase starts
     marked on it; beneath, the distance to the reference over time."""
-    paths = [(v, xv, yv) for v in results.variants
-             if (xv := _value(v, x.signals)) is not None and (yv := _value(v, y.signals)) is not None]
+    paths = [
+        (v, xv, yv)
+        for v in results.variants
+        if (xv := _value(v, x.signals)) is not None and (yv := _value(v, y.signals)) is not None
+    ]
     if not paths:
         return None
-    refs = [(v, xr, yr) for v in results.variants
-            if (xr := _value(v, x.reference)) is not None and (yr := _value(v, y.reference)) is not None]
+    refs = [
+        (v, xr, yr)
+        for v in results.variants
+        if (xr := _value(v, x.reference)) is not None and (yr := _value(v, y.reference)) is not None
+    ]
     show_error = error and bool(refs)
     xy_px, err_px = 440, ERROR_ROW_PX + 20
     area = xy_px + (GAP_PX + 56 + err_px if show_error else 0)
     layout = _base_layout(title, area + TOP_PX + BOTTOM_PX)
     layout["hovermode"] = "closest"
     split = 1.0 - xy_px / area
-    layout["xaxis"] = _axis(anchor="y", title={"text": with_unit(x.name, unit)},
-                            hoverformat=".4~f", constrain="domain")
+    layout["xaxis"] = _axis(
+        anchor="y", title={"text": with_unit(x.name, unit)}, hoverformat=".4~f", constrain="domain"
+    )
     # Equal axes show the true shape of a path, unless one extent dwarfs the other (a 3 cm
     # straight excursion with um of sideways drift): then equal axes squash it to a line.
     equal = {"scaleanchor": "x", "scaleratio": 1} if _comparable_extents(paths) else {}
-    layout["yaxis"] = _axis(anchor="x", domain=[split if show_error else 0.0, 1.0],
-                            title={"text": with_unit(y.name, unit)}, hoverformat=".4~f",
-                            constrain="domain", **equal)
+    layout["yaxis"] = _axis(
+        anchor="x",
+        domain=[split if show_error else 0.0, 1.0],
+        title={"text": with_unit(y.name, unit)},
+        hoverformat=".4~f",
+        constrain="domain",
+        **equal,
+    )
     data: list[dict] = []
     hover = "x %{x:.4f}<br>y %{y:.4f}"
     for v, xv, yv in paths:
@@ -327,12 +480,19 @@ def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y
         trace.update(_path=True, hovertemplate=f"{v.name}<br>{hover}<extra></extra>")
         data.append(trace)
         if xv.size:
-            data.append({"type": "scatter", "mode": "markers", "x": [float(xv[0]), float(xv[-1])],
-                         "y": [float(yv[0]), float(yv[-1])], "legendgroup": v.name,
-                         "showlegend": False, "name": f"{v.name} start/end",
-                         "marker": {"color": colours[v.name], "size": [8, 10],
-                                    "symbol": ["circle-open", "x"]},
-                         "hovertemplate": f"{v.name} start / end<br>{hover}<extra></extra>"})
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "markers",
+                    "x": [float(xv[0]), float(xv[-1])],
+                    "y": [float(yv[0]), float(yv[-1])],
+                    "legendgroup": v.name,
+                    "showlegend": False,
+                    "name": f"{v.name} start/end",
+                    "marker": {"color": colours[v.name], "size": [8, 10], "symbol": ["circle-open", "x"]},
+                    "hovertemplate": f"{v.name} start / end<br>{hover}<extra></extra>",
+                }
+            )
     if refs:
         v0, xr, yr = max(refs, key=lambda r: r[1].size)
         trace = _line(xr, yr, "reference", REFERENCE_COLOUR, "dash", width=1.3, opacity=0.85)
@@ -345,16 +505,30 @@ def xy_figure(results: Results, colours: dict[str, str], title: str, x: Curve, y
         data.append(marks)
     if show_error:
         layout["xaxis2"] = _axis(anchor="y2", title={"text": "time [s]"}, hoverformat=".4~f")
-        layout["yaxis2"] = _axis(anchor="x2", domain=[0.0, err_px / area], hoverformat=".5~g",
-                                 title={"text": with_unit("distance to ref.", unit),
-                                        "font": {"size": 12}})
+        layout["yaxis2"] = _axis(
+            anchor="x2",
+            domain=[0.0, err_px / area],
+            hoverformat=".5~g",
+            title={"text": with_unit("distance to ref.", unit), "font": {"size": 12}},
+        )
         for v, xv, yv in paths:
             xr, yr = _value(v, x.reference), _value(v, y.reference)
             if xr is None or yr is None:
                 continue
             dist = np.hypot(xv - xr, yv - yr)
-            data.append(_line(v.time, dist, f"distance · {v.name}", colours[v.name], width=1.4,
-                              group=v.name, legend=False, xaxis="x2", yaxis="y2"))
+            data.append(
+                _line(
+                    v.time,
+                    dist,
+                    f"distance · {v.name}",
+                    colours[v.name],
+                    width=1.4,
+                    group=v.name,
+                    legend=False,
+                    xaxis="x2",
+                    yaxis="y2",
+                )
+            )
         start, stop = _time_span(results)
         layout["xaxis2"]["range"] = [start, stop]
         _decorate_time_axis(layout, results, colours, [("x2", "y2")])
@@ -375,21 +549,31 @@ def _phase_marks(results: Results, t: np.ndarray, xs: np.ndarray, ys: np.ndarray
             text.append(str(phase.get("name", "")))
     if not px:
         return None
-    return {"type": "scatter", "mode": "markers+text", "x": px, "y": py, "text": text,
-            "textposition": "top right", "name": "phase starts", "showlegend": True,
-            "marker": {"color": "#444", "size": 7, "symbol": "diamond"},
-            "textfont": {"size": 11, "color": "#444"},
-            "hovertemplate": "%{text} starts<extra></extra>"}
+    return {
+        "type": "scatter",
+        "mode": "markers+text",
+        "x": px,
+        "y": py,
+        "text": text,
+        "textposition": "top right",
+        "name": "phase starts",
+        "showlegend": True,
+        "marker": {"color": "#444", "size": 7, "symbol": "diamond"},
+        "textfont": {"size": 11, "color": "#444"},
+        "hovertemplate": "%{text} starts<extra></extra>",
+    }
 
 
 # -- PlotSpecs ------------------------------------------------------------------------------
+
 
 def _expand(patterns: list[str], names: list[str]) -> list[list[str]]:
     return [match_signals(p, names) for p in patterns]
 
 
-def _pair(signals: list[str], references: list[str], names: list[str], notes: list[str],
-          title: str) -> list[tuple[str, str | None]]:
+def _pair(
+    signals: list[str], references: list[str], names: list[str], notes: list[str], title: str
+) -> list[tuple[str, str | None]]:
     sig_groups = _expand(signals, names)
     flat = [s for g in sig_groups for s in g]
     if not references:
@@ -406,12 +590,13 @@ def _pair(signals: list[str], references: list[str], names: list[str], notes: li
             elif len(rg) == 1:
                 pairs.extend((s, rg[0]) for s in sg)
             else:
-                notes.append(f"{title}: {len(rg)} reference columns for the {len(sg)} signals "
-                             f"of {pattern!r}; references not drawn for them")
+                notes.append(
+                    f"{title}: {len(rg)} reference columns for the {len(sg)} signals "
+                    f"of {pattern!r}; references not drawn for them"
+                )
                 pairs.extend((s, None) for s in sg)
         return pairs
-    notes.append(f"{title}: {len(flat_refs)} reference columns for {len(flat)} signals; "
-                 "references not drawn")
+    notes.append(f"{title}: {len(flat_refs)} reference columns for {len(flat)} signals; references not drawn")
     return [(s, None) for s in flat]
 
 
@@ -420,20 +605,24 @@ def spec_figure(results: Results, colours: dict[str, str], spec: dict) -> Figure
     names = results.names
     title = str(spec.get("title") or ", ".join(spec.get("signals") or []) or "plot")
     notes: list[str] = []
-    pairs = _pair(list(spec.get("signals") or []), list(spec.get("reference") or []),
-                  names, notes, title)
+    pairs = _pair(list(spec.get("signals") or []), list(spec.get("reference") or []), names, notes, title)
     if not pairs:
-        return FigureBlock(title, {}, notes=[f"{title}: no recorded signal matches "
-                                            f"{spec.get('signals')}"])
+        return FigureBlock(title, {}, notes=[f"{title}: no recorded signal matches {spec.get('signals')}"])
     unit = spec.get("unit") or results.unit(pairs[0][0])
     error = bool(spec.get("error", True))
     if spec.get("kind") == "xy":
         if len(pairs) < 2:
             return FigureBlock(title, {}, notes=[f"{title}: an x-y plot needs two signals"])
         (xs, xr), (ys, yr) = pairs[0], pairs[1]
-        fig = xy_figure(results, colours, with_unit(title, unit),
-                        Curve((xs,), (xr,) if xr else ()), Curve((ys,), (yr,) if yr else ()),
-                        unit, error)
+        fig = xy_figure(
+            results,
+            colours,
+            with_unit(title, unit),
+            Curve((xs,), (xr,) if xr else ()),
+            Curve((ys,), (yr,) if yr else ()),
+            unit,
+            error,
+        )
     else:
         curves = [Curve((s,), (r,) if r else ()) for s, r in pairs]
         if any(c.reference for c in curves):  # value and error rows for each signal
@@ -441,13 +630,12 @@ def spec_figure(results: Results, colours: dict[str, str], spec: dict) -> Figure
         else:
             panels = []
             for i in range(0, len(curves), MAX_SIGNALS_PER_PANEL):
-                chunk = curves[i:i + MAX_SIGNALS_PER_PANEL]
+                chunk = curves[i : i + MAX_SIGNALS_PER_PANEL]
                 prefix, labels = _short_labels([c.name for c in chunk])
                 if len(chunk) > 1:
                     for c, label in zip(chunk, labels):
                         c.label = label
-                panels.append(Panel(prefix if len(chunk) > 1 else chunk[0].name, chunk, unit,
-                                    error))
+                panels.append(Panel(prefix if len(chunk) > 1 else chunk[0].name, chunk, unit, error))
         fig = time_figure(results, colours, with_unit(title, unit), panels)
     return FigureBlock(title, fig or {}, notes=notes) if fig else None
 
@@ -456,8 +644,8 @@ def _short_labels(names: list[str]) -> tuple[str, list[str]]:
     """Common prefix (cut at a '.' or '[') and what is left of each name: 'plant.q', ['[1]', ...]."""
     prefix = os.path.commonprefix(names)
     cut = max(prefix.rfind("."), prefix.rfind("["))
-    prefix = prefix[:cut + 1] if cut >= 0 else ""
-    labels = [n[len(prefix):] for n in names]
+    prefix = prefix[: cut + 1] if cut >= 0 else ""
+    labels = [n[len(prefix) :] for n in names]
     if prefix.endswith("["):
         labels = ["[" + label for label in labels]
     return prefix.rstrip(".[") or "value", labels
@@ -465,8 +653,10 @@ def _short_labels(names: list[str]) -> tuple[str, list[str]]:
 
 def default_specs(results: Results) -> list[dict]:
     """One time plot per recorded port (``comp.port[i]`` grouped under ``comp.port``)."""
-    return [{"title": port, "signals": cols, "reference": [], "kind": "time"}
-            for port, cols in group_ports(results.names).items()]
+    return [
+        {"title": port, "signals": cols, "reference": [], "kind": "time"}
+        for port, cols in group_ports(results.names).items()
+    ]
 
 
 def plot_specs(results: Results) -> list[dict]:

@@ -112,6 +112,7 @@ def _strict_json(value) -> str:
         if isinstance(v, (list, tuple)):
             return [clean(x) for x in v]
         return v
+
     return json.dumps(clean(value), separators=(",", ":")).replace("</", "<\\/")
 
 
@@ -132,6 +133,7 @@ def variant_status(v: VariantResult) -> str:
 
 # -- sections -------------------------------------------------------------------------------
 
+
 def _header(results: Results, generated: str) -> str:
     run = results.first_run
     sc = run.get("scenario") or {}
@@ -146,9 +148,11 @@ def _header(results: Results, generated: str) -> str:
         ("generated", generated),
     ]
     items = "".join(f"<span>{esc(k)}: <b>{esc(v)}</b></span>" for k, v in meta if v)
-    return (f'<header><div class="kicker">cosim co-simulation report</div>'
-            f'<h1>{esc(sc.get("name") or results.path.name)}</h1>'
-            f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>')
+    return (
+        f'<header><div class="kicker">cosim co-simulation report</div>'
+        f"<h1>{esc(sc.get('name') or results.path.name)}</h1>"
+        f'<p>{esc(sc.get("description") or "")}</p><div class="meta">{items}</div></header>'
+    )
 
 
 def _banner(results: Results) -> str:
@@ -161,22 +165,29 @@ def _banner(results: Results) -> str:
         for v in bad:
             stop = v.stop_time
             at = v.stopped_at
-            where = (f"stopped at t = {_fmt(at)} s of {_fmt(stop)} s" if at is not None
-                     else "stopped before recording anything")
-            items.append(f"<li><b>{esc(v.name)}</b> ({esc(variant_status(v))}): {esc(where)} — "
-                         f"{esc(v.run.get('stop_reason') or 'no reason recorded')}</li>")
-        head = ("Run failed" if any(v.status == "failed" for v in bad) else "Partial run")
+            where = (
+                f"stopped at t = {_fmt(at)} s of {_fmt(stop)} s"
+                if at is not None
+                else "stopped before recording anything"
+            )
+            items.append(
+                f"<li><b>{esc(v.name)}</b> ({esc(variant_status(v))}): {esc(where)} — "
+                f"{esc(v.run.get('stop_reason') or 'no reason recorded')}</li>"
+            )
+        head = "Run failed" if any(v.status == "failed" for v in bad) else "Partial run"
         extra = "".join(f"<li>{esc(n)}</li>" for n in notes)
-        return (f'<div class="banner bad" id="status"><h2>⚠ {head}: {len(bad)} of '
-                f'{len(results.variants)} variant(s) did not reach the stop time</h2>'
-                f'<ul>{"".join(items)}{extra}</ul>'
-                f'<div class="small">The report shows everything that was recorded up to the '
-                f'stop; metrics of a partial variant cover only the recorded span.</div></div>')
-    ok = ('<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop '
-          'time</h2>')
+        return (
+            f'<div class="banner bad" id="status"><h2>⚠ {head}: {len(bad)} of '
+            f"{len(results.variants)} variant(s) did not reach the stop time</h2>"
+            f"<ul>{''.join(items)}{extra}</ul>"
+            f'<div class="small">The report shows everything that was recorded up to the '
+            f"stop; metrics of a partial variant cover only the recorded span.</div></div>"
+        )
+    ok = '<div class="banner ok" id="status"><h2>✓ Completed: every variant reached the stop time</h2>'
     if notes:
-        ok += "</div>" + (f'<div class="banner warn"><b>Notes</b><ul>'
-                          f'{"".join(f"<li>{esc(n)}</li>" for n in notes)}</ul>')
+        ok += "</div>" + (
+            f'<div class="banner warn"><b>Notes</b><ul>{"".join(f"<li>{esc(n)}</li>" for n in notes)}</ul>'
+        )
     return ok + "</div>"
 
 
@@ -196,10 +207,11 @@ def _overrides(overrides) -> str:
     """Overrides as dotted paths: ``components.ctrl.python = pkg:Class``."""
     if not overrides:
         return '<span class="muted">none (base scenario)</span>'
-    lines = [f"{esc(path)} = <b>{esc(json.dumps(value) if not isinstance(value, str) else value)}</b>"
-             for path, value in _flatten(overrides)]
+    lines = [
+        f"{esc(path)} = <b>{esc(json.dumps(value) if not isinstance(value, str) else value)}</b>"
+        for path, value in _flatten(overrides)
+    ]
     return f'<code class="ovr">{"<br>".join(lines)}</code>'
-
 
 
 def _variants_table(results: Results, colours: dict[str, str]) -> str:
@@ -217,48 +229,61 @@ def _variants_table(results: Results, colours: dict[str, str]) -> str:
             f'<td class="num">{_fmt(r.get("steps"), "d") if isinstance(r.get("steps"), int) else _fmt(r.get("steps"))}</td>'
             f'<td class="num">{_fmt(r.get("wall_time_s"), ".2f", " s")}</td>'
             f'<td class="num">{_fmt(rtf, ".3g", "×") if rtf is not None else "—"}</td>'
-            f"<td>{_overrides(r.get('overrides'))}</td></tr>")
-    return ('<section id="variants"><h2>Variants</h2><table><thead><tr><th>variant</th>'
-            '<th>status</th><th>stop reason</th><th>stopped at / stop</th><th>steps</th>'
-            '<th>wall time</th><th>real-time factor</th><th>overrides</th></tr></thead>'
-            f'<tbody>{"".join(rows)}</tbody></table>'
-            '<div class="small muted">Real-time factor: simulated time / wall time.</div>'
-            '</section>')
+            f"<td>{_overrides(r.get('overrides'))}</td></tr>"
+        )
+    return (
+        '<section id="variants"><h2>Variants</h2><table><thead><tr><th>variant</th>'
+        "<th>status</th><th>stop reason</th><th>stopped at / stop</th><th>steps</th>"
+        "<th>wall time</th><th>real-time factor</th><th>overrides</th></tr></thead>"
+        f"<tbody>{''.join(rows)}</tbody></table>"
+        '<div class="small muted">Real-time factor: simulated time / wall time.</div>'
+        "</section>"
+    )
 
 
 def _components_table(results: Results) -> str:
     seen: dict[tuple, list[str]] = {}
     for v in results.variants:
         for c in v.run.get("components") or []:
-            key = tuple(str(c.get(k) or "") for k in
-                        ("name", "kind", "source", "model_name", "guid", "fmi_version"))
+            key = tuple(
+                str(c.get(k) or "") for k in ("name", "kind", "source", "model_name", "guid", "fmi_version")
+            )
             seen.setdefault(key, []).append(v.name)
     if not seen:
         return ""
     everyone = len(results.variants)
     rows = []
     for key, used_by in seen.items():
-        cells = "".join(f"<td>{esc(x) if x else '—'}</td>" if i != 4 else
-                        f"<td><code>{esc(x) or '—'}</code></td>" for i, x in enumerate(key))
+        cells = "".join(
+            f"<td>{esc(x) if x else '—'}</td>" if i != 4 else f"<td><code>{esc(x) or '—'}</code></td>"
+            for i, x in enumerate(key)
+        )
         who = "all" if len(used_by) == everyone else ", ".join(used_by)
         rows.append(f"<tr>{cells}<td>{esc(who)}</td></tr>")
-    return ('<section id="components"><h2>Components</h2><table><thead><tr><th>name</th>'
-            '<th>kind</th><th>source</th><th>model</th><th>GUID</th><th>FMI</th>'
-            f'<th>variants</th></tr></thead><tbody>{"".join(rows)}</tbody></table></section>')
+    return (
+        '<section id="components"><h2>Components</h2><table><thead><tr><th>name</th>'
+        "<th>kind</th><th>source</th><th>model</th><th>GUID</th><th>FMI</th>"
+        f"<th>variants</th></tr></thead><tbody>{''.join(rows)}</tbody></table></section>"
+    )
 
 
-def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str, str],
-                   missing: bool, partial: set[str]) -> str:
+def _metrics_table(
+    rows: list[MetricRow], variants: list[str], colours: dict[str, str], missing: bool, partial: set[str]
+) -> str:
     if not rows:
-        why = ("metrics.json is missing: no metrics were computed for this run." if missing
-               else "No metrics were recorded.")
+        why = (
+            "metrics.json is missing: no metrics were computed for this run."
+            if missing
+            else "No metrics were recorded."
+        )
         return f'<section id="metrics"><h2>Metrics</h2><p class="muted">{why}</p></section>'
     cols = [v for v in variants if any(v in r.values for r in rows)]
     cols += [v for r in rows for v in r.values if v not in cols]
     cols = list(dict.fromkeys(cols))
     tag = ' <span class="status partial" title="failed or stopped early: not compared">partial</span>'
-    head = "".join(f"<th>{_swatch(colours.get(v, '#999'))}{esc(v)}{tag if v in partial else ''}</th>"
-                   for v in cols)
+    head = "".join(
+        f"<th>{_swatch(colours.get(v, '#999'))}{esc(v)}{tag if v in partial else ''}</th>" for v in cols
+    )
     body = []
     for r in rows:
         cells = []
@@ -268,14 +293,18 @@ def _metrics_table(rows: list[MetricRow], variants: list[str], colours: dict[str
             rel_html = f'<span class="rel">{esc(rel)}</span>' if rel else ""
             cells.append(f'<td class="{cls}">{esc(format_value(r.values.get(v)))}{rel_html}</td>')
         better = {"lower": "lower", "higher": "higher"}.get(r.better or "", "—")
-        body.append(f'<tr><td title="{esc(r.name)}">{esc(r.label)}</td><td>{esc(r.unit or "")}</td>'
-                    f'<td class="muted small">{better}</td>{"".join(cells)}</tr>')
-    return ('<section id="metrics"><h2>Metrics</h2><table><thead><tr><th>metric</th><th>unit</th>'
-            f'<th>better</th>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
-            '<div class="small muted">★ marks the better value of each row; the percentage is '
-            'the difference to it; partial variants are not compared. Metrics are computed on the '
-            'full-resolution signals.</div>'
-            '</section>')
+        body.append(
+            f'<tr><td title="{esc(r.name)}">{esc(r.label)}</td><td>{esc(r.unit or "")}</td>'
+            f'<td class="muted small">{better}</td>{"".join(cells)}</tr>'
+        )
+    return (
+        '<section id="metrics"><h2>Metrics</h2><table><thead><tr><th>metric</th><th>unit</th>'
+        f"<th>better</th>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+        '<div class="small muted">★ marks the better value of each row; the percentage is '
+        "the difference to it; partial variants are not compared. Metrics are computed on the "
+        "full-resolution signals.</div>"
+        "</section>"
+    )
 
 
 def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
@@ -290,9 +319,16 @@ def _figure_html(block: FigureBlock, plot_id: str | None) -> str:
     return f'<div class="figure"{anchor}>{heading}{caption}{notes}{plot}</div>'
 
 
-def render_page(results: Results, colours: dict[str, str], paper: list[FigureBlock],
-                plots: list[FigureBlock], metric_rows: list[MetricRow], summary: dict,
-                plotly_js: str, generated: str) -> str:
+def render_page(
+    results: Results,
+    colours: dict[str, str],
+    paper: list[FigureBlock],
+    plots: list[FigureBlock],
+    metric_rows: list[MetricRow],
+    summary: dict,
+    plotly_js: str,
+    generated: str,
+) -> str:
     figures: list[dict] = []
 
     def blocks_html(blocks: list[FigureBlock], prefix: str) -> str:
@@ -301,47 +337,60 @@ def render_page(results: Results, colours: dict[str, str], paper: list[FigureBlo
             plot_id = None
             if block.figure.get("data"):
                 plot_id = f"{prefix}-{i}"
-                figures.append({"id": plot_id, "data": block.figure["data"],
-                                "layout": block.figure["layout"]})
+                figures.append(
+                    {"id": plot_id, "data": block.figure["data"], "layout": block.figure["layout"]}
+                )
             parts.append(_figure_html(block, plot_id))
         return "".join(parts)
 
-    toc = ['<a href="#status">status</a>', '<a href="#variants">variants</a>',
-           '<a href="#components">components</a>', '<a href="#metrics">metrics</a>']
+    toc = [
+        '<a href="#status">status</a>',
+        '<a href="#variants">variants</a>',
+        '<a href="#components">components</a>',
+        '<a href="#metrics">metrics</a>',
+    ]
     sections = []
     if paper:
-        sections.append('<section id="paper"><h2>Paper figures (door opening, Figs 4–8)</h2>'
-                        f'{blocks_html(paper, "paper")}</section>')
+        sections.append(
+            '<section id="paper"><h2>Paper figures (door opening, Figs 4–8)</h2>'
+            f"{blocks_html(paper, 'paper')}</section>"
+        )
         toc.append('<a href="#paper">paper figures</a>')
     if plots:
-        sections.append(f'<section id="signals"><h2>Signals</h2>{blocks_html(plots, "plot")}'
-                        '</section>')
+        sections.append(f'<section id="signals"><h2>Signals</h2>{blocks_html(plots, "plot")}</section>')
         toc.append('<a href="#signals">signals</a>')
     variants = [v.name for v in results.variants]
     title = (summary.get("scenario") or {}).get("name") or results.path.name
-    return "".join([
-        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{esc(title)} — cosim report</title><style>{CSS}</style>",
-        f'<script type="application/json" id="cosim-summary">{_strict_json(summary)}</script>',
-        "</head><body>",
-        _header(results, generated),
-        "<main>",
-        _banner(results),
-        f'<nav class="toc">{"".join(toc)}</nav>',
-        _variants_table(results, colours),
-        _components_table(results),
-        _metrics_table(metric_rows, variants, colours, results.metrics is None,
-                       {v.name for v in results.variants if v.partial}),
-        *sections,
-        "</main>",
-        f'<footer>Generated by cosim on {esc(generated)} from <code>{esc(results.path)}</code>. '
-        "Plots are thinned for display (extremes kept); metrics use every sample.</footer>",
-        f"<script>{plotly_js}</script>",
-        f"<script>window.COSIM_FIGURES = {_js_literal(figures)};</script>",
-        f"<script>{SCRIPT}</script>",
-        "</body></html>",
-    ])
+    return "".join(
+        [
+            '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">',
+            f"<title>{esc(title)} — cosim report</title><style>{CSS}</style>",
+            f'<script type="application/json" id="cosim-summary">{_strict_json(summary)}</script>',
+            "</head><body>",
+            _header(results, generated),
+            "<main>",
+            _banner(results),
+            f'<nav class="toc">{"".join(toc)}</nav>',
+            _variants_table(results, colours),
+            _components_table(results),
+            _metrics_table(
+                metric_rows,
+                variants,
+                colours,
+                results.metrics is None,
+                {v.name for v in results.variants if v.partial},
+            ),
+            *sections,
+            "</main>",
+            f"<footer>Generated by cosim on {esc(generated)} from <code>{esc(results.path)}</code>. "
+            "Plots are thinned for display (extremes kept); metrics use every sample.</footer>",
+            f"<script>{plotly_js}</script>",
+            f"<script>window.COSIM_FIGURES = {_js_literal(figures)};</script>",
+            f"<script>{SCRIPT}</script>",
+            "</body></html>",
+        ]
+    )
 
 
 def now_text() -> str:

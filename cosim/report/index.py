@@ -44,6 +44,7 @@ def _when(report: Path, summary: dict) -> tuple[float, float]:
 
 def _fmt(value) -> str:
     from cosim.report.metrics_table import format_value
+
     return format_value(value)
 
 
@@ -51,14 +52,17 @@ def _entry(root: Path, report: Path, summary: dict | None) -> str:
     esc = html.escape
     link = Path(os.path.relpath(report, root)).as_posix()
     if summary is None:
-        return (f'<tr><td><a href="{esc(link)}">{esc(link)}</a></td><td colspan="4" '
-                'class="muted">no summary (not a cosim report, or an older one)</td></tr>')
+        return (
+            f'<tr><td><a href="{esc(link)}">{esc(link)}</a></td><td colspan="4" '
+            'class="muted">no summary (not a cosim report, or an older one)</td></tr>'
+        )
     scenario = summary.get("scenario") or {}
     status = summary.get("status", "unknown")
     variants = summary.get("variants") or []
-    vtext = ", ".join(f'{esc(v["name"])}' + ("" if not v.get("partial") else
-                                             ' <span class="status failed">partial</span>')
-                      for v in variants)
+    vtext = ", ".join(
+        f"{esc(v['name'])}" + ("" if not v.get("partial") else ' <span class="status failed">partial</span>')
+        for v in variants
+    )
     metrics = (summary.get("metrics") or [])[:HEADLINE_METRICS]
     names = [v["name"] for v in variants]
     if metrics:
@@ -67,19 +71,25 @@ def _entry(root: Path, report: Path, summary: dict | None) -> str:
         for m in metrics:
             cells = "".join(
                 f'<td class="num{" best" if n in (m.get("best") or []) else ""}">'
-                f'{esc(_fmt((m.get("values") or {}).get(n)))}</td>' for n in names)
-            unit = f' [{esc(m["unit"])}]' if m.get("unit") else ""
+                f"{esc(_fmt((m.get('values') or {}).get(n)))}</td>"
+                for n in names
+            )
+            unit = f" [{esc(m['unit'])}]" if m.get("unit") else ""
             rows.append(f"<tr><td>{esc(m.get('label') or m['name'])}{unit}</td>{cells}</tr>")
-        mtable = (f'<table class="mini"><thead><tr><th>metric</th>{head}</tr></thead>'
-                  f'<tbody>{"".join(rows)}</tbody></table>')
+        mtable = (
+            f'<table class="mini"><thead><tr><th>metric</th>{head}</tr></thead>'
+            f"<tbody>{''.join(rows)}</tbody></table>"
+        )
     else:
         mtable = '<span class="muted">no metrics</span>'
-    return (f'<tr><td><a href="{esc(link)}"><b>{esc(scenario.get("name") or link)}</b></a>'
-            f'<div class="muted small">{esc(link)}</div>'
-            f'<div class="small">{esc(scenario.get("description") or "")}</div></td>'
-            f'<td class="small">{esc(str(summary.get("generated", "")).replace("T", " "))}</td>'
-            f'<td><span class="status {esc(status)}">{esc(status)}</span></td>'
-            f'<td class="small">{vtext}</td><td>{mtable}</td></tr>')
+    return (
+        f'<tr><td><a href="{esc(link)}"><b>{esc(scenario.get("name") or link)}</b></a>'
+        f'<div class="muted small">{esc(link)}</div>'
+        f'<div class="small">{esc(scenario.get("description") or "")}</div></td>'
+        f'<td class="small">{esc(str(summary.get("generated", "")).replace("T", " "))}</td>'
+        f'<td><span class="status {esc(status)}">{esc(status)}</span></td>'
+        f'<td class="small">{vtext}</td><td>{mtable}</td></tr>'
+    )
 
 
 CSS = """
@@ -113,14 +123,19 @@ def write_index(reports_root: str | Path = "reports") -> Path:
         found.append((_when(report, summary or {}), report, summary))
     found.sort(key=lambda item: item[0], reverse=True)
     rows = "".join(_entry(root, report, summary) for _, report, summary in found)
-    body = (f'<table><thead><tr><th>report</th><th>generated</th><th>status</th><th>variants</th>'
-            f'<th>headline metrics (★ better)</th></tr></thead><tbody>{rows}</tbody></table>'
-            if found else '<p class="muted">No reports yet.</p>')
-    page = ('<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
-            '<meta name="viewport" content="width=device-width, initial-scale=1">'
-            f'<title>cosim reports</title><style>{CSS}</style></head><body>'
-            f'<header><h1>cosim reports</h1><div class="small">{len(found)} report(s), '
-            f'newest first</div></header><main>{body}</main></body></html>')
+    body = (
+        f"<table><thead><tr><th>report</th><th>generated</th><th>status</th><th>variants</th>"
+        f"<th>headline metrics (★ better)</th></tr></thead><tbody>{rows}</tbody></table>"
+        if found
+        else '<p class="muted">No reports yet.</p>'
+    )
+    page = (
+        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>cosim reports</title><style>{CSS}</style></head><body>"
+        f'<header><h1>cosim reports</h1><div class="small">{len(found)} report(s), '
+        f"newest first</div></header><main>{body}</main></body></html>"
+    )
     out = root / "index.html"
     out.write_text(page, encoding="utf-8")
     return out

@@ -122,8 +122,12 @@ def read_signals(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     )
     columns: dict[str, np.ndarray] = {}
     for name, col in zip(table.column_names, table.columns):
-        if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)
-                or pa.types.is_boolean(col.type) or pa.types.is_null(col.type)):
+        if not (
+            pa.types.is_floating(col.type)
+            or pa.types.is_integer(col.type)
+            or pa.types.is_boolean(col.type)
+            or pa.types.is_null(col.type)
+        ):
             col = col.cast(pa.float64(), safe=False)  # raises for real text: a malformed file
         columns[name] = col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
     if not columns:
@@ -134,8 +138,11 @@ def read_signals(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
 
 def _variant_dirs(root: Path, metrics: dict | None) -> list[Path]:
-    dirs = [p for p in root.iterdir()
-            if p.is_dir() and ((p / "run.json").is_file() or (p / "signals.csv").is_file())]
+    dirs = [
+        p
+        for p in root.iterdir()
+        if p.is_dir() and ((p / "run.json").is_file() or (p / "signals.csv").is_file())
+    ]
     order = {name: i for i, name in enumerate(metrics or {})}
     return sorted(dirs, key=lambda p: (order.get(p.name, len(order)), p.name))
 
@@ -171,12 +178,14 @@ def load_results(results_dir: str | Path) -> Results:
     meta = _read_json(root / "metrics_meta.json", problems) or {}
     variants = [load_variant(p) for p in _variant_dirs(root, metrics)]
     if not variants:
-        raise CosimError("holds no variant folders (expected <out>/<variant>/run.json "
-                         "or signals.csv)", str(root))
+        raise CosimError(
+            "holds no variant folders (expected <out>/<variant>/run.json or signals.csv)", str(root)
+        )
     return Results(root, variants, metrics, meta, problems)
 
 
 # -- signal names ---------------------------------------------------------------------------
+
 
 def _escape_brackets(pattern: str) -> str:
     return re.sub(r"([\[\]])", r"[\1]", pattern)

@@ -36,8 +36,9 @@ def finite_number(value) -> float | None:
     return number if math.isfinite(number) else None
 
 
-def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
-                partial: set[str] = frozenset()) -> list[MetricRow]:
+def metric_rows(
+    metrics: dict | None, meta: dict, variants: list[str], partial: set[str] = frozenset()
+) -> list[MetricRow]:
     """Rows in metadata order, then any other metric in first-seen order. Variants in
     ``partial`` (failed or stopped early) are shown but never marked better."""
     if not metrics:
@@ -55,13 +56,13 @@ def metric_rows(metrics: dict | None, meta: dict, variants: list[str],
         values = {v: (metrics.get(v) or {}).get(name) for v in columns}
         better = better_direction(name, info)
         best: set[str] = set()
-        numbers = {v: n for v, val in values.items()
-                   if v not in partial and (n := finite_number(val)) is not None}
+        numbers = {
+            v: n for v, val in values.items() if v not in partial and (n := finite_number(val)) is not None
+        }
         if better and len(numbers) > 1 and len(set(numbers.values())) > 1:
             target = min(numbers.values()) if better == "lower" else max(numbers.values())
             best = {v for v, n in numbers.items() if n == target}
-        rows.append(MetricRow(name, info.get("label") or name, info.get("unit"), better,
-                              values, best))
+        rows.append(MetricRow(name, info.get("label") or name, info.get("unit"), better, values, best))
     return rows
 
 

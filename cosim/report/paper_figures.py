@@ -37,8 +37,10 @@ def _unit(results: Results, column: str | None, default: str) -> str:
 
 
 def is_door_run(results: Results) -> bool:
-    return bool(_cols(results, "plant.ee_pos", "plant.base_pose", "plant.ee_euler")
-                or _cols(results, "plant.contact_force", "plant.contact_force*"))
+    return bool(
+        _cols(results, "plant.ee_pos", "plant.base_pose", "plant.ee_euler")
+        or _cols(results, "plant.contact_force", "plant.contact_force*")
+    )
 
 
 def _fig4(results, colours) -> list[FigureBlock]:
@@ -46,20 +48,35 @@ def _fig4(results, colours) -> list[FigureBlock]:
     out = []
     if len(base) >= 2:
         unit = _unit(results, base[0], "m")
-        fig = xy_figure(results, colours, "Fig. 4a — vehicle path (x-y)",
-                        Curve((base[0],), tuple(ref[:1]), "x_b"),
-                        Curve((base[1],), tuple(ref[1:2]), "y_b"), unit)
+        fig = xy_figure(
+            results,
+            colours,
+            "Fig. 4a — vehicle path (x-y)",
+            Curve((base[0],), tuple(ref[:1]), "x_b"),
+            Curve((base[1],), tuple(ref[1:2]), "y_b"),
+            unit,
+        )
         if fig:
-            out.append(FigureBlock("Fig. 4a — vehicle path", fig, anchor="fig4a", caption=(
-                "Paper: robust adaptive control tracks the vehicle with smaller errors than "
-                "model-based control. In the door-opening application the base stays still.")))
+            out.append(
+                FigureBlock(
+                    "Fig. 4a — vehicle path",
+                    fig,
+                    anchor="fig4a",
+                    caption=(
+                        "Paper: robust adaptive control tracks the vehicle with smaller errors than "
+                        "model-based control. In the door-opening application the base stays still."
+                    ),
+                )
+            )
     if base:
         labels = ["x_b", "y_b", "θ_b"]
         units = [_unit(results, c, u) for c, u in zip(base, ["m", "m", "rad"])]
-        panels = [Panel(c.label, [c], units[i], True)
-                  for i, c in enumerate(_curves(base[:2], ref[:2], labels[:2]))]
-        panels += [Panel(c.label, [c], units[2], True)
-                   for c in _curves(base[2:3], ref[2:3], labels[2:3], angle=True)]
+        panels = [
+            Panel(c.label, [c], units[i], True) for i, c in enumerate(_curves(base[:2], ref[:2], labels[:2]))
+        ]
+        panels += [
+            Panel(c.label, [c], units[2], True) for c in _curves(base[2:3], ref[2:3], labels[2:3], angle=True)
+        ]
         fig = time_figure(results, colours, "Fig. 4b — vehicle pose over time", panels)
         if fig:
             out.append(FigureBlock("Fig. 4b — vehicle pose over time", fig, anchor="fig4b"))
@@ -71,20 +88,32 @@ def _fig5(results, colours) -> list[FigureBlock]:
     out = []
     unit = _unit(results, ee[0] if ee else None, "m")
     if len(ee) >= 2:
-        fig = xy_figure(results, colours, "Fig. 5a — end-effector path (x-y, arm base frame)",
-                        Curve((ee[0],), tuple(ref[:1]), "x_e"),
-                        Curve((ee[1],), tuple(ref[1:2]), "y_e"), unit)
+        fig = xy_figure(
+            results,
+            colours,
+            "Fig. 5a — end-effector path (x-y, arm base frame)",
+            Curve((ee[0],), tuple(ref[:1]), "x_e"),
+            Curve((ee[1],), tuple(ref[1:2]), "y_e"),
+            unit,
+        )
         if fig:
-            out.append(FigureBlock("Fig. 5a — end-effector path", fig, anchor="fig5a", caption=(
-                "Approach along a line, rotate the handle on an arc about its axis, pull the door "
-                "on an arc about the hinge. Paper: robust adaptive control tracks with smaller "
-                "errors than model-based control.")))
+            out.append(
+                FigureBlock(
+                    "Fig. 5a — end-effector path",
+                    fig,
+                    anchor="fig5a",
+                    caption=(
+                        "Approach along a line, rotate the handle on an arc about its axis, pull the door "
+                        "on an arc about the hinge. Paper: robust adaptive control tracks with smaller "
+                        "errors than model-based control."
+                    ),
+                )
+            )
     if ee:
         panels = [Panel(c.label, [c], unit) for c in _curves(ee, ref, ["x_e", "y_e", "z_e"])]
         fig = time_figure(results, colours, "Fig. 5b — end-effector position over time", panels)
         if fig:
-            out.append(FigureBlock("Fig. 5b — end-effector position over time", fig,
-                                   anchor="fig5b"))
+            out.append(FigureBlock("Fig. 5b — end-effector position over time", fig, anchor="fig5b"))
     return out
 
 
@@ -96,13 +125,22 @@ def _fig6(results, colours) -> list[FigureBlock]:
         panels = [Panel("q1 (waist)", _curves(q[:1], q_d[:1], ["q1 (waist)"], angle=True), unit)]
         fig = time_figure(results, colours, with_unit("Fig. 6a — waist joint q1", unit), panels)
         if fig:
-            out.append(FigureBlock("Fig. 6a — waist joint", fig, anchor="fig6a", caption=(
-                "The unconstrained waist joint against its reference.")))
-    lam = _cols(results, "plant.constraint_force", "plant.lambda", "plant.constraint_force*",
-                "controller.lambda_a")
+            out.append(
+                FigureBlock(
+                    "Fig. 6a — waist joint",
+                    fig,
+                    anchor="fig6a",
+                    caption=("The unconstrained waist joint against its reference."),
+                )
+            )
+    lam = _cols(
+        results, "plant.constraint_force", "plant.lambda", "plant.constraint_force*", "controller.lambda_a"
+    )
     lam_d = _cols(results, "planner.lambda_d", "planner.lambda_ad")
-    caption = ("Paper: the constraint force fluctuates strongly under model-based control and "
-               "stays gentle under robust adaptive control (reference λ_ad = 0.5 N).")
+    caption = (
+        "Paper: the constraint force fluctuates strongly under model-based control and "
+        "stays gentle under robust adaptive control (reference λ_ad = 0.5 N)."
+    )
     if not lam:  # no constraint-force output: fall back on the contact force's components
         lam = _cols(results, "plant.contact_force", "plant.contact_force*")
         lam_d = _cols(results, "planner.force_d") if len(lam) == 1 else []
@@ -113,8 +151,7 @@ def _fig6(results, colours) -> list[FigureBlock]:
         panels = [Panel(c.label, [c], unit) for c in _curves(lam, lam_d, labels)]
         fig = time_figure(results, colours, with_unit("Fig. 6b — constraint force", unit), panels)
         if fig:
-            out.append(FigureBlock("Fig. 6b — constraint force", fig, anchor="fig6b",
-                                   caption=caption))
+            out.append(FigureBlock("Fig. 6b — constraint force", fig, anchor="fig6b", caption=caption))
     return out
 
 
@@ -123,13 +160,21 @@ def _fig7(results, colours) -> list[FigureBlock]:
     if not eul:
         return []
     unit = _unit(results, eul[0], "rad")
-    panels = [Panel(c.label, [c], unit)
-              for c in _curves(eul, eul_d, ["α (= q1)", "β (= q2+q3+q4)", "γ (= q5)"], angle=True)]
+    panels = [
+        Panel(c.label, [c], unit)
+        for c in _curves(eul, eul_d, ["α (= q1)", "β (= q2+q3+q4)", "γ (= q5)"], angle=True)
+    ]
     fig = time_figure(results, colours, with_unit("Fig. 7 — Euler angles (ZYZ)", unit), panels)
     if not fig:
         return []
-    return [FigureBlock("Fig. 7 — Euler angles", fig, anchor="fig7", caption=(
-        "ZYZ Euler angles of the gripper against the planner's orientation law."))]
+    return [
+        FigureBlock(
+            "Fig. 7 — Euler angles",
+            fig,
+            anchor="fig7",
+            caption=("ZYZ Euler angles of the gripper against the planner's orientation law."),
+        )
+    ]
 
 
 def _fig8(results, colours) -> list[FigureBlock]:
@@ -140,22 +185,52 @@ def _fig8(results, colours) -> list[FigureBlock]:
     unit = _unit(results, contact[0], "N")
     label = "|F| contact" if len(contact) > 1 else "contact force"
     curve = Curve(tuple(contact), tuple(force_d[:1]), label=label)
-    fig = time_figure(results, colours, with_unit("Fig. 8c — contact force during the door "
-                                                  "opening", unit), [Panel(label, [curve], unit)])
+    fig = time_figure(
+        results,
+        colours,
+        with_unit("Fig. 8c — contact force during the door opening", unit),
+        [Panel(label, [curve], unit)],
+    )
     if not fig:
         return []
     if unit == "N":
-        fig["layout"]["shapes"].append({
-            "type": "line", "xref": "paper", "yref": "y", "x0": 0, "x1": 1, "y0": PAPER_FORCE_N,
-            "y1": PAPER_FORCE_N, "line": {"color": "#888", "width": 1, "dash": "dashdot"}})
-        fig["layout"]["annotations"].append({
-            "xref": "paper", "yref": "y", "x": 0.0, "y": PAPER_FORCE_N, "xanchor": "left",
-            "yanchor": "bottom", "showarrow": False, "text": "paper: ≈16.5 N",
-            "font": {"size": 10, "color": "#666"}})
-    return [FigureBlock("Fig. 8c — contact force", fig, anchor="fig8c", caption=(
-        "Paper: held near the handle-spring reaction (about 16.5 N in simulation, 15 N measured), "
-        "with a spike at the clench (25–26 s) and a growing error late in the pull (36–40 s)."
-        + (" The magnitude of the recorded force vector is shown." if len(contact) > 1 else "")))]
+        fig["layout"]["shapes"].append(
+            {
+                "type": "line",
+                "xref": "paper",
+                "yref": "y",
+                "x0": 0,
+                "x1": 1,
+                "y0": PAPER_FORCE_N,
+                "y1": PAPER_FORCE_N,
+                "line": {"color": "#888", "width": 1, "dash": "dashdot"},
+            }
+        )
+        fig["layout"]["annotations"].append(
+            {
+                "xref": "paper",
+                "yref": "y",
+                "x": 0.0,
+                "y": PAPER_FORCE_N,
+                "xanchor": "left",
+                "yanchor": "bottom",
+                "showarrow": False,
+                "text": "paper: ≈16.5 N",
+                "font": {"size": 10, "color": "#666"},
+            }
+        )
+    return [
+        FigureBlock(
+            "Fig. 8c — contact force",
+            fig,
+            anchor="fig8c",
+            caption=(
+                "Paper: held near the handle-spring reaction (about 16.5 N in simulation, 15 N measured), "
+                "with a spike at the clench (25–26 s) and a growing error late in the pull (36–40 s)."
+                + (" The magnitude of the recorded force vector is shown." if len(contact) > 1 else "")
+            ),
+        )
+    ]
 
 
 def paper_figures(results: Results, colours: dict[str, str]) -> list[FigureBlock]:

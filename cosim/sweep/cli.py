@@ -1,4 +1,5 @@
 """``cosim sweep sweep.yaml [--workers N] [--scheduler tcp://HOST:PORT] [--out DIR]``."""
+
 from __future__ import annotations
 
 import sys
@@ -9,21 +10,33 @@ from ..errors import CosimError
 def run_sweep_command(args) -> int:
     """0: every run completed; 1: some run failed; 2: bad input (raised); 130: interrupted."""
     from .run import run_sweep
+
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler:
         raise CosimError("give either --workers (local pool) or --scheduler (Dask cluster), not both")
-    result = run_sweep(args.sweep, out=args.out, workers=args.workers, scheduler=args.scheduler,
-                       progress=not args.no_progress, report=not getattr(args, "no_report", False),
-                       retry_failed=getattr(args, "retry_failed", False))
+    result = run_sweep(
+        args.sweep,
+        out=args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+        report=not getattr(args, "no_report", False),
+        retry_failed=getattr(args, "retry_failed", False),
+    )
     c = result.counts
     total = len(result.plan.runs)
-    print(f"sweep {result.plan.sweep.name}: {total} runs: {c.get('completed', 0)} completed, "
-          f"{c.get('failed', 0)} failed, {c.get('error', 0)} error"
-          + (f", {c['missing'] + c.get('interrupted', 0)} not finished" if c.get("missing") or
-             c.get("interrupted") else "")
-          + f" ({result.skipped} already done, {result.executed} run now on {result.backend}, "
-          f"{result.wall_time_s:.1f} s)")
+    print(
+        f"sweep {result.plan.sweep.name}: {total} runs: {c.get('completed', 0)} completed, "
+        f"{c.get('failed', 0)} failed, {c.get('error', 0)} error"
+        + (
+            f", {c['missing'] + c.get('interrupted', 0)} not finished"
+            if c.get("missing") or c.get("interrupted")
+            else ""
+        )
+        + f" ({result.skipped} already done, {result.executed} run now on {result.backend}, "
+        f"{result.wall_time_s:.1f} s)"
+    )
     bad = [r for r in result.rows if r["status"] != "completed"]
     for r in bad[:5]:
         print(f"  {r['status']}: {r['variant']} {r['key']}: {r['stop_reason']}", file=sys.stderr)

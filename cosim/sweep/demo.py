@@ -6,6 +6,7 @@ A mass on a spring with viscous and Coulomb friction and a sinusoidal disturbanc
 ``m_hat``, ``c_hat``, ``k_hat``) to PID feedback. ``tracking_metrics`` is a scenario
 ``metrics:`` hook. Nothing here needs an FMU or a compiler.
 """
+
 from __future__ import annotations
 
 import math
@@ -69,7 +70,7 @@ class Plant(Block):
             ti = t + i * h
             d = self.disturbance * math.sin(2 * math.pi * self.frequency * ti)
             a = (F - self.c * v - self.k * x - self.mu * m * 9.81 * math.tanh(v / 1e-3) + d) / m
-            v += h * a                       # semi-implicit Euler
+            v += h * a  # semi-implicit Euler
             x += h * v
         self._x, self._v = x, v
         self.x, self.v = x, v
@@ -95,8 +96,14 @@ class Controller(Block):
 
     def _law(self):
         e, ed = self.r - self.x, self.rd - self.v
-        f = (self.m_hat * self.rdd + self.c_hat * self.rd + self.k_hat * self.r
-             + self.kp * e + self.kd * ed + self.ki * self._integral)
+        f = (
+            self.m_hat * self.rdd
+            + self.c_hat * self.rd
+            + self.k_hat * self.r
+            + self.kp * e
+            + self.kd * ed
+            + self.ki * self._integral
+        )
         self.F = max(-self.f_max, min(self.f_max, f))
 
     def setup(self, t0):
@@ -112,8 +119,12 @@ def tracking_metrics(results, scenario) -> dict:
     """RMS and peak tracking error, RMS force, final error."""
     e = results["ref.r"] - results["plant.x"]
     f = results["ctrl.F"]
-    return {"rms_error": float(np.sqrt(np.mean(e**2))), "max_error": float(np.max(np.abs(e))),
-            "rms_force": float(np.sqrt(np.mean(f**2))), "final_error": float(abs(e[-1]))}
+    return {
+        "rms_error": float(np.sqrt(np.mean(e**2))),
+        "max_error": float(np.max(np.abs(e))),
+        "rms_force": float(np.sqrt(np.mean(f**2))),
+        "final_error": float(abs(e[-1])),
+    }
 
 
 tracking_metrics.meta = {

@@ -15,6 +15,7 @@ run, in completion order; both survive a worker that dies mid-sweep:
   should run one thread each (``dask worker ... --nthreads 1``; a process runs one
   cosim run at a time anyway).
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -34,15 +35,27 @@ OnRow = Callable[[dict], None]
 
 def error_row(task: dict, reason: str) -> dict:
     """The row of a run that could not be executed (its worker kept dying, say)."""
-    return {"key": task["key"], "variant": task["variant"], "point": task["point"],
-            "sample": task["sample"], "status": "error", "stop_reason": reason, "steps": 0,
-            "stopped_at": None, "wall_time_s": None, "run_time_s": None, "metrics": {},
-            "folder": f"runs/{task['key']}/{task['variant']}", "worker": None}
+    return {
+        "key": task["key"],
+        "variant": task["variant"],
+        "point": task["point"],
+        "sample": task["sample"],
+        "status": "error",
+        "stop_reason": reason,
+        "steps": 0,
+        "stopped_at": None,
+        "wall_time_s": None,
+        "run_time_s": None,
+        "metrics": {},
+        "folder": f"runs/{task['key']}/{task['variant']}",
+        "worker": None,
+    }
 
 
 def _quiet_worker():
     """Pool workers leave Ctrl-C to the parent (which stops them), and keep run.log at INFO."""
     import logging
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     logging.getLogger("cosim").setLevel(logging.INFO)
 
@@ -98,17 +111,17 @@ class LocalBackend:
                             source.appendleft(task)
                             break
                     if not inflight:
-                        broken.append(None)           # the pool broke before anything ran
+                        broken.append(None)  # the pool broke before anything ran
                         break
                     done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                     if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
-                        done, _ = wait(inflight)      # the rest fails at once, or has finished
+                        done, _ = wait(inflight)  # the rest fails at once, or has finished
                     for fut in done:
                         task = inflight.pop(fut)
                         exc = fut.exception()
                         if isinstance(exc, BrokenProcessPool):
                             broken.append(task)
-                        elif exc is not None:         # e.g. a task that cannot be pickled
+                        elif exc is not None:  # e.g. a task that cannot be pickled
                             on_row(error_row(task, f"{type(exc).__name__}: {exc}"))
                         else:
                             row = fut.result()
@@ -124,8 +137,11 @@ class LocalBackend:
                         key = task["key"]
                         lost[key] = lost.get(key, 0) + 1
                         if isolated and lost[key] > self.retries:
-                            row = error_row(task, f"its worker process died {lost[key]} times "
-                                                  "(killed, or crashed in native code)")
+                            row = error_row(
+                                task,
+                                f"its worker process died {lost[key]} times "
+                                "(killed, or crashed in native code)",
+                            )
                             row["attempts"] = lost[key]
                             on_row(row)
                         else:
@@ -154,6 +170,7 @@ class DaskBackend:
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
         from distributed import Client, as_completed
         from ..errors import CosimError
+
         try:
             client = Client(self.address, timeout=self.timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
@@ -163,19 +180,21 @@ class DaskBackend:
             try:
                 client.wait_for_workers(1, timeout=self.timeout)
             except TimeoutError:
-                raise CosimError(f"the Dask scheduler {self.address} has no workers "
-                                 f"(waited {self.timeout:g} s)") from None
+                raise CosimError(
+                    f"the Dask scheduler {self.address} has no workers (waited {self.timeout:g} s)"
+                ) from None
             self.n_workers = len(client.scheduler_info().get("workers", {}))
             tag = uuid.uuid4().hex[:8]
             for task in tasks:
-                fut = client.submit(run_one, task, key=f"cosim-run-{task['key']}-{tag}",
-                                    pure=False, retries=self.retries)
+                fut = client.submit(
+                    run_one, task, key=f"cosim-run-{task['key']}-{tag}", pure=False, retries=self.retries
+                )
                 futures[fut] = task
             for fut in as_completed(list(futures), loop=client.loop):
                 task = futures.pop(fut)
                 try:
                     row = fut.result()
-                except Exception as exc:   # KilledWorker: it took down too many workers
+                except Exception as exc:  # KilledWorker: it took down too many workers
                     row = error_row(task, f"{type(exc).__name__}: {exc}")
                 on_row(row)
                 fut.release()

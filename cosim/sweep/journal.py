@@ -5,6 +5,7 @@ A run is *finished* when its row says "completed" or "failed" (a deterministic f
 run itself); rows saying "error" (its worker kept dying) or "interrupted" are kept for the
 record but the run is tried again when the sweep is rerun.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,8 +17,18 @@ FINAL = ("completed", "failed")
 #: columns that differ between two executions of the same runs (timing, placement)
 VOLATILE = ("wall_time_s", "run_time_s", "worker", "attempts", "finished_at")
 FIXED = ("key", "variant", "point", "sample")
-STATUS = ("status", "stop_reason", "steps", "stopped_at", "wall_time_s", "run_time_s",
-          "attempts", "worker", "folder", "finished_at")
+STATUS = (
+    "status",
+    "stop_reason",
+    "steps",
+    "stopped_at",
+    "wall_time_s",
+    "run_time_s",
+    "attempts",
+    "worker",
+    "folder",
+    "finished_at",
+)
 
 
 def _clean(value):
@@ -27,7 +38,7 @@ def _clean(value):
         return {k: _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):   # numpy scalars
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
         return _clean(value.item())
     return value
 
@@ -57,7 +68,7 @@ class Journal:
         if self._file is None:
             self._file = self.path.open("a", encoding="utf-8")
             if self._file.tell() and not self.path.read_bytes().endswith(b"\n"):
-                self._file.write("\n")          # after a torn line
+                self._file.write("\n")  # after a torn line
         row.setdefault("finished_at", time.strftime("%Y-%m-%dT%H:%M:%S"))
         self._file.write(json.dumps(_clean(row)) + "\n")
         self._file.flush()
@@ -74,8 +85,11 @@ def flatten(row: dict, param_paths: list[str], scale_paths: list[str]) -> dict:
     params = row.get("params") or {}
     for p in param_paths:
         value = params.get(p)
-        flat[p] = value if isinstance(value, (int, float, str, bool)) or value is None \
+        flat[p] = (
+            value
+            if isinstance(value, (int, float, str, bool)) or value is None
             else json.dumps(value, sort_keys=True)
+        )
     scales = row.get("scales") or {}
     for p in scale_paths:
         flat[f"scale({p})"] = scales.get(p)
@@ -89,6 +103,7 @@ def flatten(row: dict, param_paths: list[str], scale_paths: list[str]) -> dict:
 
 def _column(values: list):
     import pyarrow as pa
+
     kinds = {type(v) for v in values if v is not None}
     if kinds <= {bool}:
         return pa.array(values, type=pa.bool_())
@@ -96,8 +111,9 @@ def _column(values: list):
         return pa.array(values, type=pa.int64())
     if kinds <= {int, float}:
         return pa.array([None if v is None else float(v) for v in values], type=pa.float64())
-    return pa.array([None if v is None else v if isinstance(v, str) else json.dumps(v)
-                     for v in values], type=pa.string())
+    return pa.array(
+        [None if v is None else v if isinstance(v, str) else json.dumps(v) for v in values], type=pa.string()
+    )
 
 
 def write_tables(out: Path, rows: list[dict]) -> tuple[Path, Path]:
@@ -105,12 +121,16 @@ def write_tables(out: Path, rows: list[dict]) -> tuple[Path, Path]:
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
+
     columns: dict[str, None] = {}
     for r in rows:
         for k in r:
             columns.setdefault(k, None)
-    table = pa.table({c: _column([r.get(c) for r in rows]) for c in columns}) if rows else \
-        pa.table({c: pa.array([], pa.string()) for c in (*FIXED, *STATUS)})
+    table = (
+        pa.table({c: _column([r.get(c) for r in rows]) for c in columns})
+        if rows
+        else pa.table({c: pa.array([], pa.string()) for c in (*FIXED, *STATUS)})
+    )
     out = Path(out)
     pq.write_table(table, str(out / "runs.parquet.tmp"))
     (out / "runs.parquet.tmp").replace(out / "runs.parquet")

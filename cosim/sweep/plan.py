@@ -7,6 +7,7 @@ scenario gives new keys. Sample ``i`` draws its values from a generator seeded b
 ``(seed, i, path)`` -- the same for every variant and grid point, so runs compare in pairs,
 and adding a parameter does not change the values of the others.
 """
+
 from __future__ import annotations
 
 import copy
@@ -28,10 +29,10 @@ from .spec import SCALED, Distribution, LoadedSweep, split_path
 class Run:
     key: str
     variant: str
-    point: int                 # grid point index (0 without a grid)
-    sample: int | None         # Monte Carlo sample index, or None
-    params: dict               # dotted path -> applied value
-    scales: dict               # dotted path -> 1 + u, for scale_* distributions
+    point: int  # grid point index (0 without a grid)
+    sample: int | None  # Monte Carlo sample index, or None
+    params: dict  # dotted path -> applied value
+    scales: dict  # dotted path -> 1 + u, for scale_* distributions
     overrides: dict = field(repr=False, default_factory=dict)
 
 
@@ -72,8 +73,9 @@ def _lookup(data: dict, path: str):
         if not isinstance(d, dict):
             return False, f"{'.'.join(keys[:i])} is not a mapping"
         if k not in d:
-            free = i == len(keys) - 1 and len(keys) == 4 and keys[0] == "components" \
-                and keys[2] == "parameters"
+            free = (
+                i == len(keys) - 1 and len(keys) == 4 and keys[0] == "components" and keys[2] == "parameters"
+            )
             if free:
                 return True, None
             there = ", ".join(map(str, d)) or "(nothing)"
@@ -92,12 +94,21 @@ def _draw(dist: Distribution, seed: int, sample: int, path: str):
         return float(rng.uniform(a[0], a[1]))
     if kind == "loguniform":
         return float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1]))))
-    return float(rng.normal(a[0], a[1]))       # normal, scale_normal
+    return float(rng.normal(a[0], a[1]))  # normal, scale_normal
 
 
 def run_key(variant: str, point: int, sample: int | None, overrides: dict, fingerprint: str) -> str:
-    blob = json.dumps({"variant": variant, "point": point, "sample": sample, "overrides": overrides,
-                       "scenario": fingerprint}, sort_keys=True, separators=(",", ":"))
+    blob = json.dumps(
+        {
+            "variant": variant,
+            "point": point,
+            "sample": sample,
+            "overrides": overrides,
+            "scenario": fingerprint,
+        },
+        sort_keys=True,
+        separators=(",", ":"),
+    )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -109,29 +120,39 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
     variants = spec.variants if spec.variants is not None else available
     for i, v in enumerate(variants):
         if v not in available and v != "base":
-            raise ScenarioError(f"variant {v!r} is not in {scenario.path.name}; it has: "
-                                f"{', '.join(available)}", where=sweep.where("variants", i))
+            raise ScenarioError(
+                f"variant {v!r} is not in {scenario.path.name}; it has: {', '.join(available)}",
+                where=sweep.where("variants", i),
+            )
     dumps = {v: scenario.get(v).model_dump(mode="json") for v in variants}
     mc = spec.monte_carlo
     sampled = dict(mc.parameters) if mc else {}
     for section, paths in (("grid", spec.grid), ("monte_carlo", sampled)):
         for path in paths:
-            where = sweep.where(section, path) if section == "grid" else \
-                sweep.where("monte_carlo", "parameters", path)
+            where = (
+                sweep.where(section, path)
+                if section == "grid"
+                else sweep.where("monte_carlo", "parameters", path)
+            )
             for v, dump in dumps.items():
                 found, value = _lookup(dump, path)
                 if not found:
                     raise ScenarioError(f"{path!r} is not in the scenario ({v}): {value}", where=where)
-                if section == "monte_carlo" and sampled[path].kind in SCALED and \
-                        (isinstance(value, bool) or not isinstance(value, (int, float))):
-                    raise ScenarioError(f"{path!r}: {sampled[path].kind} scales the scenario's value, "
-                                        f"but in {v} it is {value!r}, not a number", where=where)
+                if (
+                    section == "monte_carlo"
+                    and sampled[path].kind in SCALED
+                    and (isinstance(value, bool) or not isinstance(value, (int, float)))
+                ):
+                    raise ScenarioError(
+                        f"{path!r}: {sampled[path].kind} scales the scenario's value, "
+                        f"but in {v} it is {value!r}, not a number",
+                        where=where,
+                    )
 
     grid_paths = list(spec.grid)
     points = list(itertools.product(*(spec.grid[p] for p in grid_paths))) if grid_paths else [()]
     samples = list(range(mc.samples)) if mc else [None]
-    draws = {s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()} for s in samples
-             if s is not None}
+    draws = {s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()} for s in samples if s is not None}
     runs: list[Run] = []
     keys: set[str] = set()
     for point, values in enumerate(points):
@@ -150,7 +171,7 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
                     _merge_into(overrides, path, value)
                 merged = scenario.with_overrides(overrides).get(v)
                 key = run_key(v, point, sample, overrides, scenario_fingerprint(merged))
-                if key in keys:   # pragma: no cover - point and sample are part of the key
+                if key in keys:  # pragma: no cover - point and sample are part of the key
                     raise ScenarioError(f"two runs share the key {key}", where=str(sweep.path))
                 keys.add(key)
                 runs.append(Run(key, v, point, sample, params, scales, overrides))
@@ -164,6 +185,7 @@ def check_plan(plan: Plan) -> None:
     """Build (without running) each variant with the first grid point's and first sample's
     overrides: unknown parameter names, wiring, FMU files -- before anything runs."""
     from ..system import build_system
+
     seen = set()
     for run in plan.runs:
         if run.variant in seen:
@@ -172,5 +194,6 @@ def check_plan(plan: Plan) -> None:
         try:
             build_system(plan.scenario.with_overrides(run.overrides), run.variant)
         except ScenarioError as exc:
-            raise ScenarioError(f"sweep {plan.sweep.path.name}, run {run.variant} "
-                                f"{json.dumps(run.params)}: {exc}") from None
+            raise ScenarioError(
+                f"sweep {plan.sweep.path.name}, run {run.variant} {json.dumps(run.params)}: {exc}"
+            ) from None

@@ -8,6 +8,7 @@
 * the worst runs (failures first), linked to their own results folders, and the failures
   grouped by reason.
 """
+
 from __future__ import annotations
 
 import html
@@ -21,7 +22,6 @@ from .journal import FIXED, STATUS
 from ..report.metrics_table import better_direction as _better_direction, finite_number
 
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"]
-
 
 
 def better_direction(name: str, meta: dict) -> str | None:
@@ -45,12 +45,18 @@ def metric_columns(rows: list[dict], param_columns: set[str], meta: dict) -> lis
     for r in rows:
         for k in r:
             seen.setdefault(k, None)
-    return [c for c in seen if c not in skip and not c.startswith("scale(")
-            and any(finite_number(r.get(c)) is not None for r in rows)]
+    return [
+        c
+        for c in seen
+        if c not in skip
+        and not c.startswith("scale(")
+        and any(finite_number(r.get(c)) is not None for r in rows)
+    ]
 
 
-def paired_summaries(rows: list[dict], variants: list[str], metrics: list[str], meta: dict,
-                     unit_word: str) -> list[str]:
+def paired_summaries(
+    rows: list[dict], variants: list[str], metrics: list[str], meta: dict, unit_word: str
+) -> list[str]:
     """One sentence per metric with a direction and pair of variants."""
     by = {(r["point"], r["sample"], r["variant"]): r for r in rows if r["status"] == "completed"}
     out = []
@@ -76,20 +82,27 @@ def paired_summaries(rows: list[dict], variants: list[str], metrics: list[str], 
             ties = sum(1 for d in diffs if d == 0)
             b_wins = n - a_wins - ties
             if a_wins == b_wins:
-                out.append(f"neither has the {better} {html.escape(label)} more often: "
-                           f"{html.escape(a)} in {a_wins}, {html.escape(b)} in {b_wins} of {n} "
-                           f"{unit_word if n != 1 else unit_word.rstrip('s')}"
-                           + (f", tied in {ties}" if ties else ""))
+                out.append(
+                    f"neither has the {better} {html.escape(label)} more often: "
+                    f"{html.escape(a)} in {a_wins}, {html.escape(b)} in {b_wins} of {n} "
+                    f"{unit_word if n != 1 else unit_word.rstrip('s')}"
+                    + (f", tied in {ties}" if ties else "")
+                )
                 continue
             winner, wins, other = (a, a_wins, b) if a_wins > b_wins else (b, b_wins, a)
             sign = 1 if winner == a else -1
-            med = sorted(sign * d for d in diffs)[n // 2] if n % 2 else \
-                0.5 * sum(sorted(sign * d for d in diffs)[n // 2 - 1:n // 2 + 1])
+            med = (
+                sorted(sign * d for d in diffs)[n // 2]
+                if n % 2
+                else 0.5 * sum(sorted(sign * d for d in diffs)[n // 2 - 1 : n // 2 + 1])
+            )
             word = unit_word if n != 1 else unit_word.rstrip("s")
             tie_text = f", tied in {ties}" if ties else ""
-            out.append(f"<b>{html.escape(winner)}</b> has the {better} {html.escape(label)} "
-                       f"in {100.0 * wins / n:.0f} % of {n} {word} (vs {html.escape(other)}"
-                       f"{tie_text}; median difference {med:+.3g}{html.escape(unit)})")
+            out.append(
+                f"<b>{html.escape(winner)}</b> has the {better} {html.escape(label)} "
+                f"in {100.0 * wins / n:.0f} % of {n} {word} (vs {html.escape(other)}"
+                f"{tie_text}; median difference {med:+.3g}{html.escape(unit)})"
+            )
     return out
 
 
@@ -106,8 +119,11 @@ def rate_summaries(rows: list[dict], variants: list[str], meta: dict) -> list[st
             continue
         parts = []
         for v in variants:
-            values = [r[name] for r in rows if r["variant"] == v and r["status"] == "completed"
-                      and isinstance(r.get(name), bool)]
+            values = [
+                r[name]
+                for r in rows
+                if r["variant"] == v and r["status"] == "completed" and isinstance(r.get(name), bool)
+            ]
             if values:
                 parts.append(f"{html.escape(v)} {100.0 * sum(values) / len(values):.0f} % of {len(values)}")
         if parts:
@@ -118,45 +134,79 @@ def rate_summaries(rows: list[dict], variants: list[str], meta: dict) -> list[st
 
 def _box_figure(rows, variants, metric, meta, points, point_label):
     import plotly.graph_objects as go
+
     info = meta.get(metric) or {}
     fig = go.Figure()
     many = len(points) > 1
     for i, v in enumerate(variants):
-        sel = [r for r in rows if r["variant"] == v and r["status"] == "completed"
-               and finite_number(r.get(metric)) is not None]
+        sel = [
+            r
+            for r in rows
+            if r["variant"] == v and r["status"] == "completed" and finite_number(r.get(metric)) is not None
+        ]
         if not sel:
             continue
-        fig.add_trace(go.Box(
-            name=v, y=[finite_number(r[metric]) for r in sel], legendgroup=v,
-            x=[point_label[r["point"]] for r in sel] if many else None,
-            marker_color=COLOURS[i % len(COLOURS)], boxmean=True,
-            boxpoints="all" if len(sel) <= 400 else "outliers", jitter=0.4, pointpos=0,
-            text=[f"{r['key']} sample {r['sample']}" for r in sel], hoverinfo="y+text+name"))
+        fig.add_trace(
+            go.Box(
+                name=v,
+                y=[finite_number(r[metric]) for r in sel],
+                legendgroup=v,
+                x=[point_label[r["point"]] for r in sel] if many else None,
+                marker_color=COLOURS[i % len(COLOURS)],
+                boxmean=True,
+                boxpoints="all" if len(sel) <= 400 else "outliers",
+                jitter=0.4,
+                pointpos=0,
+                text=[f"{r['key']} sample {r['sample']}" for r in sel],
+                hoverinfo="y+text+name",
+            )
+        )
     unit = f" [{info['unit']}]" if info.get("unit") else ""
     better = better_direction(metric, meta)
-    fig.update_layout(title=f"{info.get('label') or metric}{unit}"
-                            + (f" ({better} is better)" if better else ""),
-                      boxmode="group" if many else "overlay", height=380,
-                      legend=dict(orientation="h", y=1.02, yanchor="bottom", x=1, xanchor="right"),
-                      margin=dict(l=60, r=20, t=50, b=50), yaxis_title=metric + unit)
+    fig.update_layout(
+        title=f"{info.get('label') or metric}{unit}" + (f" ({better} is better)" if better else ""),
+        boxmode="group" if many else "overlay",
+        height=380,
+        legend=dict(orientation="h", y=1.02, yanchor="bottom", x=1, xanchor="right"),
+        margin=dict(l=60, r=20, t=50, b=50),
+        yaxis_title=metric + unit,
+    )
     return fig
 
 
 def _scatter_figure(rows, variants, metric, param, meta):
     import plotly.graph_objects as go
+
     fig = go.Figure()
     for i, v in enumerate(variants):
-        sel = [r for r in rows if r["variant"] == v and r["status"] == "completed"
-               and finite_number(r.get(metric)) is not None and finite_number(r.get(param)) is not None]
+        sel = [
+            r
+            for r in rows
+            if r["variant"] == v
+            and r["status"] == "completed"
+            and finite_number(r.get(metric)) is not None
+            and finite_number(r.get(param)) is not None
+        ]
         if sel:
-            fig.add_trace(go.Scattergl(x=[finite_number(r[param]) for r in sel], y=[finite_number(r[metric]) for r in sel],
-                                       mode="markers", name=v, marker=dict(color=COLOURS[i % len(COLOURS)],
-                                                                           size=6, opacity=0.7),
-                                       text=[r["key"] for r in sel]))
+            fig.add_trace(
+                go.Scattergl(
+                    x=[finite_number(r[param]) for r in sel],
+                    y=[finite_number(r[metric]) for r in sel],
+                    mode="markers",
+                    name=v,
+                    marker=dict(color=COLOURS[i % len(COLOURS)], size=6, opacity=0.7),
+                    text=[r["key"] for r in sel],
+                )
+            )
     info = meta.get(metric) or {}
-    fig.update_layout(title=f"{info.get('label') or metric} vs {param}", height=340,
-                      legend=dict(orientation="h", y=1.02, yanchor="bottom", x=1, xanchor="right"),
-                      margin=dict(l=60, r=20, t=50, b=50), xaxis_title=param, yaxis_title=metric)
+    fig.update_layout(
+        title=f"{info.get('label') or metric} vs {param}",
+        height=340,
+        legend=dict(orientation="h", y=1.02, yanchor="bottom", x=1, xanchor="right"),
+        margin=dict(l=60, r=20, t=50, b=50),
+        xaxis_title=param,
+        yaxis_title=metric,
+    )
     return fig
 
 
@@ -195,22 +245,30 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
     metrics = metric_columns(rows, set(params), meta)
     if spec.report.metrics:
         metrics = [m for m in spec.report.metrics if m in metrics]
-    rank_by = spec.report.rank_by if spec.report.rank_by in metrics else \
-        next((m for m in metrics if better_direction(m, meta)), None)
+    rank_by = (
+        spec.report.rank_by
+        if spec.report.rank_by in metrics
+        else next((m for m in metrics if better_direction(m, meta)), None)
+    )
     n_points = max((r.point for r in plan.runs), default=0) + 1
     points = list(range(n_points))
     point_label = {}
     for r in plan.runs:
         if r.point not in point_label:
-            point_label[r.point] = ", ".join(f"{p.split('.')[-1]}={r.params[p]}" for p in plan.grid_paths) \
-                or "all"
+            point_label[r.point] = (
+                ", ".join(f"{p.split('.')[-1]}={r.params[p]}" for p in plan.grid_paths) or "all"
+            )
     mc = spec.monte_carlo
-    unit_word = ("samples" if n_points == 1 else "paired runs (samples x grid points)") if mc else \
-        ("grid points" if n_points > 1 else "runs")
+    unit_word = (
+        ("samples" if n_points == 1 else "paired runs (samples x grid points)")
+        if mc
+        else ("grid points" if n_points > 1 else "runs")
+    )
 
     worst = worst_runs(rows, rank_by, meta, spec.report.worst)
     from ..api import write_report_safely
-    for r in worst[:spec.report.run_reports]:
+
+    for r in worst[: spec.report.run_reports]:
         folder = out / "runs" / r["key"]
         if (folder / r["variant"] / "run.json").exists() and not (folder / "report.html").exists():
             write_report_safely(folder)
@@ -219,8 +277,11 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
     missing = len(plan.runs) - len(rows)
     figures = [_box_figure(rows, variants, m, meta, points, point_label) for m in metrics]
     if rank_by and plan.sampled_paths:
-        figures += [_scatter_figure(rows, variants, rank_by, p, meta) for p in plan.sampled_paths[:8]
-                    if any(finite_number(r.get(p)) is not None for r in rows)]
+        figures += [
+            _scatter_figure(rows, variants, rank_by, p, meta)
+            for p in plan.sampled_paths[:8]
+            if any(finite_number(r.get(p)) is not None for r in rows)
+        ]
     if any(r.get("run_time_s") is not None for r in rows):
         meta_rt = {"run_time_s": {"unit": "s", "label": "time per run (load, simulate, write)"}}
         figures.append(_box_figure(rows, variants, "run_time_s", meta_rt, [0], {0: "all"}))
@@ -241,15 +302,20 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
         f"<b>{counts.get('failed', 0)}</b> · error <b>{counts.get('error', 0)}</b>"
         + (f" · interrupted {counts['interrupted']}" if counts.get("interrupted") else "")
         + (f" · not run yet <b>{missing}</b>" if missing else "")
-        + " — tables: <a href='runs.csv'>runs.csv</a>, <a href='runs.parquet'>runs.parquet</a></p>")
+        + " — tables: <a href='runs.csv'>runs.csv</a>, <a href='runs.parquet'>runs.parquet</a></p>"
+    )
     if plan.grid_paths or plan.sampled_paths:
         items = [f"<li><code>{esc(p)}</code>: {esc(json.dumps(spec.grid[p]))}</li>" for p in plan.grid_paths]
-        items += [f"<li><code>{esc(p)}</code>: {esc(mc.parameters[p].kind)} "
-                  f"{esc(json.dumps(mc.parameters[p].args))}</li>" for p in plan.sampled_paths]
+        items += [
+            f"<li><code>{esc(p)}</code>: {esc(mc.parameters[p].kind)} "
+            f"{esc(json.dumps(mc.parameters[p].args))}</li>"
+            for p in plan.sampled_paths
+        ]
         parts.append("<h2>What varies</h2><ul>" + "".join(items) + "</ul>")
     if summary:
-        parts.append("<h2>Summary</h2><ul class='summary'>"
-                     + "".join(f"<li>{s}</li>" for s in summary) + "</ul>")
+        parts.append(
+            "<h2>Summary</h2><ul class='summary'>" + "".join(f"<li>{s}</li>" for s in summary) + "</ul>"
+        )
     parts.append("<h2>Distributions</h2><div class='figs'>")
     for i, _ in enumerate(figures):
         parts.append(f"<div class='fig' id='fig{i}'></div>")
@@ -261,30 +327,57 @@ def write_sweep_report(out: Path, plan, rows: list[dict], meta: dict) -> Path:
         for i, r in enumerate(worst, 1):
             base = f"runs/{r['key']}"
             folder = r.get("folder") or f"{base}/{r['variant']}"
-            links = " ".join(x for x in (
-                _link(out, folder + "/", "folder"), _link(out, folder + "/signals.csv", "signals"),
-                _link(out, folder + "/run.log", "log"), _link(out, base + "/report.html", "report"))
-                if x)
-            status = esc(r["status"]) + (f"<div class='reason'>{esc(str(r.get('stop_reason') or ''))}</div>"
-                                         if r["status"] != "completed" else "")
-            cells = [str(i), esc(r["variant"]), str(r["point"]), _fmt(r["sample"]),
-                     *(_fmt(r.get(p)) for p in params), status,
-                     _fmt(r.get(rank_by)) if rank_by else "", links]
-            lines.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells[:-1])
-                         + f"<td class='links'>{cells[-1]}</td></tr>")
+            links = " ".join(
+                x
+                for x in (
+                    _link(out, folder + "/", "folder"),
+                    _link(out, folder + "/signals.csv", "signals"),
+                    _link(out, folder + "/run.log", "log"),
+                    _link(out, base + "/report.html", "report"),
+                )
+                if x
+            )
+            status = esc(r["status"]) + (
+                f"<div class='reason'>{esc(str(r.get('stop_reason') or ''))}</div>"
+                if r["status"] != "completed"
+                else ""
+            )
+            cells = [
+                str(i),
+                esc(r["variant"]),
+                str(r["point"]),
+                _fmt(r["sample"]),
+                *(_fmt(r.get(p)) for p in params),
+                status,
+                _fmt(r.get(rank_by)) if rank_by else "",
+                links,
+            ]
+            lines.append(
+                "<tr>"
+                + "".join(f"<td>{c}</td>" for c in cells[:-1])
+                + f"<td class='links'>{cells[-1]}</td></tr>"
+            )
         title = f"Worst runs (failures first, then by {esc(rank_by)})" if rank_by else "Failed runs"
         parts.append(f"<h2>{title}</h2><table>{''.join(lines)}</table>")
-    reasons = Counter((r["status"], str(r.get("stop_reason") or "")) for r in rows if r["status"] != "completed")
+    reasons = Counter(
+        (r["status"], str(r.get("stop_reason") or "")) for r in rows if r["status"] != "completed"
+    )
     if reasons:
-        parts.append("<h2>Failures by reason</h2><table><tr><th>status</th><th>runs</th><th>reason</th></tr>"
-                     + "".join(f"<tr><td>{esc(s)}</td><td>{n}</td><td class='reason'>{esc(why)}</td></tr>"
-                               for (s, why), n in reasons.most_common(30)) + "</table>")
+        parts.append(
+            "<h2>Failures by reason</h2><table><tr><th>status</th><th>runs</th><th>reason</th></tr>"
+            + "".join(
+                f"<tr><td>{esc(s)}</td><td>{n}</td><td class='reason'>{esc(why)}</td></tr>"
+                for (s, why), n in reasons.most_common(30)
+            )
+            + "</table>"
+        )
 
     safe = "<" + "\\/"
     fig_js = "\n".join(
         f"(function (f) {{ Plotly.newPlot('fig{i}', f.data, f.layout, {{responsive: true}}); }})"
         f"({pio.to_json(f, validate=False).replace('</', safe)});"
-        for i, f in enumerate(figures))
+        for i, f in enumerate(figures)
+    )
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Sweep {esc(spec.name)}</title>
 <style>
@@ -297,8 +390,8 @@ th {{ background: #f4f4f4; }} td.links {{ white-space: nowrap; }} .reason {{ col
 footer {{ color: #777; font-size: 0.8em; margin-top: 2em; }}
 </style>
 <script>{get_plotlyjs()}</script></head><body>
-{''.join(parts)}
-<footer>generated {esc(time.strftime('%Y-%m-%d %H:%M:%S'))} by cosim sweep</footer>
+{"".join(parts)}
+<footer>generated {esc(time.strftime("%Y-%m-%d %H:%M:%S"))} by cosim sweep</footer>
 <script>{fig_js}</script>
 </body></html>
 """

@@ -1,4 +1,5 @@
 """Run a sweep: plan, skip what is finished, execute the rest, write tables and the report."""
+
 from __future__ import annotations
 
 import json
@@ -20,9 +21,9 @@ log = logging.getLogger("cosim.sweep")
 class SweepResult:
     out: Path
     plan: Plan
-    rows: list[dict]                  # flat rows, in plan order (runs not yet done are absent)
-    skipped: int                      # finished before this call
-    executed: int                     # finished by this call
+    rows: list[dict]  # flat rows, in plan order (runs not yet done are absent)
+    skipped: int  # finished before this call
+    executed: int  # finished by this call
     wall_time_s: float
     backend: str
     interrupted: bool = False
@@ -39,10 +40,17 @@ def default_out(name: str) -> Path:
 
 
 def make_task(run, plan: Plan, out: Path) -> dict:
-    return {"key": run.key, "variant": run.variant, "point": run.point, "sample": run.sample,
-            "params": run.params, "overrides": run.overrides,
-            "scenario": str(plan.scenario.path), "scenario_hash": plan.scenario.hash,
-            "out": str(out.resolve())}
+    return {
+        "key": run.key,
+        "variant": run.variant,
+        "point": run.point,
+        "sample": run.sample,
+        "params": run.params,
+        "overrides": run.overrides,
+        "scenario": str(plan.scenario.path),
+        "scenario_hash": plan.scenario.hash,
+        "out": str(out.resolve()),
+    }
 
 
 class _Progress:
@@ -51,13 +59,15 @@ class _Progress:
         self.bar = None
         if enabled:
             from tqdm import tqdm
-            self.bar = tqdm(total=total, initial=done + failed, desc=label, unit="run",
-                            dynamic_ncols=True)
+
+            self.bar = tqdm(total=total, initial=done + failed, desc=label, unit="run", dynamic_ncols=True)
             self._postfix()
 
     def _postfix(self):
-        self.bar.set_postfix_str(f"done {self.done}, failed {self.failed}, "
-                                 f"remaining {self.total - self.done - self.failed}", refresh=False)
+        self.bar.set_postfix_str(
+            f"done {self.done}, failed {self.failed}, remaining {self.total - self.done - self.failed}",
+            refresh=False,
+        )
 
     def update(self, row: dict):
         if row["status"] == "completed":
@@ -81,9 +91,15 @@ def _load_meta(out: Path) -> dict:
         return {}
 
 
-def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | None = None,
-              scheduler: str | None = None, progress: bool = True, report: bool = True,
-              retry_failed: bool = False) -> SweepResult:
+def run_sweep(
+    path: str | Path,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    report: bool = True,
+    retry_failed: bool = False,
+) -> SweepResult:
     """Run every run of the sweep file not already finished in ``out``; see ``SWEEP.md``."""
     t0 = time.perf_counter()
     sweep = load_sweep(path)
@@ -97,15 +113,27 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
     todo = [r for r in plan.runs if r.key not in finished]
     runs_by_key = {r.key: r for r in plan.runs}
     skipped = len(plan.runs) - len(todo)
-    write_json(out / "sweep.json", {
-        "name": sweep.name, "description": sweep.spec.description, "sweep_file": str(sweep.path),
-        "scenario": str(plan.scenario.path), "scenario_hash": plan.scenario.hash,
-        "variants": plan.variants, "grid": sweep.spec.grid,
-        "monte_carlo": sweep.spec.monte_carlo.model_dump() if sweep.spec.monte_carlo else None,
-        "runs": len(plan.runs), "keys": plan.keys,
-        "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
-    backend = DaskBackend(scheduler, retries=sweep.spec.retries) if scheduler else \
-        LocalBackend(workers, retries=sweep.spec.retries)
+    write_json(
+        out / "sweep.json",
+        {
+            "name": sweep.name,
+            "description": sweep.spec.description,
+            "sweep_file": str(sweep.path),
+            "scenario": str(plan.scenario.path),
+            "scenario_hash": plan.scenario.hash,
+            "variants": plan.variants,
+            "grid": sweep.spec.grid,
+            "monte_carlo": sweep.spec.monte_carlo.model_dump() if sweep.spec.monte_carlo else None,
+            "runs": len(plan.runs),
+            "keys": plan.keys,
+            "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        },
+    )
+    backend = (
+        DaskBackend(scheduler, retries=sweep.spec.retries)
+        if scheduler
+        else LocalBackend(workers, retries=sweep.spec.retries)
+    )
     meta = _load_meta(out)
     done_before = sum(1 for k in finished if k in runs_by_key and previous[k]["status"] == "completed")
     bar = _Progress(len(plan.runs), done_before, skipped - done_before, progress, sweep.name)
@@ -143,10 +171,12 @@ def run_sweep(path: str | Path, out: str | Path | None = None, workers: int | No
 def finish(out: Path, plan: Plan, journal_rows: dict, meta: dict, report: bool = True) -> SweepResult:
     """Tables (and report) of the runs of ``plan`` found in the journal rows."""
     param_paths = plan.grid_paths + plan.sampled_paths
-    scale_paths = [p for p in plan.sampled_paths
-                   if plan.sweep.spec.monte_carlo.parameters[p].kind.startswith("scale_")]
-    rows = [flatten(journal_rows[r.key], param_paths, scale_paths)
-            for r in plan.runs if r.key in journal_rows]
+    scale_paths = [
+        p for p in plan.sampled_paths if plan.sweep.spec.monte_carlo.parameters[p].kind.startswith("scale_")
+    ]
+    rows = [
+        flatten(journal_rows[r.key], param_paths, scale_paths) for r in plan.runs if r.key in journal_rows
+    ]
     write_tables(out, rows)
     counts = {"completed": 0, "failed": 0, "error": 0, "interrupted": 0}
     for r in rows:
@@ -155,8 +185,9 @@ def finish(out: Path, plan: Plan, journal_rows: dict, meta: dict, report: bool =
     result = SweepResult(out, plan, rows, 0, 0, 0.0, "", counts=counts)
     if report:
         from .report import write_sweep_report
+
         try:
             result.report = write_sweep_report(out, plan, rows, meta)
-        except Exception as exc:   # a report problem never hides the results
+        except Exception as exc:  # a report problem never hides the results
             log.error("writing the sweep report failed: %s: %s", type(exc).__name__, exc)
     return result

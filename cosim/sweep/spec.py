@@ -16,6 +16,7 @@ A sweep names a base scenario and what varies::
         components.plant.parameters.mu: {normal: [0.1, 0.02]}
         components.ctrl.parameters.m_hat: {scale_uniform: [-0.1, 0.1]}   # base value x (1 + u)
 """
+
 from __future__ import annotations
 
 import math
@@ -57,8 +58,9 @@ class Distribution(BaseModel):
     def _one(self):
         given = [k for k in DISTRIBUTIONS if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ValueError("give exactly one distribution: " + "; ".join(
-                f"{k}: {v}" for k, v in DISTRIBUTIONS.items()))
+            raise ValueError(
+                "give exactly one distribution: " + "; ".join(f"{k}: {v}" for k, v in DISTRIBUTIONS.items())
+            )
         kind = given[0]
         args = getattr(self, kind)
         if kind == "choice":
@@ -103,8 +105,10 @@ class SweepReportSpec(BaseModel):
     model_config = _STRICT
     worst: int = Field(10, ge=0, description="how many worst runs to list")
     run_reports: int = Field(3, ge=0, description="write report.html for this many of the worst runs")
-    rank_by: str | None = Field(None, description="metric ranking the worst runs (default: the first "
-                                                  "metric with a 'better' direction)")
+    rank_by: str | None = Field(
+        None,
+        description="metric ranking the worst runs (default: the first metric with a 'better' direction)",
+    )
     metrics: list[str] | None = Field(None, description="metrics to plot (default: all numeric)")
 
 
@@ -165,8 +169,10 @@ def check_path_syntax(path: str) -> None:
         raise ValueError(f"{path!r}: a sweep cannot change the scenario's {keys[0]!r}")
     plain = keys[:3] if keys[0] == "components" and len(keys) == 4 and keys[2] == "parameters" else keys
     if not all(_SEGMENT.match(k) for k in plain):
-        raise ValueError(f"{path!r} must be a dotted path of scenario keys, e.g. "
-                         "'components.ctrl.parameters.kp' or 'time.step' (no list indices)")
+        raise ValueError(
+            f"{path!r} must be a dotted path of scenario keys, e.g. "
+            "'components.ctrl.parameters.kp' or 'time.step' (no list indices)"
+        )
 
 
 def _format(exc: ValidationError, source: YamlSource) -> str:
@@ -177,16 +183,21 @@ def _format(exc: ValidationError, source: YamlSource) -> str:
         if err["type"] == "extra_forbidden":
             parent = loc[:-1]
             model = {(): SweepSpec, ("monte_carlo",): MonteCarloSpec, ("report",): SweepReportSpec}.get(
-                parent, Distribution if parent[:2] == ("monte_carlo", "parameters") else None)
+                parent, Distribution if parent[:2] == ("monte_carlo", "parameters") else None
+            )
             hint = f"; valid keys: {', '.join(model.model_fields)}" if model else ""
-            lines.append(f"{where}: {'.'.join(map(str, parent)) or '(top level)'}: "
-                         f"unknown key {loc[-1]!r}{hint}")
+            lines.append(
+                f"{where}: {'.'.join(map(str, parent)) or '(top level)'}: unknown key {loc[-1]!r}{hint}"
+            )
         elif err["type"] == "missing":
-            lines.append(f"{where}: {'.'.join(map(str, loc[:-1])) or '(top level)'}: "
-                         f"missing required key {loc[-1]!r}")
+            lines.append(
+                f"{where}: {'.'.join(map(str, loc[:-1])) or '(top level)'}: missing required key {loc[-1]!r}"
+            )
         else:
-            lines.append(f"{where}: {'.'.join(map(str, loc)) or '(top level)'}: "
-                         f"{err['msg'].removeprefix('Value error, ')}")
+            lines.append(
+                f"{where}: {'.'.join(map(str, loc)) or '(top level)'}: "
+                f"{err['msg'].removeprefix('Value error, ')}"
+            )
     return "\n".join(lines)
 
 
@@ -211,13 +222,16 @@ class LoadedSweep:
 def load_sweep(path: str | Path) -> LoadedSweep:
     source = YamlSource(Path(path))
     if not isinstance(source.data, dict):
-        raise ScenarioError("a sweep file must be a YAML mapping (name:, scenario:, grid:, ...)",
-                            where=str(source.path))
+        raise ScenarioError(
+            "a sweep file must be a YAML mapping (name:, scenario:, grid:, ...)", where=str(source.path)
+        )
     if "components" in source.data and "scenario" not in source.data:
-        raise ScenarioError("this is a scenario file, not a sweep file; a sweep file names its "
-                            "scenario ('scenario: path/to/scenario.yaml') and what varies "
-                            "('grid:' and/or 'monte_carlo:'); see examples/sweeps/",
-                            where=str(source.path))
+        raise ScenarioError(
+            "this is a scenario file, not a sweep file; a sweep file names its "
+            "scenario ('scenario: path/to/scenario.yaml') and what varies "
+            "('grid:' and/or 'monte_carlo:'); see examples/sweeps/",
+            where=str(source.path),
+        )
     try:
         spec = SweepSpec.model_validate(source.data)
     except ValidationError as exc:

@@ -5,6 +5,7 @@ reference). Every problem of the run itself -- an FMU error, a NaN, an exception
 override -- comes back as a row with ``status`` "failed" and the reason; only a dying process
 is left to the executor.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,17 +17,20 @@ import time
 from pathlib import Path
 
 _CACHE: dict = {}
-_LOCK = threading.Lock()   # one run at a time per process (Dask workers may have threads)
+_LOCK = threading.Lock()  # one run at a time per process (Dask workers may have threads)
 
 
 def _scenario(path: str, file_hash: str):
     from ..scenario import load_scenario
+
     hit = _CACHE.get(path)
     if hit is None or hit.hash != file_hash:
         hit = load_scenario(path)
         if hit.hash != file_hash:
-            raise RuntimeError(f"{path} on this worker differs from the file the sweep was planned "
-                               "with (is it on a shared file system, unchanged?)")
+            raise RuntimeError(
+                f"{path} on this worker differs from the file the sweep was planned "
+                "with (is it on a shared file system, unchanged?)"
+            )
         _CACHE.clear()
         _CACHE[path] = hit
     return hit
@@ -41,19 +45,35 @@ def run_one(task: dict) -> dict:
 def _run(task: dict) -> dict:
     t0 = time.perf_counter()
     folder = Path(task["out"]) / "runs" / task["key"]
-    row = {"key": task["key"], "variant": task["variant"], "point": task["point"],
-           "sample": task["sample"], "status": "failed", "stop_reason": "", "steps": 0,
-           "stopped_at": None, "wall_time_s": None, "metrics": {}, "metrics_meta": {},
-           "folder": f"runs/{task['key']}/{task['variant']}",
-           "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    row = {
+        "key": task["key"],
+        "variant": task["variant"],
+        "point": task["point"],
+        "sample": task["sample"],
+        "status": "failed",
+        "stop_reason": "",
+        "steps": 0,
+        "stopped_at": None,
+        "wall_time_s": None,
+        "metrics": {},
+        "metrics_meta": {},
+        "folder": f"runs/{task['key']}/{task['variant']}",
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
     try:
-        if folder.exists():            # a half-written run from an interrupted sweep
+        if folder.exists():  # a half-written run from an interrupted sweep
             shutil.rmtree(folder)
         folder.mkdir(parents=True)
-        (folder / "sweep_run.json").write_text(json.dumps(
-            {k: task[k] for k in ("key", "variant", "point", "sample", "params", "overrides")},
-            indent=2, default=str) + "\n")
+        (folder / "sweep_run.json").write_text(
+            json.dumps(
+                {k: task[k] for k in ("key", "variant", "point", "sample", "params", "overrides")},
+                indent=2,
+                default=str,
+            )
+            + "\n"
+        )
         from ..api import run_variant
+
         loaded = _scenario(task["scenario"], task["scenario_hash"]).with_overrides(task["overrides"])
         result = run_variant(loaded, task["variant"], folder, progress=False)
         o = result.outcome
@@ -61,12 +81,18 @@ def _run(task: dict) -> dict:
         metrics.pop("completed", None)
         metrics.pop("wall_time_s", None)
         meta_path = folder / "metrics_meta.json"
-        row.update(status=o.status, stop_reason=o.stop_reason, steps=o.steps,
-                   stopped_at=o.stopped_at, wall_time_s=o.wall_time_s, metrics=metrics,
-                   metrics_meta=json.loads(meta_path.read_text()) if meta_path.exists() else {})
+        row.update(
+            status=o.status,
+            stop_reason=o.stop_reason,
+            steps=o.steps,
+            stopped_at=o.stopped_at,
+            wall_time_s=o.wall_time_s,
+            metrics=metrics,
+            metrics_meta=json.loads(meta_path.read_text()) if meta_path.exists() else {},
+        )
     except KeyboardInterrupt:
         row.update(status="interrupted", stop_reason="interrupted")
-    except Exception as exc:       # any failure of this run is recorded, the sweep goes on
+    except Exception as exc:  # any failure of this run is recorded, the sweep goes on
         row.update(status="failed", stop_reason=f"{type(exc).__name__}: {exc}")
     row["run_time_s"] = time.perf_counter() - t0
     return row

@@ -11,6 +11,7 @@ They exercise the orchestrator against real, independently built binaries:
 
 Both builders cache their result in the given directory.
 """
+
 from .cfmu import MSD_VALUE_REFERENCES, MSD_VARIABLES, build_msd_fmu, msd_exact
 from .pyfmu import build_vdp_fmu
 

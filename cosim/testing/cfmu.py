@@ -11,6 +11,7 @@ matrix exponential for ``F`` held constant over the step, i.e. the FMU is
 exact for piecewise-constant input.  See :func:`msd_exact` for the matching
 reference solution.
 """
+
 from __future__ import annotations
 
 import os
@@ -47,37 +48,84 @@ class Var:
 # Value references are shared by both FMI versions (they match msd_model.h).
 # FMI 3.0 additionally has the independent variable `time` with VR 0.
 MSD_VARIABLES: tuple[Var, ...] = (
-    Var("F", 1, "real", "input", "continuous", start=0.0, unit="N",
-        description="external force (held constant over a communication step)"),
-    Var("x", 2, "real", "output", "continuous", unit="m", description="position",
-        initial_depends_on=("x0",)),
-    Var("v", 3, "real", "output", "continuous", unit="m/s", description="velocity",
-        initial_depends_on=("v0",)),
-    Var("a", 4, "real", "output", "continuous", unit="m/s2",
+    Var(
+        "F",
+        1,
+        "real",
+        "input",
+        "continuous",
+        start=0.0,
+        unit="N",
+        description="external force (held constant over a communication step)",
+    ),
+    Var("x", 2, "real", "output", "continuous", unit="m", description="position", initial_depends_on=("x0",)),
+    Var(
+        "v", 3, "real", "output", "continuous", unit="m/s", description="velocity", initial_depends_on=("v0",)
+    ),
+    Var(
+        "a",
+        4,
+        "real",
+        "output",
+        "continuous",
+        unit="m/s2",
         description="acceleration (F - k x - c v)/m, direct feedthrough from F",
-        depends_on=("F",), initial_depends_on=("F", "m", "k", "c", "x0", "v0")),
+        depends_on=("F",),
+        initial_depends_on=("F", "m", "k", "c", "x0", "v0"),
+    ),
     Var("m", 5, "real", "parameter", "tunable", "exact", 1.0, "kg", "mass (> 0)"),
     Var("k", 6, "real", "parameter", "tunable", "exact", 1.0, "N/m", "spring stiffness"),
     Var("c", 7, "real", "parameter", "tunable", "exact", 0.1, "N.s/m", "damping coefficient"),
     Var("x0", 8, "real", "parameter", "fixed", "exact", 1.0, "m", "initial position"),
     Var("v0", 9, "real", "parameter", "fixed", "exact", 0.0, "m/s", "initial velocity"),
-    Var("fail_at", 10, "real", "parameter", "fixed", "exact", -1.0, "s",
-        "doStep returns Error once the step end reaches this time (< 0: never)"),
-    Var("nan_at", 11, "real", "parameter", "fixed", "exact", -1.0, "s",
-        "output x is NaN from this time on (< 0: never)"),
-    Var("warn_at", 12, "real", "parameter", "fixed", "exact", -1.0, "s",
-        "the first doStep reaching this time returns Warning (< 0: never)"),
+    Var(
+        "fail_at",
+        10,
+        "real",
+        "parameter",
+        "fixed",
+        "exact",
+        -1.0,
+        "s",
+        "doStep returns Error once the step end reaches this time (< 0: never)",
+    ),
+    Var(
+        "nan_at",
+        11,
+        "real",
+        "parameter",
+        "fixed",
+        "exact",
+        -1.0,
+        "s",
+        "output x is NaN from this time on (< 0: never)",
+    ),
+    Var(
+        "warn_at",
+        12,
+        "real",
+        "parameter",
+        "fixed",
+        "exact",
+        -1.0,
+        "s",
+        "the first doStep reaching this time returns Warning (< 0: never)",
+    ),
     Var("steps", 13, "int", "output", "discrete", description="number of successful doStep calls"),
-    Var("moving", 14, "bool", "output", "discrete", description="|v| > 1e-3",
-        initial_depends_on=("v0",)),
+    Var("moving", 14, "bool", "output", "discrete", description="|v| > 1e-3", initial_depends_on=("v0",)),
 )
 
 MSD_VALUE_REFERENCES: dict[str, int] = {v.name: v.vr for v in MSD_VARIABLES}
 
 _UNITS = {  # name -> SI base-unit exponents
-    "N": {"kg": 1, "m": 1, "s": -2}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2}, "kg": {"kg": 1}, "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1}, "s": {"s": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "kg": {"kg": 1},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "s": {"s": 1},
 }
 
 _LOG_CATEGORIES = {
@@ -110,21 +158,28 @@ def _model_description(fmi_version: int) -> bytes:
     """Generate modelDescription.xml for FMI 2.0 or 3.0 from MSD_VARIABLES."""
     spec = _SPECS[fmi_version]
     fmi3 = fmi_version == 3
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0" if fmi3 else "2.0",
-        "modelName": spec.model_identifier,
-        ("instantiationToken" if fmi3 else "guid"): spec.token,
-        "description": "Mass-spring-damper m x'' = -k x - c x' + F (cosim test FMU)",
-        "generationTool": "cosim.testing.cfmu",
-        "variableNamingConvention": "structured",
-    })
-    ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": spec.model_identifier,
-        "canHandleVariableCommunicationStepSize": "true",
-        ("canGetAndSetFMUState" if fmi3 else "canGetAndSetFMUstate"): "true",
-        ("canSerializeFMUState" if fmi3 else "canSerializeFMUstate"): "true",
-        **({} if fmi3 else {"canNotUseMemoryManagementFunctions": "true"}),
-    })
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "3.0" if fmi3 else "2.0",
+            "modelName": spec.model_identifier,
+            ("instantiationToken" if fmi3 else "guid"): spec.token,
+            "description": "Mass-spring-damper m x'' = -k x - c x' + F (cosim test FMU)",
+            "generationTool": "cosim.testing.cfmu",
+            "variableNamingConvention": "structured",
+        },
+    )
+    ET.SubElement(
+        root,
+        "CoSimulation",
+        {
+            "modelIdentifier": spec.model_identifier,
+            "canHandleVariableCommunicationStepSize": "true",
+            ("canGetAndSetFMUState" if fmi3 else "canGetAndSetFMUstate"): "true",
+            ("canSerializeFMUState" if fmi3 else "canSerializeFMUstate"): "true",
+            **({} if fmi3 else {"canNotUseMemoryManagementFunctions": "true"}),
+        },
+    )
     units = ET.SubElement(root, "UnitDefinitions")
     for name, exponents in _UNITS.items():
         unit = ET.SubElement(units, "Unit", {"name": name})
@@ -136,13 +191,27 @@ def _model_description(fmi_version: int) -> bytes:
 
     mv = ET.SubElement(root, "ModelVariables")
     if fmi3:
-        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
-                                      "variability": "continuous", "description": "simulation time"})
+        ET.SubElement(
+            mv,
+            "Float64",
+            {
+                "name": "time",
+                "valueReference": "0",
+                "causality": "independent",
+                "variability": "continuous",
+                "description": "simulation time",
+            },
+        )
     index = {}  # FMI 2.0 ModelStructure refers to 1-based positions
     for pos, v in enumerate(MSD_VARIABLES, start=1):
         index[v.name] = pos
-        attrs = {"name": v.name, "valueReference": str(v.vr), "description": v.description,
-                 "causality": v.causality, "variability": v.variability}
+        attrs = {
+            "name": v.name,
+            "valueReference": str(v.vr),
+            "description": v.description,
+            "causality": v.causality,
+            "variability": v.variability,
+        }
         if v.initial:
             attrs["initial"] = v.initial
         type_attrs = {}
@@ -170,16 +239,20 @@ def _model_description(fmi_version: int) -> bytes:
         for v in outputs:
             ET.SubElement(ms, "Output", {"valueReference": str(v.vr), "dependencies": deps(v.depends_on)})
         for v in outputs:
-            ET.SubElement(ms, "InitialUnknown", {"valueReference": str(v.vr),
-                                                 "dependencies": deps(v.initial_depends_on)})
+            ET.SubElement(
+                ms,
+                "InitialUnknown",
+                {"valueReference": str(v.vr), "dependencies": deps(v.initial_depends_on)},
+            )
     else:
         outs = ET.SubElement(ms, "Outputs")
         for v in outputs:
             ET.SubElement(outs, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.depends_on)})
         inits = ET.SubElement(ms, "InitialUnknowns")
         for v in outputs:
-            ET.SubElement(inits, "Unknown", {"index": str(index[v.name]),
-                                             "dependencies": deps(v.initial_depends_on)})
+            ET.SubElement(
+                inits, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.initial_depends_on)}
+            )
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -219,9 +292,22 @@ def build_msd_fmu(fmi_version: int, out_dir) -> Path:
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / f"{spec.model_identifier}.so"
-        cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-fvisibility=hidden",
-               f"-I{fmi_headers_dir()}", f"-I{MSD_DIR}", f'-D{define}="{spec.token}"',
-               str(MSD_DIR / spec.source), "-o", str(lib), "-lm"]
+        cmd = [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-fvisibility=hidden",
+            f"-I{fmi_headers_dir()}",
+            f"-I{MSD_DIR}",
+            f'-D{define}="{spec.token}"',
+            str(MSD_DIR / spec.source),
+            "-o",
+            str(lib),
+            "-lm",
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling {spec.source} failed:\n{' '.join(cmd)}\n{proc.stderr}")

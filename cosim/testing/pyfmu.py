@@ -4,6 +4,7 @@ Uses pythonfmu's builder API in-process (no CLI, no cmake: the wheel ships
 the prebuilt ``libpythonfmu-export`` binary).  The FMU runs the Python class
 from :mod:`cosim.testing.vdp_fmu` inside whatever Python loads it.
 """
+
 from __future__ import annotations
 
 import os

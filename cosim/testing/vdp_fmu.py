@@ -10,11 +10,11 @@ constant over the communication step.  ``xs[1]``, ``xs[2]`` mirror ``x0``,
 This file is copied into the FMU by pythonfmu and imported there as a
 top-level module, so it must not use relative imports or cosim itself.
 """
+
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
 
 class VanDerPol(Fmi2Slave):
-
     author = "cosim"
     description = "Van der Pol oscillator (cosim test FMU, RK4 sub-steps)"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
@@ -33,15 +33,32 @@ class VanDerPol(Fmi2Slave):
         fixed, tunable = Fmi2Variability.fixed, Fmi2Variability.tunable
         self.register_variable(Real("u", causality=Fmi2Causality.input, description="forcing"))
         self.register_variable(Real("mu", causality=par, variability=tunable, description="damping"))
-        self.register_variable(Integer("substeps", causality=par, variability=fixed,
-                                       description="RK4 steps per communication step"))
+        self.register_variable(
+            Integer(
+                "substeps", causality=par, variability=fixed, description="RK4 steps per communication step"
+            )
+        )
         # The start parameters are registered before the states so that restoring
         # an FMU state (which replays setters in registration order) ends with the
         # saved state values, not the start values.
-        self.register_variable(Real("x0_start", causality=par, variability=fixed,
-                                    setter=self._set_x0_start, description="initial x0"))
-        self.register_variable(Real("x1_start", causality=par, variability=fixed,
-                                    setter=self._set_x1_start, description="initial x1"))
+        self.register_variable(
+            Real(
+                "x0_start",
+                causality=par,
+                variability=fixed,
+                setter=self._set_x0_start,
+                description="initial x0",
+            )
+        )
+        self.register_variable(
+            Real(
+                "x1_start",
+                causality=par,
+                variability=fixed,
+                setter=self._set_x1_start,
+                description="initial x1",
+            )
+        )
         self.register_variable(Real("x0", causality=out, description="position"))
         self.register_variable(Real("x1", causality=out, description="velocity"))
         self.register_variable(Real("xs[1]", causality=out, getter=lambda: self.x0, description="= x0"))
@@ -88,6 +105,7 @@ class VanDerPol(Fmi2Slave):
         for unknown in outputs.findall("Unknown"):
             unknown.set("dependencies", "")
             name = next(n for n, i in index.items() if str(i) == unknown.get("index"))
-            SubElement(inits, "Unknown", {"index": unknown.get("index"),
-                                          "dependencies": str(index[initial[name]])})
+            SubElement(
+                inits, "Unknown", {"index": unknown.get("index"), "dependencies": str(index[initial[name]])}
+            )
         return root

@@ -1,4 +1,5 @@
 """Python blocks used by the core tests (loaded by file path from scenarios)."""
+
 import numpy as np
 
 from cosim.block import Block, Input, Output, Parameter

@@ -4,6 +4,7 @@ Each corpus file states the expected message fragments in ``# expect:`` header l
 The scenarios go through the real CLI entry point: exit code 2, message on stderr, no
 traceback.
 """
+
 import shutil
 import subprocess
 import sys
@@ -18,8 +19,11 @@ CASES = sorted(CORPUS.glob("*.yaml"))
 
 
 def expectations(path: Path) -> list[str]:
-    return [line.split(":", 1)[1].strip() for line in path.read_text().splitlines()
-            if line.startswith("# expect:")]
+    return [
+        line.split(":", 1)[1].strip()
+        for line in path.read_text().splitlines()
+        if line.startswith("# expect:")
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -50,18 +54,19 @@ def test_bad_scenario_is_reported(case, command, corpus_dir, capsys):
     for fragment in expectations(case):
         assert fragment in err, f"expected {fragment!r} in:\n{err}"
     assert "Traceback" not in err
-    assert len(err.splitlines()) <= 20   # one screen
+    assert len(err.splitlines()) <= 20  # one screen
 
 
 def test_cli_process_exit_code_and_no_traceback(corpus_dir):
     """Through a real process: the exit status and stderr a user sees."""
     path = corpus_dir / "unknown_port_source.yaml"
-    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(path)],
-                          capture_output=True, text=True, cwd=corpus_dir)
+    proc = subprocess.run(
+        [sys.executable, "-m", "cosim.cli", "run", str(path)], capture_output=True, text=True, cwd=corpus_dir
+    )
     assert proc.returncode == 2
     assert "did you mean 'x'?" in proc.stderr
     assert "Traceback" not in proc.stderr
-    assert not (corpus_dir / "results").exists()   # nothing ran, nothing half-written
+    assert not (corpus_dir / "results").exists()  # nothing ran, nothing half-written
 
 
 def test_missing_scenario_file(tmp_path, capsys):

@@ -4,6 +4,7 @@
 missing or older than their sources (``cosim.door.build``). ``Plant`` drives one FMU instance
 through fmpy by variable name.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,6 +28,7 @@ def door_fmus():
 @pytest.fixture(scope="session")
 def fmu2_unzipped(door_fmus, tmp_path_factory):
     from fmpy import extract
+
     return extract(str(door_fmus["fmi2"]), str(tmp_path_factory.mktemp("doorrobot2")))
 
 
@@ -36,10 +38,15 @@ class Plant:
     def __init__(self, unzipdir, params=None, instance="plant"):
         from fmpy import read_model_description
         from fmpy.fmi2 import FMU2Slave
+
         md = read_model_description(unzipdir)
         self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance)
+        self.fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=instance,
+        )
         self.fmu.instantiate()
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
@@ -64,8 +71,9 @@ class Plant:
             self.fmu.setReal([v.valueReference], [float(value)])
 
     def set_array(self, name, values):
-        self.fmu.setReal(self.vr([f"{name}[{i + 1}]" for i in range(len(values))]),
-                         [float(x) for x in values])
+        self.fmu.setReal(
+            self.vr([f"{name}[{i + 1}]" for i in range(len(values))]), [float(x) for x in values]
+        )
 
     def get(self, name):
         v = self.vars[name]
@@ -101,8 +109,13 @@ def plant_factory(fmu2_unzipped):
         p.free()
 
 
-NO_DISSIPATION = dict(friction_viscous=0.0, friction_coulomb=0.0, disturbance_amplitude=0.0,
-                      door_damping=0.0, handle_damping=0.0)
+NO_DISSIPATION = dict(
+    friction_viscous=0.0,
+    friction_coulomb=0.0,
+    disturbance_amplitude=0.0,
+    door_damping=0.0,
+    handle_damping=0.0,
+)
 
 
 def handle_tip_in_M(theta, door_angle=0.0):
@@ -147,5 +160,11 @@ def static_inputs(arm, q, f_world, heading=0.0, p_grip_world=None, p_base_world=
 def kit():
     """The helpers above, for the test modules (tests/ is not a package, so no relative imports)."""
     import types
-    return types.SimpleNamespace(NO_DISSIPATION=NO_DISSIPATION, handle_tip_in_M=handle_tip_in_M,
-                                 grasp_params=grasp_params, static_inputs=static_inputs, Plant=Plant)
+
+    return types.SimpleNamespace(
+        NO_DISSIPATION=NO_DISSIPATION,
+        handle_tip_in_M=handle_tip_in_M,
+        grasp_params=grasp_params,
+        static_inputs=static_inputs,
+        Plant=Plant,
+    )

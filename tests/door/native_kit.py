@@ -1,5 +1,6 @@
 """Fixtures and helpers of the native (MuJoCo) plant tests, imported by tests/door/test_native_*.py
 (tests/ is not a package; pytest puts this folder on sys.path)."""
+
 from __future__ import annotations
 
 import pathlib
@@ -15,10 +16,11 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 def _printer():
     from fmpy.fmi1 import printLogMessage
     from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
     return fmi2CallbackLoggerTYPE(printLogMessage)
 
 
-_LOGGER = _printer()        # alive for the whole session
+_LOGGER = _printer()  # alive for the whole session
 
 
 @pytest.fixture(autouse=True)
@@ -31,6 +33,7 @@ def live_fmpy_logger():
     that lives as long as the session before each native test."""
     from fmpy.fmi2 import fmi2CallbackFunctions
     from fmpy.logging import addLoggerProxy
+
     cb = fmi2CallbackFunctions()
     cb.logger = _LOGGER
     addLoggerProxy(byref(cb))
@@ -47,4 +50,5 @@ def native_fmus():
 @pytest.fixture(scope="session")
 def native_unzipped(native_fmus, tmp_path_factory):
     from fmpy import extract
+
     return pathlib.Path(extract(str(native_fmus["fmi2"]), str(tmp_path_factory.mktemp("doorrobotnative"))))

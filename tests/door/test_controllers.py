@@ -1,5 +1,6 @@
 """Controllers against an independent Pinocchio simulation of the free robot, and the force law
 against the constrained dynamics (KKT) of the true model. No FMU here (see test_scenarios.py)."""
+
 import math
 import time
 
@@ -8,11 +9,22 @@ import pytest
 
 from cosim.door import robot as R
 from cosim.door.controllers import ModelBased, RobustAdaptive
-from cosim.door.nominal import DoorGeometry, NominalModel, null_space_basis, reduced_dynamics, weighted_inverse
+from cosim.door.nominal import (
+    DoorGeometry,
+    NominalModel,
+    null_space_basis,
+    reduced_dynamics,
+    weighted_inverse,
+)
 from cosim.door.planner import DoorPlanner
 
-APPROACH = dict(t_approach=[0.0, 4.0], t_rotate=[5.0, 11.0], t_pull=[12.0, 22.0],
-                base_excursion=0.03, base_excursion_time=[0.0, 3.5])
+APPROACH = dict(
+    t_approach=[0.0, 4.0],
+    t_rotate=[5.0, 11.0],
+    t_pull=[12.0, 22.0],
+    base_excursion=0.03,
+    base_excursion_time=[0.0, 3.5],
+)
 
 
 class FreeRobot:
@@ -68,8 +80,9 @@ def simulate(ctl, T=3.5, dt=1e-3, **robot_kw):
         feed(ctl, robot, planner)
         ctl.step(t, dt)
         if k % 10 == 9:
-            errs.append((t + dt, np.linalg.norm(robot.ee() - planner.x_d),
-                         abs(robot.pose[0] - planner.base_d[0])))
+            errs.append(
+                (t + dt, np.linalg.norm(robot.ee() - planner.x_d), abs(robot.pose[0] - planner.base_d[0]))
+            )
     return np.array(errs)
 
 
@@ -96,7 +109,7 @@ def test_errors_stay_a_few_mm_under_model_error_friction_and_disturbance(cls):
     # gravity error ~3 N m on the elbow, 1.5 N m friction + disturbance, K_p Lambda ~ 4000 N m/rad:
     # about a milliradian per joint, i.e. a few millimetres at the tool
     assert settled[:, 1].max() < 4e-3
-    assert errs[:, 2].max() < 2e-3        # the base excursion (3 cm back and forth) is tracked
+    assert errs[:, 2].max() < 2e-3  # the base excursion (3 cm back and forth) is tracked
 
 
 def test_switching_off_the_effects_reduces_the_error_in_the_controller_loop():
@@ -119,7 +132,7 @@ def grasped_controller(cls=ModelBased, **kw):
     ctl.phase = 1
     ctl.grasped = True
     ctl.door_angle = 0.0
-    ctl.contact_force = [2.0, -1.0, 3.0]     # measured (radial, tangential, vertical)
+    ctl.contact_force = [2.0, -1.0, 3.0]  # measured (radial, tangential, vertical)
     return ctl, q
 
 
@@ -140,7 +153,7 @@ def test_force_law_closed_loop_with_the_exact_model():
     J1 = N @ m.Jp
     tau = zeta_torque(ctl)
     Z = weighted_inverse(m.M, J1)
-    lam = Z @ (tau - m.G)                       # constrained dynamics: M zeta'' + G = tau - J1^T lambda
+    lam = Z @ (tau - m.G)  # constrained dynamics: M zeta'' + G = tau - J1^T lambda
     lam_meas = N @ door.force_world(np.array([2.0, -1.0, 3.0]), m.p)
     assert np.allclose(ctl.lambda_a, lam_meas)
     assert np.allclose(lam, 0.5 - ctl.K_lambda * (lam_meas - 0.5), atol=1e-8)

@@ -15,6 +15,7 @@ that the Pinocchio plant's ideal constraints do not, and by how much the two dif
   not forbidden.
 * Stops: the door stop and the handle stops are joint limits (``handle_stop_lower``/``_upper``).
 """
+
 from __future__ import annotations
 
 import math
@@ -32,7 +33,7 @@ K_HANDLE = 16.5 * 0.1 / math.radians(60.0)
 ARM = robot.ArmModel()
 M_IN_WORLD = robot.ARM_BASE_IN_BASE
 HINGE_WORLD = M_IN_WORLD[:2] + robot.HINGE_IN_M
-FINGERS = 0.1                       # kg: the two fingers at the tool tip (not in the Pinocchio plant)
+FINGERS = 0.1  # kg: the two fingers at the tool tip (not in the Pinocchio plant)
 KP = np.array([2000.0, 2000.0, 1000.0, 300.0, 5.0])
 KD = np.array([60.0, 60.0, 30.0, 10.0, 0.1])
 
@@ -76,12 +77,14 @@ def test_pads_hold_the_handle_against_its_spring(native_unzipped, kit, deg):
     er, et = _door_axes(M_IN_WORLD + p.get_array("ee_pos", 3))
     f_frame = np.array([f @ er, f @ et, f[2]])
     cf = p.get_array("contact_force", 3)
-    print(f"-{deg} deg: |F| = {norm:.4f} N (k theta / lever {expected:.4f} N, {100 * (norm / expected - 1):+.2f} %), "
-          f"force in the door frame {np.round(cf, 3)} vs {np.round(f_frame, 3)}; slip {res.max() * 1e3:.3f} mm; "
-          f"handle {np.degrees(handle.min()):.2f}..{np.degrees(handle.max()):.2f} deg")
+    print(
+        f"-{deg} deg: |F| = {norm:.4f} N (k theta / lever {expected:.4f} N, {100 * (norm / expected - 1):+.2f} %), "
+        f"force in the door frame {np.round(cf, 3)} vs {np.round(f_frame, 3)}; slip {res.max() * 1e3:.3f} mm; "
+        f"handle {np.degrees(handle.min()):.2f}..{np.degrees(handle.max()):.2f} deg"
+    )
     assert grasped.all()
     assert abs(norm - expected) < 0.01 * expected
-    assert np.abs(cf - f_frame).max() < 0.02 * expected     # same frame and sign as the Pinocchio plant
+    assert np.abs(cf - f_frame).max() < 0.02 * expected  # same frame and sign as the Pinocchio plant
     assert res.max() < 1e-3
     assert np.abs(handle - theta).max() < math.radians(0.5)
     assert p.get("latch_closed") == (deg < 45.0)
@@ -93,7 +96,7 @@ def test_grip_friction_limits_the_pull(native_unzipped, kit, mu, grip, holds):
     """Pulling 30 N along the lever (towards its tip): 2 mu F_grip = 120 N holds it (the pads creep
     a few mm: MuJoCo's friction is soft), 2 N does not: the pads slide off the end of the lever."""
     p, q = _start(native_unzipped, kit, 0.0, {"grip_friction": mu, "grip_force": grip})
-    f = np.array([0.0, 30.0, 0.0])            # gripper on the handle
+    f = np.array([0.0, 30.0, 0.0])  # gripper on the handle
     tau, tw = kit.static_inputs(ARM, q, -f, 0.0, M_IN_WORLD + ARM.position(q), np.zeros(3))
     tau = ARM.gravity(q) + ARM.position_jacobian(q).T @ (np.array([0.0, 0.0, FINGERS * 9.81]) - f)
     p.set_array("tau", tau)
@@ -102,8 +105,10 @@ def test_grip_friction_limits_the_pull(native_unzipped, kit, mu, grip, holds):
     for _ in range(300):
         p.step(H)
         res.append(p.get("constraint_residual"))
-    print(f"mu {mu}, grip {grip} N: grasped {p.get('grasped')}, max slip {max(res) * 1e3:.1f} mm, "
-          f"|F| {p.get('contact_force_norm'):.2f} N")
+    print(
+        f"mu {mu}, grip {grip} N: grasped {p.get('grasped')}, max slip {max(res) * 1e3:.1f} mm, "
+        f"|F| {p.get('contact_force_norm'):.2f} N"
+    )
     if holds:
         assert p.get("grasped")
         assert max(res) < 10e-3
@@ -141,26 +146,40 @@ def _drive(unzipped, kit, tw, seconds):
         # both arms held at the start pose by the same joint PD on their own state
         pin_plant.tau[:] = ARM.gravity(q0) + KP * (q0 - pin_plant.q) - KD * pin_plant.qd
         pin_plant.do_step(k * H, H)
-        nat.set_array("tau", ARM.gravity(q0) + ARM.position_jacobian(q0).T @ [0, 0, FINGERS * 9.81]
-                      + KP * (q0 - nat.get_array("q", 5)) - KD * nat.get_array("qd", 5))
+        nat.set_array(
+            "tau",
+            ARM.gravity(q0)
+            + ARM.position_jacobian(q0).T @ [0, 0, FINGERS * 9.81]
+            + KP * (q0 - nat.get_array("q", 5))
+            - KD * nat.get_array("qd", 5),
+        )
         nat.step(H)
         lat = max(lat, abs(nat.get("base_lateral_velocity")))
     pin_plant.refresh()
-    out = (np.array(pin_plant.base_pose), np.array(pin_plant.base_vel), nat.get_array("base_pose", 3),
-           nat.get_array("base_vel", 2), lat)
+    out = (
+        np.array(pin_plant.base_pose),
+        np.array(pin_plant.base_vel),
+        nat.get_array("base_pose", 3),
+        nat.get_array("base_vel", 2),
+        lat,
+    )
     nat.free()
     return out
 
 
 def test_wheels_roll_straight_like_the_pinocchio_base(native_unzipped, kit):
     pin_pose, pin_vel, pose, vel, lat = _drive(native_unzipped, kit, [2.0, 2.0], 1.0)
-    print(f"1 s at 2 + 2 N m: Pinocchio x = {pin_pose[0]:.4f} m, v = {pin_vel[0]:.4f} m/s; MuJoCo "
-          f"x = {pose[0]:.4f} m, v = {vel[0]:.4f} m/s ({100 * (vel[0] / pin_vel[0] - 1):+.2f} %); "
-          f"max lateral slip {lat:.1e} m/s")
+    print(
+        f"1 s at 2 + 2 N m: Pinocchio x = {pin_pose[0]:.4f} m, v = {pin_vel[0]:.4f} m/s; MuJoCo "
+        f"x = {pose[0]:.4f} m, v = {vel[0]:.4f} m/s ({100 * (vel[0] / pin_vel[0] - 1):+.2f} %); "
+        f"max lateral slip {lat:.1e} m/s"
+    )
     assert pin_vel[0] > 0.3
-    assert -0.05 < vel[0] / pin_vel[0] - 1.0 < 0.0       # slower: the wheels' spin inertia
+    assert -0.05 < vel[0] / pin_vel[0] - 1.0 < 0.0  # slower: the wheels' spin inertia
     assert abs(pose[0] / pin_pose[0] - 1.0) < 0.05
-    print(f"   y: Pinocchio {pin_pose[1]:.4f} m, MuJoCo {pose[1]:.4f} m; heading {pin_pose[2]:.4f} vs {pose[2]:.4f} rad")
+    print(
+        f"   y: Pinocchio {pin_pose[1]:.4f} m, MuJoCo {pose[1]:.4f} m; heading {pin_pose[2]:.4f} vs {pose[2]:.4f} rad"
+    )
     assert lat < 2e-3
     assert abs(pose[1] - pin_pose[1]) < 5e-3 and abs(pose[2] - pin_pose[2]) < 0.02
 
@@ -169,11 +188,13 @@ def test_turning_reports_lateral_slip(native_unzipped, kit):
     """Turning on the spot and then some: the Pinocchio base cannot slip sideways (0 by
     construction); the wheels can, and base_lateral_velocity says how much."""
     pin_pose, pin_vel, pose, vel, lat = _drive(native_unzipped, kit, [-1.0, 3.0], 1.5)
-    print(f"1.5 s at -1 / 3 N m: yaw rate Pinocchio {pin_vel[1]:.3f}, MuJoCo {vel[1]:.3f} rad/s; "
-          f"heading {pin_pose[2]:.3f} vs {pose[2]:.3f} rad; max lateral slip {lat:.2e} m/s")
+    print(
+        f"1.5 s at -1 / 3 N m: yaw rate Pinocchio {pin_vel[1]:.3f}, MuJoCo {vel[1]:.3f} rad/s; "
+        f"heading {pin_pose[2]:.3f} vs {pose[2]:.3f} rad; max lateral slip {lat:.2e} m/s"
+    )
     assert pin_vel[1] > 1.0 and vel[1] > 0.5
     assert abs(pose[2] / pin_pose[2] - 1.0) < 0.2
-    assert lat > 1e-5                   # it is reported, not forced to zero
+    assert lat > 1e-5  # it is reported, not forced to zero
 
 
 def _hold_arm_run(unzipped, kit, params, steps, names):
@@ -192,25 +213,41 @@ def _hold_arm_run(unzipped, kit, params, steps, names):
 def test_handle_up_stop(native_unzipped, kit, upper):
     """Released from -60 deg with no damping, the handle springs up past 0; the up-stop
     (handle_stop_upper, a joint limit) stops it there."""
-    h = _hold_arm_run(native_unzipped, kit, dict(handle_angle0=-math.radians(60.0), handle_damping=0.0,
-                                                 handle_stop_upper=upper), 200, ["handle_angle"])[:, 0]
+    h = _hold_arm_run(
+        native_unzipped,
+        kit,
+        dict(handle_angle0=-math.radians(60.0), handle_damping=0.0, handle_stop_upper=upper),
+        200,
+        ["handle_angle"],
+    )[:, 0]
     print(f"up-stop {upper} rad: max handle angle {h.max():.4f} rad")
-    if upper < 1.0:        # a soft limit (solref 2 ms): ~30 mrad of overshoot at a 40 rad/s impact
+    if upper < 1.0:  # a soft limit (solref 2 ms): ~30 mrad of overshoot at a 40 rad/s impact
         assert upper - 5e-3 < h.max() < upper + 0.05
     else:
-        assert h.max() > 0.5                    # undamped: it overshoots far past 0 without the stop
+        assert h.max() > 0.5  # undamped: it overshoots far past 0 without the stop
 
 
 def test_door_stop_and_latch(native_unzipped, kit):
     """A 20 N m closer slams the unlatched door shut: the stop at 0 (a joint limit) holds it; with
     the latch enabled it latches when it arrives with the handle released."""
-    d = _hold_arm_run(native_unzipped, kit, dict(door_angle0=0.2, handle_angle0=0.0, latch_enabled=False,
-                                                 door_closer_torque=20.0, door_damping=0.0),
-                      1500, ["door_angle", "latch_closed"])
+    d = _hold_arm_run(
+        native_unzipped,
+        kit,
+        dict(
+            door_angle0=0.2, handle_angle0=0.0, latch_enabled=False, door_closer_torque=20.0, door_damping=0.0
+        ),
+        1500,
+        ["door_angle", "latch_closed"],
+    )
     print(f"closer 20 N m: min door angle {d[:, 0].min():.2e} rad, end {d[-1, 0]:.2e} rad")
     assert d[:, 0].min() > -5e-3 and abs(d[-1, 0]) < 5e-3 and d[:, 0].max() > 0.19
     assert not d[:, 1].any()
-    d = _hold_arm_run(native_unzipped, kit, dict(door_angle0=0.2, handle_angle0=0.0, door_closer_torque=20.0),
-                      1500, ["door_angle", "latch_closed"])
+    d = _hold_arm_run(
+        native_unzipped,
+        kit,
+        dict(door_angle0=0.2, handle_angle0=0.0, door_closer_torque=20.0),
+        1500,
+        ["door_angle", "latch_closed"],
+    )
     assert not d[0, 1] and d[-1, 1]
     assert abs(d[-1, 0]) < 5e-3

@@ -9,6 +9,7 @@ when the step is halved, i.e. it is integration error, not model error). Static 
 agree to 1e-6 N m (measured ~1e-13). Where the contact model legitimately differs, the tests say
 by how much and why (tests/door/test_native_contact.py).
 """
+
 from __future__ import annotations
 
 import math
@@ -22,11 +23,15 @@ from cosim.door import robot
 from cosim.door.plant import DoorRobotPlant
 
 H = 1e-3
-IDEAL = 1                    # parameter model: 0 contact, 1 ideal
-EULER, RK4 = 1, 2            # parameter integrator: 0 implicitfast, 1 Euler, 2 RK4
+IDEAL = 1  # parameter model: 0 contact, 1 ideal
+EULER, RK4 = 1, 2  # parameter integrator: 0 implicitfast, 1 Euler, 2 RK4
 FREE = dict(friction_viscous=0.0, friction_coulomb=0.0, disturbance_amplitude=0.0)
-STATE = ([f"q[{i}]" for i in range(1, 6)] + [f"qd[{i}]" for i in range(1, 6)]
-         + [f"base_pose[{i}]" for i in range(1, 4)] + [f"base_vel[{i}]" for i in range(1, 3)])
+STATE = (
+    [f"q[{i}]" for i in range(1, 6)]
+    + [f"qd[{i}]" for i in range(1, 6)]
+    + [f"base_pose[{i}]" for i in range(1, 4)]
+    + [f"base_vel[{i}]" for i in range(1, 3)]
+)
 DOOR = ["door_angle", "handle_angle"]
 K_HANDLE = 16.5 * 0.1 / math.radians(60.0)
 ARM = robot.ArmModel()
@@ -38,10 +43,16 @@ CASES = {
     "falling": ({}, [0.0] * 5, [0.0, 0.0]),
     # torques near gravity compensation, the base driving and turning, the door swinging free
     # (unlatched, closing on its spring; it does not reach the stop within the 2 s)
-    "driving": (dict(base_v0=0.3, base_omega0=0.5, door_angle0=0.3, handle_angle0=-0.9, door_spring=2.0),
-                list(robot.ArmModel().gravity(robot.inverse_kinematics([0.5, -0.09, 0.76], math.pi / 2,
-                                                                        math.pi / 2, elbow=1))
-                     + np.array([0.05, 1.0, -1.0, 0.3, 0.02])), [1.5, 2.5]),
+    "driving": (
+        dict(base_v0=0.3, base_omega0=0.5, door_angle0=0.3, handle_angle0=-0.9, door_spring=2.0),
+        list(
+            robot.ArmModel().gravity(
+                robot.inverse_kinematics([0.5, -0.09, 0.76], math.pi / 2, math.pi / 2, elbow=1)
+            )
+            + np.array([0.05, 1.0, -1.0, 0.3, 0.02])
+        ),
+        [1.5, 2.5],
+    ),
 }
 
 
@@ -89,11 +100,13 @@ def test_free_motion_agrees_with_pinocchio(native_unzipped, kit, case):
     ref = _pin_run(params, tau, tw, 2.0, 1e-3)
     got = _native_run(native_unzipped, kit, params, tau, tw, 2.0, 1e-3, ["base_lateral_velocity", "energy"])
     err = np.abs(got[:, :17] - ref).max(axis=0)
-    print(f"{case}: max |joint state difference| over 2 s = {err.max():.3e} "
-          f"(q {err[:5].max():.2e}, qd {err[5:10].max():.2e}, base {err[10:15].max():.2e}, "
-          f"door/handle {err[15:].max():.2e}); max |v_lateral| {np.abs(got[:, 17]).max():.1e}")
-    assert err[:10].max() < 1e-4            # arm joint state
-    assert err[10:].max() < 1e-4            # base pose/velocity, door and handle
+    print(
+        f"{case}: max |joint state difference| over 2 s = {err.max():.3e} "
+        f"(q {err[:5].max():.2e}, qd {err[5:10].max():.2e}, base {err[10:15].max():.2e}, "
+        f"door/handle {err[15:].max():.2e}); max |v_lateral| {np.abs(got[:, 17]).max():.1e}"
+    )
+    assert err[:10].max() < 1e-4  # arm joint state
+    assert err[10:].max() < 1e-4  # base pose/velocity, door and handle
     assert np.abs(got[:, 17]).max() < 1e-6  # no lateral slip in the ideal model (measured < 3e-9)
     # total energy (kinetic + gravity + springs): the same definition in both plants
     e_pin = _pin_energy(params, tau, tw)
@@ -114,9 +127,11 @@ def test_difference_is_integration_error(native_unzipped, kit):
     assert e[1] < e[0] / 8
 
 
-POSES = [robot.inverse_kinematics([0.5, -0.09, 0.76], math.pi / 2, math.pi / 2, elbow=1),
-         np.array([0.4, 0.3, -0.8, 1.2, -0.5]),
-         np.array([-1.0, -1.2, 2.0, -0.4, 2.0])]
+POSES = [
+    robot.inverse_kinematics([0.5, -0.09, 0.76], math.pi / 2, math.pi / 2, elbow=1),
+    np.array([0.4, 0.3, -0.8, 1.2, -0.5]),
+    np.array([-1.0, -1.2, 2.0, -0.4, 2.0]),
+]
 
 
 @pytest.mark.parametrize("pose", range(len(POSES)))
@@ -125,8 +140,10 @@ def test_static_holding_torques(native_unzipped, kit, pose):
     qd1 = h M^-1 (tau - G_mujoco), so M qd1 / h = G_pinocchio - G_mujoco."""
     q = POSES[pose]
     G = ARM.gravity(q)
-    p = kit.Plant(native_unzipped, dict(model=IDEAL, integrator=EULER, **FREE,
-                                        **{f"q0[{i + 1}]": q[i] for i in range(5)}))
+    p = kit.Plant(
+        native_unzipped,
+        dict(model=IDEAL, integrator=EULER, **FREE, **{f"q0[{i + 1}]": q[i] for i in range(5)}),
+    )
     p.set_array("tau", G)
     p.step(H)
     qd = p.get_array("qd", 5)
@@ -141,7 +158,9 @@ def test_static_holding_torques(native_unzipped, kit, pose):
     M = np.triu(M) + np.triu(M, 1).T
     dv = np.r_[v[0], v[2], v[1], qd, 0.0, 0.0] / H
     residual = (M @ dv)[3:8]
-    print(f"pose {pose}: |G_pin - G_mujoco| = {np.abs(residual).max():.2e} N m (G up to {np.abs(G).max():.1f})")
+    print(
+        f"pose {pose}: |G_pin - G_mujoco| = {np.abs(residual).max():.2e} N m (G up to {np.abs(G).max():.1f})"
+    )
     assert np.abs(residual).max() < 1e-6
     assert np.abs(G).max() > 1.0
 
@@ -174,8 +193,13 @@ def hold_still(unzipped, kit, theta, f_world, params, seconds=0.5, finger_mass=0
         p.step(H)
         er, et = _door_axes(M_IN_WORLD + p.get_array("ee_pos", 3), HINGE_WORLD)
         f_expect = np.array([f_world @ er, f_world @ et, f_world[2]])
-        hist.append((p.get_array("contact_force", 3) - f_expect, p.get("constraint_residual"),
-                     p.get_array("tau_contact", 5) - (ARM.gravity(p.get_array("q", 5)) - tau)))
+        hist.append(
+            (
+                p.get_array("contact_force", 3) - f_expect,
+                p.get("constraint_residual"),
+                p.get_array("tau_contact", 5) - (ARM.gravity(p.get_array("q", 5)) - tau),
+            )
+        )
     return p, q, tau, hist
 
 
@@ -194,8 +218,10 @@ def test_ideal_static_grasp_force(native_unzipped, kit):
     ferr = np.abs(hist[-1][0]).max()
     berr = np.abs(hist[-1][2]).max()
     res = max(h[1] for h in hist)
-    print(f"after 0.5 s: contact-force error {ferr:.2e} N, |J^T lambda - (G - tau)| {berr:.2e} N m, "
-          f"max weld residual {res * 1e3:.3f} mm")
+    print(
+        f"after 0.5 s: contact-force error {ferr:.2e} N, |J^T lambda - (G - tau)| {berr:.2e} N m, "
+        f"max weld residual {res * 1e3:.3f} mm"
+    )
     assert p.get("grasped") and p.get("latch_closed")
     assert ferr < 5e-3 and berr < 5e-4
     assert res < 1e-5

@@ -2,6 +2,7 @@
 host that only dlopens the FMI functions runs them, fmpy.validation is clean, libcosim gives fmpy's
 outputs, FMI 3.0 gives FMI 2.0's, and the ports are the Pinocchio plant's (names, units, value
 references) so that a scenario swaps the plants with no connection edits."""
+
 from __future__ import annotations
 
 import os
@@ -14,9 +15,13 @@ import pytest
 from cosim.door.native import build as nbuild
 from native_kit import live_fmpy_logger, native_fmus, native_unzipped  # noqa: F401  (fixtures)
 
-OUTS = [f"q[{i}]" for i in range(1, 6)] + [f"qd[{i}]" for i in range(1, 6)] + \
-       [f"base_pose[{i}]" for i in range(1, 4)] + [f"ee_pos[{i}]" for i in range(1, 4)] + \
-       ["energy", "handle_angle", "door_angle", "base_lateral_velocity"]
+OUTS = (
+    [f"q[{i}]" for i in range(1, 6)]
+    + [f"qd[{i}]" for i in range(1, 6)]
+    + [f"base_pose[{i}]" for i in range(1, 4)]
+    + [f"ee_pos[{i}]" for i in range(1, 4)]
+    + ["energy", "handle_angle", "door_angle", "base_lateral_velocity"]
+)
 TAU = [1.5, -20.0, -4.0, 0.3, 0.05]
 TW = [0.8, 1.2]
 N = 300
@@ -43,24 +48,32 @@ def test_no_python_in_the_binary(native_unzipped):
     line = next(ln for ln in ldd.splitlines() if "libmujoco" in ln)
     assert str(so.parent) in line
     if shutil.which("nm"):
-        undef = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True, text=True).stdout
+        undef = subprocess.run(
+            ["nm", "-D", "--undefined-only", str(so)], capture_output=True, text=True
+        ).stdout
         assert "Py" not in undef
 
 
 def _host(tmp_path):
     from cosim.testing.cfmu import fmi_headers_dir
+
     exe = tmp_path / "fmi2_host"
     src = nbuild.HERE / "host" / "fmi2_host.c"
-    subprocess.run(["gcc", "-O1", "-Wall", f"-I{fmi_headers_dir()}", str(src), "-o", str(exe), "-ldl"],
-                   check=True, capture_output=True, text=True)
+    subprocess.run(
+        ["gcc", "-O1", "-Wall", f"-I{fmi_headers_dir()}", str(src), "-o", str(exe), "-ldl"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return exe
 
 
-@pytest.mark.parametrize("model", [0, 1])          # contact, ideal
+@pytest.mark.parametrize("model", [0, 1])  # contact, ideal
 def test_plain_c_host_runs_it(native_unzipped, kit, tmp_path, model):
     """A C program with libc + libdl only (no Python, no FMI library) instantiates and steps the FMU
     and reads the same outputs as fmpy."""
     from fmpy import read_model_description
+
     exe = _host(tmp_path)
     ldd = subprocess.run(["ldd", str(exe)], capture_output=True, text=True).stdout
     assert "python" not in ldd.lower()
@@ -70,7 +83,7 @@ def test_plain_c_host_runs_it(native_unzipped, kit, tmp_path, model):
     args += [f"r{vr[f'tau[{i + 1}]']}={v!r}" for i, v in enumerate(TAU)]
     args += [f"r{vr[f'tau_wheel[{i + 1}]']}={v!r}" for i, v in enumerate(TW)]
     args += [f"o{vr[n]}" for n in OUTS]
-    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}          # no PYTHONPATH, no venv
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}  # no PYTHONPATH, no venv
     proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=60)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
@@ -88,23 +101,38 @@ def test_plain_c_host_runs_it(native_unzipped, kit, tmp_path, model):
 @pytest.mark.parametrize("which", ["fmi2", "fmi3"])
 def test_fmpy_validation(native_fmus, which):
     from fmpy.validation import validate_fmu
+
     assert validate_fmu(str(native_fmus[which])) == []
 
 
 def test_same_ports_as_the_pinocchio_plant(native_fmus, door_fmus):
     """Inputs and outputs: same names, causality, type, unit and value reference as DoorRobot.fmu."""
     from fmpy import read_model_description
+
     pin = read_model_description(str(door_fmus["fmi2"]))
     nat = read_model_description(str(native_fmus["fmi2"]))
 
     def ports(md):
-        return {v.name: (v.causality, v.type, v.unit, v.valueReference) for v in md.modelVariables
-                if v.causality in ("input", "output")}
+        return {
+            v.name: (v.causality, v.type, v.unit, v.valueReference)
+            for v in md.modelVariables
+            if v.causality in ("input", "output")
+        }
+
     assert ports(nat) == ports(pin)
     # every parameter the study's scenarios set on the plant exists on the native plant too
     names = {v.name for v in nat.modelVariables}
-    for p in ("friction_viscous", "friction_coulomb", "disturbance_amplitude", "disturbance_frequency",
-              "door_damping", "door_spring", "handle_spring", "latch_threshold", "substep"):
+    for p in (
+        "friction_viscous",
+        "friction_coulomb",
+        "disturbance_amplitude",
+        "disturbance_frequency",
+        "door_damping",
+        "door_spring",
+        "handle_spring",
+        "latch_threshold",
+        "substep",
+    ):
         assert p in names
 
 
@@ -116,7 +144,7 @@ def test_libcosim_matches_fmpy(native_fmus, native_unzipped, kit):
 
     ref = _fmpy_run(native_unzipped, kit)
     log_output_level(CosimLogLevel.WARNING)
-    ex = CosimExecution.from_step_size(step_size=1_000_000)          # 1 ms in ns
+    ex = CosimExecution.from_step_size(step_size=1_000_000)  # 1 ms in ns
     slave = CosimLocalSlave(fmu_path=str(native_fmus["fmi2"]), instance_name="plant")
     idx = ex.add_local_slave(local_slave=slave)
     obs = CosimObserver.create_last_value()
@@ -142,8 +170,9 @@ def test_fmi3_matches_fmi2(native_fmus, native_unzipped, kit, tmp_path):
     d = extract(str(native_fmus["fmi3"]), str(tmp_path / "fmu3"))
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="plant3")
+    fmu = FMU3Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant3"
+    )
     fmu.instantiate()
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
@@ -161,12 +190,13 @@ def test_errors_are_reported_not_crashes(native_unzipped, kit):
     """A bad parameter value fails initialisation with a logged error (no abort of the host); a
     fixed parameter cannot change after initialisation."""
     from fmpy.fmi1 import FMICallException
+
     with pytest.raises(FMICallException):
         kit.Plant(native_unzipped, {"model": 7})
     p = kit.Plant(native_unzipped)
     with pytest.raises(FMICallException):
         p.set("door_angle0", 0.3)
-    p.set("door_damping", 2.0)          # tunable: fine
+    p.set("door_damping", 2.0)  # tunable: fine
     p.step()
     p.free()
 

@@ -2,6 +2,7 @@
 and the grasp (the first 4.6 s of paper_numerical; the grasp closes at 4 s) go the same way on both plants, to within what the
 contact model legitimately changes (a pad grasp instead of a weld, wheels instead of an ideal
 no-slip base). The full 24 s two-plant study is scenarios/two_plants.yaml (results in the README)."""
+
 from __future__ import annotations
 
 import json
@@ -42,8 +43,12 @@ def test_scenarios_differ_from_paper_numerical_only_in_the_plant():
     assert nat["components"] == ref["components"] and nat["connections"] == ref["connections"]
     two = yaml.safe_load((SCEN / "two_plants.yaml").read_text())
     assert two["connections"] == ref["connections"]
-    assert set(two["variants"]) == {"pinocchio_model_based", "pinocchio_robust_adaptive",
-                                    "native_model_based", "native_robust_adaptive"}
+    assert set(two["variants"]) == {
+        "pinocchio_model_based",
+        "pinocchio_robust_adaptive",
+        "native_model_based",
+        "native_robust_adaptive",
+    }
     swap = yaml.safe_load((SCEN / "swap_plant.yaml").read_text())
     assert swap["variants"]["native"]["components"] == {"plant": {"fmu": "../fmus/DoorRobotNative.fmu"}}
 
@@ -51,8 +56,12 @@ def test_scenarios_differ_from_paper_numerical_only_in_the_plant():
 def test_approach_and_grasp_on_both_plants(native_fmus, door_fmus, tmp_path):
     m_nat = _run(_short(tmp_path, "paper_numerical", 4.6, native_fmus["fmi2"], "native"), tmp_path / "n")
     m_pin = _run(_short(tmp_path, "paper_numerical", 4.6, door_fmus["fmi2"], "pin"), tmp_path / "p")
-    print({k: (round(m_pin[k], 3), round(m_nat[k], 3)) for k in
-           ("ee_rms_settled_mm", "ee_max_settled_mm", "waist_max_deg", "base_max_mm", "force_rms_N")})
+    print(
+        {
+            k: (round(m_pin[k], 3), round(m_nat[k], 3))
+            for k in ("ee_rms_settled_mm", "ee_max_settled_mm", "waist_max_deg", "base_max_mm", "force_rms_N")
+        }
+    )
     assert m_nat["completed"] and m_nat["grasp_held"] and m_pin["grasp_held"]
     # the tracking during the approach and the first second of the handle turn: same controller,
     # same arm, so the same few millimetres (the contact plant's fingers add 0.1 kg at the tool)

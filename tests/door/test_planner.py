@@ -1,4 +1,5 @@
 """Planner: segment geometry, Hermite joins, orientation law, IK consistency and limits, schedules."""
+
 import math
 
 import numpy as np
@@ -29,10 +30,11 @@ def test_segments_match_the_paper_geometry():
     ref = p.references
     assert np.allclose(ref(0.0)["x_d"], [0.5, -0.09, 0.76])
     assert np.allclose(ref(4.0)["x_d"], [0.66, -0.09, 0.76])
-    assert np.allclose(ref(11.0)["x_d"], [0.66, -0.14, 0.6734], atol=1e-4)       # end of b)
-    th = math.radians(-135.0)                                                    # end of c), hinge y = +0.55
-    assert np.allclose(ref(22.0)["x_d"], [0.66 + 0.69 * math.cos(th), 0.55 + 0.69 * math.sin(th), 0.6734],
-                       atol=1e-4)
+    assert np.allclose(ref(11.0)["x_d"], [0.66, -0.14, 0.6734], atol=1e-4)  # end of b)
+    th = math.radians(-135.0)  # end of c), hinge y = +0.55
+    assert np.allclose(
+        ref(22.0)["x_d"], [0.66 + 0.69 * math.cos(th), 0.55 + 0.69 * math.sin(th), 0.6734], atol=1e-4
+    )
     assert p.path.pull_radius == pytest.approx(R.GRASP_RADIUS, abs=1e-4)
     # the door arc keeps the grasp radius about the hinge and the handle height
     for t in np.linspace(12, 22, 11):
@@ -44,8 +46,13 @@ def test_segments_match_the_paper_geometry():
 @pytest.mark.parametrize("sched", [PAPER, DOOR])
 def test_position_and_velocity_are_continuous_across_joins(sched):
     p = planner(**sched)
-    joins = [sched["t_approach"][1], sched["t_rotate"][0], sched["t_rotate"][1], sched["t_pull"][0],
-             sched["t_pull"][1]]
+    joins = [
+        sched["t_approach"][1],
+        sched["t_rotate"][0],
+        sched["t_rotate"][1],
+        sched["t_pull"][0],
+        sched["t_pull"][1],
+    ]
     for t in joins:
         a, b = p.references(t - 1e-7), p.references(t + 1e-7)
         assert np.allclose(a["x_d"], b["x_d"], atol=1e-6)
@@ -86,10 +93,14 @@ def test_limits_violation_is_reported():
 
 def test_dls_fallback_clamps_to_limits():
     ik = ArmIK()
-    q = ik.position([2.0, 0.0, 0.8], math.pi / 2, 0.0)          # out of reach: closed form fails
+    q = ik.position([2.0, 0.0, 0.8], math.pi / 2, 0.0)  # out of reach: closed form fails
     assert ik.within_limits(q)
-    q_ok = ik.dls_position([0.6, -0.1, 0.7], math.pi / 2, 0.3, q_guess=R.inverse_kinematics(
-        [0.6, -0.1, 0.7], math.pi / 2, 0.3) + 0.05)
+    q_ok = ik.dls_position(
+        [0.6, -0.1, 0.7],
+        math.pi / 2,
+        0.3,
+        q_guess=R.inverse_kinematics([0.6, -0.1, 0.7], math.pi / 2, 0.3) + 0.05,
+    )
     assert np.allclose(ik.arm.position(q_ok), [0.6, -0.1, 0.7], atol=1e-6)
 
 
@@ -98,7 +109,7 @@ def test_orientation_laws():
     for t in (0.0, 4.0, 8.0, 11.0, 20.0):
         r = p.references(t)
         assert r["euler_d"][1] == pytest.approx(math.pi / 2)
-        assert r["euler_d"][2] == pytest.approx(math.pi / 2 + r["handle_angle_d"])     # gamma follows the handle
+        assert r["euler_d"][2] == pytest.approx(math.pi / 2 + r["handle_angle_d"])  # gamma follows the handle
     assert p.references(20.0)["euler_d"][2] == pytest.approx(math.radians(30.0))
     q = planner(gamma_law="paper", **PAPER)
     assert q.references(8.0)["euler_d"][2] == pytest.approx(math.pi / 2)
@@ -112,9 +123,9 @@ def test_grasp_force_and_phase_schedule():
     assert not r(7.99)["grasp"] and r(8.0)["grasp"] and r(39.0)["grasp"]
     assert [r(t)["phase"] for t in (1.0, 8.0, 20.0, 25.5, 30.0)] == [0, 1, 1, 2, 3]
     assert np.allclose(r(7.0)["lambda_d"], 0.0)
-    assert np.allclose(r(8.25)["lambda_d"], [0.25, 0.25])           # Hermite ramp midway
+    assert np.allclose(r(8.25)["lambda_d"], [0.25, 0.25])  # Hermite ramp midway
     assert np.allclose(r(20.0)["lambda_d"], [0.5, 0.5])
-    assert np.allclose(r(30.0)["lambda_d"], [0.5, 0.0])              # pull: the door swings freely
+    assert np.allclose(r(30.0)["lambda_d"], [0.5, 0.0])  # pull: the door swings freely
     assert r(25.0)["force_d"] == pytest.approx(math.hypot(16.5, math.hypot(0.5, 0.5)), abs=1e-6)
     assert r(5.0)["force_d"] == 0.0
 

@@ -1,4 +1,5 @@
 """Validation 7: 300 instantiate / step / free cycles in one process: no crash, no growing memory."""
+
 import resource
 
 import numpy as np
@@ -21,8 +22,7 @@ def test_300_instantiate_step_free_cycles(fmu2_unzipped, kit):
         if k in (49, 299):
             rss.append(_rss_mb())
     per_cycle_kb = (rss[1] - rss[0]) * 1024 / 250
-    print(f"RSS after 50 cycles {rss[0]:.1f} MB, after 300 {rss[1]:.1f} MB "
-          f"({per_cycle_kb:.1f} kB per cycle)")
+    print(f"RSS after 50 cycles {rss[0]:.1f} MB, after 300 {rss[1]:.1f} MB ({per_cycle_kb:.1f} kB per cycle)")
     # pythonfmu's C wrapper keeps a re-executed copy of the (small) wrapper module per
     # instantiation, about 20 kB; a leaked plant (Pinocchio model + data + buffers) would be
     # about 180 kB per cycle.

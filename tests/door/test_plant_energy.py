@@ -1,5 +1,6 @@
 """Validation 1: without friction, damping and disturbance, and with zero inputs, the total
 mechanical energy is conserved by the RK4 sub-steps to 1e-6 (relative) over 10 s at 1 ms."""
+
 import numpy as np
 
 

@@ -2,6 +2,7 @@
 written straight into the plant) return exactly the model's own outputs: the FMU, driven through
 fmpy, is compared bit for bit with a plain-Python plant run with the same parameters and inputs,
 for every output, in declaration order, in other orders and in mixed requests."""
+
 import math
 
 import numpy as np
@@ -48,7 +49,7 @@ def test_output_lists_match_attributes(kit):
 def _inputs(k, qn):
     tau = ARM.gravity(qn) + np.array([0.3 * math.sin(0.05 * k), -2.0, 1.0, 0.2, 0.1])
     tw = [0.4 + 0.1 * math.cos(0.02 * k), 0.6]
-    return tau, tw, k < 150                                   # grasp, then release
+    return tau, tw, k < 150  # grasp, then release
 
 
 @pytest.mark.parametrize("kind", ["fmi2", "fmi3"])
@@ -62,8 +63,12 @@ def test_fmu_getters_match_model(door_fmus, kit, tmp_path, kind):
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     cls = FMU2Slave if kind == "fmi2" else FMU3Slave
-    fmu = cls(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-              instanceName=f"getters_{kind}")
+    fmu = cls(
+        guid=md.guid,
+        unzipDirectory=d,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=f"getters_{kind}",
+    )
     get_real = fmu.getReal if kind == "fmi2" else fmu.getFloat64
     set_real = fmu.setReal if kind == "fmi2" else fmu.setFloat64
     fmu.instantiate()
@@ -89,7 +94,7 @@ def test_fmu_getters_match_model(door_fmus, kit, tmp_path, kind):
     try:
         for k in range(200):
             reals, bools = _model_outputs(plant)
-            assert get_real(vr_real) == reals                              # all, in order
+            assert get_real(vr_real) == reals  # all, in order
             assert fmu.getBoolean(vr_bool) == bools
             if k == 100:
                 assert bools[1] and reals[REAL_OUTPUTS.index("contact_force_norm")] > 1.0

@@ -1,5 +1,6 @@
 """Validations 3-5 (grasp constraint, static contact force, handle-spring reaction), plus the
 grasp refusal and release behaviour."""
+
 import math
 
 import numpy as np
@@ -26,7 +27,7 @@ def _door_axes(p_world, hinge_world):
 
 
 ARM = robot.ArmModel()
-M_IN_WORLD = robot.ARM_BASE_IN_BASE          # base at the origin, heading 0
+M_IN_WORLD = robot.ARM_BASE_IN_BASE  # base at the origin, heading 0
 HINGE_WORLD = M_IN_WORLD[:2] + robot.HINGE_IN_M
 
 
@@ -53,26 +54,28 @@ def _hold_still(plant_factory, kit, theta, f_world, seconds=0.5):
 
 def test_static_contact_force_balances_gravity(plant_factory, kit):
     """4: holding the handle (at rest, door latched) while pressing on it: J^T lambda = G - tau."""
-    f = np.array([5.0, -3.0, 0.0])        # into the door and along the lever: no handle torque
+    f = np.array([5.0, -3.0, 0.0])  # into the door and along the lever: no handle torque
     p, q, worst_bal, worst_f = _hold_still(plant_factory, kit, 0.0, f)
     print(f"max |J^T lambda - (G - tau)| = {worst_bal:.3e} N m; max contact-force error {worst_f:.3e} N")
     assert worst_bal < 1e-6
     assert worst_f < 1e-6
     assert p.get("latch_closed") and p.get("grasped")
-    assert np.abs(p.get_array("q", 5) - q).max() < 1e-6          # it really stayed still
+    assert np.abs(p.get_array("q", 5) - q).max() < 1e-6  # it really stayed still
 
 
 @pytest.mark.parametrize("deg", [30.0, 60.0])
 def test_handle_spring_reaction(plant_factory, kit, deg):
     """5: the handle turned by theta against its spring pushes back with k theta / lever."""
     theta = -math.radians(deg)
-    alpha = K_HANDLE * theta / robot.HANDLE_LEVER            # along the tangent (theta increasing)
+    alpha = K_HANDLE * theta / robot.HANDLE_LEVER  # along the tangent (theta increasing)
     f = alpha * _handle_tangent_world(theta, 0.0)
     p, q, worst_bal, worst_f = _hold_still(plant_factory, kit, theta, f)
     expected = K_HANDLE * abs(theta) / robot.HANDLE_LEVER
     norm = p.get("contact_force_norm")
-    print(f"theta = -{deg} deg: |F| = {norm:.9f} N, k theta / lever = {expected:.9f} N, "
-          f"balance error {worst_bal:.2e}")
+    print(
+        f"theta = -{deg} deg: |F| = {norm:.9f} N, k theta / lever = {expected:.9f} N, "
+        f"balance error {worst_bal:.2e}"
+    )
     assert abs(norm - expected) < 1e-6
     assert worst_f < 1e-6 and worst_bal < 1e-6
     assert abs(p.get("handle_angle") - theta) < 1e-6
@@ -90,9 +93,21 @@ def test_constraint_residual_during_pull(plant_factory, kit):
     h = 1e-3
     names_q = p.vr([f"q[{i}]" for i in range(1, 6)])
     names_qd = p.vr([f"qd[{i}]" for i in range(1, 6)])
-    vr_misc = p.vr(["door_angle", "handle_angle", "base_pose[3]", "base_vel[1]", "base_vel[2]",
-                    "constraint_residual", "ee_pos[1]", "ee_pos[2]", "ee_pos[3]",
-                    "base_pose[1]", "base_pose[2]"])
+    vr_misc = p.vr(
+        [
+            "door_angle",
+            "handle_angle",
+            "base_pose[3]",
+            "base_vel[1]",
+            "base_vel[2]",
+            "constraint_residual",
+            "ee_pos[1]",
+            "ee_pos[2]",
+            "ee_pos[3]",
+            "base_pose[1]",
+            "base_pose[2]",
+        ]
+    )
     vr_tau = p.vr([f"tau[{i}]" for i in range(1, 6)])
     vr_tw = p.vr(["tau_wheel[1]", "tau_wheel[2]"])
     worst = 0.0
@@ -117,17 +132,19 @@ def test_constraint_residual_during_pull(plant_factory, kit):
         p.fmu.setReal(vr_tw, [(F * rw - 2 * T * rw / b) / 2, (F * rw + 2 * T * rw / b) / 2])
         p.step(h)
     door = p.get("door_angle")
-    print(f"pull: max constraint residual {worst:.3e} m, door angle after 10 s "
-          f"{math.degrees(door):.1f} deg, handle {math.degrees(p.get('handle_angle')):.1f} deg")
+    print(
+        f"pull: max constraint residual {worst:.3e} m, door angle after 10 s "
+        f"{math.degrees(door):.1f} deg, handle {math.degrees(p.get('handle_angle')):.1f} deg"
+    )
     assert p.get("grasped")
     assert worst < 1e-6
     assert p.get("constraint_residual") < 1e-6
-    assert door > math.radians(20.0)            # the closed chain really swung the door
+    assert door > math.radians(20.0)  # the closed chain really swung the door
     assert not p.get("latch_closed")
 
 
 def test_grasp_refused_out_of_tolerance_and_release(plant_factory, kit):
-    p = plant_factory()                         # default pose: 0.16 m short of the handle
+    p = plant_factory()  # default pose: 0.16 m short of the handle
     p.set("grasp", True)
     p.step()
     assert p.get("grasp_refused") and not p.get("grasped")
@@ -141,7 +158,7 @@ def test_grasp_refused_out_of_tolerance_and_release(plant_factory, kit):
     g.set("grasp", True)
     g.step()
     assert g.get("grasped")
-    g.set("grasp", False)                       # release: free again
+    g.set("grasp", False)  # release: free again
     g.step()
     assert not g.get("grasped") and g.get("contact_force_norm") == 0.0
 

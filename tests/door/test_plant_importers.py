@@ -1,12 +1,18 @@
 """Validation 6: both FMUs pass fmpy.validation; the FMI 2.0 FMU runs in a second importer
 (libcosim through libcosimpy) and gives the same outputs as through fmpy to 1e-9; the FMI 3.0
 build gives the same outputs as the FMI 2.0 one."""
+
 import numpy as np
 import pytest
 
-OUTS = [f"q[{i}]" for i in range(1, 6)] + [f"qd[{i}]" for i in range(1, 6)] + \
-       [f"base_pose[{i}]" for i in range(1, 4)] + [f"ee_pos[{i}]" for i in range(1, 4)] + \
-       [f"ee_euler[{i}]" for i in range(1, 4)] + ["energy", "handle_angle", "door_angle"]
+OUTS = (
+    [f"q[{i}]" for i in range(1, 6)]
+    + [f"qd[{i}]" for i in range(1, 6)]
+    + [f"base_pose[{i}]" for i in range(1, 4)]
+    + [f"ee_pos[{i}]" for i in range(1, 4)]
+    + [f"ee_euler[{i}]" for i in range(1, 4)]
+    + ["energy", "handle_angle", "door_angle"]
+)
 TAU = [1.5, -20.0, -4.0, 0.3, 0.05]
 TW = [0.8, 1.2]
 N = 300
@@ -26,6 +32,7 @@ def _fmpy_run(unzipdir, kit):
 @pytest.mark.parametrize("kind", ["fmi2", "fmi3"])
 def test_fmpy_validation(door_fmus, kind):
     from fmpy.validation import validate_fmu
+
     problems = validate_fmu(str(door_fmus[kind]))
     assert problems == []
 
@@ -39,7 +46,7 @@ def test_libcosim_matches_fmpy(door_fmus, fmu2_unzipped, kit):
     ref = _fmpy_run(fmu2_unzipped, kit)
 
     log_output_level(CosimLogLevel.WARNING)
-    ex = CosimExecution.from_step_size(step_size=1_000_000)          # 1 ms in ns
+    ex = CosimExecution.from_step_size(step_size=1_000_000)  # 1 ms in ns
     slave = CosimLocalSlave(fmu_path=str(door_fmus["fmi2"]), instance_name="plant")
     idx = ex.add_local_slave(local_slave=slave)
     obs = CosimObserver.create_last_value()
@@ -65,8 +72,9 @@ def test_fmi3_matches_fmi2(door_fmus, fmu2_unzipped, kit, tmp_path):
     d = extract(str(door_fmus["fmi3"]), str(tmp_path / "fmu3"))
     md = read_model_description(d)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="plant3")
+    fmu = FMU3Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant3"
+    )
     fmu.instantiate()
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()

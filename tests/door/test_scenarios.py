@@ -6,6 +6,7 @@ effect switches and the FMI 3.0 swap. Thresholds come from the task: a grasp tol
 and a handle that must be held at its 60 deg within a few mm mean the tool must stay within a few
 mm after the initial transient; the handle spring's reaction is 16.5 N at 60 deg.
 """
+
 import json
 import math
 import pathlib
@@ -51,9 +52,9 @@ def check_task(m, contact_lo=14.5, contact_hi=18.5):
     assert m["waist_max_deg"] < 0.5
     assert m["euler_max_settled_deg"] < 3.0
     assert m["base_max_mm"] < 5.0
-    assert m["force_rms_N"] < 1.0                 # lambda_d = 0.5 N on the normals
-    assert m["contact_force_peak_N"] < 25.0       # no crushing of the handle
-    assert contact_lo < m["contact_force_mean_pull_N"] < contact_hi   # the handle-spring reaction
+    assert m["force_rms_N"] < 1.0  # lambda_d = 0.5 N on the normals
+    assert m["contact_force_peak_N"] < 25.0  # no crushing of the handle
+    assert contact_lo < m["contact_force_mean_pull_N"] < contact_hi  # the handle-spring reaction
 
 
 @pytest.mark.parametrize("variant", ["model_based", "robust_adaptive"])
@@ -71,8 +72,8 @@ def test_door_opening_full_run(door_fmus, tmp_path, variant):
     t, names, data = read_signals(tmp_path / variant / "signals.csv")
     door = data[:, names.index("plant.door_angle")]
     latch = data[:, names.index("plant.latch_closed")]
-    assert door[t < 26.0].max() < math.radians(1.0)          # the door stays shut until the pull
-    assert latch[t < 8.0].min() == 1.0 and latch[t > 24.0].max() == 0.0   # unlatched by the handle
+    assert door[t < 26.0].max() < math.radians(1.0)  # the door stays shut until the pull
+    assert latch[t < 8.0].min() == 1.0 and latch[t > 24.0].max() == 0.0  # unlatched by the handle
 
 
 def _sin3_amplitude(t, e, t0=1.0):
@@ -135,7 +136,7 @@ def test_swap_plant_fmi3_gives_the_fmi2_results(door_fmus, tmp_path):
 def test_plant_with_mismatched_ports_is_rejected(door_fmus, msd2_fmu, tmp_path):
     p = short_copy(tmp_path, "paper_numerical", 1.0, fmu=msd2_fmu, tag="msd")
     d = yaml.safe_load(p.read_text())
-    with pytest.raises(ScenarioError) as exc:            # the plant's parameters do not exist either
+    with pytest.raises(ScenarioError) as exc:  # the plant's parameters do not exist either
         run_scenario(p, "model_based", out=tmp_path / "msd", progress=False, report=False)
     assert "has no parameter" in str(exc.value) and "valid: F, c" in str(exc.value)
     d["components"]["plant"]["parameters"] = {}

@@ -14,21 +14,37 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 
-PHASES = [{"name": "approach", "start": 0.0, "stop": 8.0},
-          {"name": "rotate", "start": 8.0, "stop": 25.0},
-          {"name": "clench", "start": 25.0, "stop": 26.0},
-          {"name": "pull", "start": 26.0, "stop": 40.0}]
+PHASES = [
+    {"name": "approach", "start": 0.0, "stop": 8.0},
+    {"name": "rotate", "start": 8.0, "stop": 25.0},
+    {"name": "clench", "start": 25.0, "stop": 26.0},
+    {"name": "pull", "start": 26.0, "stop": 40.0},
+]
 EVENTS = [{"at": 20.0, "set": {"plant.friction_scale": 1.2}}]
 
 PLOTS = [
-    {"title": "End-effector position", "signals": ["plant.ee_pos[*]"],
-     "reference": ["planner.x_d[*]"], "kind": "time", "unit": "m"},
-    {"title": "End-effector path", "signals": ["plant.ee_pos[1]", "plant.ee_pos[2]"],
-     "reference": ["planner.x_d[1]", "planner.x_d[2]"], "kind": "xy", "unit": "m"},
-    {"title": "Joint angles", "signals": ["plant.q"], "reference": ["planner.q_d"],
-     "kind": "time", "unit": "rad"},
-    {"title": "Controller torque", "signals": ["ctrl.tau[*]"], "kind": "time", "unit": "N m",
-     "error": False},
+    {
+        "title": "End-effector position",
+        "signals": ["plant.ee_pos[*]"],
+        "reference": ["planner.x_d[*]"],
+        "kind": "time",
+        "unit": "m",
+    },
+    {
+        "title": "End-effector path",
+        "signals": ["plant.ee_pos[1]", "plant.ee_pos[2]"],
+        "reference": ["planner.x_d[1]", "planner.x_d[2]"],
+        "kind": "xy",
+        "unit": "m",
+    },
+    {
+        "title": "Joint angles",
+        "signals": ["plant.q"],
+        "reference": ["planner.q_d"],
+        "kind": "time",
+        "unit": "rad",
+    },
+    {"title": "Controller torque", "signals": ["ctrl.tau[*]"], "kind": "time", "unit": "N m", "error": False},
     {"title": "Contact force", "signals": ["plant.contact_force[*]"], "kind": "time"},
     {"title": "Adaptive estimates", "signals": ["ctrl.a_hat[*]"], "kind": "time"},
     {"title": "Door", "signals": ["door.*"], "kind": "time", "unit": "rad"},
@@ -50,13 +66,17 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
     theta_h = -np.pi / 3 * r
     phi = -np.pi / 2 - np.pi / 4 * p
     x_d = np.where(t < 26, 0.5 + 0.16 * a, 0.66 + 0.69 * np.cos(phi))
-    y_d = np.where(t < 8, -0.09, np.where(t < 26, -0.19 + 0.1 * np.cos(theta_h),
-                                          0.55 + 0.69 * np.sin(phi)))
+    y_d = np.where(t < 8, -0.09, np.where(t < 26, -0.19 + 0.1 * np.cos(theta_h), 0.55 + 0.69 * np.sin(phi)))
     z_d = np.where(t < 8, 0.76, np.where(t < 26, 0.76 + 0.1 * np.sin(theta_h), 0.6734))
     ref = {"planner.x_d[1]": x_d, "planner.x_d[2]": y_d, "planner.x_d[3]": z_d}
     gamma = np.pi / 2 - np.pi * np.clip(0.5 * t - 4.5, 0, 1) / 2
-    ref.update({"planner.euler_d[1]": np.arctan2(y_d, x_d), "planner.euler_d[2]": np.full_like(t, np.pi / 2),
-                "planner.euler_d[3]": gamma})
+    ref.update(
+        {
+            "planner.euler_d[1]": np.arctan2(y_d, x_d),
+            "planner.euler_d[2]": np.full_like(t, np.pi / 2),
+            "planner.euler_d[3]": gamma,
+        }
+    )
     for i in range(5):
         ref[f"planner.q_d[{i + 1}]"] = 0.3 * np.sin(0.1 * (i + 1) * t) + 0.1 * i
     for i, value in enumerate([0.0, 0.0, 0.0]):
@@ -77,9 +97,10 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
         cols[f"plant.q[{i + 1}]"] = track(f"planner.q_d[{i + 1}]")
         cols[f"plant.qd[{i + 1}]"] = np.gradient(cols[f"plant.q[{i + 1}]"], t) * 0.01
         cols[f"ctrl.tau[{i + 1}]"] = 5 * np.sin(0.3 * t + i) + error_scale * (
-            0.8 * np.sin(9 * t + i) + 0.1 * rng.standard_normal(t.size))
+            0.8 * np.sin(9 * t + i) + 0.1 * rng.standard_normal(t.size)
+        )
         cols[f"ctrl.s[{i + 1}]"] = error_scale * 0.05 * np.sin(2 * t + i)
-    spike = 12 * np.exp(-((t - 25.4) / 0.15) ** 2) * np.sin(40 * t)
+    spike = 12 * np.exp(-(((t - 25.4) / 0.15) ** 2)) * np.sin(40 * t)
     late = error_scale * 3 * _smooth_step(t, 36, 40)
     magnitude = force_d + np.where(t >= 25, spike + late + error_scale * 1.5 * np.sin(5 * t), 0)
     cols["plant.contact_force[1]"] = 0.8 * magnitude
@@ -93,16 +114,26 @@ def door_signals(t: np.ndarray, error_scale: float, seed: int) -> dict[str, np.n
     for i in range(2):
         cols[f"planner.lambda_d[{i + 1}]"] = np.where(pull, 0.5, 0.0)
         cols[f"plant.lambda[{i + 1}]"] = cols[f"planner.lambda_d[{i + 1}]"] + np.where(
-            pull, error_scale * 0.3 * np.sin(7 * t + i) * (1 + 0.5 * rng.standard_normal(t.size)), 0)
+            pull, error_scale * 0.3 * np.sin(7 * t + i) * (1 + 0.5 * rng.standard_normal(t.size)), 0
+        )
     cols["door.angle"] = np.pi / 4 * p
     cols["door.handle_angle"] = -theta_h
     cols["plant.clenched"] = (t >= 25.5).astype(float)
     return cols
 
 
-def write_variant(root: Path, name: str, *, stop: float = 40.0, step: float = 1e-3,
-                  error_scale: float = 1.0, seed: int = 0, fail_at: float | None = None,
-                  plots: list | None = None, overrides: dict | None = None) -> Path:
+def write_variant(
+    root: Path,
+    name: str,
+    *,
+    stop: float = 40.0,
+    step: float = 1e-3,
+    error_scale: float = 1.0,
+    seed: int = 0,
+    fail_at: float | None = None,
+    plots: list | None = None,
+    overrides: dict | None = None,
+) -> Path:
     folder = root / name
     folder.mkdir(parents=True, exist_ok=True)
     steps = int(round(stop / step))
@@ -116,57 +147,108 @@ def write_variant(root: Path, name: str, *, stop: float = 40.0, step: float = 1e
     units.update({f"plant.contact_force[{i}]": {"unit": "N"} for i in (1, 2, 3)})
     failed = fail_at is not None
     run = {
-        "scenario": {"name": "door_opening_synthetic",
-                     "description": "Synthetic door opening: approach, rotate the handle, clench, pull.",
-                     "file": str(root / "door_opening_synthetic.yaml"), "hash": "ab" * 32},
-        "variant": name, "overrides": overrides or {},
-        "algorithm": "jacobi", "time": {"start": 0.0, "stop": stop, "step": step},
+        "scenario": {
+            "name": "door_opening_synthetic",
+            "description": "Synthetic door opening: approach, rotate the handle, clench, pull.",
+            "file": str(root / "door_opening_synthetic.yaml"),
+            "hash": "ab" * 32,
+        },
+        "variant": name,
+        "overrides": overrides or {},
+        "algorithm": "jacobi",
+        "time": {"start": 0.0, "stop": stop, "step": step},
         "components": [
-            {"name": "plant", "kind": "fmu", "source": "fmus/DoorRobot.fmu",
-             "model_name": "DoorRobot", "guid": "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
-             "fmi_version": "2.0"},
+            {
+                "name": "plant",
+                "kind": "fmu",
+                "source": "fmus/DoorRobot.fmu",
+                "model_name": "DoorRobot",
+                "guid": "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
+                "fmi_version": "2.0",
+            },
             {"name": "planner", "kind": "python", "source": "cosim.door.planner:Planner"},
             {"name": "ctrl", "kind": "python", "source": f"cosim.door.controllers:{name}"},
         ],
-        "signals": units, "phases": PHASES, "events": EVENTS,
+        "signals": units,
+        "phases": PHASES,
+        "events": EVENTS,
         "report": {"plots": PLOTS if plots is None else plots},
         "status": "failed" if failed else "completed",
-        "stop_reason": (f"ctrl.tau[2]: NaN output at t = {fail_at} s" if failed
-                        else "reached stop time"),
-        "stopped_at": float(t[-1]), "steps": end, "wall_time_s": 12.3 * end / steps,
+        "stop_reason": (f"ctrl.tau[2]: NaN output at t = {fail_at} s" if failed else "reached stop time"),
+        "stopped_at": float(t[-1]),
+        "steps": end,
+        "wall_time_s": 12.3 * end / steps,
         "real_time_factor": float(t[-1]) / (12.3 * end / steps) if end else None,
     }
     (folder / "run.json").write_text(json.dumps(run, indent=1))
     return folder
 
 
-def write_results(root: Path, *, stop: float = 40.0, step: float = 1e-3, failed: bool = False,
-                  plots: list | None = None, metrics: bool = True) -> Path:
+def write_results(
+    root: Path,
+    *,
+    stop: float = 40.0,
+    step: float = 1e-3,
+    failed: bool = False,
+    plots: list | None = None,
+    metrics: bool = True,
+) -> Path:
     """Two variants (model_based, robust_adaptive) and, with ``failed``, a third that fails."""
     root.mkdir(parents=True, exist_ok=True)
-    write_variant(root, "model_based", stop=stop, step=step, error_scale=2.0, seed=1, plots=plots,
-                  overrides={"components": {"ctrl": {"python": "cosim.door.controllers:ModelBased"}}})
-    write_variant(root, "robust_adaptive", stop=stop, step=step, error_scale=0.7, seed=2,
-                  plots=plots, overrides={"components": {"ctrl": {
-                      "python": "cosim.door.controllers:RobustAdaptive"}}})
+    write_variant(
+        root,
+        "model_based",
+        stop=stop,
+        step=step,
+        error_scale=2.0,
+        seed=1,
+        plots=plots,
+        overrides={"components": {"ctrl": {"python": "cosim.door.controllers:ModelBased"}}},
+    )
+    write_variant(
+        root,
+        "robust_adaptive",
+        stop=stop,
+        step=step,
+        error_scale=0.7,
+        seed=2,
+        plots=plots,
+        overrides={"components": {"ctrl": {"python": "cosim.door.controllers:RobustAdaptive"}}},
+    )
     names = ["model_based", "robust_adaptive"]
     if failed:
-        write_variant(root, "unstable_gain", stop=stop, step=step, error_scale=4.0, seed=3,
-                      fail_at=min(31.2, stop * 0.78), plots=plots,
-                      overrides={"parameters": {"ctrl.Kp": 500}})
+        write_variant(
+            root,
+            "unstable_gain",
+            stop=stop,
+            step=step,
+            error_scale=4.0,
+            seed=3,
+            fail_at=min(31.2, stop * 0.78),
+            plots=plots,
+            overrides={"parameters": {"ctrl.Kp": 500}},
+        )
         names.append("unstable_gain")
     if metrics:
-        values = {"model_based": (0.021, 0.035, 3.1, 16.9, True),
-                  "robust_adaptive": (0.008, 0.012, 1.2, 16.6, True),
-                  "unstable_gain": (0.090, 0.300, None, 14.0, False)}
+        values = {
+            "model_based": (0.021, 0.035, 3.1, 16.9, True),
+            "robust_adaptive": (0.008, 0.012, 1.2, 16.6, True),
+            "unstable_gain": (0.090, 0.300, None, 14.0, False),
+        }
         keys = ("rms_ee_err", "rms_q1_err", "max_force_err", "mean_contact_force", "door_opened")
-        (root / "metrics.json").write_text(json.dumps(
-            {n: dict(zip(keys, values[n])) for n in names}, indent=1))
-        (root / "metrics_meta.json").write_text(json.dumps({
-            "rms_ee_err": {"unit": "m", "better": "lower", "label": "RMS end-effector error"},
-            "rms_q1_err": {"unit": "rad", "better": "lower", "label": "RMS waist-joint error"},
-            "max_force_err": {"unit": "N", "better": "lower", "label": "Max contact-force error"},
-            "mean_contact_force": {"unit": "N", "better": None, "label": "Mean contact force (pull)"},
-            "door_opened": {"unit": None, "better": None, "label": "Door opened 45°"},
-        }, indent=1))
+        (root / "metrics.json").write_text(
+            json.dumps({n: dict(zip(keys, values[n])) for n in names}, indent=1)
+        )
+        (root / "metrics_meta.json").write_text(
+            json.dumps(
+                {
+                    "rms_ee_err": {"unit": "m", "better": "lower", "label": "RMS end-effector error"},
+                    "rms_q1_err": {"unit": "rad", "better": "lower", "label": "RMS waist-joint error"},
+                    "max_force_err": {"unit": "N", "better": "lower", "label": "Max contact-force error"},
+                    "mean_contact_force": {"unit": "N", "better": None, "label": "Mean contact force (pull)"},
+                    "door_opened": {"unit": None, "better": None, "label": "Door opened 45°"},
+                },
+                indent=1,
+            )
+        )
     return root

@@ -22,8 +22,8 @@ from cosim.report.paper_figures import paper_figures
 from _synthetic import write_results, write_variant
 
 ONLINE = [
-    r"<script[^>]*\bsrc\s*=",                       # no external scripts at all
-    r"<link[^>]*\bhref\s*=\s*[\"']?(https?:)?//",   # no stylesheets / fonts from the web
+    r"<script[^>]*\bsrc\s*=",  # no external scripts at all
+    r"<link[^>]*\bhref\s*=\s*[\"']?(https?:)?//",  # no stylesheets / fonts from the web
     r"@import",
     r"url\(\s*[\"']?(https?:)?//",
     r"<(img|iframe|embed|object)[^>]*\b(src|data)\s*=\s*[\"']?(https?:)?//",
@@ -49,14 +49,28 @@ def _figures(html: str) -> list[dict]:
 
 # -- what ran -------------------------------------------------------------------------------
 
+
 def test_report_says_what_ran(full_report):
     html = full_report.read_text(encoding="utf-8")
     assert full_report.name == "report.html"
-    for text in ["door_opening_synthetic", "Synthetic door opening", "model_based",
-                 "robust_adaptive", "{8c4e810f-3df3-4a00-8276-176fa3c9f000}", "DoorRobot",
-                 "fmus/DoorRobot.fmu", ">2.0<", "0.001 s", "40 s", "12.30 s", "3.25×",
-                 "reached stop time", "components.ctrl.python",
-                 "cosim.door.controllers:RobustAdaptive", "jacobi"]:
+    for text in [
+        "door_opening_synthetic",
+        "Synthetic door opening",
+        "model_based",
+        "robust_adaptive",
+        "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
+        "DoorRobot",
+        "fmus/DoorRobot.fmu",
+        ">2.0<",
+        "0.001 s",
+        "40 s",
+        "12.30 s",
+        "3.25×",
+        "reached stop time",
+        "components.ctrl.python",
+        "cosim.door.controllers:RobustAdaptive",
+        "jacobi",
+    ]:
         assert text in html, text
     assert 'class="banner ok"' in html
     assert "Run failed" not in html
@@ -82,8 +96,11 @@ def test_traces_are_thinned_for_display_only(full_results, full_report):
     for fig in _figures(full_report.read_text(encoding="utf-8")):
         for trace in fig["data"]:
             y = trace["y"]
-            n = len(y) if isinstance(y, list) else len(y["bdata"]) * 3 // 4 // (
-                4 if y["dtype"] == "f4" else 8)
+            n = (
+                len(y)
+                if isinstance(y, list)
+                else len(y["bdata"]) * 3 // 4 // (4 if y["dtype"] == "f4" else 8)
+            )
             assert n <= 2002
 
 
@@ -91,9 +108,19 @@ def test_figures_cover_specs_and_paper(full_report):
     html = full_report.read_text(encoding="utf-8")
     figs = _figures(html)
     titles = [f["layout"]["title"]["text"] for f in figs]
-    for expected in ["End-effector position [m]", "End-effector path [m]", "Joint angles [rad]",
-                     "Controller torque [N m]", "Fig. 4a", "Fig. 5a", "Fig. 5b", "Fig. 6a",
-                     "Fig. 6b", "Fig. 7", "Fig. 8c"]:
+    for expected in [
+        "End-effector position [m]",
+        "End-effector path [m]",
+        "Joint angles [rad]",
+        "Controller torque [N m]",
+        "Fig. 4a",
+        "Fig. 5a",
+        "Fig. 5b",
+        "Fig. 6a",
+        "Fig. 6b",
+        "Fig. 7",
+        "Fig. 8c",
+    ]:
         assert any(expected in t for t in titles), expected
     for anchor in ["fig4a", "fig4b", "fig5a", "fig5b", "fig6a", "fig6b", "fig7", "fig8c"]:
         assert f'id="{anchor}"' in html
@@ -103,8 +130,7 @@ def test_figures_cover_specs_and_paper(full_report):
     assert any(t["name"].startswith("error") for t in ee["data"])  # error rows beneath
     # phases shaded and the event marked
     rects = [s for s in ee["layout"]["shapes"] if s["type"] == "rect"]
-    assert {(s["x0"], s["x1"]) for s in rects} == {(0.0, 8.0), (8.0, 25.0), (25.0, 26.0),
-                                                    (26.0, 40.0)}
+    assert {(s["x0"], s["x1"]) for s in rects} == {(0.0, 8.0), (8.0, 25.0), (25.0, 26.0), (26.0, 40.0)}
     texts = [a["text"] for a in ee["layout"]["annotations"]]
     assert {"approach", "rotate", "clench", "pull"} <= set(texts)
     assert any("plant.friction_scale" in t for t in texts)
@@ -115,7 +141,8 @@ def test_a_variant_has_one_colour_everywhere(full_results):
     colours = variant_colours(results)
     assert colours == {"model_based": PALETTE[0], "robust_adaptive": PALETTE[1]}
     blocks = paper_figures(results, colours) + [
-        b for s in plot_specs(results) if (b := spec_figure(results, colours, s))]
+        b for s in plot_specs(results) if (b := spec_figure(results, colours, s))
+    ]
     for block in blocks:
         for trace in block.figure["data"]:
             group = trace.get("legendgroup", "")
@@ -126,7 +153,7 @@ def test_a_variant_has_one_colour_everywhere(full_results):
 
 def test_metrics_table_marks_the_better_value(full_report):
     html = full_report.read_text(encoding="utf-8")
-    table = html[html.index('id="metrics"'):html.index("</section>", html.index('id="metrics"'))]
+    table = html[html.index('id="metrics"') : html.index("</section>", html.index('id="metrics"'))]
     assert "RMS end-effector error" in table and "<td>m</td>" in table
     best = re.findall(r'<td class="num best">([^<]*)<', table)
     assert best == ["0.008", "0.012", "1.2"]  # lower is better; none for better=None rows
@@ -134,8 +161,10 @@ def test_metrics_table_marks_the_better_value(full_report):
 
 
 def test_metric_fallback_without_meta():
-    metrics = {"a": {"rms_e": 1.0, "max_force": 5.0, "gain": 2.0, "ok": True},
-               "b": {"rms_e": 2.0, "max_force": 4.0, "gain": 3.0, "ok": False}}
+    metrics = {
+        "a": {"rms_e": 1.0, "max_force": 5.0, "gain": 2.0, "ok": True},
+        "b": {"rms_e": 2.0, "max_force": 4.0, "gain": 3.0, "ok": False},
+    }
     rows = {r.name: r for r in metric_rows(metrics, {}, ["a", "b"])}
     assert rows["rms_e"].best == {"a"} and rows["max_force"].best == {"b"}
     assert rows["gain"].best == set() and rows["ok"].best == set()
@@ -147,20 +176,20 @@ def test_metric_fallback_without_meta():
 
 # -- failure --------------------------------------------------------------------------------
 
+
 def test_failed_run_banner_at_top(failed_report):
     html = failed_report.read_text(encoding="utf-8")
-    body = html[html.index("<body>"):]
+    body = html[html.index("<body>") :]
     banner = body.index('class="banner bad"')
     assert banner < body.index('id="variants"')  # at the top, before everything else
-    text = body[banner:body.index("</div>", banner)]
+    text = body[banner : body.index("</div>", banner)]
     assert "Run failed" in text and "unstable_gain" in text
     assert "31.2 s of 40 s" in text and "ctrl.tau[2]: NaN output at t = 31.2 s" in text
     assert read_summary(failed_report)["status"] == "partial"
     # what was recorded is still drawn, with where it stopped
     figs = _figures(html)
     assert any(t["name"] == "unstable_gain" for f in figs for t in f["data"])
-    assert any("unstable_gain stopped" in a["text"] for f in figs
-               for a in f["layout"]["annotations"])
+    assert any("unstable_gain stopped" in a["text"] for f in figs for a in f["layout"]["annotations"])
     # the failed variant is shown but never marked better
     assert "partial</span></th>" in html
 
@@ -169,10 +198,18 @@ def test_variant_without_signals_and_no_metrics(tmp_path):
     root = write_results(tmp_path / "r", step=0.05, metrics=False)
     broken = root / "crashed"
     broken.mkdir()
-    (broken / "run.json").write_text(json.dumps({
-        "scenario": {"name": "door_opening_synthetic"}, "variant": "crashed",
-        "time": {"start": 0.0, "stop": 40.0, "step": 0.05}, "status": "failed",
-        "stop_reason": "plant: fmi2Instantiate failed", "stopped_at": None}))
+    (broken / "run.json").write_text(
+        json.dumps(
+            {
+                "scenario": {"name": "door_opening_synthetic"},
+                "variant": "crashed",
+                "time": {"start": 0.0, "stop": 40.0, "step": 0.05},
+                "status": "failed",
+                "stop_reason": "plant: fmi2Instantiate failed",
+                "stopped_at": None,
+            }
+        )
+    )
     html = write_report(root).read_text(encoding="utf-8")
     assert "Run failed" in html and "fmi2Instantiate failed" in html
     assert "signals.csv is missing" in html
@@ -189,6 +226,7 @@ def test_not_a_results_folder(tmp_path):
 
 # -- plots from specs -----------------------------------------------------------------------
 
+
 def test_default_plots_one_per_port(small_results):
     results = load_results(small_results)
     specs = plot_specs(results)
@@ -204,12 +242,20 @@ def test_non_door_run_has_no_paper_figures(tmp_path):
     folder.mkdir(parents=True)
     t = np.linspace(0, 1, 101)
     rows = np.column_stack([t, np.sin(t), np.cos(t)])
-    np.savetxt(folder / "signals.csv", rows, delimiter=",", header="time,osc.x,osc.v",
-               comments="")
-    (folder / "run.json").write_text(json.dumps({
-        "scenario": {"name": "oscillator", "description": "d"}, "variant": "base",
-        "time": {"start": 0, "stop": 1.0, "step": 0.01}, "status": "completed",
-        "stop_reason": "reached stop time", "stopped_at": 1.0, "steps": 100}))
+    np.savetxt(folder / "signals.csv", rows, delimiter=",", header="time,osc.x,osc.v", comments="")
+    (folder / "run.json").write_text(
+        json.dumps(
+            {
+                "scenario": {"name": "oscillator", "description": "d"},
+                "variant": "base",
+                "time": {"start": 0, "stop": 1.0, "step": 0.01},
+                "status": "completed",
+                "stop_reason": "reached stop time",
+                "stopped_at": 1.0,
+                "steps": 100,
+            }
+        )
+    )
     results = load_results(tmp_path / "r")
     assert paper_figures(results, variant_colours(results)) == []
     html = write_report(tmp_path / "r").read_text(encoding="utf-8")
@@ -234,6 +280,7 @@ def test_reference_count_mismatch_is_noted(small_results):
 
 
 # -- decimation -----------------------------------------------------------------------------
+
 
 def test_decimation_keeps_extremes_and_ends():
     t = np.linspace(0, 40, 40001)
@@ -264,6 +311,7 @@ def test_pack_figure_uses_typed_arrays():
 
 # -- index ----------------------------------------------------------------------------------
 
+
 def test_index_lists_reports_newest_first(tmp_path, small_results, failed_report):
     reports = tmp_path / "reports"
     old = reports / "paper_numerical"
@@ -271,12 +319,15 @@ def test_index_lists_reports_newest_first(tmp_path, small_results, failed_report
     write_report(old)
     older = reports / "door_opening"  # a report whose results were not kept, from 2000
     older.mkdir(parents=True)
-    html = re.sub(r'"generated":"[^"]+"', '"generated":"2000-01-01T00:00:00+00:00"',
-                  failed_report.read_text(encoding="utf-8"), count=1)
+    html = re.sub(
+        r'"generated":"[^"]+"',
+        '"generated":"2000-01-01T00:00:00+00:00"',
+        failed_report.read_text(encoding="utf-8"),
+        count=1,
+    )
     (older / "report.html").write_text(html, encoding="utf-8")
     text = write_index(reports).read_text(encoding="utf-8")
-    assert text.index('href="paper_numerical/report.html"') < text.index(
-        'href="door_opening/report.html"')
+    assert text.index('href="paper_numerical/report.html"') < text.index('href="door_opening/report.html"')
     assert "RMS end-effector error" in text and "[m]" in text
     assert 'class="num best"' in text and "partial" in text
     for pattern in ONLINE:
@@ -297,8 +348,9 @@ def test_single_variant_partial(tmp_path):
 def test_xy_paths_keep_equal_axes_unless_one_extent_dwarfs_the_other():
     import numpy as np
     from cosim.report.figures import _comparable_extents
+
     t = np.linspace(0, 1, 50)
     circle = [(None, np.cos(t), np.sin(t))]
-    sliver = [(None, 0.03 * t, 2e-6 * np.sin(t))]          # 3 cm long, um wide
+    sliver = [(None, 0.03 * t, 2e-6 * np.sin(t))]  # 3 cm long, um wide
     assert _comparable_extents(circle)
     assert not _comparable_extents(sliver)

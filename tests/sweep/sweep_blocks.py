@@ -1,4 +1,5 @@
 """Test-only block: a component that kills its own process (as a crashing FMU would)."""
+
 import os
 import signal
 from pathlib import Path

@@ -1,5 +1,6 @@
 """The same sweep on a real Dask cluster (``dask scheduler`` + ``dask worker`` processes on
 127.0.0.1, started and stopped here) gives the local pool's rows; a killed worker loses nothing."""
+
 import socket
 import subprocess
 import sys
@@ -23,10 +24,26 @@ def _free_port() -> int:
 
 def _start_worker(address, tmp, name):
     return subprocess.Popen(
-        [sys.executable, "-m", "dask", "worker", address, "--nthreads", "1", "--no-nanny",
-         "--no-dashboard", "--name", name, "--local-directory", str(tmp / name),
-         "--death-timeout", "60"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        [
+            sys.executable,
+            "-m",
+            "dask",
+            "worker",
+            address,
+            "--nthreads",
+            "1",
+            "--no-nanny",
+            "--no-dashboard",
+            "--name",
+            name,
+            "--local-directory",
+            str(tmp / name),
+            "--death-timeout",
+            "60",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def _wait_for_workers(address, n):
@@ -53,9 +70,23 @@ def cluster(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("dask")
     address = f"tcp://127.0.0.1:{_free_port()}"
     port = address.rpartition(":")[2]
-    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1",
-                               "--port", port, "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "dask",
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                port,
+                "--no-dashboard",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
     try:
         procs += [_start_worker(address, tmp, f"w{i}") for i in range(2)]
         _wait_for_workers(address, 2)
@@ -72,11 +103,12 @@ def test_dask_cluster_gives_the_local_rows(cluster, tmp_path):
     assert "Dask" in dask.backend and dask.executed == 12
     assert len(dask.rows) == 12 and {r["status"] for r in dask.rows} == {"completed"}
     assert stable(table(tmp_path / "dask")) == stable(table(tmp_path / "local"))
-    assert len({r["worker"] for r in dask.rows}) == 2            # both workers took part
+    assert len({r["worker"] for r in dask.rows}) == 2  # both workers took part
     assert (tmp_path / "dask" / "report.html").exists()
     # resume works the same way on the cluster
-    assert run_sweep(path, out=tmp_path / "dask", scheduler=address, progress=False,
-                     report=False).executed == 0
+    assert (
+        run_sweep(path, out=tmp_path / "dask", scheduler=address, progress=False, report=False).executed == 0
+    )
 
 
 def test_killing_a_dask_worker_mid_sweep_still_yields_every_row(cluster, tmp_path):
@@ -92,7 +124,7 @@ def test_killing_a_dask_worker_mid_sweep_still_yields_every_row(cluster, tmp_pat
     def sweep():
         try:
             box["result"] = run_sweep(path, out=out, scheduler=address, progress=False, report=False)
-        except BaseException as exc:   # pragma: no cover - reported below
+        except BaseException as exc:  # pragma: no cover - reported below
             box["error"] = exc
 
     thread = threading.Thread(target=sweep, daemon=True)
@@ -106,7 +138,7 @@ def test_killing_a_dask_worker_mid_sweep_still_yields_every_row(cluster, tmp_pat
     thread.join(timeout=120)
     assert not thread.is_alive(), "the sweep did not finish"
     assert "error" not in box, box.get("error")
-    assert done_at_kill < 16                                      # the kill was mid-sweep
+    assert done_at_kill < 16  # the kill was mid-sweep
     rows = table(out)
     assert len(rows) == 16 and {r["status"] for r in rows} == {"completed"}
     assert len({r["key"] for r in journal_lines(out)}) == 16

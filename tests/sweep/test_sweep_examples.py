@@ -1,4 +1,5 @@
 """The example sweep files are valid against their scenarios (planned and built, not run)."""
+
 from pathlib import Path
 
 import pytest
@@ -9,8 +10,9 @@ from cosim.sweep.spec import load_sweep
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "sweeps"
 
 
-@pytest.mark.parametrize("name, runs", [("tracking_robustness", 100), ("tracking_gains", 60),
-                                        ("door_robustness", 400)])
+@pytest.mark.parametrize(
+    "name, runs", [("tracking_robustness", 100), ("tracking_gains", 60), ("door_robustness", 400)]
+)
 def test_example_sweeps_plan(name, runs):
     sweep = load_sweep(EXAMPLES / f"{name}.yaml")
     if not sweep.scenario_path.exists():

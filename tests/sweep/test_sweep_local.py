@@ -1,4 +1,5 @@
 """Sweeps on the local process pool: rows, failures, a dying worker, resume, tables, report."""
+
 import json
 import re
 
@@ -32,15 +33,16 @@ def test_rows_tables_and_report(small, tmp_path):
     plant = next(c for c in run_json["components"] if c["name"] == "plant")
     assert run_json["status"] == "completed" and plant["class"] == "Plant"
     applied = json.loads((out / "runs" / r["key"] / "sweep_run.json").read_text())
-    assert applied["overrides"]["components"]["plant"]["parameters"]["m"] == \
-        r["components.plant.parameters.m"]
+    assert (
+        applied["overrides"]["components"]["plant"]["parameters"]["m"] == r["components.plant.parameters.m"]
+    )
     meta = json.loads((out / "metrics_meta.json").read_text())
     assert meta["rms_error"]["better"] == "lower"
     page = (out / "report.html").read_text()
-    assert page.count("Plotly.newPlot(") >= 4 and page.count("<script>") == 2   # plotly.js once
+    assert page.count("Plotly.newPlot(") >= 4 and page.count("<script>") == 2  # plotly.js once
     assert re.search(r"<b>\w+</b> has the lower RMS tracking error in \d+ % of 6 paired runs", page)
     assert 'href="runs/' in page and "Worst runs" in page
-    assert len(list(out.glob("runs/*/report.html"))) == 1     # run_reports: 1
+    assert len(list(out.glob("runs/*/report.html"))) == 1  # run_reports: 1
 
 
 def test_same_rows_with_one_worker_and_rerun_resumes(small, tmp_path):
@@ -66,23 +68,31 @@ def test_same_rows_with_one_worker_and_rerun_resumes(small, tmp_path):
 
 
 def test_failures_are_rows_with_reasons_and_the_sweep_goes_on(tmp_path, msd2_fmu, capsys):
-    scenario = {"name": "msd", "time": {"start": 0.0, "stop": 1.0, "step": 0.01},
-                "components": {"m1": {"fmu": "fmus/MassSpringDamper.fmu",
-                                      "parameters": {"k": 4.0, "x0": 1.0}}}}
-    sweep = {"name": "faults", "scenario": "scenario.yaml",
-             "grid": {"components.m1.parameters.fail_at": [0.3, 100.0],
-                      "components.m1.parameters.nan_at": [0.5, 100.0]}}
+    scenario = {
+        "name": "msd",
+        "time": {"start": 0.0, "stop": 1.0, "step": 0.01},
+        "components": {"m1": {"fmu": "fmus/MassSpringDamper.fmu", "parameters": {"k": 4.0, "x0": 1.0}}},
+    }
+    sweep = {
+        "name": "faults",
+        "scenario": "scenario.yaml",
+        "grid": {
+            "components.m1.parameters.fail_at": [0.3, 100.0],
+            "components.m1.parameters.nan_at": [0.5, 100.0],
+        },
+    }
     path = write(tmp_path / "msd", scenario, sweep, {"MassSpringDamper.fmu": msd2_fmu})
     out = tmp_path / "out"
     code = main(["sweep", str(path), "--out", str(out), "--workers", "2", "--no-progress"])
     assert code == 1
     text = capsys.readouterr()
     assert "4 runs: 1 completed, 3 failed" in text.out and "fmi2DoStep returned Error" in text.err
-    rows = {(r["components.m1.parameters.fail_at"], r["components.m1.parameters.nan_at"]): r
-            for r in table(out)}
+    rows = {
+        (r["components.m1.parameters.fail_at"], r["components.m1.parameters.nan_at"]): r for r in table(out)
+    }
     assert rows[(100.0, 100.0)]["status"] == "completed" and rows[(100.0, 100.0)]["steps"] == 100
     assert rows[(0.3, 100.0)]["status"] == "failed" and "fmi2DoStep" in rows[(0.3, 100.0)]["stop_reason"]
-    assert rows[(0.3, 100.0)]["steps"] == 29             # doStep from t=0.29 failed
+    assert rows[(0.3, 100.0)]["steps"] == 29  # doStep from t=0.29 failed
     assert rows[(100.0, 0.5)]["status"] == "failed" and "nan" in rows[(100.0, 0.5)]["stop_reason"].lower()
     # the failed run's data up to the failure is in its folder
     assert (out / rows[(0.3, 100.0)]["folder"] / "signals.csv").exists()
@@ -90,19 +100,28 @@ def test_failures_are_rows_with_reasons_and_the_sweep_goes_on(tmp_path, msd2_fmu
     assert "Failures by reason" in page and "fmi2DoStep" in page
     # failed runs are finished: a rerun skips them, unless asked to retry them
     assert run_sweep(path, out=out, workers=1, progress=False, report=False).executed == 0
-    assert run_sweep(path, out=out, workers=1, progress=False, report=False,
-                     retry_failed=True).executed == 3
+    assert run_sweep(path, out=out, workers=1, progress=False, report=False, retry_failed=True).executed == 3
 
 
 def test_python_exception_and_bad_later_grid_point_are_failed_rows(tmp_path):
-    sweep = small_sweep(samples=1, variants=["model_based"], monte_carlo=None,
-                        grid={"components.plant.parameters.m": [2.0, 0.0],
-                              "components.ref.python": ["cosim.sweep.demo:Reference",
-                                                        "cosim.sweep.demo:NoSuchBlock"]})
+    sweep = small_sweep(
+        samples=1,
+        variants=["model_based"],
+        monte_carlo=None,
+        grid={
+            "components.plant.parameters.m": [2.0, 0.0],
+            "components.ref.python": ["cosim.sweep.demo:Reference", "cosim.sweep.demo:NoSuchBlock"],
+        },
+    )
     path = write(tmp_path / "s", tracking_scenario(), sweep)
     res = run_sweep(path, out=tmp_path / "out", workers=2, progress=False, report=True)
-    reasons = {(r["components.plant.parameters.m"], r["components.ref.python"].rpartition(":")[2]):
-               (r["status"], r["stop_reason"]) for r in res.rows}
+    reasons = {
+        (r["components.plant.parameters.m"], r["components.ref.python"].rpartition(":")[2]): (
+            r["status"],
+            r["stop_reason"],
+        )
+        for r in res.rows
+    }
     assert reasons[(2.0, "Reference")][0] == "completed"
     status, why = reasons[(0.0, "Reference")]
     assert status == "failed" and "mass must be positive" in why and "plant" in why
@@ -117,23 +136,37 @@ def test_killed_worker_loses_nothing(tmp_path):
     scenario = tracking_scenario(killer={"mode": "once", "marker": str(marker)})
     path = write(tmp_path / "k", scenario, small_sweep(samples=3))
     res = run_sweep(path, out=tmp_path / "out", workers=2, progress=False, report=False)
-    assert marker.exists()                                 # a worker really died
+    assert marker.exists()  # a worker really died
     rows = table(tmp_path / "out")
     assert len(rows) == 12 and {r["status"] for r in rows} == {"completed"}
     assert max(r["attempts"] for r in rows) == 2
     assert len(journal_lines(tmp_path / "out")) == 12
     # same results as a sweep where nothing died
-    ref = run_sweep(write(tmp_path / "ref", tracking_scenario(killer={"mode": "never", "marker": ""}),
-                          small_sweep(samples=3)), out=tmp_path / "ref_out", workers=2, progress=False,
-                    report=False)
+    ref = run_sweep(
+        write(
+            tmp_path / "ref",
+            tracking_scenario(killer={"mode": "never", "marker": ""}),
+            small_sweep(samples=3),
+        ),
+        out=tmp_path / "ref_out",
+        workers=2,
+        progress=False,
+        report=False,
+    )
     pick = lambda rows: sorted((r["variant"], r["point"], r["sample"], r["rms_error"]) for r in rows)
     assert pick(res.rows) == pick(ref.rows)
 
 
 def test_run_that_always_kills_its_worker_is_an_error_row(tmp_path):
-    sweep = small_sweep(samples=1, variants=["model_based"], retries=1,
-                        grid={"components.killer.parameters.mode": ["never", "always"],
-                              "components.killer.parameters.at": [0.05, 0.06]})
+    sweep = small_sweep(
+        samples=1,
+        variants=["model_based"],
+        retries=1,
+        grid={
+            "components.killer.parameters.mode": ["never", "always"],
+            "components.killer.parameters.at": [0.05, 0.06],
+        },
+    )
     scenario = tracking_scenario(killer={"mode": "never", "marker": ""})
     path = write(tmp_path / "k", scenario, sweep)
     res = run_sweep(path, out=tmp_path / "out", workers=2, progress=False, report=True)

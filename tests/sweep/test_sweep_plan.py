@@ -1,4 +1,5 @@
 """Expanding a sweep: grid x samples x variants, seeded and paired samples, stable keys."""
+
 import copy
 
 from cosim.sweep.plan import make_plan
@@ -11,8 +12,12 @@ def plan_of(folder, sweep, scenario=None):
 
 
 def test_grid_times_samples_times_variants(tmp_path):
-    plan = plan_of(tmp_path, small_sweep(samples=4, grid={"components.ctrl.parameters.kd": [6.0, 10.0],
-                                                          "time.step": [0.001, 0.002]}))
+    plan = plan_of(
+        tmp_path,
+        small_sweep(
+            samples=4, grid={"components.ctrl.parameters.kd": [6.0, 10.0], "time.step": [0.001, 0.002]}
+        ),
+    )
     assert plan.variants == ["model_based", "robust_adaptive"]
     assert len(plan.runs) == 2 * 2 * 4 * 2 and len(set(plan.keys)) == len(plan.runs)
     assert {r.point for r in plan.runs} == {0, 1, 2, 3} and {r.sample for r in plan.runs} == {0, 1, 2, 3}
@@ -26,17 +31,25 @@ def test_samples_are_seeded_reproducible_and_paired_across_variants(tmp_path):
     a = plan_of(tmp_path / "a", small_sweep(samples=5))
     b = plan_of(tmp_path / "b", small_sweep(samples=5))
     assert [r.params for r in a.runs] == [r.params for r in b.runs]
-    assert a.keys == b.keys                                   # same scenario, same parameters
+    assert a.keys == b.keys  # same scenario, same parameters
     by = {(r.point, r.sample, r.variant): r for r in a.runs}
     for (point, sample, v), r in by.items():
         other = by[(point, sample, "robust_adaptive" if v == "model_based" else "model_based")]
         assert r.params["components.plant.parameters.m"] == other.params["components.plant.parameters.m"]
-        assert r.scales == other.scales                       # the same model error ...
-        base = 2.0 if v == "model_based" else 2.2             # ... of each variant's own model
-        assert abs(r.params["components.ctrl.parameters.m_hat"]
-                   - base * r.scales["components.ctrl.parameters.m_hat"]) < 1e-12
-    masses = [r.params["components.plant.parameters.m"] for r in a.runs
-              if r.variant == "model_based" and r.point == 0]
+        assert r.scales == other.scales  # the same model error ...
+        base = 2.0 if v == "model_based" else 2.2  # ... of each variant's own model
+        assert (
+            abs(
+                r.params["components.ctrl.parameters.m_hat"]
+                - base * r.scales["components.ctrl.parameters.m_hat"]
+            )
+            < 1e-12
+        )
+    masses = [
+        r.params["components.plant.parameters.m"]
+        for r in a.runs
+        if r.variant == "model_based" and r.point == 0
+    ]
     assert len(set(masses)) == len(masses) and all(1.5 <= m <= 2.5 for m in masses)
     for r in a.runs:
         assert 0.9 <= r.scales["components.ctrl.parameters.m_hat"] <= 1.1

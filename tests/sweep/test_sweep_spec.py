@@ -1,4 +1,5 @@
 """Sweep files: schema errors and checks against the scenario, with file:line, before anything runs."""
+
 import pytest
 import yaml
 
@@ -25,14 +26,17 @@ def test_unknown_top_level_key_names_line_and_valid_keys(tmp_path):
     assert "sweep.yaml:" in msg and "unknown key 'gird'" in msg and "grid" in msg and "monte_carlo" in msg
 
 
-@pytest.mark.parametrize("dist, words", [
-    ({"uniform": [3, 1]}, "must not be above"),
-    ({"normal": [0, -1]}, "std must be >= 0"),
-    ({"uniform": [1, 2], "normal": [0, 1]}, "exactly one distribution"),
-    ({"gauss": [0, 1]}, "unknown key 'gauss'"),
-    ({"uniform": [1]}, "two finite numbers"),
-    ({"loguniform": [0, 1]}, "low must be > 0"),
-])
+@pytest.mark.parametrize(
+    "dist, words",
+    [
+        ({"uniform": [3, 1]}, "must not be above"),
+        ({"normal": [0, -1]}, "std must be >= 0"),
+        ({"uniform": [1, 2], "normal": [0, 1]}, "exactly one distribution"),
+        ({"gauss": [0, 1]}, "unknown key 'gauss'"),
+        ({"uniform": [1]}, "two finite numbers"),
+        ({"loguniform": [0, 1]}, "low must be > 0"),
+    ],
+)
 def test_bad_distribution(tmp_path, dist, words):
     sweep = small_sweep()
     sweep["monte_carlo"]["parameters"]["components.plant.parameters.mu"] = dist

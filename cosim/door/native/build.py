@@ -9,6 +9,7 @@ carries ``binaries/<platform>/DoorRobotNative(3).so`` linked against the bundled
 ``libmujoco.so.X`` beside it (rpath ``$ORIGIN``), the MJCF files in ``resources/`` and nothing of
 Python.
 """
+
 from __future__ import annotations
 
 import os
@@ -23,37 +24,59 @@ from . import mjcf, variables
 
 HERE = pathlib.Path(__file__).resolve().parent
 SRC = HERE / "src"
-FMUS = {2: ("DoorRobotNative", "dr_fmi2.c", "linux64", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e21}"),
-        3: ("DoorRobotNative3", "dr_fmi3.c", "x86_64-linux", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e31}")}
-UNIT_DEFS = {
-    "m": dict(m=1), "rad": dict(rad=1), "s": dict(s=1), "kg": dict(kg=1), "J": dict(kg=1, m=2, s=-2),
-    "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2), "m/s": dict(m=1, s=-1),
-    "rad/s": dict(rad=1, s=-1), "1/s": dict(s=-1), "N.s/m": dict(kg=1, s=-1),
-    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1), "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1), "1": dict(),
+FMUS = {
+    2: ("DoorRobotNative", "dr_fmi2.c", "linux64", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e21}"),
+    3: ("DoorRobotNative3", "dr_fmi3.c", "x86_64-linux", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e31}"),
 }
-DESCRIPTION = ("Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a sprung "
-               "lever handle; MuJoCo 3 multibody dynamics with contact (native C, no Python at run time)")
+UNIT_DEFS = {
+    "m": dict(m=1),
+    "rad": dict(rad=1),
+    "s": dict(s=1),
+    "kg": dict(kg=1),
+    "J": dict(kg=1, m=2, s=-2),
+    "N": dict(kg=1, m=1, s=-2),
+    "N.m": dict(kg=1, m=2, s=-2),
+    "m/s": dict(m=1, s=-1),
+    "rad/s": dict(rad=1, s=-1),
+    "1/s": dict(s=-1),
+    "N.s/m": dict(kg=1, s=-1),
+    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1),
+    "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
+    "1": dict(),
+}
+DESCRIPTION = (
+    "Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a sprung "
+    "lever handle; MuJoCo 3 multibody dynamics with contact (native C, no Python at run time)"
+)
 
 
 def mujoco_dist() -> tuple[pathlib.Path, pathlib.Path, str]:
     """(include dir, libmujoco.so.X path, version) of the installed mujoco wheel."""
     try:
         import mujoco
-    except ImportError as exc:   # pragma: no cover - dependency of the project
-        raise RuntimeError("building the native plant needs the 'mujoco' package (pip install mujoco)") from exc
+    except ImportError as exc:  # pragma: no cover - dependency of the project
+        raise RuntimeError(
+            "building the native plant needs the 'mujoco' package (pip install mujoco)"
+        ) from exc
     root = pathlib.Path(mujoco.__file__).resolve().parent
     libs = sorted(root.glob("libmujoco.so.*"))
     inc = root / "include"
     if not libs or not (inc / "mujoco" / "mujoco.h").exists():
-        raise RuntimeError(f"mujoco {mujoco.__version__} at {root} ships no libmujoco.so.* + include/mujoco "
-                           "(use the version pinned in pyproject.toml)")
+        raise RuntimeError(
+            f"mujoco {mujoco.__version__} at {root} ships no libmujoco.so.* + include/mujoco "
+            "(use the version pinned in pyproject.toml)"
+        )
     return inc, libs[0], mujoco.__version__
 
 
 def sources() -> list[pathlib.Path]:
     files = sorted(SRC.glob("*.c")) + sorted(SRC.glob("*.h"))
-    files += [HERE / "mjcf.py", HERE / "variables.py", pathlib.Path(__file__).resolve(),
-              HERE.parent / "plant.py"]
+    files += [
+        HERE / "mjcf.py",
+        HERE / "variables.py",
+        pathlib.Path(__file__).resolve(),
+        HERE.parent / "plant.py",
+    ]
     files += sorted((HERE.parent / "urdf").glob("*.urdf"))
     return files
 
@@ -67,8 +90,12 @@ def is_stale(fmu: pathlib.Path) -> bool:
 
 def _header() -> str:
     g = mjcf.GEOMETRY_DEFAULTS
-    extra = [f"#define DR_WHEEL_RADIUS {g['wheel_radius']!r}", f"#define DR_TRACK_WIDTH {g['track_width']!r}",
-             f"#define DR_FINGER_OPEN {mjcf.FINGER_OPEN!r}", f"#define DR_LEVER_RADIUS {mjcf.LEVER_RADIUS!r}"]
+    extra = [
+        f"#define DR_WHEEL_RADIUS {g['wheel_radius']!r}",
+        f"#define DR_TRACK_WIDTH {g['track_width']!r}",
+        f"#define DR_FINGER_OPEN {mjcf.FINGER_OPEN!r}",
+        f"#define DR_LEVER_RADIUS {mjcf.LEVER_RADIUS!r}",
+    ]
     h = variables.c_header()
     return h.replace("#define DR_NVARS", "\n".join(extra) + "\n#define DR_NVARS", 1)
 
@@ -83,34 +110,61 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
     ident, _, _, token = FMUS[fmi_version]
     fmi3 = fmi_version == 3
     vs = variables.variables()
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0" if fmi3 else "2.0", "modelName": "DoorRobotNative",
-        ("instantiationToken" if fmi3 else "guid"): token, "description": DESCRIPTION,
-        "generationTool": f"cosim.door.native (MuJoCo {mujoco_version})",
-        "variableNamingConvention": "structured"})
-    ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": ident, "canHandleVariableCommunicationStepSize": "true",
-        **({"canNotUseMemoryManagementFunctions": "true"} if not fmi3 else {}),
-        **({"hasEventMode": "false"} if fmi3 else {})})
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "3.0" if fmi3 else "2.0",
+            "modelName": "DoorRobotNative",
+            ("instantiationToken" if fmi3 else "guid"): token,
+            "description": DESCRIPTION,
+            "generationTool": f"cosim.door.native (MuJoCo {mujoco_version})",
+            "variableNamingConvention": "structured",
+        },
+    )
+    ET.SubElement(
+        root,
+        "CoSimulation",
+        {
+            "modelIdentifier": ident,
+            "canHandleVariableCommunicationStepSize": "true",
+            **({"canNotUseMemoryManagementFunctions": "true"} if not fmi3 else {}),
+            **({"hasEventMode": "false"} if fmi3 else {}),
+        },
+    )
     used = sorted({v.unit for v in vs if v.unit})
     ud = ET.SubElement(root, "UnitDefinitions")
     for u in used:
         ue = ET.SubElement(ud, "Unit", name=u)
         ET.SubElement(ue, "BaseUnit", {k: str(e) for k, e in UNIT_DEFS[u].items()})
     cats = ET.SubElement(root, "LogCategories")
-    for name, text in (("logEvents", "grasp, latch and contact events"),
-                       ("logStatusWarning", "warnings"), ("logStatusError", "errors")):
+    for name, text in (
+        ("logEvents", "grasp, latch and contact events"),
+        ("logStatusWarning", "warnings"),
+        ("logStatusError", "errors"),
+    ):
         ET.SubElement(cats, "Category", name=name, description=text)
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="10.0", stepSize="0.001")
     mv = ET.SubElement(root, "ModelVariables")
     if fmi3:
-        ET.SubElement(mv, "Float64", name="time", valueReference=str(len(vs)), causality="independent",
-                      variability="continuous", description="simulation time")
+        ET.SubElement(
+            mv,
+            "Float64",
+            name="time",
+            valueReference=str(len(vs)),
+            causality="independent",
+            variability="continuous",
+            description="simulation time",
+        )
     index = {}
     for pos, v in enumerate(vs, start=1):
         index[v.name] = pos
-        a = {"name": v.name, "valueReference": str(v.vr), "description": v.description,
-             "causality": v.causality, "variability": v.variability}
+        a = {
+            "name": v.name,
+            "valueReference": str(v.vr),
+            "description": v.description,
+            "causality": v.causality,
+            "variability": v.variability,
+        }
         if v.causality == "parameter":
             a["initial"] = "exact"
         elif v.causality == "output":
@@ -129,7 +183,9 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
                 ET.SubElement(mv, tag, {**a, **t})
         else:
             sv = ET.SubElement(mv, "ScalarVariable", a)
-            ET.SubElement(sv, {"real": "Real", "bool": "Boolean", "str": "String", "int": "Integer"}[v.kind], t)
+            ET.SubElement(
+                sv, {"real": "Real", "bool": "Boolean", "str": "String", "int": "Integer"}[v.kind], t
+            )
     ms = ET.SubElement(root, "ModelStructure")
     outs = [v for v in vs if v.causality == "output"]
     if fmi3:
@@ -150,6 +206,7 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
 
 def _compile(fmi_version: int, tmp: pathlib.Path) -> pathlib.Path:
     from cosim.testing.cfmu import fmi_headers_dir
+
     ident, entry, _, token = FMUS[fmi_version]
     inc, lib, _ = mujoco_dist()
     cc = shutil.which(os.environ.get("CC", "gcc"))
@@ -163,10 +220,28 @@ def _compile(fmi_version: int, tmp: pathlib.Path) -> pathlib.Path:
     shutil.copy2(lib, libdir / lib.name)
     out = tmp / f"{ident}.so"
     define = "DR_TOKEN" if fmi_version == 3 else "DR_GUID"
-    cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-fvisibility=hidden", "-std=gnu11",
-           f"-I{fmi_headers_dir()}", f"-I{inc}", f"-I{gen}", f"-I{SRC}", f'-D{define}="{token}"',
-           str(SRC / "dr_core.c"), str(SRC / entry), "-o", str(out),
-           str(libdir / lib.name), "-Wl,-rpath,$ORIGIN", "-Wl,--no-undefined", "-lm"]
+    cmd = [
+        cc,
+        "-shared",
+        "-fPIC",
+        "-O2",
+        "-Wall",
+        "-fvisibility=hidden",
+        "-std=gnu11",
+        f"-I{fmi_headers_dir()}",
+        f"-I{inc}",
+        f"-I{gen}",
+        f"-I{SRC}",
+        f'-D{define}="{token}"',
+        str(SRC / "dr_core.c"),
+        str(SRC / entry),
+        "-o",
+        str(out),
+        str(libdir / lib.name),
+        "-Wl,-rpath,$ORIGIN",
+        "-Wl,--no-undefined",
+        "-lm",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the native plant failed:\n{' '.join(cmd)}\n{proc.stderr}")
@@ -212,6 +287,7 @@ def build_native_fmus(out_dir="fmus", force: bool = False) -> list[pathlib.Path]
 
 def main(argv=None):
     import argparse
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir", nargs="?", default="fmus")
     ap.add_argument("--force", action="store_true")

@@ -19,6 +19,7 @@ The door leaf and handle inertias follow the Pinocchio plant's parameter formula
 inertia scaled to ``handle_mass``); placements from ``door_hinge_x``/``door_hinge_y``/``door_yaw``,
 ``handle_distance``/``handle_height``/``handle_lever`` -- the defaults of ``cosim.door.plant``.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,21 +34,31 @@ URDF_DIR = HERE.parent / "urdf"
 # Values of the Pinocchio plant's parameters that shape the model (same names, same defaults);
 # kept in sync by tests/door/test_native_model.py against cosim.door.plant.PARAMETERS.
 GEOMETRY_DEFAULTS = {
-    "door_hinge_x": 0.76, "door_hinge_y": 0.55, "door_yaw": 0.0, "door_mass": 25.0,
-    "door_width": 0.90, "door_height": 2.00, "door_thickness": 0.04, "door_leaf_offset": 0.08,
-    "handle_distance": 0.74, "handle_height": 1.01, "handle_lever": 0.10, "handle_mass": 0.3,
-    "wheel_radius": 0.10, "track_width": 0.50,
+    "door_hinge_x": 0.76,
+    "door_hinge_y": 0.55,
+    "door_yaw": 0.0,
+    "door_mass": 25.0,
+    "door_width": 0.90,
+    "door_height": 2.00,
+    "door_thickness": 0.04,
+    "door_leaf_offset": 0.08,
+    "handle_distance": 0.74,
+    "handle_height": 1.01,
+    "handle_lever": 0.10,
+    "handle_mass": 0.3,
+    "wheel_radius": 0.10,
+    "track_width": 0.50,
 }
 
 # contact-variant geometry (not in the URDFs: the Pinocchio plant has no collision shapes)
-LEVER_RADIUS = 0.01          # handle lever: capsule from the spindle to the tip
-PAD_HALF = (0.015, 0.004, 0.015)   # pad box half-sizes: along the lever, thickness, along the tool
-FINGER_OPEN = 0.03           # gap between a pad and the lever when fully open (each side)
+LEVER_RADIUS = 0.01  # handle lever: capsule from the spindle to the tip
+PAD_HALF = (0.015, 0.004, 0.015)  # pad box half-sizes: along the lever, thickness, along the tool
+FINGER_OPEN = 0.03  # gap between a pad and the lever when fully open (each side)
 FINGER_MASS = 0.05
-FINGER_DAMPING = 20.0        # N s/m on each finger slide: closes at ~3 m/s at 60 N, not a slam
+FINGER_DAMPING = 20.0  # N s/m on each finger slide: closes at ~3 m/s at 60 N, not a slam
 CASTER_RADIUS = 0.05
-STOP_SOLREF = "0.002 1"      # door stop and handle stops (joint limits): stiff, critically damped
-PAD_SOLREF = "0.003 1"       # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
+STOP_SOLREF = "0.002 1"  # door stop and handle stops (joint limits): stiff, critically damped
+PAD_SOLREF = "0.003 1"  # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
 
 
 def _floats(s, n=3):
@@ -60,8 +71,12 @@ def _rpy_to_quat(rpy):
     cr, sr = math.cos(r / 2), math.sin(r / 2)
     cp, sp = math.cos(p / 2), math.sin(p / 2)
     cy, sy = math.cos(y / 2), math.sin(y / 2)
-    return [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
+    return [
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ]
 
 
 class Urdf:
@@ -89,12 +104,16 @@ class Urdf:
             o = j.find("origin")
             ax = j.find("axis")
             lim = j.find("limit")
-            d = {"name": j.get("name"), "type": j.get("type"), "parent": j.find("parent").get("link"),
-                 "child": j.find("child").get("link"),
-                 "pos": _floats(o.get("xyz") if o is not None else None),
-                 "rpy": _floats(o.get("rpy") if o is not None else None),
-                 "axis": _floats(ax.get("xyz")) if ax is not None else [1.0, 0.0, 0.0],
-                 "range": (float(lim.get("lower")), float(lim.get("upper"))) if lim is not None else None}
+            d = {
+                "name": j.get("name"),
+                "type": j.get("type"),
+                "parent": j.find("parent").get("link"),
+                "child": j.find("child").get("link"),
+                "pos": _floats(o.get("xyz") if o is not None else None),
+                "rpy": _floats(o.get("rpy") if o is not None else None),
+                "axis": _floats(ax.get("xyz")) if ax is not None else [1.0, 0.0, 0.0],
+                "range": (float(lim.get("lower")), float(lim.get("upper"))) if lim is not None else None,
+            }
             self.joints[d["name"]] = d
             self.children.setdefault(d["parent"], []).append(d)
         kids = {d["child"] for d in self.joints.values()}
@@ -108,8 +127,7 @@ def _fmt(v):
 def _inertial(parent, li, scale_mass=None):
     mass = li["mass"]
     I = li["I"]
-    e = ET.SubElement(parent, "inertial", pos=_fmt(li["pos"]), mass=f"{mass:.12g}",
-                      fullinertia=_fmt(I))
+    e = ET.SubElement(parent, "inertial", pos=_fmt(li["pos"]), mass=f"{mass:.12g}", fullinertia=_fmt(I))
     if any(li["rpy"]):
         e.set("quat", _fmt(_rpy_to_quat(li["rpy"])))
     return e
@@ -137,7 +155,7 @@ def _add_link(urdf, parent_el, link, contact, joint_filter=None, site_only=()):
         _place(b, j)
         if li is not None:
             _inertial(b, li)
-        else:   # a massless frame with children ({M} = arm_base): keep its name as a site
+        else:  # a massless frame with children ({M} = arm_base): keep its name as a site
             ET.SubElement(b, "site", name=child, size="0.005")
         if j["type"] in ("revolute", "continuous"):
             jt = ET.SubElement(b, "joint", name=j["name"], type="hinge", axis=_fmt(j["axis"]))
@@ -159,11 +177,27 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     door = Urdf(door_urdf or URDF_DIR / "door.urdf")
 
     mj = ET.Element("mujoco", model=f"door_robot_{variant}")
-    ET.SubElement(mj, "compiler", angle="radian", autolimits="true", inertiafromgeom="false",
-                  boundmass="0", boundinertia="0")
-    opt = ET.SubElement(mj, "option", timestep="0.001", gravity="0 0 -9.81", integrator="implicitfast",
-                        cone="pyramidal", solver="Newton", iterations="20", tolerance="1e-10",
-                        jacobian="dense")
+    ET.SubElement(
+        mj,
+        "compiler",
+        angle="radian",
+        autolimits="true",
+        inertiafromgeom="false",
+        boundmass="0",
+        boundinertia="0",
+    )
+    opt = ET.SubElement(
+        mj,
+        "option",
+        timestep="0.001",
+        gravity="0 0 -9.81",
+        integrator="implicitfast",
+        cone="pyramidal",
+        solver="Newton",
+        iterations="20",
+        tolerance="1e-10",
+        jacobian="dense",
+    )
     # energy is computed on demand by the FMU (outputs), not in every step
     ET.SubElement(opt, "flag", energy="disable", contact="enable" if contact else "disable")
     ET.SubElement(mj, "size", nuserdata="2")
@@ -181,8 +215,9 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     if contact:
         ET.SubElement(base, "joint", name="base_z", type="slide", axis="0 0 1")
     ET.SubElement(base, "joint", name="base_yaw", type="hinge", axis="0 0 1")
-    ET.SubElement(base, "geom", name="chassis", type="box", size="0.3 0.23 0.1", pos="0 0 0.15",
-                  rgba="0.3 0.4 0.6 1")
+    ET.SubElement(
+        base, "geom", name="chassis", type="box", size="0.3 0.23 0.1", pos="0 0 0.15", rgba="0.3 0.4 0.6 1"
+    )
 
     def wheel_filter(j, parent_el, li):
         # wheels: a fixed link in the URDF (lumped, spin inertia neglected in the Pinocchio plant);
@@ -193,16 +228,31 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         _place(b, j)
         _inertial(b, li)
         ET.SubElement(b, "joint", name=j["child"] + "_spin", type="hinge", axis="0 1 0")
-        ET.SubElement(b, "geom", name=j["child"] + "_tyre", type="sphere", size=f"{P['wheel_radius']:.12g}",
-                      condim="3", friction="1 0.005 0.0001",
-                      rgba="0.1 0.1 0.1 1")
+        ET.SubElement(
+            b,
+            "geom",
+            name=j["child"] + "_tyre",
+            type="sphere",
+            size=f"{P['wheel_radius']:.12g}",
+            condim="3",
+            friction="1 0.005 0.0001",
+            rgba="0.1 0.1 0.1 1",
+        )
         return True
 
     _add_link(robot, base, robot.root, contact, wheel_filter)
     if contact:
         for nm, x in (("caster_front", 0.25), ("caster_rear", -0.25)):
-            ET.SubElement(base, "geom", name=nm, type="sphere", size=f"{CASTER_RADIUS}",
-                          pos=f"{x} 0 {CASTER_RADIUS}", condim="1", rgba="0.2 0.2 0.2 1")
+            ET.SubElement(
+                base,
+                "geom",
+                name=nm,
+                type="sphere",
+                size=f"{CASTER_RADIUS}",
+                pos=f"{x} 0 {CASTER_RADIUS}",
+                condim="1",
+                rgba="0.2 0.2 0.2 1",
+            )
     # the gripper: URDF site -> a body (anchor of the grasp; carries the fingers when contact)
     grip_site = base.find(".//site[@name='gripper']")
     link4 = base.find(".//body[@name='link4']")
@@ -216,71 +266,172 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         Ipad = FINGER_MASS * (PAD_HALF[0] ** 2 + PAD_HALF[2] ** 2) / 3
         for nm, sgn in (("finger_a", 1.0), ("finger_b", -1.0)):
             fb = ET.SubElement(grip, "body", name=nm, pos=f"0 {sgn * y0:.12g} 0")
-            ET.SubElement(fb, "inertial", pos="0 0 0", mass=f"{FINGER_MASS}",
-                          diaginertia=_fmt([Ipad, Ipad, Ipad]))
-            ET.SubElement(fb, "joint", name=nm + "_slide", type="slide", axis=f"0 {-sgn:g} 0",
-                          range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}", limited="true",
-                          damping=f"{FINGER_DAMPING}")
-            ET.SubElement(fb, "geom", name=nm + "_pad", type="box", size=_fmt(PAD_HALF),
-                          condim="4", friction="1 0.005 0.0001",
-                          solref=PAD_SOLREF, rgba="0.8 0.3 0.3 1")
+            ET.SubElement(
+                fb, "inertial", pos="0 0 0", mass=f"{FINGER_MASS}", diaginertia=_fmt([Ipad, Ipad, Ipad])
+            )
+            ET.SubElement(
+                fb,
+                "joint",
+                name=nm + "_slide",
+                type="slide",
+                axis=f"0 {-sgn:g} 0",
+                range=f"0 {FINGER_OPEN + LEVER_RADIUS:.12g}",
+                limited="true",
+                damping=f"{FINGER_DAMPING}",
+            )
+            ET.SubElement(
+                fb,
+                "geom",
+                name=nm + "_pad",
+                type="box",
+                size=_fmt(PAD_HALF),
+                condim="4",
+                friction="1 0.005 0.0001",
+                solref=PAD_SOLREF,
+                rgba="0.8 0.3 0.3 1",
+            )
 
     # ---------------------------------------------------------------- door
     c, s = math.cos(P["door_yaw"]), math.sin(P["door_yaw"])
-    dframe = ET.SubElement(wb, "body", name="door_frame",
-                           pos=_fmt([P["door_hinge_x"], P["door_hinge_y"], 0.0]),
-                           quat=_fmt([math.cos(P["door_yaw"] / 2), 0, 0, math.sin(P["door_yaw"] / 2)]))
+    dframe = ET.SubElement(
+        wb,
+        "body",
+        name="door_frame",
+        pos=_fmt([P["door_hinge_x"], P["door_hinge_y"], 0.0]),
+        quat=_fmt([math.cos(P["door_yaw"] / 2), 0, 0, math.sin(P["door_yaw"] / 2)]),
+    )
     del c, s
     hinge = door.joints["door_hinge"]
     leaf = ET.SubElement(dframe, "body", name="door_leaf")
     _place(leaf, hinge)
     m, w, hgt, t = P["door_mass"], P["door_width"], P["door_height"], P["door_thickness"]
-    ET.SubElement(leaf, "inertial", pos=_fmt([P["door_leaf_offset"], -w / 2, hgt / 2]), mass=f"{m:.12g}",
-                  diaginertia=_fmt([m * (w * w + hgt * hgt) / 12, m * (t * t + hgt * hgt) / 12,
-                                    m * (t * t + w * w) / 12]))
-    ET.SubElement(leaf, "joint", name="door_hinge", type="hinge", axis=_fmt(hinge["axis"]),
-                  range=_fmt(hinge["range"]), limited="true" if contact else "false", solreflimit=STOP_SOLREF)
-    ET.SubElement(leaf, "geom", name="leaf", type="box", size=_fmt([t / 2, w / 2, hgt / 2]),
-                  pos=_fmt([P["door_leaf_offset"], -w / 2, hgt / 2]), rgba="0.6 0.45 0.3 1")
+    ET.SubElement(
+        leaf,
+        "inertial",
+        pos=_fmt([P["door_leaf_offset"], -w / 2, hgt / 2]),
+        mass=f"{m:.12g}",
+        diaginertia=_fmt(
+            [m * (w * w + hgt * hgt) / 12, m * (t * t + hgt * hgt) / 12, m * (t * t + w * w) / 12]
+        ),
+    )
+    ET.SubElement(
+        leaf,
+        "joint",
+        name="door_hinge",
+        type="hinge",
+        axis=_fmt(hinge["axis"]),
+        range=_fmt(hinge["range"]),
+        limited="true" if contact else "false",
+        solreflimit=STOP_SOLREF,
+    )
+    ET.SubElement(
+        leaf,
+        "geom",
+        name="leaf",
+        type="box",
+        size=_fmt([t / 2, w / 2, hgt / 2]),
+        pos=_fmt([P["door_leaf_offset"], -w / 2, hgt / 2]),
+        rgba="0.6 0.45 0.3 1",
+    )
     hj = door.joints["handle_joint"]
     hli = door.links["handle"]
-    hb = ET.SubElement(leaf, "body", name="handle",
-                       pos=_fmt([0.0, -P["handle_distance"], P["handle_height"]]))
+    hb = ET.SubElement(
+        leaf, "body", name="handle", pos=_fmt([0.0, -P["handle_distance"], P["handle_height"]])
+    )
     mh = P["handle_mass"]
     Ih = [x * mh / hli["mass"] for x in hli["I"]]
     ET.SubElement(hb, "inertial", pos="0 0 0", mass=f"{mh:.12g}", fullinertia=_fmt(Ih))
-    ET.SubElement(hb, "joint", name="handle_joint", type="hinge", axis=_fmt(hj["axis"]),
-                  range=_fmt(hj["range"]), limited="true" if contact else "false", solreflimit=STOP_SOLREF)
+    ET.SubElement(
+        hb,
+        "joint",
+        name="handle_joint",
+        type="hinge",
+        axis=_fmt(hj["axis"]),
+        range=_fmt(hj["range"]),
+        limited="true" if contact else "false",
+        solreflimit=STOP_SOLREF,
+    )
     lever = P["handle_lever"]
     ET.SubElement(hb, "site", name="handle_tip", pos=_fmt([0.0, lever, 0.0]), size="0.005")
-    ET.SubElement(hb, "geom", name="lever", type="capsule", fromto=_fmt([0, 0, 0, 0, lever, 0]),
-                  size=f"{LEVER_RADIUS}", condim="4", friction="1 0.005 0.0001", solref=PAD_SOLREF, rgba="0.8 0.8 0.2 1")
+    ET.SubElement(
+        hb,
+        "geom",
+        name="lever",
+        type="capsule",
+        fromto=_fmt([0, 0, 0, 0, lever, 0]),
+        size=f"{LEVER_RADIUS}",
+        condim="4",
+        friction="1 0.005 0.0001",
+        solref=PAD_SOLREF,
+        rgba="0.8 0.8 0.2 1",
+    )
     if contact:
-        ET.SubElement(wb, "geom", name="floor", type="plane", size="5 5 0.1", condim="3", friction="1 0.005 0.0001", solref="0.004 1",
-                      rgba="0.9 0.9 0.9 1")
+        ET.SubElement(
+            wb,
+            "geom",
+            name="floor",
+            type="plane",
+            size="5 5 0.1",
+            condim="3",
+            friction="1 0.005 0.0001",
+            solref="0.004 1",
+            rgba="0.9 0.9 0.9 1",
+        )
 
         # the only contacts: explicit pairs (no broad phase; the FMU sets their friction at run time)
         cp = ET.SubElement(mj, "contact")
         for w in ("wheel_left_tyre", "wheel_right_tyre"):
-            ET.SubElement(cp, "pair", name=w, geom1="floor", geom2=w, condim="3",
-                          friction="1 1 0.005 0.0001 0.0001", solref="0.004 1")
+            ET.SubElement(
+                cp,
+                "pair",
+                name=w,
+                geom1="floor",
+                geom2=w,
+                condim="3",
+                friction="1 1 0.005 0.0001 0.0001",
+                solref="0.004 1",
+            )
         for c in ("caster_front", "caster_rear"):
             ET.SubElement(cp, "pair", name=c, geom1="floor", geom2=c, condim="1", solref="0.004 1")
         for f in ("finger_a_pad", "finger_b_pad"):
-            ET.SubElement(cp, "pair", name=f, geom1=f, geom2="lever", condim="4",
-                          friction="1 1 0.005 0.0001 0.0001", solref=PAD_SOLREF)
+            ET.SubElement(
+                cp,
+                "pair",
+                name=f,
+                geom1=f,
+                geom2="lever",
+                condim="4",
+                friction="1 1 0.005 0.0001 0.0001",
+                solref=PAD_SOLREF,
+            )
 
     # ------------------------------------------------------------ equalities
     eq = ET.SubElement(mj, "equality")
-    ET.SubElement(eq, "joint", name="latch", joint1="door_hinge", polycoef="0 0 0 0 0", active="false",
-                  solref="0.002 1")
-    ET.SubElement(eq, "connect", name="grasp", body1="handle", body2="gripper", anchor="0 0.1 0",
-                  active="false", solref="0.002 1")
+    ET.SubElement(
+        eq, "joint", name="latch", joint1="door_hinge", polycoef="0 0 0 0 0", active="false", solref="0.002 1"
+    )
+    ET.SubElement(
+        eq,
+        "connect",
+        name="grasp",
+        body1="handle",
+        body2="gripper",
+        anchor="0 0.1 0",
+        active="false",
+        solref="0.002 1",
+    )
     if contact:
         # parallel gripper: the two fingers are geared to move symmetrically (a rack), so a
         # sideways load on the pads goes into the gripper instead of sliding the finger pair
-        ET.SubElement(eq, "joint", name="finger_gear", joint1="finger_a_slide", joint2="finger_b_slide",
-                      polycoef="0 1 0 0 0", solref="0.002 1")
+        ET.SubElement(
+            eq,
+            "joint",
+            name="finger_gear",
+            joint1="finger_a_slide",
+            joint2="finger_b_slide",
+            polycoef="0 1 0 0 0",
+            solref="0.002 1",
+        )
     ET.indent(mj)
     return ET.tostring(mj, encoding="unicode") + "\n"
 
@@ -299,4 +450,5 @@ def write(out_dir) -> list[pathlib.Path]:
 
 if __name__ == "__main__":
     import sys
+
     print(generate(sys.argv[1] if len(sys.argv) > 1 else "contact"))

@@ -5,6 +5,7 @@ One table generates ``dr_vars.h`` (compiled into the FMU) and both model descrip
 and the XML cannot disagree. Value references are one space for all types (FMI 3 needs them
 unique): inputs and outputs first in the Pinocchio plant's order, then parameters.
 """
+
 from __future__ import annotations
 
 import math
@@ -17,13 +18,13 @@ from ..plant import INPUT_PORTS, OUTPUT_PORTS, PARAM_BY_NAME
 class Var(NamedTuple):
     name: str
     vr: int
-    kind: str          # real | bool | int
-    causality: str     # input | output | parameter
-    variability: str   # continuous | discrete | fixed | tunable
-    start: object      # None for outputs
+    kind: str  # real | bool | int
+    causality: str  # input | output | parameter
+    variability: str  # continuous | discrete | fixed | tunable
+    start: object  # None for outputs
     unit: str
     description: str
-    cname: str         # C identifier (VR_<cname>)
+    cname: str  # C identifier (VR_<cname>)
 
 
 def _units(unit, n):
@@ -39,33 +40,70 @@ def _pin(name):
 # (name, default, unit, description, tunable); names shared with the Pinocchio plant keep its
 # defaults (read from cosim.door.plant.PARAMETERS, not retyped)
 PARAMETERS = (
-    ("model", 0, "", "0 = contact (wheels on the floor, gripper pads on the lever), 1 = ideal "
-     "(the Pinocchio plant's structure: no-slip planar base, point-weld grasp, no contacts)", False),
-    ("integrator", 2, "", "MuJoCo integrator: 2 = RK4 (default, as the Pinocchio plant), 0 = implicitfast "
-     "(about 3x faster; semi-implicit: the light wrist roll under high-gain control may chatter), "
-     "1 = semi-implicit Euler", False),
+    (
+        "model",
+        0,
+        "",
+        "0 = contact (wheels on the floor, gripper pads on the lever), 1 = ideal "
+        "(the Pinocchio plant's structure: no-slip planar base, point-weld grasp, no contacts)",
+        False,
+    ),
+    (
+        "integrator",
+        2,
+        "",
+        "MuJoCo integrator: 2 = RK4 (default, as the Pinocchio plant), 0 = implicitfast "
+        "(about 3x faster; semi-implicit: the light wrist roll under high-gain control may chatter), "
+        "1 = semi-implicit Euler",
+        False,
+    ),
     _pin("substep"),
-    _pin("base_damping"), _pin("base_yaw_damping"),
-    _pin("friction_viscous"), _pin("friction_coulomb"), _pin("friction_zero_velocity"),
-    _pin("disturbance_amplitude"), _pin("disturbance_frequency"),
-    _pin("door_damping"), _pin("door_spring"),
+    _pin("base_damping"),
+    _pin("base_yaw_damping"),
+    _pin("friction_viscous"),
+    _pin("friction_coulomb"),
+    _pin("friction_zero_velocity"),
+    _pin("disturbance_amplitude"),
+    _pin("disturbance_frequency"),
+    _pin("door_damping"),
+    _pin("door_spring"),
     ("door_closer_torque", 0.0, "N.m", "door closer preload: closing torque while the door is open", True),
     ("door_friction", 0.0, "N.m", "hinge Coulomb friction (MuJoCo frictionloss)", True),
-    _pin("handle_spring"), _pin("handle_damping"),
+    _pin("handle_spring"),
+    _pin("handle_damping"),
     ("handle_stop_lower", -math.radians(90.0), "rad", "handle down-stop (joint limit; contact model)", True),
     ("handle_stop_upper", 0.2, "rad", "handle up-stop (joint limit; contact model)", True),
-    ("door_stop", True, "", "door stop at 0 (joint limit in the contact model, inelastic clamp in the ideal one)", True),
-    _pin("latch_enabled"), _pin("latch_threshold"),
+    (
+        "door_stop",
+        True,
+        "",
+        "door stop at 0 (joint limit in the contact model, inelastic clamp in the ideal one)",
+        True,
+    ),
+    _pin("latch_enabled"),
+    _pin("latch_threshold"),
     _pin("grasp_tolerance"),
     ("grip_force", 60.0, "N", "finger closing force of each pad (contact model)", True),
     ("grip_friction", 1.0, "1", "pad-lever Coulomb friction coefficient (contact model)", True),
     ("wheel_friction", 1.0, "1", "wheel-floor Coulomb friction coefficient (contact model)", True),
-    ("lateral_stabilization", 50.0, "1/s", "ideal model: feedback rate on the lateral base velocity "
-     "(the no-slip constraint force is exact; this only removes integration drift)", True),
-    _pin("base_x0"), _pin("base_y0"), _pin("base_heading0"), _pin("base_v0"), _pin("base_omega0"),
+    (
+        "lateral_stabilization",
+        50.0,
+        "1/s",
+        "ideal model: feedback rate on the lateral base velocity "
+        "(the no-slip constraint force is exact; this only removes integration drift)",
+        True,
+    ),
+    _pin("base_x0"),
+    _pin("base_y0"),
+    _pin("base_heading0"),
+    _pin("base_v0"),
+    _pin("base_omega0"),
     *(_pin(f"q0[{i + 1}]") for i in range(5)),
     *(_pin(f"qd0[{i + 1}]") for i in range(5)),
-    _pin("door_angle0"), _pin("handle_angle0"), _pin("grasp0"),
+    _pin("door_angle0"),
+    _pin("handle_angle0"),
+    _pin("grasp0"),
 )
 
 
@@ -80,22 +118,61 @@ def variables() -> list[Var]:
         units = _units(unit, n)
         for i in range(max(n, 1)):
             nm = name if n == 0 else f"{name}[{i + 1}]"
-            out.append(Var(nm, vr, typ, "input", "discrete" if typ == "bool" else "continuous",
-                           False if typ == "bool" else 0.0, units[i],
-                           desc if n == 0 else f"{desc} ({i + 1})", _cname(nm)))
+            out.append(
+                Var(
+                    nm,
+                    vr,
+                    typ,
+                    "input",
+                    "discrete" if typ == "bool" else "continuous",
+                    False if typ == "bool" else 0.0,
+                    units[i],
+                    desc if n == 0 else f"{desc} ({i + 1})",
+                    _cname(nm),
+                )
+            )
             vr += 1
     for name, n, typ, unit, desc in OUTPUT_PORTS:
         units = _units(unit, n)
         for i in range(max(n, 1)):
             nm = name if n == 0 else f"{name}[{i + 1}]"
-            out.append(Var(nm, vr, typ, "output", "discrete" if typ == "bool" else "continuous", None,
-                           units[i], desc if n == 0 else f"{desc} ({i + 1})", _cname(nm)))
+            out.append(
+                Var(
+                    nm,
+                    vr,
+                    typ,
+                    "output",
+                    "discrete" if typ == "bool" else "continuous",
+                    None,
+                    units[i],
+                    desc if n == 0 else f"{desc} ({i + 1})",
+                    _cname(nm),
+                )
+            )
             vr += 1
     for name, default, unit, desc, tunable in PARAMETERS:
-        kind = ("bool" if isinstance(default, bool) else "int" if isinstance(default, int)
-                else "str" if isinstance(default, str) else "real")
-        out.append(Var(name, vr, kind, "parameter", "tunable" if tunable else "fixed",
-                       float(default) if kind == "real" else default, unit, desc, "P_" + _cname(name)))
+        kind = (
+            "bool"
+            if isinstance(default, bool)
+            else "int"
+            if isinstance(default, int)
+            else "str"
+            if isinstance(default, str)
+            else "real"
+        )
+        out.append(
+            Var(
+                name,
+                vr,
+                kind,
+                "parameter",
+                "tunable" if tunable else "fixed",
+                float(default) if kind == "real" else default,
+                unit,
+                desc,
+                "P_" + _cname(name),
+            )
+        )
         vr += 1
     return out
 
@@ -105,17 +182,25 @@ def c_header() -> str:
     vs = variables()
     kinds = {"real": 0, "bool": 1, "str": 2, "int": 3}
     caus = {"input": 0, "output": 1, "parameter": 2}
-    lines = ["/* generated by cosim.door.native.variables: do not edit */",
-             "#ifndef DR_VARS_H", "#define DR_VARS_H", f"#define DR_NVARS {len(vs)}"]
+    lines = [
+        "/* generated by cosim.door.native.variables: do not edit */",
+        "#ifndef DR_VARS_H",
+        "#define DR_VARS_H",
+        f"#define DR_NVARS {len(vs)}",
+    ]
     for v in vs:
         lines.append(f"#define VR_{v.cname} {v.vr}")
-    lines.append("typedef struct { const char* name; int kind; int causality; int tunable; double start; "
-                 "const char* sstart; } dr_var_t;")
+    lines.append(
+        "typedef struct { const char* name; int kind; int causality; int tunable; double start; "
+        "const char* sstart; } dr_var_t;"
+    )
     lines.append("static const dr_var_t DR_VARS[DR_NVARS] = {")
     for v in vs:
         start = 0.0 if v.start is None or isinstance(v.start, str) else float(v.start)  # ints, bools too
         sstart = f'"{v.start}"' if isinstance(v.start, str) else "0"
-        lines.append(f'  {{"{v.name}", {kinds[v.kind]}, {caus[v.causality]}, '
-                     f'{1 if v.variability == "tunable" else 0}, {start!r}, {sstart}}},')
+        lines.append(
+            f'  {{"{v.name}", {kinds[v.kind]}, {caus[v.causality]}, '
+            f"{1 if v.variability == 'tunable' else 0}, {start!r}, {sstart}}},"
+        )
     lines += ["};", "#endif", ""]
     return "\n".join(lines)

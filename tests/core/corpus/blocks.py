@@ -1,4 +1,5 @@
 """Blocks used by the error corpus."""
+
 from cosim.block import Block, Output
 
 
