@@ -9,13 +9,21 @@ getReal/getBoolean (which build ctypes arrays per call); doStep + every output t
 fmi2GetReal/fmi2GetBoolean with preallocated arrays, one call per type (what cosim's FMU component
 does); plus the plain-Python plant (no FMI layer) without and with its outputs built every step.
 
-    python benchmarks/plant.py [--seconds 5] [--substep 0.001]
+In the same run, the native MuJoCo plant (fmus/DoorRobotNative.fmu, C, no Python at run time):
+contact model (wheels, pads) and ideal model (the Pinocchio plant's structure), through fmpy
+(doStep alone; doStep + every Real output through the raw fmi2GetReal), and through the plain C host
+(cosim/door/native/host/fmi2_host.c, compiled here; doStep + every Real output each step), which
+shows the plant's own cost without the Python caller. The grasped pull on the contact model holds
+the lever between the pads (gamma = pi/2 + theta) and adds the fingers' weight to the law.
+
+    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import pathlib
 import sys
 import time
@@ -27,6 +35,7 @@ sys.path.insert(0, str(REPO))
 
 from cosim.door import robot  # noqa: E402
 from cosim.door.build import build_door_fmus  # noqa: E402
+from cosim.door.native.build import build_native_fmus  # noqa: E402
 from cosim.door.plant import DoorRobotPlant  # noqa: E402
 
 H = 1e-3
@@ -103,12 +112,13 @@ def run_fmu(path, seconds, substep, case, read_outputs):
     if case == "zero":
         fmu, vr, outs = open_fmu(path, {"substep": substep})
         read = output_reader(fmu, outs, read_outputs) if read_outputs else None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for k in range(n):
             fmu.doStep(k * H, H)
             if read:
                 read()
         wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
     else:
         params, q = grasp_params(substep)
         fmu, vr, outs = open_fmu(path, params)
@@ -120,21 +130,22 @@ def run_fmu(path, seconds, substep, case, read_outputs):
         tangent = np.array([0.0, -math.sin(th), math.cos(th)])
         # a fixed pulling force (towards the robot) plus the handle hold, refreshed every 10 ms
         f = K_HANDLE * th / 0.1 * tangent + np.array([-4.0, 0.0, 0.0])
-        wall = 0.0
+        wall = cpu = 0.0
         tau = pull_inputs(np.array(fmu.getReal(vq)), f)
         for k in range(n):
             if k % 10 == 0:
                 tau = pull_inputs(np.array(fmu.getReal(vq)), f)
                 fmu.setReal(vt, list(tau))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fmu.doStep(k * H, H)
             if read:
                 read()
             wall += time.perf_counter() - t0
+            cpu += time.process_time() - c0
         assert fmu.getBoolean([vr["grasped"]])[0]
     fmu.terminate()
     fmu.freeInstance()
-    return wall / seconds
+    return wall / seconds, cpu / seconds
 
 
 def run_python(seconds, substep, case, read_outputs=False):
@@ -148,47 +159,205 @@ def run_python(seconds, substep, case, read_outputs=False):
     n = int(round(seconds / H))
     th = -math.radians(60.0)
     f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
-    wall = 0.0
+    wall = cpu = 0.0
     for k in range(n):
         if case == "grasp" and k % 10 == 0:
             p.tau[:] = pull_inputs(p.y[3:8], f)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         p.do_step(k * H, H)
         if read_outputs:
             outputs()
         wall += time.perf_counter() - t0
-    return wall / seconds
+        cpu += time.process_time() - c0
+    return wall / seconds, cpu / seconds
+
+
+def native_params(case, model, substep, integrator=2):
+    p = {"model": {"contact": 0, "ideal": 1}[model], "substep": substep, "integrator": integrator}
+    if case == "grasp":
+        th = -math.radians(60.0)
+        tip = np.array([0.66, -0.19 + 0.1 * math.cos(th), 0.76 + 0.1 * math.sin(th)])
+        gamma = math.pi / 2 + th if model == "contact" else 0.0
+        q = robot.inverse_kinematics(tip, math.pi / 2, gamma)
+        p.update({f"q0[{i + 1}]": q[i] for i in range(5)}, handle_angle0=th, grasp0=True)
+    return p
+
+
+def open_native(path, params):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    d = extract(str(path))
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    bouts = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Boolean"]
+    fmu = FMU2Slave(
+        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench"
+    )
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, v in params.items():
+        if isinstance(v, bool):
+            fmu.setBoolean([vr[k]], [v])
+        elif isinstance(v, int):
+            fmu.setInteger([vr[k]], [v])
+        else:
+            fmu.setReal([vr[k]], [float(v)])
+    fmu.exitInitializationMode()
+    return fmu, vr, (outs, bouts), d, md
+
+
+def run_native(path, seconds, substep, case, model, read_outputs, integrator=2):
+    n = int(round(seconds / H))
+    fmu, vr, outs, _, _ = open_native(path, native_params(case, model, substep, integrator))
+    read = output_reader(fmu, outs, read_outputs) if read_outputs else None
+    wall = cpu = 0.0
+    if case == "grasp":
+        fmu.setBoolean([vr["grasp"]], [True])
+        vq = [vr[f"q[{i}]"] for i in range(1, 6)]
+        vt = [vr[f"tau[{i}]"] for i in range(1, 6)]
+        th = -math.radians(60.0)
+        f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array([-4.0, 0.0, 0.0])
+        fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
+    vqd = [vr[f"qd[{i}]"] for i in range(1, 6)]
+    for k in range(n):
+        if case == "grasp" and k % 10 == 0:
+            q = np.array(fmu.getReal(vq))
+            tau = pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers
+            if model == "contact":  # the pads transmit no moment to speak of: damp the wrist
+                tau = tau - np.array([0.0, 0.0, 0.0, 1.0, 0.02]) * np.array(fmu.getReal(vqd))
+            fmu.setReal(vt, list(tau))
+        t0, c0 = time.perf_counter(), time.process_time()
+        fmu.doStep(k * H, H)
+        if read:
+            read()
+        wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
+    grasped = fmu.getBoolean([vr["grasped"]])[0]
+    fmu.terminate()
+    fmu.freeInstance()
+    return (wall / seconds, cpu / seconds), grasped
+
+
+def run_c_host(path, seconds, substep, case, model, integrator=2):
+    """The plain C host: zero inputs (the grasp case holds the pull torques of the start pose)."""
+    import subprocess
+    import tempfile
+
+    from cosim.door.native.build import HERE as NATIVE
+    from cosim.testing.cfmu import fmi_headers_dir
+
+    with tempfile.TemporaryDirectory() as td:
+        exe = pathlib.Path(td) / "host"
+        subprocess.run(
+            [
+                "gcc",
+                "-O2",
+                f"-I{fmi_headers_dir()}",
+                str(NATIVE / "host" / "fmi2_host.c"),
+                "-o",
+                str(exe),
+                "-ldl",
+            ],
+            check=True,
+        )
+        prm = native_params(case, model, substep, integrator)
+        fmu, vr, (reals, _), d, md = open_native(path, prm)
+        fmu.terminate()
+        fmu.freeInstance()
+        args = [str(exe), d, md.coSimulation.modelIdentifier, md.guid, str(int(round(seconds / H)))]
+        for k, v in prm.items():
+            args.append(
+                f"b{vr[k]}={int(v)}"
+                if isinstance(v, bool)
+                else f"i{vr[k]}={v}"
+                if isinstance(v, int)
+                else f"r{vr[k]}={float(v)!r}"
+            )
+        if case == "grasp":
+            q = np.array([prm[f"q0[{i + 1}]"] for i in range(5)])
+            th = -math.radians(60.0)
+            f = K_HANDLE * th / 0.1 * np.array([0.0, -math.sin(th), math.cos(th)]) + np.array(
+                [-4.0, 0.0, 0.0]
+            )
+            fingers = np.array([0.0, 0.0, 0.1 * 9.81]) if model == "contact" else np.zeros(3)
+            tau = pull_inputs(q, f) + ARM.position_jacobian(q).T @ fingers
+            args += [f"r{vr[f'tau[{i + 1}]']}={tau[i]!r}" for i in range(5)] + [f"b{vr['grasp']}=1"]
+        args += ["each"] + [f"o{r}" for r in reals]
+        proc = subprocess.run(args, capture_output=True, text=True, check=True)
+        wall = float(next(ln.split()[1] for ln in proc.stderr.splitlines() if ln.startswith("wall ")))
+        cpu = float(next(ln.split()[1] for ln in proc.stderr.splitlines() if ln.startswith("cpu ")))
+    return wall / seconds, cpu / seconds
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per case")
     ap.add_argument("--substep", type=float, default=1e-3, help="RK4 sub-step (s)")
+    ap.add_argument("--no-pinocchio", action="store_true", help="only the native plant")
     args = ap.parse_args(argv)
     global ARM
     ARM = robot.ArmModel()
     fmu2, _ = build_door_fmus(REPO / "fmus")
+    native, _ = build_native_fmus(REPO / "fmus")
+    try:
+        load = " (load average {:.2f} {:.2f} {:.2f})".format(*os.getloadavg())
+    except OSError:
+        load = ""
     print(
-        f"DoorRobot.fmu, communication step {H * 1e3:g} ms, RK4 sub-step {args.substep * 1e3:g} ms, "
-        f"{args.seconds:g} s simulated per case"
+        f"communication step {H * 1e3:g} ms, sub-step {args.substep * 1e3:g} ms, "
+        f"{args.seconds:g} s simulated per case, {os.cpu_count()} cores{load}"
     )
-    print(f"{'case':<14}{'layer':<42}{'wall s / sim s':>16}{'x real time':>14}")
+    print(
+        f"{'case':<14}{'plant / layer':<66}{'wall s/sim s':>13}{'x real time':>12}{'CPU s/sim s':>13}{'x (CPU)':>9}"
+    )
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
-        rows = [
-            ("fmpy, doStep only", run_fmu(fmu2, args.seconds, args.substep, case, None)),
-            (
-                "fmpy, doStep + all outputs (fmpy get*)",
-                run_fmu(fmu2, args.seconds, args.substep, case, "fmpy"),
-            ),
-            (
-                "fmpy, doStep + all outputs (raw fmi2Get*)",
-                run_fmu(fmu2, args.seconds, args.substep, case, "raw"),
-            ),
-            ("plain Python plant", run_python(args.seconds, args.substep, case)),
-            ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
-        ]
-        for layer, w in rows:
-            print(f"{label:<14}{layer:<42}{w:>16.4f}{1.0 / w:>14.1f}")
+        rows = []
+        if not args.no_pinocchio:
+            rows += [
+                (
+                    "DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only",
+                    run_fmu(fmu2, args.seconds, args.substep, case, None),
+                ),
+                (
+                    "DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)",
+                    run_fmu(fmu2, args.seconds, args.substep, case, "fmpy"),
+                ),
+                (
+                    "DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)",
+                    run_fmu(fmu2, args.seconds, args.substep, case, "raw"),
+                ),
+                ("plain Python plant", run_python(args.seconds, args.substep, case)),
+                ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
+            ]
+        for model, integ, iname in (
+            ("contact", 2, "RK4"),
+            ("contact", 0, "implicitfast"),
+            ("ideal", 2, "RK4"),
+            ("ideal", 0, "implicitfast"),
+        ):
+            tag = f"DoorRobotNative.fmu ({model}, {iname})"
+            # best of 3 (the native runs are short; a shared machine scatters single runs)
+            (w, ok) = min(
+                run_native(native, args.seconds, args.substep, case, model, None, integ) for _ in range(3)
+            )
+            rows.append((f"{tag}, fmpy, doStep only", w))
+            (w, ok) = min(
+                run_native(native, args.seconds, args.substep, case, model, "raw", integ) for _ in range(3)
+            )
+            rows.append((f"{tag}, fmpy, doStep + all outputs", w))
+            if case == "grasp" and not ok:
+                print(f"  ({tag}: the open-loop pull worked the lever out of the pads)")
+            rows.append(
+                (
+                    f"{tag}, plain C host, doStep + all outputs",
+                    min(run_c_host(native, args.seconds, args.substep, case, model, integ) for _ in range(3)),
+                )
+            )
+        for layer, (w, c) in rows:
+            print(f"{label:<14}{layer:<66}{w:>13.4f}{1.0 / w:>12.1f}{c:>13.4f}{1.0 / max(c, 1e-9):>9.1f}")
 
 
 if __name__ == "__main__":

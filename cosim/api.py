@@ -10,9 +10,9 @@ from pathlib import Path
 
 from .checks import check_system_memory
 from .errors import ScenarioError
-from .outdir import REPORT_BYTES, check_output_folder, results_bytes
 from .master import Master, Outcome
 from .observers import Observer
+from .outdir import REPORT_BYTES, check_output_folder, results_bytes
 from .results import Results, update_metrics
 from .run_files import RunFiles
 from .scenario import LoadedScenario, load_scenario
@@ -289,6 +289,7 @@ def fmu_scenario(
     """Write ``folder/scenario.yaml`` running one FMU on its default experiment, recording
     every output; return its path (it reruns with ``cosim run``)."""
     import yaml
+
     from .components.fmu_description import read_description
 
     path = Path(fmu).resolve()

@@ -117,3 +117,13 @@ variants:
     components:
       plant:
         fmu: ../fmus/DoorRobot.fmu
+  native:
+    description: the native MuJoCo plant (FMI 2.0, C, no Python at run time), model-based control
+    components:
+      plant:
+        fmu: ../fmus/DoorRobotNative.fmu
+  native_fmi3:
+    description: the native MuJoCo plant's FMI 3.0 build, model-based control
+    components:
+      plant:
+        fmu: ../fmus/DoorRobotNative3.fmu

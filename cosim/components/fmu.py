@@ -18,19 +18,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from fmpy import calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
 )
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
-from fmpy import calloc, free
 
-from ..checks import value_problem
 from .. import breadcrumb as _bc
 from ..breadcrumb import CRUMB as _CRUMB
+from ..checks import value_problem
 from ..errors import ComponentError, FmuRefused, ScenarioError
 from ..ports import (
     BINARY,

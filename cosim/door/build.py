@@ -131,9 +131,16 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     os.replace(tmp, fmu)
 
 
-@produces(*(name for name, _, _ in FMUS), "ThirdPartyDoorRobot.fmu")
+@produces(
+    *(name for name, _, _ in FMUS),
+    "ThirdPartyDoorRobot.fmu",
+    "DoorRobotNative.fmu",
+    "DoorRobotNative3.fmu",
+)
 def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -> list[pathlib.Path]:
-    """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale.
+    """Build ``DoorRobot.fmu`` and ``DoorRobot3.fmu`` into out_dir when missing or stale (and the
+    native ``DoorRobotNative.fmu`` / ``DoorRobotNative3.fmu``, see ``cosim.door.native.build``,
+    and the renamed ``ThirdPartyDoorRobot.fmu`` of scenarios/swap_plant.yaml).
 
     The door application's one FMU builder (entry point ``door`` in the group
     ``cosim.fmu_builders``; ``produces`` lists the files it writes).
@@ -153,7 +160,12 @@ def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -
     from .thirdparty import build_thirdparty_plant  # scenarios/swap_plant.yaml's renamed plant
 
     build_thirdparty_plant(result[0], out_dir / "ThirdPartyDoorRobot.fmu")
-    return result  # the two plant FMUs (tests and benchmarks unpack exactly these)
+    # the native (MuJoCo, C) plant, DoorRobotNative(3).fmu: built beside them, not in the result
+    # (callers unpack the two pythonfmu FMUs); cosim.door.native.build.build_native_fmus returns it
+    from .native.build import build_native_fmus
+
+    build_native_fmus(out_dir, force)
+    return result
 
 
 def main(argv=None):

@@ -85,7 +85,13 @@ def test_builders_come_from_the_registry_and_name_their_files():
     found = builders.builders()
     assert {"door", "examples"} <= set(found)
     assert found["door"].target == "cosim.door.build:build_door_fmus"
-    assert set(found["door"].produces) == {"DoorRobot.fmu", "DoorRobot3.fmu", "ThirdPartyDoorRobot.fmu"}
+    assert set(found["door"].produces) == {
+        "DoorRobot.fmu",
+        "DoorRobot3.fmu",
+        "ThirdPartyDoorRobot.fmu",
+        "DoorRobotNative.fmu",
+        "DoorRobotNative3.fmu",
+    }
     assert {"MassSpringDamper.fmu", "MassSpringDamper3.fmu", "DoorRobot.fmu"} <= builders.built_file_names()
 
 
