@@ -132,7 +132,7 @@ def _metrics(metrics_fn, results: Results, sc, outcome: Outcome, name: str) -> t
 
 
 def run_scenario(
-    path: str | Path,
+    path: str | Path | dict | LoadedScenario,
     variant: str | None = None,
     out: str | Path | None = None,
     progress: bool = True,
@@ -146,11 +146,18 @@ def run_scenario(
     is written to ``out/report.html`` afterwards, even when a run failed part-way.
     ``overrides`` (a partial scenario) applies on top of every variant and is recorded in
     each run.json. ``observers`` watch every variant's run (see ``cosim.observers``).
-    An ``.fmu`` file instead of a scenario runs that FMU on its own (see :func:`run_fmu`).
+    An ``.fmu`` file instead of a scenario runs that FMU on its own (see :func:`run_fmu`); a dict
+    is a scenario built in code (``cosim.load_scenario(data, folder)`` resolves its paths
+    elsewhere than the working directory).
     """
-    if is_fmu_file(path):
+    if isinstance(path, LoadedScenario):
+        loaded = path
+    elif isinstance(path, dict):
+        loaded = load_scenario(path)  # relative paths in it: against the working directory
+    elif is_fmu_file(path):
         return run_fmu(path, out=out, progress=progress, report=report, overrides=overrides)
-    loaded = load_scenario(path)
+    else:
+        loaded = load_scenario(path)
     if overrides:
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)

@@ -176,7 +176,7 @@ class Simulation:
 
 
 def open_system(
-    scenario: str | Path | LoadedScenario, variant: str | None = None, out: str | Path | None = None
+    scenario: str | Path | dict | LoadedScenario, variant: str | None = None, out: str | Path | None = None
 ) -> Simulation:
     """An initialized :class:`Simulation` of one variant; ``out`` also writes its run files."""
     loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)

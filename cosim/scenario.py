@@ -410,15 +410,36 @@ def _valid_keys_hint(parent: tuple) -> str:
     return "; valid keys: " + ", ".join(model.model_fields)
 
 
-def load_scenario(path: str | Path) -> LoadedScenario:
-    """Read, validate and merge a scenario file; raise ScenarioError with file:line on problems."""
-    from .osp import is_osp
+class DataSource:
+    """A scenario given as a dict (built in code, e.g. in a notebook): the same interface as
+    :class:`YamlSource`; places in messages are dotted key paths instead of file lines."""
 
-    if Path(path).suffix.lower() in (".ssp", ".ssd") or is_osp(Path(path)):  # SSP / OSP run on its own
-        from .ssp import load_ssp_scenario
+    def __init__(self, data: dict, folder: str | Path = "."):
+        self.path = Path(folder).resolve() / "<scenario dict>"
+        self.data = copy.deepcopy(data)
+        self.text = json.dumps(data, sort_keys=True, default=str)
 
-        return load_ssp_scenario(path)
-    source = YamlSource(Path(path))
+    def line(self, path) -> int | None:
+        return None
+
+    def where(self, path) -> str:
+        keys = ".".join(str(k) for k in path)
+        return f"scenario dict{' at ' + keys if keys else ''}"
+
+
+def load_scenario(path: str | Path | dict, folder: str | Path = ".") -> LoadedScenario:
+    """Read, validate and merge a scenario file (or a scenario dict, whose relative paths are
+    resolved against ``folder``); raise ScenarioError with file:line on problems."""
+    if isinstance(path, dict):
+        source: YamlSource | DataSource = DataSource(path, folder)
+    else:
+        from .osp import is_osp
+
+        if Path(path).suffix.lower() in (".ssp", ".ssd") or is_osp(Path(path)):  # SSP / OSP alone
+            from .ssp import load_ssp_scenario
+
+            return load_ssp_scenario(path)
+        source = YamlSource(Path(path))
     data = source.data
     if not isinstance(data, dict):
         raise ScenarioError(

@@ -1,5 +1,7 @@
 """The notebook API: an interactive handle on the same System and Master, DataFrames, HTML."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -102,3 +104,22 @@ def test_results_as_dataframe_and_run_as_html(scenario, tmp_path):
     np.testing.assert_array_equal(frame["m1.x"].to_numpy(), run.results["m1.x"])
     html = run._repr_html_()
     assert "completed" in html and "base" in html and "50 steps" in html
+
+
+def test_a_scenario_built_in_code_runs_like_its_file(scenario, tmp_path, msd2_fmu):
+    import yaml
+
+    data = yaml.safe_load(scenario.read_text())  # the same scenario, as a dict
+    data["components"]["m1"]["fmu"] = data["components"]["m2"]["fmu"] = str(msd2_fmu)
+    [from_dict] = run_scenario(data, out=tmp_path / "d", progress=False, report=False)
+    [from_file] = run_scenario(scenario, out=tmp_path / "f", progress=False, report=False)
+    np.testing.assert_array_equal(from_dict.results["m2.x"], from_file.results["m2.x"])
+    assert json.loads((from_dict.folder / "run.json").read_text())["scenario"]["file"].endswith(
+        "<scenario dict>"
+    )
+    with cosim.open_system(data) as sim:
+        sim.step(5)
+        assert sim["m1.x"] == from_file.results["m1.x"][5]
+    data["components"]["m1"]["parameters"]["k"] = "stiff"
+    with pytest.raises(ScenarioError, match="scenario dict.*parameter 'k': expected a number"):
+        run_scenario(data, out=tmp_path / "bad", progress=False, report=False)
