@@ -37,9 +37,9 @@ def _cmd_run(args) -> int:
     overrides: dict = {}
     for assignment in args.set or []:
         overrides = deep_merge(overrides, parse_assignment(assignment))
-    if args.timeout is not None:
+    if getattr(args, "timeout", None) is not None:
         overrides = deep_merge(overrides, {"timeout": args.timeout})
-    if args.isolate:
+    if getattr(args, "isolate", False):
         from .components import factory
 
         factory.ISOLATE_ALL = True
@@ -49,14 +49,14 @@ def _cmd_run(args) -> int:
         runs = run_fmu(
             args.scenario,
             out=args.out,
-            stop=args.stop,
-            step=args.step,
+            stop=getattr(args, "stop", None),
+            step=getattr(args, "step", None),
             progress=not args.no_progress,
             report=not args.no_report,
             overrides=overrides or None,
         )
     else:
-        for key, value in (("stop", args.stop), ("step", args.step)):
+        for key, value in (("stop", getattr(args, "stop", None)), ("step", getattr(args, "step", None))):
             if value is not None:
                 overrides = deep_merge(overrides, {"time": {key: value}})
         runs = run_scenario(

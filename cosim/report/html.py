@@ -170,7 +170,7 @@ def _banner(results: ResultsFolder, verdicts: dict[str, Verdict]) -> str:
             continue
         if verdict.level == BAD:
             why = [f"{_where(v)} — {v.meta.get('stop_reason') or 'no reason recorded'}"]
-            if v.status == "running":
+            if v.status in ("running", "incomplete"):
                 why = [f"{_where(v)} — {verdict.reasons[0]}"]
             why += [p for p in v.problems]
         else:

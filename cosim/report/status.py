@@ -67,9 +67,7 @@ def classify(
         return Verdict(BAD, "failed", (f"failed{where}: {reason or 'no reason recorded'}",))
     if status == "interrupted":
         return Verdict(BAD, "interrupted", (f"interrupted{where}: {reason or 'by the user'}",))
-    if status == "incomplete":  # run.json said 'running' and its writer is gone (cosim.run_files)
-        return Verdict(BAD, "stopped unexpectedly", (f"stopped unexpectedly{where}: {reason}",))
-    if status == "running":
+    if status in ("running", "incomplete"):  # incomplete: 'running' and its writer is gone
         last = f" (last recorded t = {at:g} s)" if at is not None else ""
         return Verdict(
             BAD,

@@ -122,7 +122,7 @@ def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3
                 "m1": {"fmu": str(fmu), "isolation": iso, "parameters": {"k": 4.0}},
                 "m2": {"fmu": str(fmu), "isolation": iso},
             },
-            "connections": ["m1.x -> m2.F"],
+            "connections": [{"from": "m1.x", "to": "m2.F", "unit_conversion": False}],  # m drives N
             "events": [{"at": 0.2, "set": {"m1.k": 9.0, "m2.c": 0.5}}],
         }
         import yaml
