@@ -17,7 +17,8 @@ from .ports import split_element
 
 
 def _split_map(ports: dict[str, str]):
-    whole, elements = {}, {}
+    whole: dict[str, str] = {}
+    elements: dict[str, dict[int, str]] = {}
     for alias, own in ports.items():
         base, index = split_element(alias)
         if index is None:

@@ -154,7 +154,7 @@ def run_scenario(
     if overrides:
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
-    names = [variant] if variant is not None else (list(loaded.variants) or [None])
+    names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
     systems = build_systems(loaded, names)  # fail on bad input before anything runs
     check_output_folder(
         out,
@@ -187,7 +187,7 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
 
 def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list[str]:
     """One summary line per variant, after building every variant's system."""
-    names = variants if variants is not None else (list(loaded.variants) or [None])
+    names: list[str | None] = variants if variants is not None else (list(loaded.variants) or [None])
     summaries = []
     for v, system in build_systems(loaded, names).items():
         summaries.append(

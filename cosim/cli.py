@@ -345,9 +345,9 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     finally:  # main() may be called in-process (tests, notebooks)
         watchdog.HARD_STOP = False
-        for sig, handler in saved.items():
+        for sig, previous in saved.items():
             try:
-                _signal.signal(sig, handler)
+                _signal.signal(sig, previous)
             except (ValueError, TypeError):
                 pass
 

@@ -183,7 +183,8 @@ def _connections(root, file, components, mds) -> list:
                 )
             functions[f.get("name")] = (float(f.get("factor", 1.0)), float(f.get("offset", 0.0)))
     out = []
-    fin, fout = {}, {}
+    fin: dict[str, list[str]] = {}  # function name -> its input / output ends
+    fout: dict[str, list[str]] = {}
     for c in conns:
         if not isinstance(c.tag, str):
             continue

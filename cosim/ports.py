@@ -230,7 +230,7 @@ def coerce_value(fmi_type: str, value):
         return bool(value)
     if info.dtype == INTEGER:
         if isinstance(value, str):
-            v = (
+            n = (
                 int(value.strip(), 0)
                 if value.strip().lower().startswith(("0x", "-0x"))
                 else int(value.strip())
@@ -238,12 +238,14 @@ def coerce_value(fmi_type: str, value):
         elif isinstance(value, float):
             if not value.is_integer():
                 raise ValueError(f"{value!r} is not an integer")
-            v = int(value)
+            n = int(value)
         else:
-            v = int(value)
-        if info.lo is not None and not (info.lo <= v <= info.hi):
-            raise ValueError(f"{v} is out of range for {fmi_type} [{info.lo}, {info.hi}]")
-        return v
+            n = int(value)
+        if info.lo is not None:
+            assert info.hi is not None  # integer types carry both bounds
+            if not (info.lo <= n <= info.hi):
+                raise ValueError(f"{n} is out of range for {fmi_type} [{info.lo}, {info.hi}]")
+        return n
     if info.dtype == STRING:
         return "" if value is None else str(value)
     if info.dtype == BINARY:
@@ -264,9 +266,12 @@ def connection_problem(src: Port, dst: Port) -> str | None:
     a, b = src.info, dst.info
     if a.dtype != b.dtype:
         return f"{src.type_name} cannot drive {dst.type_name}"
-    if a.dtype == INTEGER and a is not PY_INTEGER and not (b.lo <= a.lo and a.hi <= b.hi):
-        return (
-            f"{src.type_name} values [{a.lo}, {a.hi}] do not all fit {dst.type_name} "
-            f"[{b.lo}, {b.hi}]; connect it to an input of a type at least as wide"
-        )
+    if a.dtype == INTEGER and a is not PY_INTEGER:
+        # every integer TypeInfo (TYPES, PY_INTEGER) carries both bounds
+        assert a.lo is not None and a.hi is not None and b.lo is not None and b.hi is not None
+        if not (b.lo <= a.lo and a.hi <= b.hi):
+            return (
+                f"{src.type_name} values [{a.lo}, {a.hi}] do not all fit {dst.type_name} "
+                f"[{b.lo}, {b.hi}]; connect it to an input of a type at least as wide"
+            )
     return None

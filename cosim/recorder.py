@@ -97,8 +97,10 @@ class Recorder(Observer):
         row = self.rows
         bus.take(self.index, out=self.data[row])
         if self._has_wide:
+            assert self.wide_bus is not None  # given with any wide column
             self.wide_bus.take(self._wide_index, out=self.wide_data[row])
         if self._has_object:
+            assert self.object_bus is not None  # given with any object column
             self.object_bus.take(self._object_index, out=self.object_data[row])
         self.ticks[row] = tick
         self.rows = row + 1
@@ -107,8 +109,10 @@ class Recorder(Observer):
         row = self.rows  # the body of ``record``, inlined: this runs every step
         bus.take(self.index, out=self.data[row])
         if self._has_wide:
+            assert self.wide_bus is not None  # given with any wide column
             self.wide_bus.take(self._wide_index, out=self.wide_data[row])
         if self._has_object:
+            assert self.object_bus is not None  # given with any object column
             self.object_bus.take(self._object_index, out=self.object_data[row])
         self.ticks[row] = k
         self.rows = row + 1

@@ -372,7 +372,8 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
     meta = effective_status(meta)  # a killed run's 'running' reads as 'incomplete'
 
     signals = path / "signals.csv"
-    time, data = np.empty(0), []
+    time = np.empty(0)
+    data: list = []
     names: list[str] = []
     types = {
         n: s.get("type", "")

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
     from .recorder import Recorder
     from .scenario import LoadedScenario
     from .system import System
+    from .watchdog import Watchdog
 
 log = logging.getLogger("cosim")
 
@@ -71,14 +72,16 @@ def is_resource_error(exc: BaseException) -> bool:
 
 def describe_os_error(exc: OSError, what: str) -> str:
     where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
-    hint = {
+    hints: dict[int | None, str] = {
         errno.ENOSPC: "the disk is full",
         errno.EDQUOT: "the disk quota is exceeded",
         errno.EACCES: "permission denied",
         errno.EPERM: "permission denied",
         errno.EROFS: "the file system is read-only",
-    }.get(exc.errno, exc.strerror or str(exc))
-    return f"cannot {what}{where}: {hint} [{errno.errorcode.get(exc.errno, exc.errno)}]"
+    }
+    hint = hints.get(exc.errno, exc.strerror or str(exc))
+    code = errno.errorcode.get(exc.errno, exc.errno)  # type: ignore[arg-type]  # errno may be None: the default
+    return f"cannot {what}{where}: {hint} [{code}]"
 
 
 def rss_mb(pid: int | str = "self") -> float:
@@ -140,7 +143,7 @@ class RunFiles(Observer):
         self._last_check = 0.0
         self._pending: ComponentError | None = None  # set by the watchdog thread
         self._raised: ComponentError | None = None
-        self._watchdog = None
+        self._watchdog: Watchdog | None = None
         self._rss_warned = True  # until start
         self._csv = self.folder / "signals.csv"
         import pyarrow.csv  # noqa: F401  (imported here, not inside the timed run)
@@ -175,14 +178,15 @@ class RunFiles(Observer):
         self._start_watchdog(system)
 
     def _start_csv(self) -> None:
+        assert self.system is not None, "set by start"
         n = len(self.system.record_names)
         write_signals(self._csv, np.empty(0), self.system.record_names, np.empty((0, n)))
         self._written = 0
 
     def _start_watchdog(self, system: System) -> None:
         sc = system.scenario
-        timeouts = {
-            name: spec.timeout
+        timeouts: dict[str, float] = {
+            name: spec.timeout  # type: ignore[misc]  # only truthy timeouts (the getattr filter below)
             for name, spec in sc.components.items()
             if getattr(spec, "timeout", None) and getattr(spec, "isolation", None) != "process"
         }
@@ -280,6 +284,7 @@ class RunFiles(Observer):
 
     def _times(self, ticks: np.ndarray) -> np.ndarray:
         sysm = self.system
+        assert sysm is not None, "set by start"
         tm = sysm.scenario.time
         times = tm.start + ticks * tm.step
         if len(times) and ticks[-1] == sysm.n_steps:
@@ -295,6 +300,7 @@ class RunFiles(Observer):
             return
         ticks, data = rec.ticks[lo:hi], rec.columns(lo, hi)  # one typed column per signal
         part = self.folder / ".signals.part"
+        assert self.system is not None, "set by start"
         try:
             write_signals(part, self._times(ticks), self.system.record_names, data)
             blob = part.read_bytes()
@@ -361,7 +367,7 @@ class RunFiles(Observer):
             outcome.status = "failed"
             outcome.stop_reason = self.resource_error
             outcome.error_where = f"results folder {self.folder}"
-            outcome.resource_error = self.resource_error
+            outcome.resource_error = self.resource_error  # type: ignore[attr-defined]  # ad hoc, read with getattr
         self.meta.update(
             self._end_meta(
                 outcome.status,
@@ -381,12 +387,13 @@ class RunFiles(Observer):
                     raise
                 self.resource_error = describe_os_error(exc, "write run.json")
                 outcome.status, outcome.stop_reason = "failed", self.resource_error
-                outcome.resource_error = self.resource_error
+                outcome.resource_error = self.resource_error  # type: ignore[attr-defined]  # ad hoc, read with getattr
                 self.meta.update(status="failed", stop_reason=self.resource_error)
         if self.resource_error:
             log.error("%s", self.resource_error)
 
     def _end_meta(self, status, reason, where, stopped_at, wall, steps=None) -> dict:
+        assert self.system is not None, "set by start"
         tm = self.system.scenario.time
         sim_time = stopped_at - tm.start
         return {

@@ -12,6 +12,7 @@ import hashlib
 import json
 import math
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -353,7 +354,7 @@ class LoadedScenario:
         return new
 
 
-def bool_hint(err: dict) -> str:
+def bool_hint(err: Mapping[str, Any]) -> str:
     """A hint for a YAML 1.1 boolean (``off``, ``yes``...) where text or a list was expected."""
     if isinstance(err.get("input"), bool) and err["type"] in ("string_type", "list_type", "dict_type"):
         return " (YAML reads unquoted yes/no/on/off/true/false as booleans; quote it: 'off')"
@@ -388,7 +389,7 @@ def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ())
     return cap_lines(lines)
 
 
-_KEYS = {
+_KEYS: dict[tuple, type[BaseModel]] = {
     (): Scenario,
     ("time",): TimeSpec,
     ("report",): ReportSpec,

@@ -32,8 +32,12 @@ import shutil
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 from .errors import ScenarioError
+
+if TYPE_CHECKING:
+    from .yamlsource import YamlSource
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -503,10 +507,12 @@ def load_ssp_scenario(path, step: float | None = None):
     }
     if step is not None:
         data["time"]["step"] = step
-    source = _SspSource(path, data)
-    source.data = merge_into_scenario(data, path.parent)
+    ssp_source = _SspSource(path, data)
+    ssp_source.data = merge_into_scenario(data, path.parent)
+    # _SspSource duck-types YamlSource (path, data, where); it is not a subclass
+    source = cast("YamlSource", ssp_source)
     try:
-        base = Scenario.model_validate(source.data)
+        base = Scenario.model_validate(ssp_source.data)
     except ValidationError as exc:
         raise ScenarioError(_format_errors(exc, source)) from None
     return LoadedScenario(source, base, {})

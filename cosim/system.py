@@ -10,7 +10,7 @@ from __future__ import annotations
 import fnmatch
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -19,7 +19,11 @@ from .components import Component, build_component
 from .components.fmu_description import closest
 from .errors import ScenarioError
 from .ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_problem, split_element
-from .scenario import CONNECTION, LoadedScenario, Scenario
+from .scenario import CONNECTION, ConnectionSpec, LoadedScenario, Scenario
+
+if TYPE_CHECKING:
+    from .components.fmu import FmuComponent
+    from .components.isolated import IsolatedFmu
 
 
 @dataclass
@@ -192,12 +196,11 @@ def _connections(sc: Scenario, comps, loaded: LoadedScenario) -> list[Connection
     result: list[Connection] = []
     driven: dict[tuple[str, str, int], Connection] = {}
     problems: list[PortNotFound] = []  # all at once: a swapped plant shows every misfit
-    parsed: list[tuple[str, Endpoint, Endpoint, Any]] = []
+    parsed: list[tuple[str, Endpoint, Endpoint, str | ConnectionSpec]] = []
+    item: str | dict[str, Any] | ConnectionSpec
     for i, item in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
         if not isinstance(item, str):
-            from .scenario import ConnectionSpec
-
             item = ConnectionSpec.model_validate(item)
         text = item if isinstance(item, str) else item.text()
         m = CONNECTION.match(text)
@@ -327,7 +330,10 @@ def _check_algebraic_loops(connections: list[Connection], declared_next: dict, l
 
 
 def _select_records(
-    sc: Scenario, loaded, outputs: list[tuple[str, str, int]], inputs: list[tuple[str, str, int]]
+    sc: Scenario,
+    loaded,
+    outputs: list[tuple[str, str, tuple[str, int]]],
+    inputs: list[tuple[str, str, tuple[str, int]]],
 ) -> list[int]:
     """Indices into ``outputs + inputs`` (element name, port name, slot) for the record list."""
     if sc.record is None:
@@ -392,7 +398,7 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                     )
                 port = comp.inputs[name]
                 if comp.kind == "fmu":  # set once, when the event fires (never every step)
-                    comp.check_value(name, value, where)
+                    cast("FmuComponent | IsolatedFmu", comp).check_value(name, value, where)
                     event.actions.append(("parameter", comp, name, value, None))
                     continue
                 problem = value_problem(value, port.fmi_type or port.dtype, port.size, port.is_array)
@@ -411,7 +417,7 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                             "only tunable parameters can change during a run",
                             where=where,
                         )
-                    comp.check_value(name, value, where)
+                    cast("FmuComponent | IsolatedFmu", comp).check_value(name, value, where)
                 else:
                     current = getattr(getattr(comp, "block", None), name, None)
                     if isinstance(current, (int, float, np.ndarray)) and not isinstance(current, bool):
@@ -485,7 +491,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
     cross: dict[str, list[tuple[int, int]]] = {}
     input_slots: dict[tuple[str, str], list[tuple[str, int]]] = {}
     for c in components:
-        idx = {FLOAT_BUS: [], WIDE_BUS: [], OBJECT_BUS: []}
+        idx: dict[str, list[int]] = {FLOAT_BUS: [], WIDE_BUS: [], OBJECT_BUS: []}
         cross[c.name] = []
         driven: dict[str, set[int]] = {}
         for port in c.input_layout():
@@ -528,7 +534,9 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         gathers.append((c, np.asarray(idx[FLOAT_BUS], dtype=np.intp)))
         # an FMU none of whose float-bus inputs is set needs no gather per step
         c.gathers_inputs = c.kind != "fmu" or any(
-            p.bus == FLOAT_BUS for p in c.inputs.values() if p.name in c.driven_inputs
+            p.bus == FLOAT_BUS
+            for p in c.inputs.values()
+            if p.name in cast("dict[str, set[int]]", c.driven_inputs)
         )
 
     slot_names = [""] * offset[FLOAT_BUS]
@@ -572,7 +580,8 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
                     target = buses[port.bus]
                     if port.fmi_type == "UInt64":
                         target = wide_bus.view(np.uint64)
-                    c._const_slots[port.name] = (target, [s for _, s in input_slots[(c.name, port.name)]])
+                    in_slots = [s for _, s in input_slots[(c.name, port.name)]]
+                    cast("FmuComponent | IsolatedFmu", c)._const_slots[port.name] = (target, in_slots)
     not_carried = {
         c.name: list(getattr(c, "not_carried", [])) for c in components if getattr(c, "not_carried", None)
     }

@@ -49,7 +49,9 @@ class Watchdog(threading.Thread):
         self.timeouts = {k: v for k, v in timeouts.items() if v}
         self.wall_limit = wall_limit
         self.on_flag, self.on_hang = on_flag, on_hang
-        self.main_ident = threading.main_thread().ident
+        ident = threading.main_thread().ident
+        assert ident is not None  # the main thread is always started
+        self.main_ident: int = ident
         shortest = min([*self.timeouts.values(), wall_limit or 1.0, 1.0])
         self.poll = max(0.005, min(0.05, shortest / 10))
         self._stop_event = threading.Event()

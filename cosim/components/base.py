@@ -35,6 +35,8 @@ class Component:
     kind = ""
     #: the reason, once the component asked to end the simulation (checked after every step)
     stop_request: str | None = None
+    #: set by System (False: an FMU none of whose float-bus inputs is driven); read with a default
+    gathers_inputs: bool
 
     def __init__(self, name: str, every: int = 1):
         self.name = name
@@ -53,8 +55,10 @@ class Component:
         self.object_bus: np.ndarray | None = None
         self.wide_in: np.ndarray | None = None
         self.object_in: np.ndarray | None = None
-        self._wide_gather = self._object_gather = None
-        self._cross_pos = self._cross_src = None
+        self._wide_gather: np.ndarray | None = None
+        self._object_gather: np.ndarray | None = None
+        self._cross_pos: np.ndarray | None = None
+        self._cross_src: np.ndarray | None = None
         #: port name -> 0-based elements driven by a connection (None: every input, every step)
         self.driven_inputs: dict[str, set[int]] | None = None
         #: outputs to read after each step (None: all)
@@ -122,11 +126,15 @@ class Component:
 
     def gather_side_inputs(self) -> None:
         """Wide and object inputs from their buses (the float inputs are gathered by the algorithm)."""
+        assert self._wide_gather is not None and self._object_gather is not None  # set by bind_side
         if len(self._wide_gather):
+            assert self.wide_bus is not None and self.wide_in is not None
             self.wide_bus.take(self._wide_gather, out=self.wide_in)
             if self._cross_pos is not None:
+                assert self.bus is not None
                 self.wide_in[self._cross_pos] = self.bus[self._cross_src]
         if len(self._object_gather):
+            assert self.object_bus is not None and self.object_in is not None
             self.object_bus.take(self._object_gather, out=self.object_in)
 
     def bind(self, bus: np.ndarray, out_start: int, in_buf: np.ndarray) -> None:

@@ -253,7 +253,7 @@ class FmuComponent(Component):
         if port is None:
             base, index = split_element(key)
             port = self._settable.get(base) if index is not None else None
-            if port is None or not (1 <= index <= port.size):
+            if port is None or index is None or not (1 <= index <= port.size):
                 raise KeyError(key)
         whole = index is None
         flat = value
@@ -598,9 +598,9 @@ class FmuComponent(Component):
             (t.fn, t.args, t if t.mode else None, t.name) for t in self._pulls + self._obj_pulls
         )
         if not self._push_plan:
-            self.push_inputs = self._push_nothing
+            self.push_inputs = self._push_nothing  # type: ignore[method-assign]  # per-instance fast path
         if not self._pull_plan:
-            self.pull_outputs = self._push_nothing
+            self.pull_outputs = self._push_nothing  # type: ignore[method-assign]  # per-instance fast path
 
     def _push_nothing(self) -> None:
         pass

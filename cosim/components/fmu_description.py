@@ -248,9 +248,9 @@ def fmu_interface(md) -> FmuInterface:
     """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``,
     an FMI 3 array variable (``<Dimension>``) one port of size prod(dims) with one value
     reference (dimensions from structural parameters use their start values)."""
-    groups: dict[str, dict[int, object]] = {}
-    scalars: dict[str, object] = {}
-    arrays: dict[str, object] = {}
+    groups: dict[str, dict[int, Any]] = {}  # fmpy ScalarVariable objects
+    scalars: dict[str, Any] = {}
+    arrays: dict[str, Any] = {}
     not_carried: list[NotCarried] = []
     structural: dict[str, object] = {}
     for var in md.modelVariables:

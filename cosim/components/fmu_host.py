@@ -76,7 +76,7 @@ def main() -> None:
     log.addHandler(collect)
     log.setLevel(logging.INFO)
     log.propagate = False
-    comp = None
+    comp: FmuComponent | None = None
 
     def send(tag: bytes, payload: dict | None = None) -> None:
         if payload is None and not collect.records:
@@ -104,6 +104,7 @@ def main() -> None:
         if tag == b"S":
             t = ctrl[CTRL_T]
             CRUMB[1] = t
+            assert comp is not None  # the parent sends 'init' before any step
             try:
                 comp.push_inputs()
                 comp.do_step(t, ctrl[CTRL_DT])
@@ -135,8 +136,10 @@ def main() -> None:
                 CRUMB[1] = msg["t0"]
                 comp.initialize(msg["t0"], msg["t_stop"])
             elif op == "start":
+                assert comp is not None  # after 'init'
                 comp.start(msg["t0"])
             elif op == "set":
+                assert comp is not None  # after 'init'
                 comp.set_value(msg["name"], msg["value"])
             elif op == "terminate":  # then wait for the next run's init (or EOF: exit)
                 if comp is not None:

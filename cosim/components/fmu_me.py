@@ -28,6 +28,7 @@ import shutil
 import zipfile
 from ctypes import POINTER, byref, c_uint
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -163,8 +164,8 @@ class FmuMEComponent(Component):
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._last_message = ""
         self._t = 0.0
-        self.fmu = None
-        self.solver = None
+        self.fmu: Any = None  # fmpy FMU2Model / FMU3Model (their methods differ by version)
+        self.solver: Any = None  # a solvers.make_solver result (only CVode has stop_at_targets)
         self._unzipdir = None
         self.n_events = 0
         self.event_times: list[float] = []  # time, state and step events during the run
@@ -310,6 +311,7 @@ class FmuMEComponent(Component):
 
     def _prepare(self, t0: float) -> None:
         """Raw function pointers, transfers, the solver."""
+        assert self.bus is not None and self.in_buf is not None  # bound before start
         f = self.fmu._functions
         p = "fmi3" if self.fmi3 else "fmi2"
         table = _FMI3 if self.fmi3 else _FMI2
@@ -353,7 +355,7 @@ class FmuMEComponent(Component):
                     self.in_buf[start : start + len(vrs)],
                 )
             )
-        self._last_in = None
+        self._last_in: bytes | None = None
         self._discrete_inputs = any(q.dtype != REAL for q in self.inputs.values())
         self._inputs_changed = False
         self._completed = (
@@ -385,6 +387,7 @@ class FmuMEComponent(Component):
     def push_inputs(self) -> None:
         if not self._pushes:
             return
+        assert self.in_buf is not None  # bound before start
         snapshot = self.in_buf.tobytes()  # cheaper than array_equal for a few values
         if snapshot == self._last_in:
             return

@@ -64,7 +64,7 @@ class _Host:
         self.mm = mmap.mmap(self.fd, size, mmap.MAP_SHARED)
         self.proc: subprocess.Popen | None = None
         self.r = self.w = -1
-        self.poll = None
+        self.poll: select.poll | None = None
         self.runs = 0
 
     def alive(self) -> bool:
@@ -152,6 +152,7 @@ class IsolatedFmu(Component):
     """An FMU stepped through a host process; same ports, parameters and metadata as in-process."""
 
     kind = "fmu"
+    _poll: select.poll  # set by _spawn, before any call to the host
 
     def __init__(
         self,
@@ -175,7 +176,7 @@ class IsolatedFmu(Component):
         self.timeout = timeout
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._host: _Host | None = None
-        self._mm = None
+        self._mm: mmap.mmap | None = None
         self._fd = -1
         self._r = self._w = -1
         self._t = 0.0
@@ -220,7 +221,9 @@ class IsolatedFmu(Component):
 
     def _spawn(self) -> None:
         host = self._host
+        assert host is not None  # taken in bind
         if host.alive():  # a pooled host, idle since its last run
+            assert host.poll is not None  # set when it was spawned
             self._r, self._w, self._poll = host.r, host.w, host.poll
             return
         p_r, c_w = os.pipe()  # host -> parent
@@ -260,6 +263,7 @@ class IsolatedFmu(Component):
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 rc = self.proc.wait()
+        assert self._mm is not None  # mapped in bind
         crumb = (ctypes.c_double * 4).from_buffer_copy(self._mm[:32])
         _, in_call = breadcrumb.decode(crumb[0], [])
         if in_call == "idle":
@@ -277,6 +281,7 @@ class IsolatedFmu(Component):
         return f"component {self.name!r} ({self.path.name})"
 
     def _timed_out(self, call: str, limit: float) -> ComponentError:
+        assert self._mm is not None  # mapped in bind
         crumb = (ctypes.c_double * 4).from_buffer_copy(self._mm[:32])
         _, in_call = breadcrumb.decode(crumb[0], [])
         self._kill()
@@ -304,6 +309,7 @@ class IsolatedFmu(Component):
             if deadline is not None:
                 left = deadline - time.monotonic()
                 if left <= 0 or not self._poll.poll(max(1, int(left * 1000))):
+                    assert limit_s is not None  # the deadline comes from it
                     raise self._timed_out(call, limit_s)
             chunk = os.read(self._r, n - len(out))
             if not chunk:
@@ -386,6 +392,7 @@ class IsolatedFmu(Component):
         except BrokenPipeError:
             raise self._crash("step") from None
         if self._wait_ms is not None and not self._poll.poll(self._wait_ms):
+            assert self.timeout is not None  # _wait_ms comes from it
             raise self._timed_out("doStep", self.timeout)
         tag = os.read(self._r, 1)
         if tag != b"K":

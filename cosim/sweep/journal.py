@@ -16,7 +16,6 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import TextIO
 
 FINAL = ("completed", "failed")
 #: columns that differ between two executions of the same runs (timing, placement)
@@ -52,7 +51,7 @@ class Journal:
     def __init__(self, out: Path):
         self.path = Path(out) / "journal.jsonl"
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: TextIO | None = None
+        self._file: int | None = None  # an O_APPEND file descriptor, opened on the first append
 
     def read(self) -> dict[str, dict]:
         """The latest row of every key (a torn last line, from a kill, is skipped)."""

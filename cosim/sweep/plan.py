@@ -17,6 +17,7 @@ import json
 import math
 import zlib
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -166,8 +167,12 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
             where=str(sweep.path),
         )
     points = list(itertools.product(*(spec.grid[p] for p in grid_paths))) if grid_paths else [()]
-    samples = list(range(mc.samples)) if mc else [None]
-    draws = {s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()} for s in samples if s is not None}
+    samples: list[int | None] = list(range(mc.samples)) if mc else [None]
+    draws: dict[int | None, dict[str, Any]] = {
+        s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()}  # type: ignore[union-attr]  # ints only with mc
+        for s in samples
+        if s is not None
+    }
     runs: list[Run] = []
     keys: set[str] = set()
     longest: dict[str, int] = {}  # variant -> most communication steps of any of its runs

@@ -207,9 +207,12 @@ def _format(exc: ValidationError, source: YamlSource) -> str:
         where = source.where(loc)
         if err["type"] == "extra_forbidden":
             parent = loc[:-1]
-            model = {(): SweepSpec, ("monte_carlo",): MonteCarloSpec, ("report",): SweepReportSpec}.get(
-                parent, Distribution if parent[:2] == ("monte_carlo", "parameters") else None
-            )
+            models: dict[tuple, type[BaseModel]] = {
+                (): SweepSpec,
+                ("monte_carlo",): MonteCarloSpec,
+                ("report",): SweepReportSpec,
+            }
+            model = models.get(parent, Distribution if parent[:2] == ("monte_carlo", "parameters") else None)
             hint = f"; valid keys: {', '.join(model.model_fields)}" if model else ""
             lines.append(
                 f"{where}: {'.'.join(map(str, parent)) or '(top level)'}: unknown key {loc[-1]!r}{hint}"

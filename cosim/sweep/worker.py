@@ -82,7 +82,7 @@ def _run(task: dict) -> dict:
         result = run_variant(loaded, task["variant"], folder, progress=False)
         o = result.outcome
         if getattr(o, "resource_error", None):  # not the model's fault: retried on resume
-            raise OSError(errno.ENOSPC, o.resource_error)
+            raise OSError(errno.ENOSPC, o.resource_error)  # type: ignore[attr-defined]  # set by RunFiles
         metrics = dict(result.metrics)
         metrics.pop("completed", None)
         metrics.pop("wall_time_s", None)

@@ -252,8 +252,8 @@ def build_me_fmu(key: str, fmi_version: int, out_dir, cs: bool | None = None) ->
     cc = shutil.which(os.environ.get("CC", "gcc"))
     if cc is None:
         raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
-    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp_name:
+        tmp = Path(tmp_name)
         flags = [
             f"-I{fmi_headers_dir()}",
             f"-I{ME_DIR}",
