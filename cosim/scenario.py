@@ -291,7 +291,7 @@ def deep_merge(base: dict, override: dict) -> dict:
 class LoadedScenario:
     """A validated scenario file: the base, each variant, and where the file lives."""
 
-    def __init__(self, source: YamlSource, base: Scenario, variants: dict[str, Scenario]):
+    def __init__(self, source: YamlSource | DataSource, base: Scenario, variants: dict[str, Scenario]):
         self.source = source
         self.path = source.path.resolve()
         self.folder = self.path.parent
@@ -369,7 +369,7 @@ def cap_lines(lines: list[str], limit: int = MAX_ERROR_LINES) -> str:
     return "\n".join(lines)
 
 
-def _format_errors(exc: ValidationError, source: YamlSource, prefix: tuple = ()) -> str:
+def _format_errors(exc: ValidationError, source: YamlSource | DataSource, prefix: tuple = ()) -> str:
     lines = []
     for err in exc.errors():
         loc = tuple(err["loc"])
