@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import alive, descendants, scenario, spawn
-from conftest import cosim as run_cli
+from fault_helpers import alive, descendants, scenario, spawn
+from fault_helpers import cosim as run_cli
 
 import cosim
 from cosim.api import run_scenario

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import alive, descendants, scenario, spawn
-from conftest import cosim as run_cli
+from fault_helpers import alive, descendants, scenario, spawn
+from fault_helpers import cosim as run_cli
 
 
 @pytest.fixture
