@@ -70,6 +70,15 @@ def _dispatch_log(env, instance, status, category, message) -> None:
 
 _DISPATCH_LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
 
+
+def show_event_value(const_slots: dict, port_name: str, values: list) -> None:
+    """An event set an unconnected input: write its new value into the bus slots that record it."""
+    if port_name in const_slots:
+        target, slots = const_slots[port_name]
+        for slot, v in zip(slots, values):
+            target[slot] = float(v) if target.dtype == np.float64 else v
+
+
 #: Set once an FMU that embeds Python (pythonfmu) has been loaded into this process; the CLI
 #: then ends the process without interpreter finalization (see ``cosim.cli.main``).
 embedded_python_loaded = False
@@ -513,10 +522,7 @@ class FmuComponent(Component):
         port, values = self._resolve(name, value, self.where)
         self._current[port.name] = values
         self._set_port(port, values)
-        if port.name in self._const_slots:
-            target, slots = self._const_slots[port.name]
-            for slot, v in zip(slots, values):
-                target[slot] = float(v) if target.dtype == np.float64 else v
+        show_event_value(self._const_slots, port.name, values)
 
     def _prepare_transfers(self):
         """Batched transfers for what the scenario uses: connected inputs (``driven_inputs``) and

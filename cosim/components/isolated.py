@@ -40,7 +40,7 @@ from .. import breadcrumb
 from ..errors import ComponentError, FmuRefused, ScenarioError
 from ..ports import FLOAT_BUS
 from .base import Component
-from .fmu import FmuComponent
+from .fmu import FmuComponent, show_event_value
 
 PAGE = mmap.PAGESIZE
 CTRL_T, CTRL_DT = 8, 9  # float64 slots of page 0 (0..3 are the host's breadcrumb)
@@ -406,10 +406,7 @@ class IsolatedFmu(Component):
     def set_value(self, name: str, value) -> None:
         self._request({"op": "set", "name": name, "value": value}, "set (event)", self.timeout)
         port, values = self._desc._resolve(name, value, self.where)
-        if port.name in self._const_slots:  # an unconnected input: its recorded slot follows
-            target, slots = self._const_slots[port.name]
-            for slot, v in zip(slots, values):
-                target[slot] = float(v)
+        show_event_value(self._const_slots, port.name, values)
 
     def check_value(self, name: str, value, where: str) -> None:
         self._desc.check_value(name, value, where)
