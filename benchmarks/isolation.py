@@ -1,9 +1,12 @@
 """Per-step cost of ``isolation: process``: a chain of mass-spring-damper FMUs at 1 ms.
 
-The same chain (m1.x -> m2.F -> ... , Jacobi, every output recorded) runs with every FMU in
-process and with every FMU in its own host process. Prints the stepping-loop wall time per
-step (results writing excluded; the host start-up is reported apart) and the added cost per
-isolated FMU per step (target: under 20 us).
+The same chain (m1.x -> m2.F -> ... , every output recorded) runs with every FMU in process and
+with every FMU in its own host process, under both stepping rules: Jacobi (the isolated FMUs
+are all started, then collected, so they step concurrently) and Gauss-Seidel (one after the
+other: a strict ping-pong). The isolated runs are timed with the waiting sides polling for up
+to ``SPIN_S`` before sleeping (the default with a spare core) and with no spinning (what sweep
+workers do). Prints the stepping-loop wall time per step (results writing excluded; the host
+start-up is reported apart) and the added cost per isolated FMU per step (target: under 20 us).
 
     python benchmarks/isolation.py [--fmus 3] [--steps 20000] [--repeat 3]
 """
@@ -19,11 +22,12 @@ from pathlib import Path
 import yaml
 
 from cosim.api import run_variant
+from cosim.components import isolated
 from cosim.scenario import load_scenario
 from cosim.testing import build_msd_fmu
 
 
-def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str) -> Path:
+def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str, algorithm: str) -> Path:
     (folder / "fmus").mkdir(parents=True, exist_ok=True)
     shutil.copy(fmu, folder / "fmus" / fmu.name)
     comps = {
@@ -33,8 +37,11 @@ def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str) -> Pat
     data = {
         "name": f"iso_{isolation}",
         "time": {"start": 0.0, "stop": steps * 0.001, "step": 0.001},
+        "algorithm": algorithm,
         "components": comps,
-        "connections": [f"m{i}.x -> m{i + 1}.F" for i in range(1, n)],
+        "connections": [
+            {"from": f"m{i}.x", "to": f"m{i + 1}.F", "unit_conversion": False} for i in range(1, n)
+        ],
     }
     path = folder / f"{isolation}.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -82,6 +89,20 @@ def pipe_round_trip(n: int = 20000) -> float:
     return dt / n
 
 
+def best(folder: Path, fmu: Path, a, isolation: str, algorithm: str) -> tuple[float, float]:
+    """(loop seconds, start-up seconds), the best of ``a.repeat`` runs."""
+    path = scenario(folder, fmu, a.fmus, a.steps, isolation, algorithm)
+    runs = [timed(path, folder / f"out{i}") for i in range(a.repeat)]
+    return min(r[0] for r in runs), min(r[1] for r in runs)
+
+
+def show(algorithm: str, label: str, res: tuple[float, float], a, extra: str = "") -> None:
+    print(
+        f"{algorithm:12s} {label:24s}: {1e6 * res[0] / a.steps:8.1f} us/step for {a.fmus} FMUs "
+        f"(start-up {res[1]:.2f} s){extra}"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmus", type=int, default=3)
@@ -91,18 +112,19 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         fmu = build_msd_fmu(2, tmp / "build")
-        res = {}
-        for iso in ("none", "process"):
-            path = scenario(tmp / iso, fmu, a.fmus, a.steps, iso)
-            runs = [timed(path, tmp / iso / f"out{i}") for i in range(a.repeat)]
-            loop = min(r[0] for r in runs)
-            res[iso] = (loop, min(r[1] for r in runs))
-            print(
-                f"isolation {iso:8s}: {1e6 * loop / a.steps:8.1f} us/step for {a.fmus} FMUs "
-                f"(start-up {res[iso][1]:.2f} s)"
-            )
-        extra = (res["process"][0] - res["none"][0]) / a.steps / a.fmus
-        print(f"added cost per isolated FMU per step: {1e6 * extra:.1f} us (target < 20 us)")
+        for algorithm in ("jacobi", "gauss-seidel"):
+            base = best(tmp / algorithm / "none", fmu, a, "none", algorithm)
+            show(algorithm, "in process", base, a)
+            for label, spin in ((f"spin {isolated.SPIN_S * 1e6:g} us", isolated.SPIN_S), ("no spin", 0.0)):
+                isolated.shutdown_hosts()  # hosts take the budget when they start
+                isolated.SPIN_S, saved = spin, isolated.SPIN_S
+                try:
+                    res = best(tmp / algorithm / label.replace(" ", "_"), fmu, a, "process", algorithm)
+                finally:
+                    isolated.SPIN_S = saved
+                extra = (res[0] - base[0]) / a.steps / a.fmus
+                show(algorithm, f"isolated, {label}", res, a, f"  +{1e6 * extra:.1f} us per FMU per step")
+        print("target: under 20 us added per isolated FMU per step")
         import os
 
         print(

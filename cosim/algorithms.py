@@ -70,7 +70,14 @@ class Algorithm:
 
 @register("jacobi")
 class Jacobi(Algorithm):
-    """Every due component reads the outputs at t, then every due component steps."""
+    """Every due component reads the outputs at t, then every due component steps.
+
+    Components that step in another process (``isolation: process``) are started first and
+    collected last, so that they compute while the others step."""
+
+    def stepping_order(self) -> list[Component]:
+        comps = self.system.components
+        return [c for c in comps if c.steps_elsewhere] + [c for c in comps if not c.steps_elsewhere]
 
     def step(self, k: int, t: float) -> None:
         take = self.system.bus.take
@@ -82,7 +89,9 @@ class Jacobi(Algorithm):
                 c.push_inputs()
                 active.append((c, every))
         for c, every in active:
-            c.do_step(t, self.dt(k, every))
+            c.start_step(t, self.dt(k, every))
+        for c, _ in active:
+            c.finish_step()
             c.pull_outputs()
 
 

@@ -144,8 +144,12 @@ class Master:
             if k in events:
                 self._apply(events[k])
             step(k, tm.start + k * tm.step)
+            # the row is recorded before k counts it (an interrupt in between must not count a
+            # row that was never written); a NaN row is recorded and counted, then refused
+            t = self.time(k + 1)
+            self._notify_step(k + 1, t)
             self.k = k + 1
-            self._after_step(self.k, self.time(self.k))
+            self._check_finite(t)
             for c in comps:
                 if c.stop_request and self.k < n:  # at the stop time it changes nothing
                     return c.stop_request
@@ -153,6 +157,10 @@ class Master:
 
     def _after_step(self, k: int, t: float) -> None:
         """Observers see the values at tick ``k`` (a NaN row is recorded before the check)."""
+        self._notify_step(k, t)
+        self._check_finite(t)
+
+    def _notify_step(self, k: int, t: float) -> None:
         bus, last = self.system.bus, k == self.system.n_steps
         for ob in self.observers:
             if ob.step_every == 1 or k % ob.step_every == 0 or last:
@@ -160,7 +168,6 @@ class Master:
                     ob.step_complete(k, t, bus)
                 except Exception as exc:
                     raise self._observer_error(ob, "step_complete", exc, t) from None
-        self._check_finite(t)
 
     # -- helpers ---------------------------------------------------------------------------
     def _apply(self, event: Event) -> None:

@@ -170,6 +170,18 @@ class Component:
     def pull_outputs(self) -> None:
         raise NotImplementedError
 
+    #: True when ``start_step`` only hands the step to another process and returns (the
+    #: Jacobi rule starts those first, so that they compute while the others step)
+    steps_elsewhere = False
+
+    def start_step(self, t: float, dt: float) -> None:
+        """Begin the step ``t -> t + dt``; ``finish_step`` completes it. In one process both
+        together are ``do_step``; an isolated FMU returns at once and finishes later."""
+        self.do_step(t, dt)
+
+    def finish_step(self) -> None:
+        """Wait for the step begun by ``start_step`` (nothing to wait for in one process)."""
+
     def set_value(self, name: str, value: Any) -> None:
         """Change a tunable parameter during the run (scenario events)."""
         raise NotImplementedError

@@ -99,7 +99,14 @@ def main() -> None:
         refused = isinstance(exc, FmuRefused)
         send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
 
+    import select
+
+    from .isolated import spin_until_readable
+
+    poller = select.poll()
+    poller.register(r, select.POLLIN | select.POLLHUP | select.POLLERR)
     while True:
+        spin_until_readable(poller)
         tag = _read_exact(r, 1)
         if tag == b"S":
             t = ctrl[CTRL_T]

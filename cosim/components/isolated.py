@@ -53,6 +53,46 @@ MAX_HOST_RUNS = 200
 MAX_IDLE_HOSTS = 2
 
 
+def _spin_budget_s() -> float:
+    """How long a side waiting for the other one polls (yielding the CPU) before it sleeps in
+    the kernel. A process that sleeps between steps leaves its CPU idle, and waking an idle CPU
+    (an interrupt across cores; on a virtual machine a halted vCPU) costs more than a small
+    step: the door plant stepped 2.5x slower in its host than in process before this. Spinning
+    only pays with a spare core: none on one CPU, none in sweep workers (``no_spare_cpu``).
+    ``COSIM_SPIN_US`` sets it (0: never spin)."""
+    text = os.environ.get("COSIM_SPIN_US")
+    if text is not None:
+        try:
+            return max(0.0, float(text)) * 1e-6
+        except ValueError:
+            logging.getLogger("cosim").warning("COSIM_SPIN_US=%r is not a number of microseconds", text)
+    return 1e-3 if (os.cpu_count() or 1) > 1 else 0.0
+
+
+SPIN_S = _spin_budget_s()
+
+
+def no_spare_cpu() -> None:
+    """Sweep workers keep every core busy with runs: waiting hosts and masters must sleep, not
+    spin (unless ``COSIM_SPIN_US`` says otherwise)."""
+    global SPIN_S
+    if "COSIM_SPIN_US" not in os.environ:
+        SPIN_S = 0.0
+
+
+def spin_until_readable(poller: select.poll) -> bool:
+    """Poll ``poller`` without blocking for up to ``SPIN_S``, yielding the CPU in between; True
+    as soon as it is readable, False when the budget ran out (then block as usual)."""
+    if SPIN_S <= 0:
+        return False
+    end = time.perf_counter() + SPIN_S
+    while not poller.poll(0):
+        if time.perf_counter() > end:
+            return False
+        os.sched_yield()
+    return True
+
+
 class _Host:
     """One host process and its shared block; idle hosts wait in ``_POOL`` for the next run of
     the same FMU file (saving the process start, ~0.3-2 s, per run of a sweep)."""
@@ -182,6 +222,7 @@ class IsolatedFmu(Component):
         self._t = 0.0
         self._call = "idle"
         self._dead = False
+        self._pending = False  # a step was started and its reply not read yet
         self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
         self.stop_request: str | None = None  # an FMU-requested stop is not relayed (yet)
@@ -232,6 +273,7 @@ class IsolatedFmu(Component):
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env["COSIM_CRUMB"] = f"/proc/self/fd/{self._fd}"
+        env["COSIM_SPIN_US"] = f"{SPIN_S * 1e6:g}"
         try:
             host.proc = subprocess.Popen(
                 [
@@ -338,6 +380,11 @@ class IsolatedFmu(Component):
     def _request(self, payload: dict, call: str, limit_s: float | None) -> None:
         if self._dead:
             raise ComponentError(f"{call}: the FMU's process is gone", where=self._where(), time=self._t)
+        if self._pending:  # a step started before another component failed: read its reply
+            try:
+                self.finish_step()
+            except ComponentError:
+                pass
         try:
             os.write(self._w, _frame(b"M", payload))
         except BrokenPipeError:
@@ -382,7 +429,13 @@ class IsolatedFmu(Component):
     def push_inputs(self) -> None:
         pass  # the inputs are already in shared memory
 
+    steps_elsewhere = True
+
     def do_step(self, t: float, dt: float) -> None:
+        self.start_step(t, dt)
+        self.finish_step()
+
+    def start_step(self, t: float, dt: float) -> None:
         self._t = t
         ctrl = self._ctrl
         ctrl[CTRL_T] = t
@@ -391,7 +444,13 @@ class IsolatedFmu(Component):
             os.write(self._w, b"S")
         except BrokenPipeError:
             raise self._crash("step") from None
-        if self._wait_ms is not None and not self._poll.poll(self._wait_ms):
+        self._pending = True
+
+    def finish_step(self) -> None:
+        self._pending = False
+        if spin_until_readable(self._poll):
+            pass
+        elif self._wait_ms is not None and not self._poll.poll(self._wait_ms):
             assert self.timeout is not None  # _wait_ms comes from it
             raise self._timed_out("doStep", self.timeout)
         tag = os.read(self._r, 1)

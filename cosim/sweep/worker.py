@@ -46,8 +46,10 @@ def run_one(task: dict) -> dict:
 def _run(task: dict) -> dict:
     t0 = time.perf_counter()
     from .. import signals
+    from ..components import isolated
 
     signals.reset()
+    isolated.no_spare_cpu()
     folder = Path(task["out"]) / "runs" / task["key"]
     row = {
         "key": task["key"],
