@@ -1,12 +1,13 @@
-"""Regenerate the README's comparison tables of the door study from ``metrics.json`` files.
+"""Regenerate the comparison tables of the door study (docs/study.md) from ``metrics.json`` files.
 
-    python -m cosim.door.tables results/paper_numerical results/paper_realistic ... [--readme README.md]
+    python -m cosim.door.tables results/paper_numerical results/paper_realistic ... [--doc docs/study.md]
 
 Each argument is a results folder of ``cosim run`` (holding ``metrics.json``; a label can be given
 as ``LABEL=FOLDER``). Prints one markdown table, a row per metric of ``ROWS`` that any run has, a
-column per (folder, variant). With ``--readme`` the table replaces the lines between
+column per (folder, variant). With ``--doc`` the table replaces the lines between
 ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->`` (``--name``, default ``comparison``), so the
-numbers in the README are the runs' numbers, not typed.
+numbers in docs/study.md are the runs' numbers, not typed. ``--readme`` is the old name of
+``--doc`` (the tables lived in the README).
 """
 
 from __future__ import annotations
@@ -93,12 +94,14 @@ def replace_block(text: str, name: str, body: str) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="results folders (LABEL=FOLDER to name a column group)")
-    ap.add_argument("--readme", help="write the table into this file between the markers")
+    ap.add_argument(
+        "--doc", "--readme", dest="doc", help="write the table into this file between the markers (docs/study.md)"
+    )
     ap.add_argument("--name", default="comparison", help="marker name (<!-- table:NAME -->)")
     args = ap.parse_args(argv)
     body = table(load(args.folders))
-    if args.readme:
-        p = pathlib.Path(args.readme)
+    if args.doc:
+        p = pathlib.Path(args.doc)
         p.write_text(replace_block(p.read_text(), args.name, body))
     print(body)
     return 0
