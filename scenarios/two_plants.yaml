@@ -2,7 +2,7 @@
 # adaptive control, each on the Pinocchio plant (DoorRobot.fmu: ideal constraints, a bilateral
 # point-weld grasp, no lateral slip by construction) and on the native MuJoCo plant
 # (DoorRobotNative.fmu: a contact engine, pads closing on the lever with friction, wheels rolling
-# with friction). One comparative report; the README's plant section says which of the paper's
+# with friction). One comparative report; docs/study.md ("The study on both plants") says which of the paper's
 # conclusions survive the change of plant. The variants differ only in the plant's `fmu:` and
 # the controller's class; connections and parameters are those of paper_numerical.yaml.
 name: two_plants

@@ -95,7 +95,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="results folders (LABEL=FOLDER to name a column group)")
     ap.add_argument(
-        "--doc", "--readme", dest="doc", help="write the table into this file between the markers (docs/study.md)"
+        "--doc",
+        "--readme",
+        dest="doc",
+        help="write the table into this file between the markers (docs/study.md)",
     )
     ap.add_argument("--name", default="comparison", help="marker name (<!-- table:NAME -->)")
     args = ap.parse_args(argv)

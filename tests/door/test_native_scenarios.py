@@ -1,7 +1,7 @@
 """The study's scenarios on the native plant: it swaps in with no connection edits, and the approach
 and the grasp (the first 4.6 s of paper_numerical; the grasp closes at 4 s) go the same way on both plants, to within what the
 contact model legitimately changes (a pad grasp instead of a weld, wheels instead of an ideal
-no-slip base). The full 24 s two-plant study is scenarios/two_plants.yaml (results in the README)."""
+no-slip base). The full 24 s two-plant study is scenarios/two_plants.yaml (results in docs/study.md)."""
 
 from __future__ import annotations
 

@@ -155,7 +155,7 @@ def test_realistic_mobile_scenario_runs_through_the_grasp(door_fmus, tmp_path):
     """paper_mobile (the realistic plant, model and sensor of paper_realistic, plus the backing base)
     up to the start of the handle turn: the compliant grasp closes and presses on the lever, the
     force loop engages on contact, friction sticks and slips at located events. (The full runs of
-    paper_realistic / paper_mobile are the README's; they take minutes.)"""
+    paper_realistic / paper_mobile are in docs/study.md; they take minutes.)"""
     p = short_copy(tmp_path, "paper_mobile", 5.8)
     m = run(p, "robust_adaptive", tmp_path)
     assert m["completed"] and m["grasp_held"] and m["hybrid_events"] > 10

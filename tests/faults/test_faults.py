@@ -275,7 +275,7 @@ def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatc
 
 
 def test_many_pythonfmu_runs_do_not_grow(tmp_path):
-    """A short version of benchmarks/memory.py (10,000 runs: see the README)."""
+    """A short version of benchmarks/memory.py (10,000 runs: see docs/faults.md)."""
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
