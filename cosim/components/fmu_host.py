@@ -16,6 +16,7 @@ import json
 import logging
 import mmap
 import os
+import pickle
 import signal
 import struct
 import sys
@@ -56,6 +57,26 @@ def _read_exact(fd: int, n: int) -> bytes:
     return out
 
 
+def _bind_side(comp, mm, page, n_in, n_out, n_wide, n_object):
+    """Int64 inputs and outputs in shared memory after the float ones (as the parent laid them
+    out), String/Binary ones in this process; returns the String/Binary output array or None."""
+    import numpy as np
+
+    n_win, n_wout = n_wide
+    n_oin, n_oout = n_object
+    if not (n_win or n_wout or n_oin or n_oout):
+        return None
+    at = page + 8 * (n_in + n_out)
+    wide_out = np.ndarray((n_wout,), np.int64, mm, at + 8 * n_win)
+    obj_out = np.empty(n_oout, dtype=object)
+    obj_out[:] = ""
+    comp.bind_side(wide_out, obj_out, [], [], ())
+    comp.wide_in = np.ndarray((n_win,), np.int64, mm, at)  # the parent gathers into it
+    comp.object_in = np.empty(n_oin, dtype=object)
+    comp.object_in[:] = ""
+    return obj_out if n_oout else None
+
+
 def main() -> None:
     r, w, memfd, parent = (int(a) for a in sys.argv[1:5])
     _die_with_parent(parent)
@@ -90,6 +111,17 @@ def main() -> None:
         else:
             os.write(w, tag + struct.pack("<I", len(data)) + data)
 
+    obj_out = None  # String/Binary outputs (sent with every reply), or None
+
+    def ok() -> None:
+        if obj_out is not None:
+            data = pickle.dumps(obj_out.tolist(), protocol=pickle.HIGHEST_PROTOCOL)
+            os.write(w, b"O" + struct.pack("<I", len(data)) + data)
+        if collect.records:
+            send(b"K")
+        else:
+            os.write(w, b"K")
+
     def error(exc: ComponentError) -> None:
         msg = str(exc)
         if exc.where and msg.startswith(f"{exc.where}: "):
@@ -108,6 +140,13 @@ def main() -> None:
     while True:
         spin_until_readable(poller)
         tag = _read_exact(r, 1)
+        if tag in (b"P", b"Q"):  # String/Binary inputs: with a step (P), or at t0 (Q, no reply)
+            (n,) = struct.unpack("<I", _read_exact(r, 4))
+            assert comp is not None and comp.object_in is not None  # bound at 'init'
+            comp.object_in[:] = pickle.loads(_read_exact(r, n))
+            if tag == b"Q":
+                continue
+            tag = b"S"
         if tag == b"S":
             t = ctrl[CTRL_T]
             CRUMB[1] = t
@@ -121,10 +160,7 @@ def main() -> None:
                 continue
             if comp.stop_request:  # the FMU ended the simulation itself: tell the parent
                 send(b"T", {"reason": comp.stop_request})
-            if collect.records:
-                send(b"K")
-            else:
-                os.write(w, b"K")
+            ok()
             continue
         (n,) = struct.unpack("<I", _read_exact(r, 4))
         msg = json.loads(_read_exact(r, n))
@@ -136,6 +172,7 @@ def main() -> None:
                 outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
                 ins = np.ndarray((n_in,), np.float64, mm, page)
                 comp.bind(outs, 0, ins)
+                obj_out = _bind_side(comp, mm, page, n_in, n_out, msg["n_wide"], msg["n_object"])
                 if msg.get("driven") is not None:
                     comp.driven_inputs = {k: set(v) for k, v in msg["driven"].items()}
                 if msg.get("read") is not None:
@@ -152,6 +189,7 @@ def main() -> None:
                 if comp is not None:
                     comp.terminate()
                     comp = None
+                obj_out = None
         except ComponentError as exc:
             error(exc)
             continue
@@ -165,7 +203,7 @@ def main() -> None:
                 },
             )
             continue
-        send(b"K")
+        ok()
     try:
         from . import fmu_cache
 

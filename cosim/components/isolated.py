@@ -6,12 +6,16 @@ at ``initialize``. The two share one anonymous memory block (``memfd_create``, p
 descriptor, so nothing is left on disk whatever happens)::
 
     page 0     the host's breadcrumb (FMI call in progress, time) + [t, dt] of the step
-    page 1..   the component's inputs (n_in float64), then its outputs (n_out float64)
+    page 1..   the component's inputs (n_in float64), then its outputs (n_out float64),
+
+    then the Int64/UInt64 inputs and outputs (int64, the wide bus's bit patterns)
 
 The parent's input buffer *is* the shared input block (the master gathers inputs straight into
 it), so a step costs one byte through a pipe each way -- the host pushes the inputs, calls
 ``doStep``, pulls the outputs into the shared block -- plus one small copy of the outputs into
-the bus. Other calls (initialize, events, terminate) are framed JSON messages on the same
+the bus. String and Binary values (the object bus) do not fit in fixed slots: an FMU that has
+them sends its inputs with the step (``P``, pickled) and gets its outputs back before the ``K``
+(``O``). Other calls (initialize, events, terminate) are framed JSON messages on the same
 pipes; the host's FMU log messages ride along with the replies into the parent's log.
 
 A crash of the host (segfault, abort, ``exit()``) is seen as the pipe closing: the parent reads
@@ -27,6 +31,7 @@ import json
 import logging
 import mmap
 import os
+import pickle
 import select
 import struct
 import subprocess
@@ -37,8 +42,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import breadcrumb
-from ..errors import ComponentError, FmuRefused, ScenarioError
-from ..ports import FLOAT_BUS
+from ..errors import ComponentError, FmuRefused
+from ..ports import OBJECT_BUS, WIDE_BUS
 from .base import Component
 from .fmu import FmuComponent, show_event_value
 
@@ -180,6 +185,11 @@ def _frame(tag: bytes, payload) -> bytes:
     return tag + struct.pack("<I", len(data)) + data
 
 
+def _pickled(tag: bytes, values: list) -> bytes:
+    data = pickle.dumps(values, protocol=pickle.HIGHEST_PROTOCOL)
+    return tag + struct.pack("<I", len(data)) + data
+
+
 def _default(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
@@ -225,15 +235,13 @@ class IsolatedFmu(Component):
         self._pending = False  # a step was started and its reply not read yet
         self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
-        self.stop_request: str | None = None  # an FMU-requested stop is not relayed (yet)
-        wide = [p.name for p in [*self.inputs.values(), *self.outputs.values()] if p.bus != FLOAT_BUS]
-        if wide:
-            raise ScenarioError(
-                f"isolation: process carries numeric ports on the float bus only (Float, Int8..Int32, "
-                f"UInt8..UInt32, Boolean, Enumeration); {name} has Int64/UInt64/String/Binary ports "
-                f"({', '.join(wide[:5])}): run it in-process (isolation: none)",
-                where=where,
-            )
+        self.stop_request: str | None = None  # set when the host relays the FMU's stop (T)
+        self._n_win, self._n_wout = self.n_in_on(WIDE_BUS), self.n_out_on(WIDE_BUS)
+        self._n_oin, self._n_oout = self.n_in_on(OBJECT_BUS), self.n_out_on(OBJECT_BUS)
+        self._obj_values: list | None = None  # String/Binary outputs of the last reply
+        self._side_in = False  # Int64 / String / Binary inputs to gather each step
+        self._obj_out: np.ndarray | None = None
+        self._wide_out: np.ndarray | None = None
 
     def output_layout(self):
         return self._desc.output_layout()
@@ -243,17 +251,39 @@ class IsolatedFmu(Component):
 
     # -- shared memory -------------------------------------------------------------------
     def bind(self, bus, out_start, in_buf):
-        n_in, n_out = self.n_in, self.n_out
-        size = PAGE + max(PAGE, -(-8 * (n_in + n_out) // PAGE) * PAGE)
+        n_in, n_out, n_win, n_wout = self.n_in, self.n_out, self._n_win, self._n_wout
+        size = PAGE + max(PAGE, -(-8 * (n_in + n_out + n_win + n_wout) // PAGE) * PAGE)
         if self._host is None:
             self._host = _take(str(self.path), size, self.name)
             self._mm, self._fd = self._host.mm, self._host.fd
         self._ctrl = np.ndarray((PAGE // 8,), np.float64, self._mm, 0)
         self._shm_in = np.ndarray((n_in,), np.float64, self._mm, PAGE)
         self._shm_out = np.ndarray((n_out,), np.float64, self._mm, PAGE + 8 * n_in)
+        at = PAGE + 8 * (n_in + n_out)
+        self._shm_win = np.ndarray((n_win,), np.int64, self._mm, at)
+        self._shm_wout = np.ndarray((n_wout,), np.int64, self._mm, at + 8 * n_win)
         # the master gathers this component's inputs straight into shared memory
         super().bind(bus, out_start, self._shm_in)
         self._bus_out = bus[out_start : out_start + n_out]
+
+    def bind_side(self, wide_bus, object_bus, wide_gather, object_gather, cross=()) -> None:
+        """As for any component; the Int64 inputs are gathered straight into shared memory."""
+        super().bind_side(wide_bus, object_bus, wide_gather, object_gather, cross)
+        assert len(self._shm_win) == len(wide_gather), "one wide slot per Int64 input element"
+        self.wide_in = self._shm_win
+        self._side_in = bool(len(wide_gather) or len(object_gather))
+        starts = self._side_starts
+        w0, o0 = starts.get(WIDE_BUS, 0), starts.get(OBJECT_BUS, 0)
+        self._wide_out = wide_bus[w0 : w0 + self._n_wout] if self._n_wout else None
+        self._obj_out = object_bus[o0 : o0 + self._n_oout] if self._n_oout else None
+
+    def _copy_outputs(self) -> None:
+        """Outputs of the host's last call into the buses."""
+        self._bus_out[:] = self._shm_out
+        if self._wide_out is not None:
+            self._wide_out[:] = self._shm_wout
+        if self._obj_out is not None and self._obj_values is not None:
+            self._obj_out[:] = self._obj_values
 
     # -- the host process ----------------------------------------------------------------
     @property
@@ -362,9 +392,13 @@ class IsolatedFmu(Component):
     def _reply(self, call: str, limit_s: float | None, tag: bytes | None = None) -> None:
         tag = tag or self._read(1, call, limit_s)
         while tag != b"K":
-            if tag not in (b"L", b"E", b"T"):
+            if tag not in (b"L", b"E", b"T", b"O"):
                 raise self._crash(call)
             (size,) = struct.unpack("<I", self._read(4, call, limit_s))
+            if tag == b"O":  # String/Binary outputs
+                self._obj_values = pickle.loads(self._read(size, call, limit_s))
+                tag = self._read(1, call, limit_s)
+                continue
             payload = json.loads(self._read(size, call, limit_s))
             for level, msg in payload.get("logs", ()):
                 self.log.log(level, "%s", msg)
@@ -385,11 +419,14 @@ class IsolatedFmu(Component):
                 self.finish_step()
             except ComponentError:
                 pass
+        self._send(_frame(b"M", payload), call)
+        self._reply(call, limit_s)
+
+    def _send(self, data: bytes, call: str) -> None:
         try:
-            os.write(self._w, _frame(b"M", payload))
+            os.write(self._w, data)
         except BrokenPipeError:
             raise self._crash(call) from None
-        self._reply(call, limit_s)
 
     # -- Component protocol ------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
@@ -406,6 +443,8 @@ class IsolatedFmu(Component):
             "t_stop": t_stop,
             "n_in": self.n_in,
             "n_out": self.n_out,
+            "n_wide": [self._n_win, self._n_wout],
+            "n_object": [self._n_oin, self._n_oout],
             "page": PAGE,
             # set only what the scenario drives, read only what it uses (as in-process)
             "driven": None
@@ -416,18 +455,24 @@ class IsolatedFmu(Component):
         # the host's start (Python, numpy, fmpy imports) is not the FMU's fault: a longer bound
         limit = max(START_TIMEOUT_S, self.timeout or 0) if self.timeout else None
         self._request(init, "instantiate / initialization", limit)
-        self._bus_out[:] = self._shm_out
+        self._copy_outputs()
 
     def start(self, t0: float) -> None:
         """The inputs at t0 are in shared memory: the host sets them and leaves initialization."""
+        if self._side_in:
+            self.gather_side_inputs()
+            if self._n_oin:  # String/Binary inputs at t0: the host sets them with the others
+                assert self.object_in is not None  # bound by bind_side
+                self._send(_pickled(b"Q", self.object_in.tolist()), "exitInitializationMode")
         self._request({"op": "start", "t0": t0}, "exitInitializationMode", self.timeout)
-        self._bus_out[:] = self._shm_out
+        self._copy_outputs()
 
     def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
         return self._desc.feedthrough()
 
     def push_inputs(self) -> None:
-        pass  # the inputs are already in shared memory
+        if self._side_in:  # the float inputs are already in shared memory
+            self.gather_side_inputs()
 
     steps_elsewhere = True
 
@@ -441,7 +486,11 @@ class IsolatedFmu(Component):
         ctrl[CTRL_T] = t
         ctrl[CTRL_DT] = dt
         try:
-            os.write(self._w, b"S")
+            if self._n_oin:
+                assert self.object_in is not None  # bound by bind_side
+                os.write(self._w, _pickled(b"P", self.object_in.tolist()))
+            else:
+                os.write(self._w, b"S")
         except BrokenPipeError:
             raise self._crash("step") from None
         self._pending = True
@@ -460,7 +509,7 @@ class IsolatedFmu(Component):
             self._reply("step", self.timeout, tag)
 
     def pull_outputs(self) -> None:
-        self._bus_out[:] = self._shm_out
+        self._copy_outputs()
 
     def set_value(self, name: str, value) -> None:
         self._request({"op": "set", "name": name, "value": value}, "set (event)", self.timeout)

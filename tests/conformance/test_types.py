@@ -235,15 +235,20 @@ def _chain(version, table):
     return conns
 
 
+@pytest.mark.parametrize("isolation", ["none", "process"])
 @pytest.mark.parametrize("version", [2, 3])
-def test_every_type_travels_exactly_between_fmus(tmp_path, version, types2_fmu, types3_fmu):
+def test_every_type_travels_exactly_between_fmus(tmp_path, version, isolation, types2_fmu, types3_fmu):
+    """Also with each FMU in its own process: Int64 through shared memory, String/Binary pickled."""
     fmu, table = (types2_fmu, FMI2_VARS) if version == 2 else (types3_fmu, FMI3_VARS)
     conns = _chain(version, table)
     params = {"label": "from a"} if version == 2 else {"label": "from a", "big": I64_START + 10}
     path = scenario(
         tmp_path,
         {
-            "components": {"a": {"fmu": fmu.name, "parameters": params}, "b": {"fmu": fmu.name}},
+            "components": {
+                "a": {"fmu": fmu.name, "parameters": params, "isolation": isolation},
+                "b": {"fmu": fmu.name, "isolation": isolation},
+            },
             "connections": conns,
         },
         [fmu],
@@ -327,13 +332,15 @@ def test_array_elements_connect_one_by_one(tmp_path, types3_fmu):
 # -- parameters, events, what is set ----------------------------------------------------------------
 
 
-def test_typed_parameters_and_events(tmp_path, types3_fmu):
+@pytest.mark.parametrize("isolation", ["none", "process"])
+def test_typed_parameters_and_events(tmp_path, isolation, types3_fmu):
     path = scenario(
         tmp_path,
         {
             "components": {
                 "a": {
                     "fmu": types3_fmu.name,
+                    "isolation": isolation,
                     "parameters": {
                         "big": 2**62 + 1,
                         "label": "p",

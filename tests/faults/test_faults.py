@@ -110,13 +110,25 @@ def test_error_and_nan_are_clean_failures(tmp_path, faulty_fmu, isolation, fault
         assert "failed on purpose" in (tmp_path / "out" / "base" / "run.log").read_text()
 
 
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+@pytest.mark.parametrize("spin", ["default", "no spin"])
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3_fmu, fmi):
+def test_isolated_fmu_gives_the_same_results_and_events(
+    tmp_path, msd2_fmu, msd3_fmu, fmi, spin, algorithm, monkeypatch
+):
+    """The same samples in process and isolated: with the waiting sides spinning or sleeping
+    (sweep workers), stepped one after the other or started together (Jacobi)."""
+    from cosim.components import isolated
+
     fmu = msd2_fmu if fmi == 2 else msd3_fmu
+    if spin == "no spin":
+        isolated.shutdown_hosts()  # a host takes the budget when it starts
+        monkeypatch.setattr(isolated, "SPIN_S", 0.0)
 
     def run(iso):
         data = {
             "name": "iso",
+            "algorithm": algorithm,
             "time": {"start": 0.0, "stop": 0.5, "step": 0.01},
             "components": {
                 "m1": {"fmu": str(fmu), "isolation": iso, "parameters": {"k": 4.0}},
@@ -134,6 +146,7 @@ def test_isolated_fmu_gives_the_same_results_and_events(tmp_path, msd2_fmu, msd3
         return r
 
     a, b = run("none"), run("process")
+    isolated.shutdown_hosts()
     np.testing.assert_array_equal(a.results.data, b.results.data)
     assert a.results.names == b.results.names
     comps = meta(tmp_path / "process" / "base")["components"]
