@@ -35,6 +35,15 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
                 "need interface: model-exchange",
                 where=where,
             )
+        if wants_me and spec.isolation == "process":
+            from ..errors import ScenarioError
+
+            raise ScenarioError(
+                f"isolation: process is not available for Model Exchange ({path.name} is "
+                "integrated by cosim's solver in this process); use interface: co-simulation "
+                "if the FMU has it, or isolation: none",
+                where=where,
+            )
         if wants_me:
             comp = FmuMEComponent(
                 name,
@@ -51,12 +60,18 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
             comp = fmu
             # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
             # segfaults, their library cannot be unloaded and leaks per instance
-            # (an aliased FMU stays in-process: the host lays out the FMU's own port names)
-            if not spec.ports and (isolation == "process" or (isolation == "auto" and not fmu._may_unload())):
+            if isolation == "process" or (isolation == "auto" and not fmu._may_unload()):
                 from .isolated import IsolatedFmu
 
                 comp = IsolatedFmu(
-                    name, fmu.path, parameters, spec.every, where, timeout=spec.timeout, desc=fmu
+                    name,
+                    fmu.path,
+                    parameters,
+                    spec.every,
+                    where,
+                    timeout=spec.timeout,
+                    desc=fmu,
+                    ports=spec.ports,
                 )
     else:
         assert spec.python is not None  # the schema demands exactly one of fmu / python

@@ -168,6 +168,10 @@ def main() -> None:
         try:
             if op == "init":
                 comp = FmuComponent(msg["name"], msg["path"], msg["parameters"], msg["every"], msg["where"])
+                if msg.get("ports"):  # the same aliases as in the parent: the same layout
+                    from ..aliases import apply_aliases
+
+                    apply_aliases(comp, msg["ports"], msg["where"])
                 n_in, n_out = msg["n_in"], msg["n_out"]
                 outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
                 ins = np.ndarray((n_in,), np.float64, mm, page)

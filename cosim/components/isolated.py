@@ -213,6 +213,7 @@ class IsolatedFmu(Component):
         where: str,
         timeout: float | None = None,
         desc: FmuComponent | None = None,
+        ports: dict[str, str] | None = None,
     ):
         super().__init__(name, every)
         # the in-process adapter, for the description only: no library is loaded here
@@ -223,6 +224,7 @@ class IsolatedFmu(Component):
         self._settable = desc._settable
         self.direct_feedthrough = desc.direct_feedthrough
         self._parameters = dict(parameters)
+        self._ports = dict(ports or {})  # aliases: the host renames its ports the same way
         self.timeout = timeout
         self.log = logging.getLogger(f"cosim.fmu.{name}")
         self._host: _Host | None = None
@@ -441,6 +443,7 @@ class IsolatedFmu(Component):
             "where": self.where,
             "t0": t0,
             "t_stop": t_stop,
+            "ports": self._ports,
             "n_in": self.n_in,
             "n_out": self.n_out,
             "n_wide": [self._n_win, self._n_wout],

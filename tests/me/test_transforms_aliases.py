@@ -118,12 +118,15 @@ def test_aliases_rename_and_assemble(tmp_path, msd2_fmu):
         build_system(load_scenario(sc))  # x cannot be both 'position' and 'state[1]'
 
 
-def test_aliases_run(tmp_path, msd2_fmu):
+@pytest.mark.parametrize("isolation", ["none", "process"])
+def test_aliases_run(tmp_path, msd2_fmu, isolation):
+    """Also isolated: the host renames its ports the same way, so both lay them out alike."""
     sc = _scenario(
         tmp_path,
         {
             "m": {
                 "fmu": str(msd2_fmu),
+                "isolation": isolation,
                 "ports": {"state[1]": "x", "state[2]": "v", "force": "F", "stiffness": "k"},
                 "parameters": {"stiffness": 4.0},
             },
@@ -149,9 +152,19 @@ def test_aliases_run(tmp_path, msd2_fmu):
     [r2] = cosim.run_scenario(ref, out=tmp_path / "out2", progress=False, report=False)
     np.testing.assert_array_equal(run.results["m.state[1]"], r2.results["m.x"])
     np.testing.assert_array_equal(run.results["m.state[2]"], r2.results["m.v"])
+    np.testing.assert_array_equal(run.results["g.y"], r2.results["g.y"])
+    assert run.results.meta["components"][0].get("isolation", "none") == isolation
 
 
 def test_alias_to_unknown_port(tmp_path, msd2_fmu):
     sc = _scenario(tmp_path, {"m": {"fmu": str(msd2_fmu), "ports": {"q": "joint_position"}}}, [])
     with pytest.raises(ScenarioError, match="joint_position"):
         build_system(load_scenario(sc))
+
+
+def test_isolation_of_a_model_exchange_fmu_is_refused(tmp_path, me_fmus):
+    """ME is integrated by cosim's solver in this process: asking for a host is an error, not ignored."""
+    me = {"fmu": str(me_fmus[("vdp", 2)]), "interface": "model-exchange", "isolation": "process"}
+    sc = _scenario(tmp_path, {"m": me}, [])
+    with pytest.raises(ScenarioError, match="isolation: process is not available for Model Exchange"):
+        build_system(load_scenario(sc), None)
