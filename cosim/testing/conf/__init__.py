@@ -173,7 +173,8 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / f"{name}.fmu"
     source = CONF_DIR / f"ft{fmi_version}.c"
-    if _is_fresh(fmu, [source, CONF_DIR / "ft_model.h", Path(__file__)]):
+    wrapper = CONF_DIR.parent / "msd" / f"msd{fmi_version}.c"  # ft*.c include it
+    if _is_fresh(fmu, [source, wrapper, CONF_DIR / "ft_model.h", Path(__file__)]):
         return fmu
     cc = shutil.which(os.environ.get("CC", "gcc"))
     if cc is None:

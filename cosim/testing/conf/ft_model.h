@@ -45,6 +45,7 @@ static int msd_reached(double t, double trigger)
 }
 
 static int msd_moving(const MsdState *s) { return s->stopped; }
+static int msd_terminated(const MsdState *s) { return s->stopped; }
 
 static MsdResult msd_get_real(const MsdState *s, unsigned vr, double *out)
 {

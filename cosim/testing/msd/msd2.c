@@ -1,5 +1,6 @@
 /*
- * FMI 2.0 Co-Simulation wrapper around msd_model.h ("MassSpringDamper").
+ * FMI 2.0 Co-Simulation wrapper around msd_model.h ("MassSpringDamper"),
+ * or the model header named by MODEL_HEADER (../conf/ft2.c: "FeedThrough").
  *
  * Written for cosim's test-suite: small, strict about value references and
  * modes that matter to an orchestrator, and every function declared in
@@ -13,7 +14,10 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "msd_model.h"
+#ifndef MODEL_HEADER
+#define MODEL_HEADER "msd_model.h"
+#endif
+#include MODEL_HEADER
 
 #ifndef MSD_GUID
 #error "compile with -DMSD_GUID=\"{...}\""
@@ -301,6 +305,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     switch (msd_do_step(&inst->s, currentCommunicationPoint, communicationStepSize, &msg)) {
     case MSD_STEP_OK: return fmi2OK;
+    case MSD_STEP_TERMINATE:   /* FMI 2.0 section 4.2.2: Discard, then fmi2Terminated = true */
+        logmsg(inst, fmi2Discard, "logStatusWarning", "t=%g: %s", inst->s.time, msg);
+        return fmi2Discard;
     case MSD_STEP_WARNING:
         logmsg(inst, fmi2Warning, "logStatusWarning", "t=%g: %s", inst->s.time, msg);
         return fmi2Warning;
@@ -334,9 +341,8 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    (void)c;
     if (s != fmi2Terminated) return fmi2Discard;
-    *value = fmi2False;
+    *value = msd_terminated(&((Instance *)c)->s) ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

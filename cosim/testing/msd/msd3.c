@@ -1,5 +1,6 @@
 /*
- * FMI 3.0 Co-Simulation wrapper around msd_model.h ("MassSpringDamper3").
+ * FMI 3.0 Co-Simulation wrapper around msd_model.h ("MassSpringDamper3"),
+ * or the model header named by MODEL_HEADER (../conf/ft3.c: "FeedThrough3").
  *
  * Same physics and value references as the FMI 2.0 variant, plus the
  * mandatory independent variable `time` (VR 0).  Every function declared
@@ -13,7 +14,10 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
-#include "msd_model.h"
+#ifndef MODEL_HEADER
+#define MODEL_HEADER "msd_model.h"
+#endif
+#include MODEL_HEADER
 
 #ifndef MSD_TOKEN
 #error "compile with -DMSD_TOKEN=\"{...}\""
@@ -471,6 +475,10 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (lastSuccessfulTime) *lastSuccessfulTime = inst->s.time;
     switch (result) {
     case MSD_STEP_OK: return fmi3OK;
+    case MSD_STEP_TERMINATE:   /* the step is complete; the FMU asks to end the simulation */
+        if (terminateSimulation) *terminateSimulation = fmi3True;
+        logmsg(inst, fmi3OK, "logStatusWarning", "t=%g: %s", inst->s.time, msg);
+        return fmi3OK;
     case MSD_STEP_WARNING:
         logmsg(inst, fmi3Warning, "logStatusWarning", "t=%g: %s", inst->s.time, msg);
         return fmi3Warning;

@@ -162,7 +162,10 @@ static void msd_advance(MsdState *s, double h)
 }
 
 /* Outcome of one communication step, decided before any state changes. */
-typedef enum { MSD_STEP_OK, MSD_STEP_WARNING, MSD_STEP_ERROR } MsdStep;
+typedef enum { MSD_STEP_OK, MSD_STEP_WARNING, MSD_STEP_ERROR, MSD_STEP_TERMINATE } MsdStep;
+
+/* the mass-spring-damper never ends the simulation itself (ft_model.h does) */
+static int msd_terminated(const MsdState *s) { (void)s; return 0; }
 
 /* Shared doStep logic. *msg is set to a log message for warnings/errors. */
 static MsdStep msd_do_step(MsdState *s, double t, double h, const char **msg)
