@@ -189,6 +189,15 @@ def _model_description(fmi_version: int) -> bytes:
         ET.SubElement(cats, "Category", {"name": name, "description": text})
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "10.0", "stepSize": "0.01"})
 
+    index = add_variables(root, MSD_VARIABLES, fmi3)
+    assert all(index[v.name] == v.vr for v in MSD_VARIABLES)  # FMI2: index == VR, keep it so
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def add_variables(root: ET.Element, variables, fmi3: bool) -> dict[str, int]:
+    """ModelVariables (FMI 3: after the independent ``time``, VR 0) and ModelStructure with
+    each output's dependencies; returns the FMI 2 1-based index of each variable."""
     mv = ET.SubElement(root, "ModelVariables")
     if fmi3:
         ET.SubElement(
@@ -203,7 +212,7 @@ def _model_description(fmi_version: int) -> bytes:
             },
         )
     index = {}  # FMI 2.0 ModelStructure refers to 1-based positions
-    for pos, v in enumerate(MSD_VARIABLES, start=1):
+    for pos, v in enumerate(variables, start=1):
         index[v.name] = pos
         attrs = {
             "name": v.name,
@@ -225,15 +234,12 @@ def _model_description(fmi_version: int) -> bytes:
         else:
             sv = ET.SubElement(mv, "ScalarVariable", attrs)
             ET.SubElement(sv, {"real": "Real", "int": "Integer", "bool": "Boolean"}[v.kind], type_attrs)
-    assert all(index[v.name] == v.vr for v in MSD_VARIABLES)  # FMI2: index == VR, keep it so
-
-    def ref(name: str) -> int:
-        return MSD_VALUE_REFERENCES[name] if fmi3 else index[name]
+    vrs = {v.name: v.vr for v in variables}
 
     def deps(names) -> str:
-        return " ".join(str(r) for r in sorted(ref(n) for n in names))
+        return " ".join(str(r) for r in sorted((vrs if fmi3 else index)[n] for n in names))
 
-    outputs = [v for v in MSD_VARIABLES if v.causality == "output"]
+    outputs = [v for v in variables if v.causality == "output"]
     ms = ET.SubElement(root, "ModelStructure")
     if fmi3:
         for v in outputs:
@@ -253,8 +259,7 @@ def _model_description(fmi_version: int) -> bytes:
             ET.SubElement(
                 inits, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.initial_depends_on)}
             )
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    return index
 
 
 def fmi_headers_dir() -> Path:

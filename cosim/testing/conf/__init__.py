@@ -24,7 +24,7 @@ import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from ..cfmu import Var, _fmt, _is_fresh, fmi_headers_dir
+from ..cfmu import Var, _fmt, _is_fresh, add_variables, fmi_headers_dir
 
 CONF_DIR = Path(__file__).parent
 
@@ -97,57 +97,7 @@ def model_description(
         "DefaultExperiment",
         {"startTime": "0.0", "stopTime": _fmt(float(stop)), "stepSize": _fmt(float(step))},
     )
-    mv = ET.SubElement(root, "ModelVariables")
-    if fmi3:
-        ET.SubElement(
-            mv,
-            "Float64",
-            {"name": "time", "valueReference": "0", "causality": "independent", "variability": "continuous"},
-        )
-    index = {}
-    for pos, v in enumerate(variables, start=1):
-        index[v.name] = pos
-        attrs = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.initial:
-            attrs["initial"] = v.initial
-        type_attrs = {"start": _fmt(v.start)} if v.start is not None else {}
-        if fmi3:
-            tag = {"real": "Float64", "int": "Int32", "bool": "Boolean"}[v.kind]
-            ET.SubElement(mv, tag, {**attrs, **type_attrs})
-        else:
-            sv = ET.SubElement(mv, "ScalarVariable", attrs)
-            ET.SubElement(sv, {"real": "Real", "int": "Integer", "bool": "Boolean"}[v.kind], type_attrs)
-    vrs = {v.name: v.vr for v in variables}
-
-    def deps(names) -> str:
-        return " ".join(str(r) for r in sorted((vrs if fmi3 else index)[n] for n in names))
-
-    outputs = [v for v in variables if v.causality == "output"]
-    ms = ET.SubElement(root, "ModelStructure")
-    if fmi3:
-        for v in outputs:
-            ET.SubElement(ms, "Output", {"valueReference": str(v.vr), "dependencies": deps(v.depends_on)})
-        for v in outputs:
-            ET.SubElement(
-                ms,
-                "InitialUnknown",
-                {"valueReference": str(v.vr), "dependencies": deps(v.initial_depends_on)},
-            )
-    else:
-        outs = ET.SubElement(ms, "Outputs")
-        for v in outputs:
-            ET.SubElement(outs, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.depends_on)})
-        inits = ET.SubElement(ms, "InitialUnknowns")
-        for v in outputs:
-            ET.SubElement(
-                inits, "Unknown", {"index": str(index[v.name]), "dependencies": deps(v.initial_depends_on)}
-            )
+    add_variables(root, variables, fmi3)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
