@@ -103,6 +103,7 @@ class Master:
         """Terminate every component (also after a failure), then observers' ``finish``."""
         if self.outcome is not None:
             return self.outcome
+        self._notify_quietly("stepping_done")
         for c in self.system.components:
             c.terminate()
         status, reason, where = self._ending
@@ -203,9 +204,14 @@ class Master:
                 raise self._observer_error(ob, hook, exc, self.time(self.k)) from None
 
     def _notify_failure(self, error: ComponentError) -> None:
+        self._notify_quietly("failure", error)
+
+    def _notify_quietly(self, hook: str, *args) -> None:
+        """A hook on the way out: an observer's error is logged (the run's own outcome and
+        error stand; ``finish`` still reports a failing observer)."""
         try:
-            self._notify("failure", error)
-        except ComponentError as exc:  # already failing: log, do not mask the first error
+            self._notify(hook, *args)
+        except ComponentError as exc:
             import logging
 
             logging.getLogger("cosim").error("%s", exc)

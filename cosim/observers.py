@@ -7,6 +7,7 @@ Call order, once per run (owned by the master)::
                                    communication step (k = 1 .. n); ``bus`` holds every
                                    output and input at t (read it, do not keep it)
     failure(error)                 the run is stopping on ``error`` (a ComponentError), if so
+    stepping_done()                no more steps; the components are about to terminate
     finish(outcome)                always, last -- also after a failure or an interrupt
 
 The recorder, the progress bar and a run's files are observers; a user adds their own with
@@ -41,6 +42,10 @@ class Observer:
 
     def failure(self, error: ComponentError) -> None:
         """The run is stopping because of ``error``."""
+
+    def stepping_done(self) -> None:
+        """No more steps (the run completed, failed or was interrupted); next the components
+        terminate -- and an FMU can crash there: make what was recorded durable now."""
 
     def finish(self, outcome: Outcome) -> None:
         """The run has ended (completed, failed or interrupted); components are terminated."""

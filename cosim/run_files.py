@@ -291,6 +291,11 @@ class RunFiles(Observer):
             times[-1] = tm.stop
         return times
 
+    def stepping_done(self) -> None:
+        """Every recorded row on disk before the components terminate (a crash in an FMU's
+        fmi2Terminate / fmi2FreeInstance then loses nothing)."""
+        self.flush()
+
     def flush(self) -> None:
         """Append the rows recorded since the last flush to signals.csv (whole rows, one write)."""
         rec = self.recorder

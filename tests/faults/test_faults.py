@@ -84,6 +84,54 @@ def test_native_crash_is_reported_not_suffered(tmp_path, faulty_fmu, fault, how)
         assert "crashed in fmi2DoStep" in (out / "report.html").read_text()
 
 
+@pytest.mark.parametrize("isolation", ["none", "process"])
+@pytest.mark.parametrize("call", ["setReal", "terminate", "freeInstance"])
+def test_crash_in_other_calls_keeps_every_sample(tmp_path, faulty_fmu, call, isolation):
+    """A crash while setting an input is a failure at that step; one while cleaning up comes
+    after every step was flushed: in process the run fails (the process died), isolated it
+    completes (the host died after its work was done) with a warning."""
+    from cosim.testing.faults import CALLS
+
+    path = scenario(
+        tmp_path,
+        faulty_fmu,
+        "segfault",
+        stop=0.6,
+        isolation=isolation,
+        fault_in=CALLS[call],
+        extra={"connections": ["bad.y -> gain.u", "gain.y -> bad.u"]},  # u is set every step
+    )
+    out = tmp_path / "out"
+    r = run_cli("run", path, "--out", out, "--no-progress", "--no-report", timeout=90)
+    assert "Traceback" not in r.stderr
+    m = meta(out / "base")
+    rows = whole_rows(out / "base" / "signals.csv")
+    if call == "setReal":
+        assert r.returncode == 1 and m["status"] == "failed", r.stderr
+        assert "crashed in fmi2SetXXX (inputs) at t=0.5" in m["stop_reason"]
+        if isolation == "process":
+            assert rows == 51  # t = 0 .. 0.5: contained
+        else:
+            assert rows <= 51  # up to the last flush (every 0.5 s of wall time)
+    elif isolation == "none":
+        assert r.returncode == 1 and m["status"] == "failed", r.stderr
+        assert "crashed in fmi2Terminate / fmi2FreeInstance" in m["stop_reason"]
+        assert rows == 61  # flushed before the components terminate
+    else:
+        assert r.returncode == 0 and m["status"] == "completed", r.stderr
+        assert "crashed in fmi2Terminate / fmi2FreeInstance" in r.stderr
+        assert rows == 61
+
+
+@pytest.mark.parametrize("fault,status", [("fatal", "Fatal"), ("discard", "Discard")])
+def test_fatal_and_discard_are_clean_failures(tmp_path, faulty_fmu, fault, status):
+    path = scenario(tmp_path, faulty_fmu, fault)
+    [r] = run_scenario(path, out=tmp_path / "out", progress=False, report=False)
+    assert r.outcome.status == "failed"
+    assert f"fmi2DoStep returned {status} at t=0.49" in r.outcome.stop_reason
+    assert len(r.results.time) == 50
+
+
 def test_crash_during_initialization_names_the_call(tmp_path, faulty_fmu):
     path = scenario(tmp_path, faulty_fmu, "segfault", fault_in=2)
     r = run_cli("run", path, "--out", tmp_path / "out", "--no-progress", "--no-report")

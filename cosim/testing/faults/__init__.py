@@ -3,8 +3,9 @@ NaN, leak -- at a chosen time and in a chosen call. Built with gcc at test time,
 mass-spring-damper (see ``cosim.testing.cfmu``).
 
 Parameters: ``fault`` (0 none, 1 segfault, 2 abort, 3 exit(3), 4 hang, 5 Error, 6 NaN,
-7 leak ``leak_mb`` MB per step, 8 busy hang), ``fault_at`` (s, default 0.5), ``fault_in``
-(0 doStep, 1 getReal, 2 exitInitializationMode). Input ``u``, output ``y`` (y' = u + 1),
+7 leak ``leak_mb`` MB per step, 8 busy hang, 9 Fatal, 10 Discard), ``fault_at`` (s, default
+0.5), ``fault_in`` (0 doStep, 1 getReal, 2 exitInitializationMode, 3 setReal of ``u``,
+4 terminate, 5 freeInstance). Input ``u``, output ``y`` (y' = u + 1),
 Integer output ``steps``.
 """
 
@@ -29,6 +30,17 @@ FAULTS = {
     "nan": 6,
     "leak": 7,
     "busy": 8,
+    "fatal": 9,
+    "discard": 10,
+}
+#: where the fault happens (the ``fault_in`` parameter)
+CALLS = {
+    "doStep": 0,
+    "getReal": 1,
+    "exitInitializationMode": 2,
+    "setReal": 3,
+    "terminate": 4,
+    "freeInstance": 5,
 }
 
 _MD = f"""<?xml version="1.0" encoding="UTF-8"?>

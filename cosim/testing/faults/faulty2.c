@@ -6,7 +6,10 @@
  *   0 nothing        1 segfault (write through NULL)   2 abort()        3 exit(3)
  *   4 hang (sleeps forever, ignoring signals' return) 5 return fmi2Error (with a log message)
  *   6 output y = NaN 7 leak `leak_mb` MB per step (touched)  8 busy hang (spins)
- * `fault_in` = 1 moves the fault into fmi2GetReal, 2 into fmi2ExitInitializationMode.
+ *   9 return fmi2Fatal  10 return fmi2Discard (without ending the simulation)
+ * `fault_in` = 1 moves the fault into fmi2GetReal, 2 into fmi2ExitInitializationMode,
+ * 3 into fmi2SetReal (of the input u, from `fault_at` on), 4 into fmi2Terminate, 5 into
+ * fmi2FreeInstance (both at the end of the run, whatever `fault_at`).
  */
 #include <math.h>
 #include <signal.h>
@@ -55,6 +58,8 @@ static fmi2Status do_fault(Inst *s)
         break;
     }
     case 8: for (volatile unsigned long i = 0;; i++) {}
+    case 9: logerr(s, "fault=9: the model failed fatally on purpose"); return fmi2Fatal;
+    case 10: return fmi2Discard;
     }
     return fmi2OK;
 }
@@ -77,7 +82,12 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     return s;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
+void fmi2FreeInstance(fmi2Component c)
+{
+    Inst *s = c;
+    if (s && s->fault_in == 5 && s->fault) do_fault(s);
+    free(c);
+}
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1)
 { (void)td; (void)tol; (void)sd; (void)t1; ((Inst *)c)->time = t0; return fmi2OK; }
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
@@ -87,7 +97,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     if (s->fault_in == 2 && s->fault) return do_fault(s);
     return fmi2OK;
 }
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    Inst *s = c;
+    if (s->fault_in == 4 && s->fault) return do_fault(s);
+    return fmi2OK;
+}
 fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2OK; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
@@ -129,6 +144,15 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     Inst *s = c;
     size_t i;
+    if (s->fault_in == 3 && s->fault && s->steps > 0 && s->time >= s->fault_at - 1e-12) {
+        for (i = 0; i < n; i++) {
+            if (vr[i] == VR_U) {
+                fmi2Status st = do_fault(s);
+                if (st != fmi2OK) return st;
+                break;
+            }
+        }
+    }
     for (i = 0; i < n; i++) {
         switch (vr[i]) {
         case VR_U: s->u = v[i]; break;
