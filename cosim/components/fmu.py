@@ -46,7 +46,7 @@ from ..ports import (
 )
 from . import fmu_cache
 from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_interface, output_dependencies, read_description
+from .fmu_description import closest, fmu_interface, fmu_metadata, output_dependencies, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -713,12 +713,4 @@ class FmuComponent(Component):
         return not self._python_hosted()
 
     def metadata(self) -> dict:
-        return {
-            "name": self.name,
-            "kind": "fmu",
-            "source": str(self.path),
-            "model_name": self.md.modelName,
-            "guid": self.md.guid,
-            "fmi_version": self.md.fmiVersion,
-            "generation_tool": self.md.generationTool,
-        }
+        return fmu_metadata(self.name, self.path, self.md)

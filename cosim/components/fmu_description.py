@@ -55,6 +55,19 @@ def read_description(
     return md
 
 
+def fmu_metadata(name: str, path: Path, md) -> dict:
+    """What run.json records of an FMU component (both interfaces add their own keys)."""
+    return {
+        "name": name,
+        "kind": "fmu",
+        "source": str(path),
+        "model_name": md.modelName,
+        "guid": md.guid,
+        "fmi_version": md.fmiVersion,
+        "generation_tool": md.generationTool,
+    }
+
+
 def _refuse_interface(md, path: Path, interface: str, where: str) -> None:
     """The scenario asks for an interface cosim does not drive (or the FMU does not have)."""
     attr, label = INTERFACES[interface]

@@ -41,7 +41,7 @@ from ..errors import ComponentError, ScenarioError
 from ..ports import REAL, Port
 from ..solvers import SOLVERS, OdeCalls, SolverError, make_solver
 from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_ports
+from .fmu_description import closest, fmu_metadata, fmu_ports
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -504,14 +504,7 @@ class FmuMEComponent(Component):
             self._unzipdir = None
 
     def metadata(self) -> dict:
-        return {
-            "name": self.name,
-            "kind": "fmu",
-            "source": str(self.path),
-            "model_name": self.md.modelName,
-            "guid": self.md.guid,
-            "fmi_version": self.md.fmiVersion,
-            "generation_tool": self.md.generationTool,
+        return fmu_metadata(self.name, self.path, self.md) | {
             "interface": "model-exchange",
             "solver": self.solver_name,
             "tolerance": self.tolerance if self.solver_name == "cvode" else None,
