@@ -139,6 +139,7 @@ def run_scenario(
     report: bool = True,
     overrides: dict | None = None,
     observers: Iterable[Observer] = (),
+    isolation: str | None = None,
 ) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
@@ -148,21 +149,28 @@ def run_scenario(
     each run.json. ``observers`` watch every variant's run (see ``cosim.observers``).
     An ``.fmu`` file instead of a scenario runs that FMU on its own (see :func:`run_fmu`); a dict
     is a scenario built in code (``cosim.load_scenario(data, folder)`` resolves its paths
-    elsewhere than the working directory).
+    elsewhere than the working directory). ``isolation`` ("none", "auto", "process") applies to
+    the FMUs whose entry has no ``isolation:`` (like ``cosim run --isolate`` for "process"): in
+    this interpreter there is no supervisor, so a native FMU that crashes in process ends it.
     """
     if isinstance(path, LoadedScenario):
         loaded = path
     elif isinstance(path, dict):
         loaded = load_scenario(path)  # relative paths in it: against the working directory
     elif is_fmu_file(path):
-        return run_fmu(path, out=out, progress=progress, report=report, overrides=overrides)
+        return run_fmu(
+            path, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+        )
     else:
         loaded = load_scenario(path)
     if overrides:
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
-    systems = build_systems(loaded, names)  # fail on bad input before anything runs
+    from .components.factory import isolation_default
+
+    with isolation_default(isolation):
+        systems = build_systems(loaded, names)  # fail on bad input before anything runs
     check_output_folder(
         out,
         [v or "base" for v in names],
@@ -325,6 +333,7 @@ def run_fmu(
     progress: bool = True,
     report: bool = True,
     overrides: dict | None = None,
+    isolation: str | None = None,
 ) -> list[RunResult]:
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
@@ -334,4 +343,6 @@ def run_fmu(
     md = read_description(Path(fmu).resolve(), where=str(fmu))
     out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)
     scenario = fmu_scenario(fmu, out, start, stop, step)
-    return run_scenario(scenario, out=out, progress=progress, report=report, overrides=overrides)
+    return run_scenario(
+        scenario, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+    )

@@ -42,7 +42,7 @@ def _cmd_run(args) -> int:
     if getattr(args, "isolate", False):
         from .components import factory
 
-        factory.ISOLATE_ALL = True
+        factory.DEFAULT_ISOLATION = "process"
     if is_fmu_file(args.scenario):
         if args.variant:
             raise CosimError("--variant needs a scenario file; an FMU runs on its own as 'base'")

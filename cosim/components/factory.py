@@ -3,19 +3,37 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from ..scenario import ComponentSpec, LoadedScenario
 from .base import Component
 from .fmu import FmuComponent
 from .python import PythonComponent
 
-#: ``cosim run --isolate``: every FMU without an explicit ``isolation:`` runs in its own process
-ISOLATE_ALL = False
+ISOLATION_MODES = ("none", "auto", "process")
+#: the isolation of FMUs without an ``isolation:`` key (``cosim run --isolate``: "process";
+#: ``run_scenario(..., isolation=)``); None: ``COSIM_ISOLATION``, else "auto"
+DEFAULT_ISOLATION: str | None = None
+
+
+@contextmanager
+def isolation_default(mode: str | None) -> Iterator[None]:
+    """Components built inside take ``mode`` when their scenario entry names no isolation."""
+    global DEFAULT_ISOLATION
+    if mode not in (None, *ISOLATION_MODES):
+        raise ValueError(f"isolation {mode!r}: use one of {', '.join(ISOLATION_MODES)}")
+    saved = DEFAULT_ISOLATION
+    DEFAULT_ISOLATION = mode or saved
+    try:
+        yield
+    finally:
+        DEFAULT_ISOLATION = saved
 
 
 def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> Component:
     where = f"{loaded.path}: components.{name}"
-    isolation = spec.isolation or ("process" if ISOLATE_ALL else os.environ.get("COSIM_ISOLATION", "auto"))
+    isolation = spec.isolation or DEFAULT_ISOLATION or os.environ.get("COSIM_ISOLATION", "auto")
     parameters = spec.parameters
     if spec.ports:
         from ..aliases import alias_parameters

@@ -132,6 +132,16 @@ def test_fatal_and_discard_are_clean_failures(tmp_path, faulty_fmu, fault, statu
     assert len(r.results.time) == 50
 
 
+def test_python_api_contains_a_crash_with_isolation_argument(tmp_path, faulty_fmu):
+    """No supervisor in this interpreter: run_scenario(isolation="process") keeps it alive."""
+    path = scenario(tmp_path, faulty_fmu, "segfault", stop=0.6)
+    [r] = run_scenario(path, out=tmp_path / "out", progress=False, report=False, isolation="process")
+    assert r.outcome.status == "failed" and "crashed in fmi2DoStep at t=0.49" in r.outcome.stop_reason
+    assert len(r.results.time) == 50
+    with pytest.raises(ValueError, match="use one of none, auto, process"):
+        run_scenario(path, out=tmp_path / "out2", progress=False, report=False, isolation="sandbox")
+
+
 def test_crash_during_initialization_names_the_call(tmp_path, faulty_fmu):
     path = scenario(tmp_path, faulty_fmu, "segfault", fault_in=2)
     r = run_cli("run", path, "--out", tmp_path / "out", "--no-progress", "--no-report")
