@@ -39,6 +39,7 @@ UNIT_DEFS = {
     "m/s": dict(m=1, s=-1),
     "rad/s": dict(rad=1, s=-1),
     "1/s": dict(s=-1),
+    "Hz": dict(s=-1),
     "N.s/m": dict(kg=1, s=-1),
     "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1),
     "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),

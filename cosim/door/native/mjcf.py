@@ -49,7 +49,12 @@ GEOMETRY_DEFAULTS = {
 }
 
 # contact-variant geometry (not in the URDFs: the Pinocchio plant has no collision shapes)
-LEVER_RADIUS = 0.01  # handle lever: capsule from the spindle to the tip
+LEVER_RADIUS = 0.01  # handle lever: capsule from the spindle past the grasp point
+# the lever's straight part goes on LEVER_OVERHANG past the grasp point (the Pinocchio plant's
+# handle_lever from the spindle): a 30 mm pad centred on the grasp point lies on the lever over its
+# whole width (before: half of it hung past the lever's end, and a few mm of creep along the
+# lever let it slide off the end)
+LEVER_OVERHANG = 0.02
 PAD_HALF = (0.015, 0.004, 0.015)  # pad box half-sizes: along the lever, thickness, along the tool
 FINGER_OPEN = 0.03  # gap between a pad and the lever when fully open (each side)
 FINGER_MASS = 0.05
@@ -190,7 +195,13 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         timestep="0.001",
         gravity="0 0 -9.81",
         integrator="implicitfast",
-        cone="pyramidal",
+        # elliptic friction cones with impratio 10 (friction rows 10x stiffer than the normal
+        # rows): MuJoCo's recommended setting against slip in grasps. With pyramidal cones and
+        # impratio 1 the soft friction of the pads crept under a ~10 N tangential load at several
+        # mm/s, far inside the Coulomb cone (2 x 60 N x mu 1), and the lever crept out of the pads
+        # in the study at door ~34 deg (docs/native_plant.md, "The lever slip")
+        cone="elliptic",
+        impratio="10",
         solver="Newton",
         iterations="20",
         tolerance="1e-10",
@@ -356,7 +367,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         "geom",
         name="lever",
         type="capsule",
-        fromto=_fmt([0, 0, 0, 0, lever, 0]),
+        fromto=_fmt([0, 0, 0, 0, lever + (LEVER_OVERHANG if contact else 0.0), 0]),
         size=f"{LEVER_RADIUS}",
         condim="4",
         friction="1 0.005 0.0001",

@@ -67,7 +67,7 @@ PARAMETERS = (
     _pin("disturbance_frequency"),
     _pin("door_damping"),
     _pin("door_spring"),
-    ("door_closer_torque", 0.0, "N.m", "door closer preload: closing torque while the door is open", True),
+    _pin("door_closer_preload"),
     ("door_friction", 0.0, "N.m", "hinge Coulomb friction (MuJoCo frictionloss)", True),
     _pin("handle_spring"),
     _pin("handle_damping"),
@@ -104,6 +104,11 @@ PARAMETERS = (
     _pin("door_angle0"),
     _pin("handle_angle0"),
     _pin("grasp0"),
+    # appended (value references of the parameters above unchanged)
+    _pin("handle_preload"),
+    _pin("force_sensor_noise"),
+    _pin("force_sensor_cutoff"),
+    _pin("force_sensor_seed"),
 )
 
 

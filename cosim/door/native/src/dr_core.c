@@ -123,7 +123,10 @@ static void dr_control(const mjModel* m, mjData* d) {
   f[p->dof_base_x] += F * c;
   f[p->dof_base_y] += F * s;
   f[p->dof_base_yaw] += Tz;
-  if (V(door_closer_torque) != 0.0 && d->qpos[p->qp_door] > 1e-9) f[p->dof_door] -= V(door_closer_torque);
+  /* door closer: a constant closing torque while the latch is open (the Pinocchio plant's rule; at
+   * 0 the door stop takes it), the handle spring's preload */
+  if (!p->latched) f[p->dof_door] -= V(door_closer_preload);
+  f[p->dof_handle] += V(handle_preload);
   if (!p->contact) {
     /* exact lateral no-slip force of the planar base: a qdd + adot qd = -k v_lat with the row
      * a = (-s, c) on (x, y); the smooth force is applied + passive - bias (no actuators) */
@@ -189,6 +192,7 @@ static int lookup(dr_plant* p) {
   p->s_M = mj_name2id(m, mjOBJ_SITE, "arm_base");
   p->s_tip = mj_name2id(m, mjOBJ_SITE, "gripper_tip");
   p->s_handle_tip = mj_name2id(m, mjOBJ_SITE, "handle_tip");
+  if (p->s_handle_tip >= 0) p->lever = m->site_pos[3 * p->s_handle_tip + 1];
   p->eq_latch = mj_name2id(m, mjOBJ_EQUALITY, "latch");
   p->eq_grasp = mj_name2id(m, mjOBJ_EQUALITY, "grasp");
   if (p->b_handle < 0 || p->b_gripper < 0 || p->s_M < 0 || p->s_tip < 0 || p->s_handle_tip < 0 ||
@@ -338,7 +342,10 @@ static void handle_grasp_ideal(dr_plant* p) {
   mjData* d = p->d;
   int cmd = p->v[VR_grasp] != 0.0;
   if (!cmd) {
-    if (p->grasped) dr_logf(p, DR_OK, "t=%.4f: grasp released", p->time);
+    if (p->grasped) {
+      dr_logf(p, DR_OK, "t=%.4f: grasp released", p->time);
+      p->n_events += 1;
+    }
     p->grasped = 0;
     p->grasp_refused = 0;
     p->refused_logged = 0;
@@ -358,6 +365,7 @@ static void handle_grasp_ideal(dr_plant* p) {
     p->grasped = 1;
     p->grasp_refused = 0;
     dr_logf(p, DR_OK, "t=%.4f: grasp closed (%.2f mm from the handle tip)", p->time, dist * 1e3);
+      p->n_events += 1;
   } else {
     if (!p->refused_logged)
       dr_logf(p, DR_WARNING, "t=%.4f: grasp refused: gripper %.1f mm from the handle tip (tolerance %.1f mm)",
@@ -374,6 +382,7 @@ static void collect_contact(dr_plant* p) {
   double F[3] = {0, 0, 0}, P[3] = {0, 0, 0}, W = 0.0;
   double tau[5] = {0, 0, 0, 0, 0};
   int touch_a = 0, touch_b = 0;
+  double Nsum = 0.0;
   if (p->contact) {
     for (int i = 0; i < d->ncon; i++) {
       const mjContact* con = d->contact + i;
@@ -389,6 +398,7 @@ static void collect_contact(dr_plant* p) {
       double sg = lever_second ? 1.0 : -1.0;          /* force on the lever */
       double fn = f6[0];
       if (fn > 0) { if (pad == p->g_pad_a) touch_a = 1; else touch_b = 1; }
+      Nsum += fn > 0 ? fn : 0.0;
       for (int k = 0; k < 3; k++) {
         F[k] += sg * fw[k];
         P[k] += fabs(fn) * con->pos[k];
@@ -405,6 +415,8 @@ static void collect_contact(dr_plant* p) {
     /* both pads on the lever close the grasp; one pad still touching keeps it (a pad may lift
      * for a moment when the load pushes the lever into the other one) */
     p->pad_contacts = p->grasped ? (touch_a || touch_b) : (touch_a && touch_b);
+    p->grasp_contact = touch_a || touch_b;
+    p->grip_force = 0.5 * Nsum;   /* the squeeze: half the pads' normal forces (the geared fingers' force) */
   } else if (p->grasped) {
     for (int i = 0; i < d->nefc; i++) {
       if (d->efc_type[i] == mjCNSTR_EQUALITY && d->efc_id[i] == p->eq_grasp && i + 2 < d->nefc) {
@@ -418,6 +430,39 @@ static void collect_contact(dr_plant* p) {
     for (int j = 0; j < 5; j++) {
       int c = p->dof_arm[j];
       for (int k = 0; k < 3; k++) tau[j] += p->jac[k * m->nv + c] * (-F[k]);
+    }
+  }
+  if (!p->contact) {
+    p->grasp_contact = p->grasped;
+    p->grip_force = 0.0;
+  }
+  /* door stop (joint limit) and latch (joint equality): their force on the hinge, J^T f */
+  {
+    double ts = 0.0;
+    int nv = m->nv, sparse = mj_isSparse(m), door_row = 0, handle_row = 0;
+    for (int i = 0; i < d->nefc; i++) {
+      int ty = d->efc_type[i], id = d->efc_id[i];
+      if (ty == mjCNSTR_LIMIT_JOINT && id == p->j_handle) handle_row = 1;
+      if (!((ty == mjCNSTR_LIMIT_JOINT && id == p->j_door) || (ty == mjCNSTR_EQUALITY && id == p->eq_latch))) continue;
+      if (ty == mjCNSTR_LIMIT_JOINT) door_row = 1;
+      double J = 0.0;
+      if (sparse) {
+        int a = d->efc_J_rowadr[i];
+        for (int k = 0; k < d->efc_J_rownnz[i]; k++)
+          if (d->efc_J_colind[a + k] == p->dof_door) J = d->efc_J[a + k];
+      } else {
+        J = d->efc_J[i * nv + p->dof_door];
+      }
+      ts += J * d->efc_force[i];
+    }
+    p->door_stop_torque = ts;
+    /* a stop that engages is an event (the latch and grasp transitions count where they happen;
+     * the ideal model's door clamp in after_substep) */
+    if (p->contact) {
+      if (door_row && !p->door_stop_active) p->n_events += 1;
+      if (handle_row && !p->handle_stop_active) p->n_events += 1;
+      p->door_stop_active = door_row;
+      p->handle_stop_active = handle_row;
     }
   }
   for (int k = 0; k < 3; k++) {
@@ -436,17 +481,22 @@ static void after_substep(dr_plant* p) {
       p->latched = 0;
       d->eq_active[p->eq_latch] = 0;
       dr_logf(p, DR_OK, "t=%.4f: latch released (handle %.1f deg)", p->time, handle * 180.0 / M_PI);
+      p->n_events += 1;
     }
   } else {
     if (!p->contact && V(door_stop) != 0.0 && (door < 0.0 || (door == 0.0 && d->qvel[p->dof_door] < 0.0))) {
+      if (!p->door_stop_active) p->n_events += 1;   /* the door arrives at the stop */
+      p->door_stop_active = 1;
       d->qpos[p->qp_door] = 0.0;           /* inelastic stop, as the Pinocchio plant */
       if (d->qvel[p->dof_door] < 0.0) d->qvel[p->dof_door] = 0.0;
       door = 0.0;
     }
+    if (!p->contact && door > 0.0) p->door_stop_active = 0;
     if (V(latch_enabled) != 0.0 && door <= 1e-4 && handle > -thr) {
       p->latched = 1;
       d->eq_active[p->eq_latch] = 1;
       dr_logf(p, DR_OK, "t=%.4f: latch closed", p->time);
+      p->n_events += 1;
     }
   }
   if (p->contact) {
@@ -458,10 +508,12 @@ static void after_substep(dr_plant* p) {
       p->grasped = 1;
       p->grasp_refused = 0;
       dr_logf(p, DR_OK, "t=%.4f: pads closed on the lever", p->time);
+      p->n_events += 1;
     } else if (p->grasped && !p->pad_contacts) {
       /* released, or no pad on the lever for 20 ms (a lost contact, not a bounce) */
       if (!cmd || ++p->lost_steps >= 20) {
         p->grasped = 0;
+        p->n_events += 1;
         p->lost_steps = 0;
         if (cmd && !p->slip_logged) {
           dr_logf(p, DR_WARNING, "t=%.4f: the lever slipped out of the pads", p->time);
@@ -474,6 +526,20 @@ static void after_substep(dr_plant* p) {
       p->lost_steps = 0;
     }
     if (!cmd) p->slip_logged = 0;
+    /* slip: the path of the tool tip (the point between the pads) relative to the lever while a
+     * pad touches it (the positions of this step's forward pass) */
+    if (p->grasped && p->grasp_contact) {
+      double tl[3];
+      tip_in_handle(p, tl);
+      if (p->slip_prev_valid) {
+        double dx = tl[0] - p->slip_prev[0], dy = tl[1] - p->slip_prev[1], dz = tl[2] - p->slip_prev[2];
+        p->grasp_slip += sqrt(dx * dx + dy * dy + dz * dz);
+      }
+      for (int k = 0; k < 3; k++) p->slip_prev[k] = tl[k];
+      p->slip_prev_valid = 1;
+    } else {
+      p->slip_prev_valid = 0;
+    }
     if (cmd && !p->pad_contacts && !p->grasped) {
       /* the fingers closed past the lever's width without touching it: missed */
       double closed = 0.5 * (d->qpos[p->m->jnt_qposadr[p->j_fa]] + d->qpos[p->m->jnt_qposadr[p->j_fb]]);
@@ -492,6 +558,54 @@ static void after_substep(dr_plant* p) {
 }
 
 /* ------------------------------------------------------------------ outputs */
+static int sensor_on(const dr_plant* p) {
+  return V(force_sensor_noise) > 0.0 || V(force_sensor_cutoff) > 0.0;
+}
+
+/* the force sensor's noise: xorshift64* seeded by splitmix64 of force_sensor_seed, Box-Muller
+ * normal deviates (the same statistics as the Pinocchio plant's numpy generator, not its numbers) */
+static void rng_seed(dr_plant* p, long long seed) {
+  unsigned long long z = (unsigned long long)seed + 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  p->rng = (z ^ (z >> 31)) | 1ULL;
+  p->rng_has_spare = 0;
+}
+static double rng_uniform(dr_plant* p) {   /* (0, 1) */
+  p->rng ^= p->rng >> 12;
+  p->rng ^= p->rng << 25;
+  p->rng ^= p->rng >> 27;
+  return ((double)((p->rng * 0x2545F4914F6CDD1DULL) >> 11) + 0.5) / 9007199254740992.0;
+}
+static double rng_normal(dr_plant* p) {
+  if (p->rng_has_spare) {
+    p->rng_has_spare = 0;
+    return p->rng_spare;
+  }
+  double u = rng_uniform(p), w = rng_uniform(p), r = sqrt(-2.0 * log(u));
+  p->rng_spare = r * sin(2.0 * M_PI * w);
+  p->rng_has_spare = 1;
+  return r * cos(2.0 * M_PI * w);
+}
+
+static void refresh_outputs(dr_plant* p);
+
+/* one sample of the force sensor per communication step (as the Pinocchio plant): white noise
+ * of std force_sensor_noise, then a first-order low-pass of cut-off force_sensor_cutoff */
+static void sensor_sample(dr_plant* p, double h) {
+  refresh_outputs(p);
+  double x[3];
+  for (int k = 0; k < 3; k++) {
+    x[k] = p->v[VR_contact_force_1 + k];
+    if (V(force_sensor_noise) > 0.0) x[k] += V(force_sensor_noise) * rng_normal(p);
+  }
+  double fc = V(force_sensor_cutoff);
+  double alpha = (!p->cf_meas_valid || fc <= 0.0) ? 1.0 : 1.0 - exp(-2.0 * M_PI * fc * (h > 1e-12 ? h : 1e-12));
+  for (int k = 0; k < 3; k++) p->cf_meas[k] += alpha * (x[k] - p->cf_meas[k]);
+  p->cf_meas_valid = 1;
+  for (int k = 0; k < 3; k++) p->v[VR_contact_force_measured_1 + k] = p->cf_meas[k];
+}
+
 static void refresh_outputs(dr_plant* p) {
   if (!p->outputs_dirty) return;
   mjModel* m = p->m;
@@ -571,7 +685,20 @@ static void refresh_outputs(dr_plant* p) {
   v[VR_latch_closed] = p->latched;
   v[VR_grasped] = p->grasped;
   v[VR_grasp_refused] = p->grasp_refused;
-  v[VR_energy] = d->energy[0] + d->energy[1];
+  /* MuJoCo's energy: kinetic + gravity + joint springs (the door closer and handle preload are
+   * constant torques: their potentials are added as in the Pinocchio plant) */
+  v[VR_energy] = d->energy[0] + d->energy[1] + V(door_closer_preload) * d->qpos[p->qp_door] -
+                 V(handle_preload) * d->qpos[p->qp_handle];
+  v[VR_handle_reaction] = p->lever > 0 ? (-V(handle_spring) * d->qpos[p->qp_handle] + V(handle_preload)) / p->lever : 0.0;
+  v[VR_grip_force] = p->grip_force;
+  v[VR_grasp_slip] = p->grasp_slip;
+  v[VR_door_stop_torque] = p->door_stop_torque;
+  v[VR_hybrid_events] = p->n_events;
+  v[VR_grasp_contact] = p->grasp_contact;
+  if (!sensor_on(p))
+    for (int k = 0; k < 3; k++) v[VR_contact_force_measured_1 + k] = v[VR_contact_force_1 + k];
+  else
+    for (int k = 0; k < 3; k++) v[VR_contact_force_measured_1 + k] = p->cf_meas[k];
   p->outputs_dirty = 0;
 }
 
@@ -638,6 +765,16 @@ static int initialize_state(dr_plant* p, double t0) {
   d->eq_active[p->eq_grasp] = 0;
   p->grasped = p->grasp_refused = p->refused_logged = p->lost_steps = p->slip_logged = 0;
   p->anchor_local[0] = p->anchor_local[1] = p->anchor_local[2] = 0.0;
+  p->grasp_slip = 0.0;
+  p->slip_prev_valid = 0;
+  p->n_events = 0.0;
+  p->door_stop_active = p->handle_stop_active = 0;
+  p->grip_force = 0.0;
+  p->grasp_contact = 0;
+  p->door_stop_torque = 0.0;
+  p->cf_meas[0] = p->cf_meas[1] = p->cf_meas[2] = 0.0;
+  p->cf_meas_valid = 0;
+  rng_seed(p, (long long)V(force_sensor_seed));
   for (int k = 0; k < 3; k++) p->cf_world[k] = p->cf_point[k] = 0.0;
   if (V(grasp0) != 0.0) p->v[VR_grasp] = 1.0;
   if (!p->contact) handle_grasp_ideal(p);
@@ -647,6 +784,7 @@ static int initialize_state(dr_plant* p, double t0) {
   p->badqacc0 = d->warning[mjWARN_BADQACC].number;
   p->outputs_dirty = 1;
   refresh_outputs(p);
+  if (sensor_on(p)) sensor_sample(p, 0.0);
   return DR_OK;
 }
 
@@ -707,8 +845,9 @@ int dr_do_step(dr_plant* p, double t, double h) {
     d->time = p->time;
     after_substep(p);
   }
-  GUARD_END()
   p->outputs_dirty = 1;
+  if (sensor_on(p)) sensor_sample(p, h);   /* the sensor samples every step (outputs computed now) */
+  GUARD_END()
   if (d->warning[mjWARN_BADQACC].number != p->badqacc0) {
     dr_logf(p, DR_ERROR, "doStep at t=%g: MuJoCo reported a bad acceleration (unstable or singular)", t);
     p->badqacc0 = d->warning[mjWARN_BADQACC].number;

@@ -39,6 +39,21 @@ typedef struct dr_plant {
   double cf_point[3];
   double tau_contact[5];
   int pad_contacts;
+  /* study outputs (same names as the Pinocchio plant's) */
+  double lever;                /* spindle -> grasp point (the handle_tip site) */
+  double grip_force;           /* contact model: mean normal force of the two pads on the lever */
+  int grasp_contact;           /* contact model: a pad touches the lever; ideal: the weld is closed */
+  double grasp_slip;           /* path of the tool tip relative to the lever while touching */
+  double slip_prev[3];
+  int slip_prev_valid;
+  double door_stop_torque;     /* generalised force of the door stop / latch rows on the hinge */
+  double n_events;             /* latch, grasp and stop transitions so far */
+  int door_stop_active, handle_stop_active;
+  double cf_meas[3];           /* force-sensor state */
+  int cf_meas_valid;
+  unsigned long long rng;
+  double rng_spare;
+  int rng_has_spare;
   /* scratch */
   mjtNum* tmp1; mjtNum* tmp2; mjtNum* jac;
   dr_log_fn log;
