@@ -459,10 +459,22 @@ static void collect_contact(dr_plant* p) {
     /* a stop that engages is an event (the latch and grasp transitions count where they happen;
      * the ideal model's door clamp in after_substep) */
     if (p->contact) {
-      if (door_row && !p->door_stop_active) p->n_events += 1;
-      if (handle_row && !p->handle_stop_active) p->n_events += 1;
-      p->door_stop_active = door_row;
-      p->handle_stop_active = handle_row;
+      /* an arrival at a stop: a limit row appears after the joint was clear of the stop by more
+       * than 1 mrad (MuJoCo's limit rows come and go while a joint rests on its stop) */
+      double qd_ = d->qpos[p->qp_door], qh = d->qpos[p->qp_handle];
+      double lo = m->jnt_range[2 * p->j_handle], hi = m->jnt_range[2 * p->j_handle + 1];
+      if (door_row && !p->door_stop_active && !p->latched) {
+        p->n_events += 1;
+        p->door_stop_active = 1;
+      } else if (qd_ > 1e-3) {
+        p->door_stop_active = 0;
+      }
+      if (handle_row && !p->handle_stop_active) {
+        p->n_events += 1;
+        p->handle_stop_active = 1;
+      } else if (qh > lo + 1e-3 && qh < hi - 1e-3) {
+        p->handle_stop_active = 0;
+      }
     }
   }
   for (int k = 0; k < 3; k++) {
@@ -491,7 +503,7 @@ static void after_substep(dr_plant* p) {
       if (d->qvel[p->dof_door] < 0.0) d->qvel[p->dof_door] = 0.0;
       door = 0.0;
     }
-    if (!p->contact && door > 0.0) p->door_stop_active = 0;
+    if (!p->contact && door > 1e-3) p->door_stop_active = 0;
     if (V(latch_enabled) != 0.0 && door <= 1e-4 && handle > -thr) {
       p->latched = 1;
       d->eq_active[p->eq_latch] = 1;
@@ -768,7 +780,8 @@ static int initialize_state(dr_plant* p, double t0) {
   p->grasp_slip = 0.0;
   p->slip_prev_valid = 0;
   p->n_events = 0.0;
-  p->door_stop_active = p->handle_stop_active = 0;
+  p->door_stop_active = V(door_angle0) <= 1e-3;   /* resting on the stop: no arrival */
+  p->handle_stop_active = 0;
   p->grip_force = 0.0;
   p->grasp_contact = 0;
   p->door_stop_torque = 0.0;
