@@ -234,7 +234,11 @@ def test_door_stop_and_latch(native_unzipped, kit):
         native_unzipped,
         kit,
         dict(
-            door_angle0=0.2, handle_angle0=0.0, latch_enabled=False, door_closer_preload=20.0, door_damping=0.0
+            door_angle0=0.2,
+            handle_angle0=0.0,
+            latch_enabled=False,
+            door_closer_preload=20.0,
+            door_damping=0.0,
         ),
         1500,
         ["door_angle", "latch_closed"],
