@@ -50,11 +50,11 @@ PARAMETERS = (
     ),
     (
         "integrator",
-        2,
+        0,
         "",
-        "MuJoCo integrator: 2 = RK4 (default, as the Pinocchio plant), 0 = implicitfast "
-        "(about 3x faster; semi-implicit: the light wrist roll under high-gain control may chatter), "
-        "1 = semi-implicit Euler",
+        "MuJoCo integrator: 0 = implicitfast (default: one MuJoCo step per 1 ms; damping implicit, "
+        "contacts and stick-slip friction solved in the step), 2 = RK4 (as the Pinocchio plant; 4 "
+        "forward passes a step, about 3x slower; the cross-validation uses it), 1 = semi-implicit Euler",
         False,
     ),
     _pin("substep"),
@@ -63,6 +63,17 @@ PARAMETERS = (
     _pin("friction_viscous"),
     _pin("friction_coulomb"),
     _pin("friction_zero_velocity"),
+    (
+        "friction_stick_slip",
+        True,
+        "",
+        "arm joints' Coulomb friction with stiction: MuJoCo frictionloss, a constraint row per joint "
+        "whose force is the friction torque (|f| <= friction_coulomb; solved with the contacts, so "
+        "implicit in the step). False: friction_coulomb sgn(qd) (0 below friction_zero_velocity) in "
+        "the force callback, the Pinocchio plant's default; explicit, it chatters on the light wrist "
+        "under high-gain control at 1 ms with implicitfast. Default True here (the Pinocchio plant: False)",
+        True,
+    ),
     _pin("disturbance_amplitude"),
     _pin("disturbance_frequency"),
     _pin("door_damping"),

@@ -96,14 +96,17 @@ static void dr_control(const mjModel* m, mjData* d) {
   mjtNum* f = d->qfrc_applied;
   mju_zero(f, m->nv);
   const double* v = p->v;
-  double cv = V(friction_viscous), cc = V(friction_coulomb), fz = V(friction_zero_velocity);
+  double cc = V(friction_coulomb), fz = V(friction_zero_velocity);
   double A = V(disturbance_amplitude), w = V(disturbance_frequency);
   double dist = A != 0.0 ? A * sin(w * d->time) : 0.0;
+  /* viscous friction is MuJoCo joint damping (implicit in implicitfast); Coulomb friction is here
+   * only without stick-slip (with it: MuJoCo frictionloss rows, apply_tunables) */
+  if (V(friction_stick_slip) != 0.0) cc = 0.0;
   for (int i = 0; i < 5; i++) {
     int k = p->dof_arm[i];
     double qd = d->qvel[k];
     double sg = fabs(qd) < fz ? 0.0 : (qd > 0 ? 1.0 : -1.0);
-    f[k] = v[VR_tau_1 + i] - cv * qd - cc * sg - dist;
+    f[k] = v[VR_tau_1 + i] - cc * sg - dist;
   }
   double th = d->qpos[p->qp_base_yaw], c = cos(th), s = sin(th);
   double xd = d->qvel[p->dof_base_x], yd = d->qvel[p->dof_base_y], wd = d->qvel[p->dof_base_yaw];
@@ -225,6 +228,10 @@ static int lookup(dr_plant* p) {
 
 static void apply_tunables(dr_plant* p) {
   mjModel* m = p->m;
+  for (int i = 0; i < 5; i++) {
+    m->dof_damping[p->dof_arm[i]] = V(friction_viscous);
+    m->dof_frictionloss[p->dof_arm[i]] = V(friction_stick_slip) != 0.0 ? V(friction_coulomb) : 0.0;
+  }
   m->dof_damping[p->dof_door] = V(door_damping);
   m->jnt_stiffness[p->j_door] = V(door_spring);
   m->dof_frictionloss[p->dof_door] = V(door_friction);
