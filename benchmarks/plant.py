@@ -16,7 +16,13 @@ contact model (wheels, pads) and ideal model (the Pinocchio plant's structure), 
 shows the plant's own cost without the Python caller. The grasped pull on the contact model holds
 the lever between the pads (gamma = pi/2 + theta) and adds the fingers' weight to the law.
 
-    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio]
+The native plant's default integrator is implicitfast (one MuJoCo step per 1 ms step); RK4 rows
+(4 forward passes a step, the integrator of the cross-validation) are beside it. ``--compare
+PATH`` adds the native rows of another build of DoorRobotNative.fmu (e.g. an older commit's) to the
+same run, interleaved with this build's, for before/after figures on a shared machine. ``--repeat N``
+takes the best of N runs of each native row (default 3).
+
+    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio] [--compare PATH]
 """
 
 from __future__ import annotations
@@ -172,7 +178,7 @@ def run_python(seconds, substep, case, read_outputs=False):
     return wall / seconds, cpu / seconds
 
 
-def native_params(case, model, substep, integrator=2):
+def native_params(case, model, substep, integrator=0):
     p = {"model": {"contact": 0, "ideal": 1}[model], "substep": substep, "integrator": integrator}
     if case == "grasp":
         th = -math.radians(60.0)
@@ -209,7 +215,7 @@ def open_native(path, params):
     return fmu, vr, (outs, bouts), d, md
 
 
-def run_native(path, seconds, substep, case, model, read_outputs, integrator=2):
+def run_native(path, seconds, substep, case, model, read_outputs, integrator=0):
     n = int(round(seconds / H))
     fmu, vr, outs, _, _ = open_native(path, native_params(case, model, substep, integrator))
     read = output_reader(fmu, outs, read_outputs) if read_outputs else None
@@ -241,7 +247,7 @@ def run_native(path, seconds, substep, case, model, read_outputs, integrator=2):
     return (wall / seconds, cpu / seconds), grasped
 
 
-def run_c_host(path, seconds, substep, case, model, integrator=2):
+def run_c_host(path, seconds, substep, case, model, integrator=0):
     """The plain C host: zero inputs (the grasp case holds the pull torques of the start pose)."""
     import subprocess
     import tempfile
@@ -292,11 +298,24 @@ def run_c_host(path, seconds, substep, case, model, integrator=2):
     return wall / seconds, cpu / seconds
 
 
+NATIVE_LAYERS = ("fmpy, doStep only", "fmpy, doStep + all outputs", "plain C host, doStep + all outputs")
+
+
+def run_native_layer(layer, path, args, case, model, integ):
+    """((wall, cpu) per simulated second, grasped at the end) of one native row."""
+    if layer.startswith("plain C host"):
+        return run_c_host(path, args.seconds, args.substep, case, model, integ), True
+    read = "raw" if "outputs" in layer else None
+    return run_native(path, args.seconds, args.substep, case, model, read, integ)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per case")
     ap.add_argument("--substep", type=float, default=1e-3, help="RK4 sub-step (s)")
     ap.add_argument("--no-pinocchio", action="store_true", help="only the native plant")
+    ap.add_argument("--compare", type=pathlib.Path, help="another DoorRobotNative.fmu: its native rows too")
+    ap.add_argument("--repeat", type=int, default=3, help="best of N for each native row")
     args = ap.parse_args(argv)
     global ARM
     ARM = robot.ArmModel()
@@ -332,30 +351,28 @@ def main(argv=None):
                 ("plain Python plant", run_python(args.seconds, args.substep, case)),
                 ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
             ]
+        builds = [("", native)] + ([("[compare] ", args.compare)] if args.compare else [])
         for model, integ, iname in (
+            ("contact", 0, "implicitfast, default"),
             ("contact", 2, "RK4"),
-            ("contact", 0, "implicitfast"),
+            ("ideal", 0, "implicitfast, default"),
             ("ideal", 2, "RK4"),
-            ("ideal", 0, "implicitfast"),
         ):
-            tag = f"DoorRobotNative.fmu ({model}, {iname})"
-            # best of 3 (the native runs are short; a shared machine scatters single runs)
-            (w, ok) = min(
-                run_native(native, args.seconds, args.substep, case, model, None, integ) for _ in range(3)
-            )
-            rows.append((f"{tag}, fmpy, doStep only", w))
-            (w, ok) = min(
-                run_native(native, args.seconds, args.substep, case, model, "raw", integ) for _ in range(3)
-            )
-            rows.append((f"{tag}, fmpy, doStep + all outputs", w))
-            if case == "grasp" and not ok:
-                print(f"  ({tag}: the open-loop pull worked the lever out of the pads)")
-            rows.append(
-                (
-                    f"{tag}, plain C host, doStep + all outputs",
-                    min(run_c_host(native, args.seconds, args.substep, case, model, integ) for _ in range(3)),
-                )
-            )
+            # best of N, the builds interleaved (the native runs are short; a shared machine
+            # scatters single runs)
+            best: dict = {}
+            for _ in range(args.repeat):
+                for b, path in builds:
+                    for layer in NATIVE_LAYERS:
+                        (w, ok) = run_native_layer(layer, path, args, case, model, integ)
+                        key = (b, layer)
+                        best[key] = min(best.get(key, w), w)
+                        if case == "grasp" and not ok:
+                            print(
+                                f"  ({b}{model}, {iname}, {layer}: the open-loop pull worked the lever out of the pads)"
+                            )
+            for (b, layer), w in best.items():
+                rows.append((f"{b}DoorRobotNative.fmu ({model}, {iname}), {layer}", w))
         for layer, (w, c) in rows:
             print(f"{label:<14}{layer:<66}{w:>13.4f}{1.0 / w:>12.1f}{c:>13.4f}{1.0 / max(c, 1e-9):>9.1f}")
 
