@@ -255,3 +255,107 @@ def test_door_stop_and_latch(native_unzipped, kit):
     )
     assert not d[0, 1] and d[-1, 1]
     assert abs(d[-1, 0]) < 5e-3
+
+
+# ---------------------------------------------------------------- the study outputs
+# The outputs the Pinocchio plant gained for the realistic study (grip_force, grasp_slip,
+# grasp_contact, handle_reaction, door_stop_torque, hybrid_events, contact_force_measured), computed
+# by the native plant from MuJoCo's contacts and constraint forces.
+
+
+def test_study_outputs_while_the_pads_hold_the_handle(native_unzipped, kit):
+    theta = -math.radians(60.0)
+    p, q = _start(native_unzipped, kit, theta)
+    f = K_HANDLE * theta / robot.HANDLE_LEVER * np.array([0.0, -math.sin(theta), math.cos(theta)])
+    tau0, tw = kit.static_inputs(ARM, q, f, 0.0, M_IN_WORLD + ARM.position(q), np.zeros(3))
+    tau0 = tau0 + ARM.position_jacobian(q).T @ np.array([0.0, 0.0, FINGERS * 9.81])
+    p.set_array("tau_wheel", tw)
+    events0 = p.get("hybrid_events")
+    grip, contact = [], []
+    for _ in range(500):
+        p.set_array("tau", tau0 + KP * (q - p.get_array("q", 5)) - KD * p.get_array("qd", 5))
+        p.step(H)
+        grip.append(p.get("grip_force"))
+        contact.append(p.get("grasp_contact"))
+        assert np.array_equal(p.get_array("contact_force_measured", 3), p.get_array("contact_force", 3))
+    k_h, lever = p.get("handle_spring"), robot.HANDLE_LEVER
+    print(
+        f"grip force {min(grip):.2f}..{max(grip):.2f} N (pad_grip_force {p.get('pad_grip_force')} N), "
+        f"slip path {p.get('grasp_slip') * 1e3:.3f} mm, events {events0:g} -> {p.get('hybrid_events'):g}, "
+        f"handle_reaction {p.get('handle_reaction'):.4f} N"
+    )
+    # the squeeze is the fingers' force: the pads' normal forces differ by the load they carry
+    # across the lever, their mean is the grip force to the solver's softness (< 2 %)
+    assert all(contact) and abs(np.mean(grip) - 60.0) < 1.2
+    assert p.get("grasp_slip") < 1e-3
+    assert abs(p.get("handle_reaction") - (-k_h * p.get("handle_angle") / lever)) < 1e-12
+    assert events0 == 1.0 and p.get("hybrid_events") == 1.0  # the pads closing; nothing since
+    assert p.get("door_stop_torque") == 0.0  # unlatched (handle down), door free of its stop
+    p.free()
+
+
+def test_door_stop_torque_holds_the_closer(native_unzipped, kit):
+    """A 10 N m closer pushes the door (unlatched) onto its stop at 0: the stop's torque on the
+    hinge is the closer's, and the arrival is one event (the stop's row flickering at rest is
+    not). Latched, the closer is off (the Pinocchio plant's rule: it acts while the latch is open)
+    and nothing loads the stop."""
+    d = _hold_arm_run(
+        native_unzipped,
+        kit,
+        dict(door_angle0=0.05, latch_enabled=False, door_closer_preload=10.0),
+        1000,
+        ["door_angle", "door_stop_torque", "hybrid_events"],
+    )
+    print(f"door {d[-1, 0]:.2e} rad, stop torque {d[-1, 1]:.4f} N m, events {d[-1, 2]:g}")
+    assert abs(d[-1, 1] - 10.0) < 0.05 and d[0, 1] == 0.0
+    assert d[-1, 2] == 1.0
+    d = _hold_arm_run(
+        native_unzipped, kit, dict(door_closer_preload=10.0), 300, ["door_stop_torque", "latch_closed"]
+    )
+    assert d[:, 1].all() and abs(d[-1, 0]) < 0.05
+
+
+def test_force_sensor_noise_and_filter(native_unzipped, kit):
+    """contact_force_measured: white noise of std force_sensor_noise (seeded by force_sensor_seed),
+    then a first-order low-pass of cut-off force_sensor_cutoff sampled every step; nothing
+    touches the handle here, so the reading is the sensor's alone."""
+
+    def run(extra, n=3000):
+        d = _hold_arm_run(native_unzipped, kit, extra, n, [f"contact_force_measured[{i}]" for i in (1, 2, 3)])
+        return d[200:]
+
+    a = run(dict(force_sensor_noise=1.0, force_sensor_seed=3))
+    b = run(dict(force_sensor_noise=1.0, force_sensor_seed=3))
+    c = run(dict(force_sensor_noise=1.0, force_sensor_seed=4))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert abs(a.std() - 1.0) < 0.05 and abs(a.mean()) < 0.05
+    alpha = 1.0 - math.exp(-2.0 * math.pi * 5.0 * H)
+    f = run(dict(force_sensor_noise=1.0, force_sensor_cutoff=5.0))
+    expected = math.sqrt(alpha / (2.0 - alpha))  # stationary std of the filtered white noise
+    print(f"noise std {a.std():.4f}; filtered at 5 Hz {f.std():.4f} (expected {expected:.4f})")
+    assert abs(f.std() / expected - 1.0) < 0.25
+
+
+def test_ideal_model_study_outputs(native_unzipped, kit):
+    """The ideal model's weld: grasp_contact is the weld being closed, no grip force (the weld
+    holds by a constraint, not by friction), no slip."""
+    theta = -math.radians(30.0)
+    q = robot.inverse_kinematics(kit.handle_tip_in_M(theta), math.pi / 2, 0.0, elbow=1)
+    pr = {f"q0[{i + 1}]": q[i] for i in range(5)}
+    p = kit.Plant(native_unzipped, dict(FREE, model=1, handle_angle0=theta, grasp0=True, **pr))
+    p.set("grasp", True)
+    for _ in range(100):
+        p.set_array("tau", ARM.gravity(q) + KP * (q - p.get_array("q", 5)) - KD * p.get_array("qd", 5))
+        p.step(H)
+    assert p.get("grasped") and p.get("grasp_contact")
+    assert p.get("grip_force") == 0.0 and p.get("grasp_slip") == 0.0
+    assert (
+        abs(p.get("handle_reaction") - (-p.get("handle_spring") * p.get("handle_angle") / robot.HANDLE_LEVER))
+        < 1e-12
+    )
+    assert p.get("hybrid_events") == 1.0  # the weld closing (latched: the handle is above -45 deg)
+    assert p.get("door_stop_torque") != 0.0  # the latch holds the door against the handle load
+    p.set("grasp", False)
+    p.step(H)
+    assert not p.get("grasp_contact") and p.get("hybrid_events") == 2.0
+    p.free()

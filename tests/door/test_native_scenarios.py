@@ -68,3 +68,24 @@ def test_approach_and_grasp_on_both_plants(native_fmus, door_fmus, tmp_path):
     assert abs(m_nat["ee_rms_settled_mm"] - m_pin["ee_rms_settled_mm"]) < 3.0
     assert m_nat["waist_max_deg"] < 1.0
     assert m_nat["base_max_mm"] < 5.0
+
+
+def test_the_pads_hold_the_lever_through_the_whole_pull(native_fmus, tmp_path):
+    """The full 24 s study (model-based control) on the native plant: the lever stays between the
+    pads until the door is open (45 deg; before the fix it crept out of the pads at door ~34 deg,
+    t = 19.3 s: pyramidal cones let the pads' soft friction creep, and half of each pad hung past
+    the lever's end; docs/native_plant.md, "The lever slip")."""
+    d = yaml.safe_load((SCEN / "native_plant.yaml").read_text())
+    d["components"]["plant"]["fmu"] = str(native_fmus["fmi2"])
+    d["report"] = {"plots": []}
+    d.pop("variants", None)
+    p = tmp_path / "native_full.yaml"
+    p.write_text(yaml.safe_dump(d))
+    m = _run(p, tmp_path / "full")
+    print(
+        {k: round(m[k], 3) for k in ("door_angle_final_deg", "grasp_slip_mm", "hybrid_events", "ee_rms_mm")}
+    )
+    assert m["completed"] and m["grasp_held"] and m["door_opened"]
+    assert m["door_angle_final_deg"] > 43.0  # the planner's 45 deg
+    assert m["grasp_slip_mm"] < 30.0  # the tool tip's path along the lever: ~17 mm (pads 30 mm wide)
+    assert m["hybrid_events"] == 2.0  # the pads close, the latch releases; no slip, no regrasp

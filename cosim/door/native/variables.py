@@ -120,6 +120,17 @@ PARAMETERS = (
     _pin("force_sensor_noise"),
     _pin("force_sensor_cutoff"),
     _pin("force_sensor_seed"),
+    (
+        "friction_smooth",
+        False,
+        "",
+        "arm joints' Coulomb friction friction_coulomb tanh(qd/friction_smooth_velocity) (the Pinocchio "
+        "plant's smooth sign), semi-implicit: a joint damping refreshed before every MuJoCo step "
+        "(c = friction_coulomb tanh(|qd|/v_s)/|qd|), no constraint rows; used when "
+        "friction_stick_slip is False",
+        True,
+    ),
+    _pin("friction_smooth_velocity"),
 )
 
 

@@ -101,7 +101,7 @@ static void dr_control(const mjModel* m, mjData* d) {
   double dist = A != 0.0 ? A * sin(w * d->time) : 0.0;
   /* viscous friction is MuJoCo joint damping (implicit in implicitfast); Coulomb friction is here
    * only without stick-slip (with it: MuJoCo frictionloss rows, apply_tunables) */
-  if (V(friction_stick_slip) != 0.0) cc = 0.0;
+  if (V(friction_stick_slip) != 0.0 || V(friction_smooth) != 0.0) cc = 0.0;
   for (int i = 0; i < 5; i++) {
     int k = p->dof_arm[i];
     double qd = d->qvel[k];
@@ -229,7 +229,7 @@ static int lookup(dr_plant* p) {
 static void apply_tunables(dr_plant* p) {
   mjModel* m = p->m;
   for (int i = 0; i < 5; i++) {
-    m->dof_damping[p->dof_arm[i]] = V(friction_viscous);
+    m->dof_damping[p->dof_arm[i]] = V(friction_viscous);   /* + the smooth Coulomb term, smooth_friction() */
     m->dof_frictionloss[p->dof_arm[i]] = V(friction_stick_slip) != 0.0 ? V(friction_coulomb) : 0.0;
   }
   m->dof_damping[p->dof_door] = V(door_damping);
@@ -749,6 +749,20 @@ static void settle_grasp(dr_plant* p) {
   mj_forward(m, d);
 }
 
+/* friction_smooth (without stick-slip): the Coulomb term cc tanh(qd/vs) as a joint damping c qd with
+ * the secant c = cc tanh(|qd|/vs)/|qd| at the start of the step, so that the implicit integrators
+ * treat it implicitly (no chatter on the light wrist at 1 ms, no constraint rows) */
+static void smooth_friction(dr_plant* p) {
+  if (V(friction_stick_slip) != 0.0 || V(friction_smooth) == 0.0) return;
+  double cc = V(friction_coulomb), vs = V(friction_smooth_velocity);
+  for (int i = 0; i < 5; i++) {
+    int k = p->dof_arm[i];
+    double a = fabs(p->d->qvel[k]);
+    double c = vs > 0.0 ? (a > 1e-9 * vs ? cc * tanh(a / vs) / a : cc / vs) : 0.0;
+    p->m->dof_damping[k] = V(friction_viscous) + c;
+  }
+}
+
 /* ------------------------------------------------------------------ public */
 static int initialize_state(dr_plant* p, double t0) {
   if (load_model(p) != DR_OK) return DR_ERROR;
@@ -854,6 +868,7 @@ int dr_do_step(dr_plant* p, double t, double h) {
     /* mj_step, with the position stage skipped when the outputs already computed it here */
     mj_checkPos(m, d);
     mj_checkVel(m, d);
+    smooth_friction(p);
     if (p->pos_ready && k == 0) mj_forwardSkip(m, d, mjSTAGE_POS, 0);
     else mj_forward(m, d);
     p->pos_ready = 0;
