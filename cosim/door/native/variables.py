@@ -65,13 +65,11 @@ PARAMETERS = (
     _pin("friction_zero_velocity"),
     (
         "friction_stick_slip",
-        True,
+        False,
         "",
         "arm joints' Coulomb friction with stiction: MuJoCo frictionloss, a constraint row per joint "
         "whose force is the friction torque (|f| <= friction_coulomb; solved with the contacts, so "
-        "implicit in the step). False: friction_coulomb sgn(qd) (0 below friction_zero_velocity) in "
-        "the force callback, the Pinocchio plant's default; explicit, it chatters on the light wrist "
-        "under high-gain control at 1 ms with implicitfast. Default True here (the Pinocchio plant: False)",
+        "implicit in the step; 5 more constraint rows). Takes precedence over friction_smooth",
         True,
     ),
     _pin("disturbance_amplitude"),
@@ -122,12 +120,14 @@ PARAMETERS = (
     _pin("force_sensor_seed"),
     (
         "friction_smooth",
-        False,
+        True,
         "",
         "arm joints' Coulomb friction friction_coulomb tanh(qd/friction_smooth_velocity) (the Pinocchio "
         "plant's smooth sign), semi-implicit: a joint damping refreshed before every MuJoCo step "
-        "(c = friction_coulomb tanh(|qd|/v_s)/|qd|), no constraint rows; used when "
-        "friction_stick_slip is False",
+        "(c = friction_coulomb tanh(|qd|/v_s)/|qd|), no constraint rows. Default True here (the "
+        "Pinocchio plant: False). With both False: friction_coulomb sgn(qd) (0 below "
+        "friction_zero_velocity) in the force callback, the Pinocchio plant's default; explicit, it "
+        "chatters on the light wrist under high-gain control at 1 ms with implicitfast (use RK4)",
         True,
     ),
     _pin("friction_smooth_velocity"),
