@@ -1,10 +1,13 @@
 # Section 4.1 of the paper on the native plant: DoorRobotNative.fmu (MuJoCo 3, C, no Python at run
-# time; contact model: the gripper's pads close on the lever with a 60 N grip and friction 1, the
-# wheels roll on the floor with friction, the stops are joint limits). Compared with
-# paper_numerical.yaml the one line that differs is the plant's `fmu:`
+# time; contact model: the gripper's pads close on the lever with pad_grip_force 60 N each and
+# grip_friction 1 (elliptic friction cones), the wheels roll on the floor with friction, the stops
+# are joint limits; implicitfast at 1 ms, the joints' Coulomb friction smooth and implicit).
+# Compared with paper_numerical.yaml the one line that differs is the plant's `fmu:`
 #     fmu: ../fmus/DoorRobot.fmu    ->    fmu: ../fmus/DoorRobotNative.fmu
-# (same ports and parameter names; the native plant adds contact parameters such as pad_grip_force,
-# grip_friction, wheel_friction, handle_stop_lower/upper, door_closer_torque, door_friction).
+# (same ports and parameter names, e.g. door_closer_preload, door_friction, handle_preload,
+# force_sensor_*; the native plant adds contact parameters: pad_grip_force, grip_friction,
+# wheel_friction, door_stop; docs/native_plant.md lists them).
+# The pads hold the lever through the whole pull (door 44.8 deg at 24 s with both controllers).
 # two_plants.yaml runs both controllers on both plants into one comparative report.
 name: native_plant
 description: >-
