@@ -372,7 +372,7 @@ static void handle_grasp_ideal(dr_plant* p) {
     p->grasped = 1;
     p->grasp_refused = 0;
     dr_logf(p, DR_OK, "t=%.4f: grasp closed (%.2f mm from the handle tip)", p->time, dist * 1e3);
-      p->n_events += 1;
+    p->n_events += 1;
   } else {
     if (!p->refused_logged)
       dr_logf(p, DR_WARNING, "t=%.4f: grasp refused: gripper %.1f mm from the handle tip (tolerance %.1f mm)",
