@@ -50,11 +50,11 @@ PARAMETERS = (
     ),
     (
         "integrator",
-        2,
+        0,
         "",
-        "MuJoCo integrator: 2 = RK4 (default, as the Pinocchio plant), 0 = implicitfast "
-        "(about 3x faster; semi-implicit: the light wrist roll under high-gain control may chatter), "
-        "1 = semi-implicit Euler",
+        "MuJoCo integrator: 0 = implicitfast (default: one MuJoCo step per 1 ms; damping implicit, "
+        "contacts and stick-slip friction solved in the step), 2 = RK4 (as the Pinocchio plant; 4 "
+        "forward passes a step, about 3x slower; the cross-validation uses it), 1 = semi-implicit Euler",
         False,
     ),
     _pin("substep"),
@@ -63,11 +63,20 @@ PARAMETERS = (
     _pin("friction_viscous"),
     _pin("friction_coulomb"),
     _pin("friction_zero_velocity"),
+    (
+        "friction_stick_slip",
+        False,
+        "",
+        "arm joints' Coulomb friction with stiction: MuJoCo frictionloss, a constraint row per joint "
+        "whose force is the friction torque (|f| <= friction_coulomb; solved with the contacts, so "
+        "implicit in the step; 5 more constraint rows). Takes precedence over friction_smooth",
+        True,
+    ),
     _pin("disturbance_amplitude"),
     _pin("disturbance_frequency"),
     _pin("door_damping"),
     _pin("door_spring"),
-    ("door_closer_torque", 0.0, "N.m", "door closer preload: closing torque while the door is open", True),
+    _pin("door_closer_preload"),
     ("door_friction", 0.0, "N.m", "hinge Coulomb friction (MuJoCo frictionloss)", True),
     _pin("handle_spring"),
     _pin("handle_damping"),
@@ -104,6 +113,24 @@ PARAMETERS = (
     _pin("door_angle0"),
     _pin("handle_angle0"),
     _pin("grasp0"),
+    # appended (value references of the parameters above unchanged)
+    _pin("handle_preload"),
+    _pin("force_sensor_noise"),
+    _pin("force_sensor_cutoff"),
+    _pin("force_sensor_seed"),
+    (
+        "friction_smooth",
+        True,
+        "",
+        "arm joints' Coulomb friction friction_coulomb tanh(qd/friction_smooth_velocity) (the Pinocchio "
+        "plant's smooth sign), semi-implicit: a joint damping refreshed before every MuJoCo step "
+        "(c = friction_coulomb tanh(|qd|/v_s)/|qd|), no constraint rows. Default True here (the "
+        "Pinocchio plant: False). With both False: friction_coulomb sgn(qd) (0 below "
+        "friction_zero_velocity) in the force callback, the Pinocchio plant's default; explicit, it "
+        "chatters on the light wrist under high-gain control at 1 ms with implicitfast (use RK4)",
+        True,
+    ),
+    _pin("friction_smooth_velocity"),
 )
 
 
