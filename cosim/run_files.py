@@ -355,6 +355,8 @@ class RunFiles(Observer):
             self.handler = None
         sysm = self.system
         assert sysm is not None, "finish before start"
+        for c in sysm.components:  # problems while terminating (after the last step)
+            self.meta.setdefault("warnings", []).extend(f"{c.name}: {w}" for w in c.warnings)
         ticks, data = self.recorder.filled()
         times = self._times(ticks.copy())
         err = self._raised

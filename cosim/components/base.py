@@ -45,6 +45,9 @@ class Component:
         self.outputs: dict[str, Port] = {}
         self.parameters: dict[str, Port] = {}
         self.direct_feedthrough = False
+        #: problems that did not stop the run (e.g. an FMU that failed or crashed while it was
+        #: terminated, after its last step): they go to run.json's ``warnings``
+        self.warnings: list[str] = []
         self.bus: np.ndarray | None = None
         self.out_start = 0
         self.in_buf: np.ndarray | None = None

@@ -689,6 +689,8 @@ class FmuComponent(Component):
                     fmu.terminate()
                 except Exception as exc:  # a failed FMU may refuse; free it regardless
                     self.log.debug("terminate failed: %s", exc)
+                    if state == "step":  # after a clean run: worth saying
+                        self.warnings.append(f"{'fmi3' if self.fmi3 else 'fmi2'}Terminate failed: {exc}")
             try:
                 free = fmu.fmi3FreeInstance if self.fmi3 else fmu.fmi2FreeInstance
                 free(fmu.component)

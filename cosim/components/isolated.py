@@ -541,6 +541,7 @@ class IsolatedFmu(Component):
                     ok = True
                 except ComponentError as exc:
                     self.log.warning("terminate: %s", exc)
+                    self.warnings.append(f"terminate: {exc}")
                 except KeyboardInterrupt:
                     pass
         finally:

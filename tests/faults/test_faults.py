@@ -120,7 +120,19 @@ def test_crash_in_other_calls_keeps_every_sample(tmp_path, faulty_fmu, call, iso
     else:
         assert r.returncode == 0 and m["status"] == "completed", r.stderr
         assert "crashed in fmi2Terminate / fmi2FreeInstance" in r.stderr
+        assert any("bad: terminate:" in w and "crashed" in w for w in m["warnings"]), m["warnings"]
         assert rows == 61
+
+
+def test_error_in_terminate_is_a_warning(tmp_path, faulty_fmu):
+    """Every step succeeded, then fmi2Terminate returned Error: completed, with a warning."""
+    from cosim.testing.faults import CALLS
+
+    path = scenario(tmp_path, faulty_fmu, "error", stop=0.6, isolation="none", fault_in=CALLS["terminate"])
+    [r] = run_scenario(path, out=tmp_path / "out", progress=False, report=False)
+    assert r.outcome.status == "completed"
+    warnings = meta(tmp_path / "out" / "base")["warnings"]
+    assert any(w.startswith("bad: fmi2Terminate failed") for w in warnings), warnings
 
 
 @pytest.mark.parametrize("fault,status", [("fatal", "Fatal"), ("discard", "Discard")])
