@@ -3,10 +3,12 @@
 The same chain (m1.x -> m2.F -> ... , every output recorded) runs with every FMU in process and
 with every FMU in its own host process, under both stepping rules: Jacobi (the isolated FMUs
 are all started, then collected, so they step concurrently) and Gauss-Seidel (one after the
-other: a strict ping-pong). The isolated runs are timed with the waiting sides polling for up
-to ``SPIN_S`` before sleeping (the default with a spare core) and with no spinning (what sweep
-workers do). Prints the stepping-loop wall time per step (results writing excluded; the host
-start-up is reported apart) and the added cost per isolated FMU per step (target: under 20 us).
+other: a strict ping-pong). The isolated runs are timed with the default (the waiting sides
+poll for up to 1 ms before sleeping when every host and the master can have a CPU, else they
+sleep at once), always spinning and never spinning (what sweep workers do). Prints the
+stepping-loop wall time per step (results writing excluded; the host start-up is reported
+apart) and the added cost per isolated FMU per step (target: under 20 us). ``--fmus 1`` is the
+door study's case (one isolated plant).
 
     python benchmarks/isolation.py [--fmus 3] [--steps 20000] [--repeat 3]
 """
@@ -14,6 +16,7 @@ start-up is reported apart) and the added cost per isolated FMU per step (target
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import tempfile
 import time
@@ -115,18 +118,23 @@ def main() -> None:
         for algorithm in ("jacobi", "gauss-seidel"):
             base = best(tmp / algorithm / "none", fmu, a, "none", algorithm)
             show(algorithm, "in process", base, a)
-            for label, spin in ((f"spin {isolated.SPIN_S * 1e6:g} us", isolated.SPIN_S), ("no spin", 0.0)):
-                isolated.shutdown_hosts()  # hosts take the budget when they start
-                isolated.SPIN_S, saved = spin, isolated.SPIN_S
+            for label, env in (("default", None), ("always spin", "1000"), ("never spin", "0")):
+                isolated.shutdown_hosts()
+                saved = isolated.SPIN_S, os.environ.get("COSIM_SPIN_US")
+                if env is not None:
+                    os.environ["COSIM_SPIN_US"] = env
+                    isolated.SPIN_S = float(env) * 1e-6
                 try:
                     res = best(tmp / algorithm / label.replace(" ", "_"), fmu, a, "process", algorithm)
                 finally:
-                    isolated.SPIN_S = saved
+                    isolated.SPIN_S = saved[0]
+                    if saved[1] is None:
+                        os.environ.pop("COSIM_SPIN_US", None)
+                    else:
+                        os.environ["COSIM_SPIN_US"] = saved[1]
                 extra = (res[0] - base[0]) / a.steps / a.fmus
                 show(algorithm, f"isolated, {label}", res, a, f"  +{1e6 * extra:.1f} us per FMU per step")
         print("target: under 20 us added per isolated FMU per step")
-        import os
-
         print(
             f"pipe round trip between two processes: {1e6 * pipe_round_trip():.1f} us "
             f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"

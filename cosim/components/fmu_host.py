@@ -133,12 +133,13 @@ def main() -> None:
 
     import select
 
-    from .isolated import spin_until_readable
+    from . import isolated
 
+    spin_s = isolated.SPIN_S  # between runs; each run's start says its own
     poller = select.poll()
     poller.register(r, select.POLLIN | select.POLLHUP | select.POLLERR)
     while True:
-        spin_until_readable(poller)
+        isolated.spin_until_readable(poller, spin_s)
         tag = _read_exact(r, 1)
         if tag in (b"P", b"Q"):  # String/Binary inputs: with a step (P), or at t0 (Q, no reply)
             (n,) = struct.unpack("<I", _read_exact(r, 4))
@@ -184,6 +185,7 @@ def main() -> None:
                 CRUMB[1] = msg["t0"]
                 comp.initialize(msg["t0"], msg["t_stop"])
             elif op == "start":
+                spin_s = float(msg.get("spin_us", 0.0)) * 1e-6
                 assert comp is not None  # after 'init'
                 comp.start(msg["t0"])
             elif op == "set":

@@ -63,18 +63,36 @@ def _spin_budget_s() -> float:
     the kernel. A process that sleeps between steps leaves its CPU idle, and waking an idle CPU
     (an interrupt across cores; on a virtual machine a halted vCPU) costs more than a small
     step: the door plant stepped 2.5x slower in its host than in process before this. Spinning
-    only pays with a spare core: none on one CPU, none in sweep workers (``no_spare_cpu``).
-    ``COSIM_SPIN_US`` sets it (0: never spin)."""
+    only pays with a spare core for every waiting side (see ``run_spin_s``); none in sweep
+    workers (``no_spare_cpu``). ``COSIM_SPIN_US`` sets it (0: never spin)."""
     text = os.environ.get("COSIM_SPIN_US")
     if text is not None:
         try:
             return max(0.0, float(text)) * 1e-6
         except ValueError:
             logging.getLogger("cosim").warning("COSIM_SPIN_US=%r is not a number of microseconds", text)
-    return 1e-3 if (os.cpu_count() or 1) > 1 else 0.0
+    return 1e-3
 
 
 SPIN_S = _spin_budget_s()
+#: isolated FMUs initialized in this process and not yet terminated (this run's hosts)
+_LIVE: set[int] = set()
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def run_spin_s() -> float:
+    """The spin budget of this run: ``SPIN_S`` when every host of the run and the master can
+    each have a CPU (one isolated FMU on 2 cores), else 0 -- more spinners than cores steal
+    each other's time (3 isolated FMUs on 2 cores stepped 2x slower spinning than sleeping)."""
+    if "COSIM_SPIN_US" in os.environ:
+        return SPIN_S
+    return SPIN_S if len(_LIVE) + 1 <= _cpus() else 0.0
 
 
 def no_spare_cpu() -> None:
@@ -85,12 +103,12 @@ def no_spare_cpu() -> None:
         SPIN_S = 0.0
 
 
-def spin_until_readable(poller: select.poll) -> bool:
-    """Poll ``poller`` without blocking for up to ``SPIN_S``, yielding the CPU in between; True
+def spin_until_readable(poller: select.poll, budget_s: float) -> bool:
+    """Poll ``poller`` without blocking for up to ``budget_s``, yielding the CPU in between; True
     as soon as it is readable, False when the budget ran out (then block as usual)."""
-    if SPIN_S <= 0:
+    if budget_s <= 0:
         return False
-    end = time.perf_counter() + SPIN_S
+    end = time.perf_counter() + budget_s
     while not poller.poll(0):
         if time.perf_counter() > end:
             return False
@@ -235,6 +253,7 @@ class IsolatedFmu(Component):
         self._call = "idle"
         self._dead = False
         self._pending = False  # a step was started and its reply not read yet
+        self._spin_s = 0.0  # how long to poll for a reply before sleeping (set at start)
         self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
         self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
         self.stop_request: str | None = None  # set when the host relays the FMU's stop (T)
@@ -305,7 +324,6 @@ class IsolatedFmu(Component):
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env["COSIM_CRUMB"] = f"/proc/self/fd/{self._fd}"
-        env["COSIM_SPIN_US"] = f"{SPIN_S * 1e6:g}"
         try:
             host.proc = subprocess.Popen(
                 [
@@ -457,6 +475,7 @@ class IsolatedFmu(Component):
         }
         # the host's start (Python, numpy, fmpy imports) is not the FMU's fault: a longer bound
         limit = max(START_TIMEOUT_S, self.timeout or 0) if self.timeout else None
+        _LIVE.add(id(self))
         self._request(init, "instantiate / initialization", limit)
         self._copy_outputs()
 
@@ -467,7 +486,10 @@ class IsolatedFmu(Component):
             if self._n_oin:  # String/Binary inputs at t0: the host sets them with the others
                 assert self.object_in is not None  # bound by bind_side
                 self._send(_pickled(b"Q", self.object_in.tolist()), "exitInitializationMode")
-        self._request({"op": "start", "t0": t0}, "exitInitializationMode", self.timeout)
+        # every component is initialized by now: this run's hosts are known
+        self._spin_s = run_spin_s()
+        start = {"op": "start", "t0": t0, "spin_us": self._spin_s * 1e6}
+        self._request(start, "exitInitializationMode", self.timeout)
         self._copy_outputs()
 
     def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
@@ -500,7 +522,7 @@ class IsolatedFmu(Component):
 
     def finish_step(self) -> None:
         self._pending = False
-        if spin_until_readable(self._poll):
+        if spin_until_readable(self._poll, self._spin_s):
             pass
         elif self._wait_ms is not None and not self._poll.poll(self._wait_ms):
             assert self.timeout is not None  # _wait_ms comes from it
@@ -527,6 +549,7 @@ class IsolatedFmu(Component):
 
     def terminate(self) -> None:
         """FMU terminated and freed in the host; a healthy host goes back to the pool."""
+        _LIVE.discard(id(self))
         host, ok = self._host, False
         if host is None:
             return
