@@ -52,28 +52,26 @@ class _PortDecl:
     def __set_name__(self, owner, name):
         self.name = name
 
-    # Filled in by ``Block._bind``: which buffer, which slice.
-    def _slot(self, obj):
-        return obj._cosim_slots[self.name]
-
+    # ``Block._bind`` fills, per block, ``_cosim_slots`` (name -> buffer, start, stop) and
+    # ``_cosim_ports`` (name -> the live view of an array port, or (buffer, index) of a scalar):
+    # the per-access work is one dict look-up (these run tens of times per step and block).
     def __get__(self, obj: Any, objtype: type | None = None) -> Any:
         if obj is None:
             return self
-        buf, a, b = self._slot(obj)
         if self.is_array:
-            return buf[a:b]
-        value = buf[a]
+            return obj._cosim_ports[self.name]
+        buf, a = obj._cosim_ports[self.name]
         if self.dtype == REAL:
-            return float(value)
+            return float(buf[a])
         if self.dtype == BOOLEAN:
-            return bool(value)
-        return int(value)
+            return bool(buf[a])
+        return int(buf[a])
 
     def __set__(self, obj: Any, value: Any) -> None:
-        buf, a, b = self._slot(obj)
         if self.is_array:
-            buf[a:b] = value
+            obj._cosim_ports[self.name][:] = value
         else:
+            buf, a = obj._cosim_ports[self.name]
             buf[a] = value
 
 
@@ -172,8 +170,24 @@ class Block:
             buf = np.zeros(decl.size, dtype=float)
             buf[:] = decl.start
             slots[name] = (buf, 0, decl.size)
-        self._cosim_slots = slots
+        self._bind(slots)
 
     def _bind(self, slots: dict[str, tuple[np.ndarray, int, int]]):
         """Point every port at a slice of the orchestrator's buffers (done once at build)."""
         self._cosim_slots = slots
+        decls = self.port_declarations()
+        self._cosim_ports = {
+            name: buf[a:b] if decls[name].is_array else (buf, a) for name, (buf, a, b) in slots.items()
+        }
+
+    def _output_span(self, names) -> tuple[np.ndarray, int, dict[str, int]] | None:
+        """(buffer, start, name -> offset from start) when the ports ``names`` tile one contiguous
+        slice of one buffer, so that a block can write them all in one assignment; else None."""
+        slots = [self._cosim_slots[n] for n in names]
+        if not slots or any(buf is not slots[0][0] for buf, _, _ in slots):
+            return None
+        lo = min(a for _, a, _ in slots)
+        hi = max(b for _, _, b in slots)
+        if sum(b - a for _, a, b in slots) != hi - lo:
+            return None
+        return slots[0][0], lo, {n: a - lo for n, (_, a, _) in zip(names, slots)}

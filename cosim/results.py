@@ -207,6 +207,11 @@ def _arrow_column(col: np.ndarray):
         if any(isinstance(v, (bytes, bytearray)) for v in col):  # Binary: hex text
             return pa.array([bytes(v).hex() if v is not None else None for v in col], type=pa.string())
         return pa.array([None if v is None else str(v) for v in col], type=pa.string())
+    if col.dtype.kind in "fiu" and col.dtype.isnative:
+        # the same array as pa.array(col), built on the buffer: pa.array imports pandas (0.3 s,
+        # inside the first write of a run) only to ask whether col is a pandas object
+        col = np.ascontiguousarray(col)
+        return pa.Array.from_buffers(pa.from_numpy_dtype(col.dtype), len(col), [None, pa.py_buffer(col)])
     return pa.array(col)
 
 
@@ -225,7 +230,7 @@ def write_signals(path: Path, time: np.ndarray, names: list[str], data, append: 
         cols = [data[:, i] for i in range(data.shape[1])]
     else:
         cols = list(data)
-    columns = [pa.array(np.asarray(time, dtype=np.float64))] + [_arrow_column(c) for c in cols]
+    columns = [_arrow_column(np.asarray(time, dtype=np.float64))] + [_arrow_column(c) for c in cols]
     table = pa.Table.from_arrays(columns, names=["time", *names])
     if append:
         with open(path, "ab") as f:

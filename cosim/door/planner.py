@@ -510,25 +510,33 @@ class DoorPlanner(Block):
 
     def check_limits(self, t0: float, t1: float, dt: float = 0.01, margin: float = 0.0) -> np.ndarray:
         """Sample q_d over [t0, t1]; raise ValueError if a joint leaves its limits or the path
-        leaves the workspace (the clamped IK misses the target). Returns the samples."""
-        qs = []
-        q = None
-        for t in np.arange(t0, t1 + 1e-9, dt):
-            ref = self._shift_task(self.path.at(float(t)), float(t))
-            q = self.ik.position(ref["p"], ref["beta"], ref["gamma"], q)
-            if not self.ik.within_limits(q, margin):
-                raise ValueError(
-                    f"planned joint angles leave the limits at t={t:.2f} s: "
-                    f"{np.rad2deg(q).round(1).tolist()} deg"
-                )
-            miss = float(np.linalg.norm(self.ik.arm.position(q) - ref["p"]))
-            if miss > 1e-6:
-                raise ValueError(
-                    f"planned gripper position {np.round(ref['p'], 4).tolist()} at t={t:.2f} s "
-                    f"is out of reach within the joint limits (misses by {miss * 1e3:.1f} mm)"
-                )
-            qs.append(q)
-        return np.array(qs)
+        leaves the workspace (the clamped IK misses the target). Returns the samples.
+
+        The IK is vectorised (the scalar IK only where the closed form fails, in time order as it
+        takes the previous sample as its guess); the miss is measured with Pinocchio's forward
+        kinematics, independent of the closed form."""
+        ts = np.arange(t0, t1 + 1e-9, dt)
+        p, beta, gamma = self._task_batch(ts)
+        qs, ok = self.ik.position_batch(p, beta, gamma)
+        for i in np.flatnonzero(~ok):
+            qs[i] = self.ik.position(p[i], beta[i], gamma[i], qs[i - 1] if i else None)
+        lo, hi = self.ik.lower + margin, self.ik.upper - margin
+        outside = np.flatnonzero(~np.all((qs >= lo) & (qs <= hi), axis=1))
+        first = int(outside[0]) if outside.size else ts.size
+        misses = np.linalg.norm(self.ik.arm.positions(qs[:first]) - p[:first], axis=1)
+        far = np.flatnonzero(misses > 1e-6)
+        if far.size:
+            i = int(far[0])
+            raise ValueError(
+                f"planned gripper position {np.round(p[i], 4).tolist()} at t={ts[i]:.2f} s "
+                f"is out of reach within the joint limits (misses by {misses[i] * 1e3:.1f} mm)"
+            )
+        if outside.size:
+            raise ValueError(
+                f"planned joint angles leave the limits at t={ts[first]:.2f} s: "
+                f"{np.rad2deg(qs[first]).round(1).tolist()} deg"
+            )
+        return qs
 
     def _backup_window(self):
         tb = [float(v) for v in self.base_backup_time]
@@ -551,6 +559,21 @@ class DoorPlanner(Block):
             ref["v"] = ref["v"] + np.array([bd, 0.0, 0.0])
             ref["a"] = ref["a"] + np.array([bdd, 0.0, 0.0])
         return ref
+
+    def _shift_task_batch(self, ref, ts):
+        """``_shift_task`` for the arrays of ``DoorPath.at_batch`` (in place)."""
+        B = float(self.base_backup)
+        if B != 0.0:
+            b, bd, bdd = hermite_v(ts, *self._backup_window())
+            ref["p"][:, 0] += B * b
+            ref["v"][:, 0] += B * bd
+            ref["a"][:, 0] += B * bdd
+        return ref
+
+    def _task_batch(self, ts):
+        """Gripper position, beta and gamma references at the times ``ts`` (arrays)."""
+        ref = self._shift_task_batch(self.path.at_batch(ts), ts)
+        return ref["p"], ref["beta"], ref["gamma"]
 
     def base_reference(self, t: float):
         A = float(self.base_excursion)
@@ -615,13 +638,7 @@ class DoorPlanner(Block):
         limits are computed by the scalar ``references`` (its damped-least-squares fallback)."""
         ts = np.asarray(ts, float)
         n = ts.size
-        ref = self.path.at_batch(ts)
-        B = float(self.base_backup)
-        if B != 0.0:
-            b, bd, bdd = hermite_v(ts, *self._backup_window())
-            ref["p"][:, 0] += B * b
-            ref["v"][:, 0] += B * bd
-            ref["a"][:, 0] += B * bdd
+        ref = self._shift_task_batch(self.path.at_batch(ts), ts)
         q, ok = self.ik.position_batch(ref["p"], ref["beta"], ref["gamma"])
         v = np.zeros((n, 5))
         a = np.zeros((n, 5))
@@ -699,10 +716,24 @@ class DoorPlanner(Block):
             if 0 <= k < self._tab_n and abs(self._tab_t0 + k * dt - t) <= 1e-9 * max(1.0, abs(t)):
                 return tab, k
         ts = t + dt * np.arange(self.TABLE_CHUNK)
-        r = self.references_batch(ts)
-        self._tab = tab = [(name, r[name]) for name in self._OUT_ORDER]
+        self._tab = tab = self._table(self.references_batch(ts))
         self._tab_t0, self._tab_dt, self._tab_n = t, dt, self.TABLE_CHUNK
         return tab, 0
+
+    def _table(self, r):
+        """A chunk of references as (span, rows): when the outputs fill one contiguous slice
+        ``buf[lo:hi]`` (``span``) the rows are laid out like it, so that a step writes one row in
+        one assignment (16 port writes cost more than the rest of the step); else span is None
+        and rows the per-port columns."""
+        span = self._output_span(self._OUT_ORDER)
+        if span is None:
+            return None, [(name, r[name]) for name in self._OUT_ORDER]
+        buf, lo, off = span
+        cols = {name: np.asarray(r[name], float).reshape(self.TABLE_CHUNK, -1) for name in self._OUT_ORDER}
+        rows = np.empty((self.TABLE_CHUNK, sum(c.shape[1] for c in cols.values())))
+        for name, c in cols.items():
+            rows[:, off[name] : off[name] + c.shape[1]] = c
+        return (buf, lo, lo + rows.shape[1]), rows
 
     _OUT_ORDER = (
         "x_d",
@@ -729,8 +760,12 @@ class DoorPlanner(Block):
             for name, value in r.items():
                 setattr(self, name, value)
             return
-        tab, k = self._lookup(t, dt)
-        for name, col in tab:
+        (span, rows), k = self._lookup(t, dt)
+        if span is not None:
+            buf, lo, hi = span
+            buf[lo:hi] = rows[k]
+            return
+        for name, col in rows:
             setattr(self, name, col[k])
 
     def setup(self, t0):

@@ -50,7 +50,7 @@ Kinematics helpers (arm model from load_arm_model; ``data = model.createData()``
         and tool pitch beta (= q2 + q3 + q4); elbow=+1 / -1 picks the elbow branch.
 ArmModel(mass_scale=1.0): convenience wrapper owning a model and data with methods
     mass_matrix(q), nonlinear_effects(q, qd) (= C qd + G), gravity(q), coriolis_matrix(q, qd),
-    position(q), euler(q), rotation(q), jacobian(q) (6x5), position_jacobian(q) (3x5),
+    position(q), positions(qs) (n x 3), euler(q), rotation(q), jacobian(q) (6x5), position_jacobian(q) (3x5),
     jacobian_dot_times_v(q, qd) (6,) (classical acceleration of the tip at qdd = 0).
 """
 
@@ -214,6 +214,17 @@ class ArmModel:
 
     def position(self, q) -> np.ndarray:
         return gripper_position(self.model, self.data, q).copy()
+
+    def positions(self, qs) -> np.ndarray:
+        """``position`` of each row of qs, (n, 3) (one Pinocchio call per row, no other overhead)."""
+        model, data, ig, im = self.model, self.data, self.gripper_id, self.arm_base_id
+        qs = np.asarray(qs, dtype=float)
+        out = np.empty((qs.shape[0], 3))
+        fk, oMf = pin.framesForwardKinematics, data.oMf
+        for i, q in enumerate(qs):
+            fk(model, data, q)
+            out[i] = oMf[ig].translation - oMf[im].translation
+        return out
 
     def rotation(self, q) -> np.ndarray:
         return gripper_rotation(self.model, self.data, q).copy()
