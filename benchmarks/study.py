@@ -1,7 +1,7 @@
 """Speed of the door study's scenarios, before and after: x real time per variant, in one run.
 
     python benchmarks/study.py [--ref GIT_REF] [--scenario scenarios/paper_numerical.yaml]
-                               [--stop SECONDS] [--repeat N]
+                               [--stop SECONDS] [--repeat N] [--set KEY=VALUE ...]
 
 ``--ref`` (default: the commit before the study's speed work, ``e30e871``) is exported with
 ``git archive`` into a temporary folder, its plant FMUs are built there from its own sources, and
@@ -9,7 +9,8 @@ each variant runs alternately with that tree and with this working tree (each ru
 process, so that both see the same machine load). Prints the real-time factors (simulated time
 / wall time of the stepping loop, from ``run.json``, and simulated time / CPU time of the run) of
 the best of ``--repeat`` runs per variant and version, and checks that the metrics agree (to
-the round-off of reordered floating point).
+the round-off of reordered floating point). ``--set components.plant.isolation=none`` (dotted
+keys, JSON or plain-text values, repeatable) overrides the scenario in both versions' runs.
 """
 
 from __future__ import annotations
@@ -44,16 +45,34 @@ def _export(ref: str, dest: pathlib.Path) -> None:
     )
 
 
-def _run(tree: pathlib.Path, scenario: str, variant: str, stop: float, out: pathlib.Path) -> dict:
+def _overrides(stop: float, settings: list[str]) -> dict:
+    """The scenario overrides: the stop time and each ``--set dotted.key=value``."""
+    over: dict = {"time": {"stop": stop}}
+    for item in settings:
+        key, _, text = item.partition("=")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text
+        *path, last = key.split(".")
+        node = over
+        for part in path:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return over
+
+
+def _run(tree: pathlib.Path, scenario: str, variant: str, over: dict, out: pathlib.Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     code = (
-        "import sys, time, cosim; c0 = time.process_time(); "
+        "import json, sys, time, cosim; c0 = time.process_time(); "
         "[r] = cosim.run_scenario(sys.argv[1], variant=sys.argv[2], out=sys.argv[3], "
-        "progress=False, report=False, overrides={'time': {'stop': float(sys.argv[4])}}); "
+        "progress=False, report=False, overrides=json.loads(sys.argv[4])); "
         "print(time.process_time() - c0); sys.exit(0 if r.ok else 1)"
     )
+    stop = float(over["time"]["stop"])
     proc = subprocess.run(
-        [PY, "-c", code, scenario, variant, str(out), str(stop)],
+        [PY, "-c", code, scenario, variant, str(out), json.dumps(over)],
         cwd=tree,
         env=env,
         check=True,
@@ -77,7 +96,9 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", nargs="*", default=["model_based", "robust_adaptive"])
     ap.add_argument("--stop", type=float, default=24.0)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     args = ap.parse_args(argv)
+    over = _overrides(args.stop, args.set)
     with tempfile.TemporaryDirectory(prefix="study_bench_") as td:
         td = pathlib.Path(td)
         old = td / "old"
@@ -88,11 +109,12 @@ def main(argv=None) -> int:
         for rep in range(args.repeat):
             for variant in args.variants:
                 for label, tree in trees.items():
-                    r = _run(tree, args.scenario, variant, args.stop, td / f"{label}_{rep}")
+                    r = _run(tree, args.scenario, variant, over, td / f"{label}_{rep}")
                     key = (variant, label)
                     if key not in best or r["cpu_rtf"] > best[key]["cpu_rtf"]:
                         best[key] = r
-        print(f"{args.scenario}, t = 0..{args.stop:g} s, best of {args.repeat}; before = {args.ref}")
+        sets = f"; {', '.join(args.set)}" if args.set else ""
+        print(f"{args.scenario}, t = 0..{args.stop:g} s, best of {args.repeat}; before = {args.ref}{sets}")
         print(
             "x RT = simulated time / time of the run (wall: the stepping loop, from run.json; CPU: the "
             "process's CPU time for the whole run_scenario call, set-up included, robust to a loaded machine)"

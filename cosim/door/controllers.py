@@ -205,12 +205,12 @@ class HybridController(Block):
 
     def _errors(self):
         q, qd, bp, bv = self._m[:4]
-        bd = self.base_d
-        th = float(bp[2])
+        x, y, th = bp.tolist()  # Python floats: the same arithmetic as numpy scalars, faster
+        xd, yd, thd = self.base_d.tolist()
         c, s = math.cos(th), math.sin(th)
         e, ed = self._e, self._ed
-        e[0] = c * (bp[0] - bd[0]) + s * (bp[1] - bd[1])
-        e[1] = _wrap(th - float(bd[2]))
+        e[0] = c * (x - xd) + s * (y - yd)
+        e[1] = _wrap(th - thd)
         np.subtract(q, self.q_d, out=e[2:])
         zd, zd_d, zdd_d = self._zd, self._zd_d, self._zdd_d
         zd[:2] = bv

@@ -80,8 +80,13 @@ class NominalModel:
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        self._ix = np.ix_(ZETA_V, ZETA_V)
-        self._il = np.tril_indices(NZ, -1)
+        # flat indices of the zeta sub-blocks in Pinocchio's arrays, for one ``take`` per quantity
+        # (fancy indexing costs several times more): M from crba's upper triangle, mirrored
+        nv = self.model.nv
+        hi, lo = np.maximum.outer(ZETA_V, ZETA_V), np.minimum.outer(ZETA_V, ZETA_V)
+        self._iM = lo * nv + hi
+        self._iC = ZETA_V[:, None] * nv + ZETA_V[None, :]
+        self._iJ = self._iC[:3] - ZETA_V[:3, None] * nv + np.arange(3)[:, None] * nv
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -100,16 +105,13 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        Mf = pin.crba(model, data, qp)  # upper triangle
-        M = self.M
-        M[:] = Mf[self._ix]
-        M[self._il] = M.T[self._il]  # mirror the upper triangle
-        self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
-        self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
+        np.take(pin.crba(model, data, qp), self._iM, out=self.M, mode="wrap")  # upper triangle, mirrored
+        np.take(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, out=self.C, mode="wrap")
+        np.take(pin.computeGeneralizedGravity(model, data, qp), ZETA_V, out=self.G, mode="wrap")
         # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
         J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
-        self.Jp[:] = J[:3, ZETA_V]
+        np.take(J, self._iJ, out=self.Jp, mode="wrap")
         return self
 
     def gripper_in_M(self) -> np.ndarray:
@@ -165,8 +167,9 @@ class DoorGeometry:
         n0, n1 = math.cos(a), math.sin(a)  # door normal (n0, n1, 0)
         hd = self.handle_distance
         p0, p1, p2 = p.tolist()
-        r0 = self.hinge[0] + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
-        r1 = self.hinge[1] - hd * n0 - p1
+        h0, h1 = self.hinge.tolist()
+        r0 = h0 + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
+        r1 = h1 - hd * n0 - p1
         r2 = self.z_spindle - p2
         rn = r0 * n0 + r1 * n1
         r0 -= rn * n0
@@ -181,10 +184,12 @@ class DoorGeometry:
 
     def force_world(self, cf, p: np.ndarray) -> np.ndarray:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
-        d0, d1 = float(p[0]) - self.hinge[0], float(p[1]) - self.hinge[1]
+        p0, p1 = np.asarray(p, float).tolist()[:2]
+        h0, h1 = self.hinge.tolist()
+        d0, d1 = p0 - h0, p1 - h1
         nd = math.hypot(d0, d1)
         e0, e1 = d0 / nd, d1 / nd  # radial er; tangential et = (e1, -e0)
-        c0, c1, c2 = (float(v) for v in cf)
+        c0, c1, c2 = np.asarray(cf, float).tolist()
         return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
 
 
