@@ -472,7 +472,7 @@ class DoorRobotPlant:
         for grasped in (False, True):
             for latched in (False, True):
                 frozen = [1, 8] if latched else [1]
-                C = np.zeros((len(frozen) + (3 if grasped else 0), nv))
+                C = np.zeros((len(frozen) + (3 if grasped else 0), nv), order="F")  # Eigen's layout
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
                 self._cons[grasped, latched] = (
@@ -555,7 +555,7 @@ class DoorRobotPlant:
             entry = self._cons_cache.get(key)
             if entry is None:
                 nv = self.model.nv
-                C = np.zeros((len(frozen) + (3 if self.welded else 0), nv))
+                C = np.zeros((len(frozen) + (3 if self.welded else 0), nv), order="F")
                 for r, c in enumerate(frozen):
                     C[r, c] = 1.0
                 entry = (C, np.zeros(C.shape[0]), np.zeros(C.shape[0]), len(frozen), C[len(frozen) :])
@@ -700,13 +700,16 @@ class DoorRobotPlant:
         cv, cc, fz = self.cv, self.cc, self.fzero
         dist = self.dA * math.sin(self.dw * t) if self.dA != 0.0 else 0.0
         qd = yl[IQD : IQD + 5]
-        fa = [ti - cv * w - dist for ti, w in zip(self._tau_list, qd)]
-        if cc != 0.0:
-            if self.fsmooth:
-                vs = self.fvs
-                fa = [f - cc * math.tanh(w / vs) for f, w in zip(fa, qd)]
-            else:
-                fa = [f - cc if w > fz else (f + cc if w < -fz else f) for f, w in zip(fa, qd)]
+        tau = self._tau_list
+        if cc == 0.0:
+            fa = [ti - cv * w - dist for ti, w in zip(tau, qd)]
+        elif self.fsmooth:
+            vs = self.fvs
+            fa = [ti - cv * w - dist - cc * math.tanh(w / vs) for ti, w in zip(tau, qd)]
+        else:  # sgn(qd) with a dead zone; (x - cc, x + cc, x) exactly as three separate terms
+            fa = [
+                ti - cv * w - dist - (cc if w > fz else (-cc if w < -fz else 0.0)) for ti, w in zip(tau, qd)
+            ]
         if self.klim != 0.0:
             q = yl[IQ : IQ + 5]
             for i in range(5):
@@ -1318,12 +1321,15 @@ class DoorRobotPlant:
             return self
         self._out_dirty = False
         yl = self.y.tolist()
-        # the kinematics below overwrite placements and velocities in self.data but not M and h,
-        # which are all that the cached terms of this state (the next stage 1) need
         model, data = self.model, self.data
-        qp, vp = self.qp, self.vp
-        self._load(yl)
-        pin.forwardKinematics(model, data, qp, vp)
+        # grasped, the cached terms of this state come from computeAllTerms: its kinematics and
+        # energies are those of forwardKinematics + compute*Energy, already in self.data
+        current = self.grasped and self._cache_valid
+        if not current:
+            # the kinematics below overwrite placements and velocities in self.data but not M and
+            # h, which are all that the cached terms of this state (the next stage 1) need
+            self._load(yl)
+            pin.forwardKinematics(model, data, self.qp, self.vp)
         Mg = pin.updateFramePlacement(model, data, self.f_M).actInv(
             pin.updateFramePlacement(model, data, self.f_grip)
         )  # gripper in {M}
@@ -1337,7 +1343,7 @@ class DoorRobotPlant:
         else:
             ee_euler = [0.0, math.atan2(sb, c), math.atan2(r10, r00) if c > 0 else math.atan2(-r10, -r00)]
         lat = pin.getFrameVelocity(model, data, self.f_base, pin.LOCAL).linear[1]
-        ke = pin.computeKineticEnergy(model, data)  # from the kinematics above
+        ke = data.kinetic_energy if current else pin.computeKineticEnergy(model, data)
         if self.grasped:
             l0, l1, l2 = self.lam.tolist()  # -lam: the force of the gripper on the handle, world axes
             pa0, pa1, _ = pin.updateFramePlacement(model, data, self.f_anchor).translation.tolist()
@@ -1361,7 +1367,7 @@ class DoorRobotPlant:
         self.contact_force_measured = self._cf_meas
         self.hybrid_events = float(self.n_events)
         self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
-        pe = pin.computePotentialEnergy(model, data)  # from the kinematics above
+        pe = data.potential_energy if current else pin.computePotentialEnergy(model, data)
         energy = (
             ke
             + pe
