@@ -180,6 +180,14 @@ class Block:
             name: buf[a:b] if decls[name].is_array else (buf, a) for name, (buf, a, b) in slots.items()
         }
 
+    def _gather_index(self, names) -> tuple[np.ndarray, np.ndarray] | None:
+        """(buffer, positions) of the elements of the ports ``names`` in order, when they all live
+        in one buffer, so that a block can read them with one ``take``; else None."""
+        slots = [self._cosim_slots[n] for n in names]
+        if not slots or any(buf is not slots[0][0] for buf, _, _ in slots):
+            return None
+        return slots[0][0], np.concatenate([np.arange(a, b) for _, a, b in slots])
+
     def _output_span(self, names) -> tuple[np.ndarray, int, dict[str, int]] | None:
         """(buffer, start, name -> offset from start) when the ports ``names`` tile one contiguous
         slice of one buffer, so that a block can write them all in one assignment; else None."""

@@ -149,11 +149,13 @@ class HybridController(Block):
         self._delay = max(0, int(self.measurement_delay))
         self._touch = False
         self._hist = []
-        self._e = np.zeros(NZ)
-        self._ed = np.zeros(NZ)
-        self._zd = np.zeros(NZ)
-        self._zd_d = np.zeros(NZ)
-        self._zdd_d = np.zeros(NZ)
+        self._E = np.zeros((2, NZ))  # rows e, e'
+        self._e, self._ed = self._E
+        self._Z = np.zeros((3, NZ))  # rows zeta', zeta_d', zeta_d''
+        self._zd, self._zd_d, self._zdd_d = self._Z
+        # the three rows come from six inputs; read them with one take when they share a buffer
+        # (and the measurements are not delayed copies)
+        self._gather = None if self._delay else self._gather_index(self._Z_PORTS)
         self._N = np.zeros((2, 3))
         self._ilam = np.zeros(2)
         self._m_prev = 0
@@ -175,6 +177,7 @@ class HybridController(Block):
 
     # ----------------------------------------------------------------- the law
     _MEAS = ("q", "qd", "base_pose", "base_vel", "contact_force", "door_angle", "grasped")
+    _Z_PORTS = ("base_vel", "qd", "base_vel_d", "qd_d", "base_acc_d", "qdd_d")  # rows of _Z
 
     def _measure(self):
         """The measured inputs, as a tuple of copies when delayed (``measurement_delay`` steps)."""
@@ -212,18 +215,19 @@ class HybridController(Block):
         e[0] = c * (x - xd) + s * (y - yd)
         e[1] = _wrap(th - thd)
         np.subtract(q, self.q_d, out=e[2:])
-        zd, zd_d, zdd_d = self._zd, self._zd_d, self._zdd_d
-        zd[:2] = bv
-        zd[2:] = qd
-        zd_d[:2] = self.base_vel_d
-        zd_d[2:] = self.qd_d
-        zdd_d[:2] = self.base_acc_d
-        zdd_d[2:] = self.qdd_d
-        np.subtract(zd, zd_d, out=ed)
-        lam = self.Lambda
-        zr_d = zd_d - lam * e
-        zr_dd = zdd_d - lam * ed
-        s = ed + lam * e
+        Z = self._Z
+        if self._gather is not None:
+            buf, idx = self._gather
+            buf.take(idx, out=Z.reshape(-1), mode="clip")
+        else:
+            Z[0, :2], Z[0, 2:] = bv, qd
+            Z[1, :2], Z[1, 2:] = self.base_vel_d, self.qd_d
+            Z[2, :2], Z[2, 2:] = self.base_acc_d, self.qdd_d
+        np.subtract(Z[0], Z[1], out=ed)
+        LE = self.Lambda * self._E  # rows Lambda e, Lambda e'
+        zr_d = Z[1] - LE[0]
+        zr_dd = Z[2] - LE[1]
+        s = ed + LE[0]
         return zr_d, zr_dd, s
 
     def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt) -> np.ndarray:
@@ -363,7 +367,7 @@ class RobustAdaptive(HybridController):
             sig = float(self.sigma)
             if sig:
                 self._U *= 1.0 - dt * sig
-            self._U -= np.outer((g * self._Km) * s_f, th)
+            self._U -= ((g * self._Km) * s_f)[:, None] * th  # np.outer, without its overhead
             a = self._a + dt * self._Gamma * Y * ns
             self._a = np.minimum(np.maximum(a, 0.0), self._amax)
         self.rho_hat = self._a

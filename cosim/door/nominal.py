@@ -80,13 +80,13 @@ class NominalModel:
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        # flat indices of the zeta sub-blocks in Pinocchio's arrays, for one ``take`` per quantity
-        # (fancy indexing costs several times more): M from crba's upper triangle, mirrored
-        nv = self.model.nv
+        # positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays, taken
+        # through a flat view (``_pick``): M from crba's upper triangle, mirrored
         hi, lo = np.maximum.outer(ZETA_V, ZETA_V), np.minimum.outer(ZETA_V, ZETA_V)
-        self._iM = lo * nv + hi
-        self._iC = ZETA_V[:, None] * nv + ZETA_V[None, :]
-        self._iJ = self._iC[:3] - ZETA_V[:3, None] * nv + np.arange(3)[:, None] * nv
+        self._iM = (lo, hi)
+        self._iC = (ZETA_V[:, None] + 0 * ZETA_V, ZETA_V + 0 * ZETA_V[:, None])
+        self._iJ = (np.arange(3)[:, None] + 0 * ZETA_V, ZETA_V + 0 * np.arange(3)[:, None])
+        self._flat: dict = {}
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -105,14 +105,24 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        np.take(pin.crba(model, data, qp), self._iM, out=self.M, mode="wrap")  # upper triangle, mirrored
-        np.take(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, out=self.C, mode="wrap")
-        np.take(pin.computeGeneralizedGravity(model, data, qp), ZETA_V, out=self.G, mode="wrap")
+        self._pick(pin.crba(model, data, qp), self._iM, self.M)  # upper triangle, mirrored
+        self._pick(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, self.C)
+        pin.computeGeneralizedGravity(model, data, qp).take(ZETA_V, out=self.G, mode="clip")
         # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
         J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
-        np.take(J, self._iJ, out=self.Jp, mode="wrap")
+        self._pick(J, self._iJ, self.Jp)
         return self
+
+    def _pick(self, a, rows_cols, out):
+        """out[i, j] = a[rows[i, j], cols[i, j]] by one ``take`` on a flat view of a in its memory
+        order (C or Fortran, as Pinocchio returns it): several times cheaper than fancy indexing."""
+        order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
+        key = (id(rows_cols), a.shape, order)
+        flat = self._flat.get(key)
+        if flat is None:
+            flat = self._flat[key] = np.ravel_multi_index(rows_cols, a.shape, order=order)
+        a.ravel(order="K").take(flat, out=out, mode="clip")
 
     def gripper_in_M(self) -> np.ndarray:
         """Gripper position in {M} (after ``update``)."""

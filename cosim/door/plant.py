@@ -819,9 +819,8 @@ class DoorRobotPlant:
                 pin.crba(model, data, qp)
                 pin.nonLinearEffects(model, data, qp, vp)
         self._cache_valid = False
+        # (the multipliers of a stage are not kept: ``lam`` is the end-of-step one, see _update_outputs)
         a = pin.forwardDynamics(model, data, self._forces(t, yl), self._C, self._drift).tolist()
-        if self.welded:
-            self.lam = data.lambda_c[self._nfrozen :].copy()
         v, th = yl[IV], yl[ITH]
         dy = np.empty(NPOS + NVEL) if out is None else out
         if self.latched:
