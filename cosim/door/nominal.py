@@ -41,6 +41,20 @@ ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])  # Pinocchio velocity indices of zeta' 
 NZ = 7
 
 
+def _flat_indices(rows_cols, shape) -> dict[str, np.ndarray]:
+    """Flat positions of the elements (rows[i, j], cols[i, j]) of an array of ``shape``, for
+    either memory order ("C", "F")."""
+    return {order: np.ravel_multi_index(tuple(rows_cols), shape, order=order) for order in "CF"}
+
+
+def _pick(a: np.ndarray, flat: dict[str, np.ndarray], out: np.ndarray) -> None:
+    """out = the elements of a at ``flat`` (``_flat_indices``), by one ``take`` on a flat view of a
+    in its memory order (Pinocchio returns C or Fortran arrays): several times cheaper than
+    fancy indexing or ``np.take`` on the 2-D array."""
+    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
+    a.ravel(order="K").take(flat[order], out=out, mode="clip")
+
+
 class NominalModel:
     """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
 
@@ -80,13 +94,13 @@ class NominalModel:
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        # positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays, taken
-        # through a flat view (``_pick``): M from crba's upper triangle, mirrored
-        hi, lo = np.maximum.outer(ZETA_V, ZETA_V), np.minimum.outer(ZETA_V, ZETA_V)
-        self._iM = (lo, hi)
-        self._iC = (ZETA_V[:, None] + 0 * ZETA_V, ZETA_V + 0 * ZETA_V[:, None])
-        self._iJ = (np.arange(3)[:, None] + 0 * ZETA_V, ZETA_V + 0 * np.arange(3)[:, None])
-        self._flat: dict = {}
+        # flat positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays, for
+        # ``_pick``: M from crba's upper triangle (mirrored), C, and the position rows of J
+        nv = self.model.nv
+        rows, cols = np.meshgrid(ZETA_V, ZETA_V, indexing="ij")
+        self._iM = _flat_indices((np.minimum(rows, cols), np.maximum(rows, cols)), (nv, nv))
+        self._iC = _flat_indices((rows, cols), (nv, nv))
+        self._iJ = _flat_indices(np.meshgrid(np.arange(3), ZETA_V, indexing="ij"), (6, nv))
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -105,24 +119,13 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        self._pick(pin.crba(model, data, qp), self._iM, self.M)  # upper triangle, mirrored
-        self._pick(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, self.C)
+        _pick(pin.crba(model, data, qp), self._iM, self.M)  # upper triangle, mirrored
+        _pick(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, self.C)
         pin.computeGeneralizedGravity(model, data, qp).take(ZETA_V, out=self.G, mode="clip")
         # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
-        J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
-        self._pick(J, self._iJ, self.Jp)
+        _pick(pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED), self._iJ, self.Jp)
         return self
-
-    def _pick(self, a, rows_cols, out):
-        """out[i, j] = a[rows[i, j], cols[i, j]] by one ``take`` on a flat view of a in its memory
-        order (C or Fortran, as Pinocchio returns it): several times cheaper than fancy indexing."""
-        order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
-        key = (id(rows_cols), a.shape, order)
-        flat = self._flat.get(key)
-        if flat is None:
-            flat = self._flat[key] = np.ravel_multi_index(rows_cols, a.shape, order=order)
-        a.ravel(order="K").take(flat, out=out, mode="clip")
 
     def gripper_in_M(self) -> np.ndarray:
         """Gripper position in {M} (after ``update``)."""
