@@ -41,6 +41,20 @@ ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])  # Pinocchio velocity indices of zeta' 
 NZ = 7
 
 
+def _flat_indices(rows_cols, shape) -> dict[str, np.ndarray]:
+    """Flat positions of the elements (rows[i, j], cols[i, j]) of an array of ``shape``, for
+    either memory order ("C", "F")."""
+    return {order: np.ravel_multi_index(tuple(rows_cols), shape, order=order) for order in "CF"}
+
+
+def _pick(a: np.ndarray, flat: dict[str, np.ndarray], out: np.ndarray) -> None:
+    """out = the elements of a at ``flat`` (``_flat_indices``), by one ``take`` on a flat view of a
+    in its memory order (Pinocchio returns C or Fortran arrays): several times cheaper than
+    fancy indexing or ``np.take`` on the 2-D array."""
+    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
+    a.ravel(order="K").take(flat[order], out=out, mode="clip")
+
+
 class NominalModel:
     """Nominal mobile-manipulator dynamics in the reduced coordinates zeta (see module docstring)."""
 
@@ -80,8 +94,13 @@ class NominalModel:
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        self._ix = np.ix_(ZETA_V, ZETA_V)
-        self._il = np.tril_indices(NZ, -1)
+        # flat positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays, for
+        # ``_pick``: M from crba's upper triangle (mirrored), C, and the position rows of J
+        nv = self.model.nv
+        rows, cols = np.meshgrid(ZETA_V, ZETA_V, indexing="ij")
+        self._iM = _flat_indices((np.minimum(rows, cols), np.maximum(rows, cols)), (nv, nv))
+        self._iC = _flat_indices((rows, cols), (nv, nv))
+        self._iJ = _flat_indices(np.meshgrid(np.arange(3), ZETA_V, indexing="ij"), (6, nv))
         self.M = np.zeros((NZ, NZ))
         self.C = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -100,16 +119,12 @@ class NominalModel:
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
         model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        Mf = pin.crba(model, data, qp)  # upper triangle
-        M = self.M
-        M[:] = Mf[self._ix]
-        M[self._il] = M.T[self._il]  # mirror the upper triangle
-        self.C[:] = pin.computeCoriolisMatrix(model, data, qp, vp)[self._ix]
-        self.G[:] = pin.computeGeneralizedGravity(model, data, qp)[ZETA_V]
+        _pick(pin.crba(model, data, qp), self._iM, self.M)  # upper triangle, mirrored
+        _pick(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, self.C)
+        pin.computeGeneralizedGravity(model, data, qp).take(ZETA_V, out=self.G, mode="clip")
         # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
         self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
-        J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
-        self.Jp[:] = J[:3, ZETA_V]
+        _pick(pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED), self._iJ, self.Jp)
         return self
 
     def gripper_in_M(self) -> np.ndarray:
@@ -165,8 +180,9 @@ class DoorGeometry:
         n0, n1 = math.cos(a), math.sin(a)  # door normal (n0, n1, 0)
         hd = self.handle_distance
         p0, p1, p2 = p.tolist()
-        r0 = self.hinge[0] + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
-        r1 = self.hinge[1] - hd * n0 - p1
+        h0, h1 = self.hinge.tolist()
+        r0 = h0 + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
+        r1 = h1 - hd * n0 - p1
         r2 = self.z_spindle - p2
         rn = r0 * n0 + r1 * n1
         r0 -= rn * n0
@@ -181,10 +197,12 @@ class DoorGeometry:
 
     def force_world(self, cf, p: np.ndarray) -> np.ndarray:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
-        d0, d1 = float(p[0]) - self.hinge[0], float(p[1]) - self.hinge[1]
+        p0, p1 = np.asarray(p, float).tolist()[:2]
+        h0, h1 = self.hinge.tolist()
+        d0, d1 = p0 - h0, p1 - h1
         nd = math.hypot(d0, d1)
         e0, e1 = d0 / nd, d1 / nd  # radial er; tangential et = (e1, -e0)
-        c0, c1, c2 = (float(v) for v in cf)
+        c0, c1, c2 = np.asarray(cf, float).tolist()
         return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
 
 
