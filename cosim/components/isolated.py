@@ -86,13 +86,41 @@ def _cpus() -> int:
         return os.cpu_count() or 1
 
 
+def _idle_cpus(interval_s: float = 0.02) -> float:
+    """CPUs' worth of idle time on this machine over ``interval_s`` (from /proc/stat); the
+    number of CPUs where that cannot be read."""
+
+    def sample() -> tuple[int, int]:
+        with open("/proc/stat") as f:
+            fields = [int(x) for x in f.readline().split()[1:]]
+        return fields[3] + fields[4], sum(fields[:8])  # idle + iowait, total (no guest time)
+
+    try:
+        idle0, total0 = sample()
+        time.sleep(interval_s)
+        idle1, total1 = sample()
+    except (OSError, ValueError, IndexError):
+        return float(_cpus())
+    total = total1 - total0
+    return _cpus() * (idle1 - idle0) / total if total > 0 else float(_cpus())
+
+
+_RUN_SPIN: float | None = None  # this run's decision (reset when its last host terminates)
+
+
 def run_spin_s() -> float:
-    """The spin budget of this run: ``SPIN_S`` when every host of the run and the master can
-    each have a CPU (one isolated FMU on 2 cores), else 0 -- more spinners than cores steal
-    each other's time (3 isolated FMUs on 2 cores stepped 2x slower spinning than sleeping)."""
-    if "COSIM_SPIN_US" in os.environ:
+    """The spin budget of this run, decided once when it starts: ``SPIN_S`` when the machine
+    has an idle CPU for every waiting side (the master and each host, up to the number of CPUs),
+    else 0. On an idle machine spinning wins even with more hosts than cores (their yields keep
+    the cores from halting); beside other work it only steals that work's time, and the cores
+    are awake anyway."""
+    global _RUN_SPIN
+    if "COSIM_SPIN_US" in os.environ or SPIN_S <= 0:
         return SPIN_S
-    return SPIN_S if len(_LIVE) + 1 <= _cpus() else 0.0
+    if _RUN_SPIN is None:
+        sides = min(len(_LIVE) + 1, _cpus())
+        _RUN_SPIN = SPIN_S if _idle_cpus() >= sides - 0.5 else 0.0
+    return _RUN_SPIN
 
 
 def no_spare_cpu() -> None:
@@ -549,7 +577,10 @@ class IsolatedFmu(Component):
 
     def terminate(self) -> None:
         """FMU terminated and freed in the host; a healthy host goes back to the pool."""
+        global _RUN_SPIN
         _LIVE.discard(id(self))
+        if not _LIVE:
+            _RUN_SPIN = None
         host, ok = self._host, False
         if host is None:
             return
