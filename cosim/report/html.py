@@ -265,10 +265,22 @@ def _variants_table(results: ResultsFolder, colours: dict[str, str], verdicts: d
     )
 
 
+def _kind_label(c: dict) -> str:
+    """ "fmu", with how it ran when that is not the plain in-process co-simulation."""
+    kind = str(c.get("kind") or "")
+    how = [
+        "Model Exchange" if c.get("interface") == "model-exchange" else "",
+        "own process" if c.get("isolation") == "process" else "",
+    ]
+    how = [h for h in how if h]
+    return f"{kind} ({', '.join(how)})" if how else kind
+
+
 def _components_table(results: ResultsFolder) -> str:
     seen: dict[tuple, list[str]] = {}
     for v in results.variants:
         for c in v.meta.get("components") or []:
+            c = {**c, "kind": _kind_label(c)}
             key = tuple(
                 str(c.get(k) or "") for k in ("name", "kind", "source", "model_name", "guid", "fmi_version")
             )

@@ -168,6 +168,7 @@ def write_variant(
                 "model_name": "DoorRobot",
                 "guid": "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
                 "fmi_version": "2.0",
+                "isolation": "process",
             },
             {"name": "planner", "kind": "python", "source": "cosim.door.planner:Planner"},
             {"name": "ctrl", "kind": "python", "source": f"cosim.door.controllers:{name}"},

@@ -73,6 +73,7 @@ def test_report_says_what_ran(full_report):
         "components.ctrl.python",
         "cosim.door.controllers:RobustAdaptive",
         "jacobi",
+        "fmu (own process)",  # the plant ran isolated
     ]:
         assert text in html, text
     assert 'class="banner ok"' in html
