@@ -70,7 +70,7 @@ def _spin_budget_s() -> float:
         try:
             return max(0.0, float(text)) * 1e-6
         except ValueError:
-            logging.getLogger("cosim").warning("COSIM_SPIN_US=%r is not a number of microseconds", text)
+            pass  # said once, by the run that uses it (run_spin_s)
     return 1e-3
 
 
@@ -106,6 +106,7 @@ def _idle_cpus(interval_s: float = 0.02) -> float:
 
 
 _RUN_SPIN: float | None = None  # this run's decision (reset when its last host terminates)
+_SPIN_WARNED = False
 
 
 def run_spin_s() -> float:
@@ -114,8 +115,19 @@ def run_spin_s() -> float:
     else 0. On an idle machine spinning wins even with more hosts than cores (their yields keep
     the cores from halting); beside other work it only steals that work's time, and the cores
     are awake anyway."""
-    global _RUN_SPIN
-    if "COSIM_SPIN_US" in os.environ or SPIN_S <= 0:
+    global _RUN_SPIN, _SPIN_WARNED
+    text = os.environ.get("COSIM_SPIN_US")
+    if text is not None:
+        try:
+            float(text)
+        except ValueError:
+            if not _SPIN_WARNED:
+                _SPIN_WARNED = True
+                logging.getLogger("cosim").warning(
+                    "COSIM_SPIN_US=%r is not a number of microseconds: using %g", text, SPIN_S * 1e6
+                )
+        return SPIN_S
+    if SPIN_S <= 0:
         return SPIN_S
     if _RUN_SPIN is None:
         sides = min(len(_LIVE) + 1, _cpus())
