@@ -367,3 +367,38 @@ def test_many_pythonfmu_runs_do_not_grow(tmp_path):
     m = measure(runs=140, warmup=40, folder=tmp_path)
     assert m["mb_at_10000"] < 50, m
     assert m["maps_end"] - m["maps_warm"] < 10, m
+
+
+def test_spin_is_decided_by_the_idle_cpus_of_the_machine(monkeypatch):
+    """Spin only with an idle CPU for each waiting side (master + hosts, up to the CPUs): on a
+    busy machine spinning steals others' time; COSIM_SPIN_US and sweep workers override."""
+    from cosim.components import isolated
+
+    monkeypatch.delenv("COSIM_SPIN_US", raising=False)
+    monkeypatch.setattr(isolated, "SPIN_S", 1e-3)
+    monkeypatch.setattr(isolated, "_cpus", lambda: 2)
+    monkeypatch.setattr(isolated, "_LIVE", {1})  # one isolated FMU: master + host = 2 sides
+
+    def decide(idle: float) -> float:
+        monkeypatch.setattr(isolated, "_RUN_SPIN", None)
+        monkeypatch.setattr(isolated, "_idle_cpus", lambda: idle)
+        return isolated.run_spin_s()
+
+    assert decide(2.0) == 1e-3
+    assert decide(1.6) == 1e-3
+    assert decide(1.0) == 0.0  # one core busy elsewhere: the pair would steal from it
+    monkeypatch.setattr(isolated, "_LIVE", {1, 2, 3})  # 4 sides on 2 CPUs: spin on an idle machine
+    assert decide(1.9) == 1e-3 and decide(0.4) == 0.0
+    monkeypatch.setenv("COSIM_SPIN_US", "250")
+    monkeypatch.setattr(isolated, "SPIN_S", 250e-6)
+    assert decide(0.0) == 250e-6  # the user's budget, whatever the load
+    monkeypatch.delenv("COSIM_SPIN_US")
+    isolated.no_spare_cpu()  # a sweep worker
+    assert decide(2.0) == 0.0
+
+
+def test_idle_cpus_reads_proc_stat():
+    from cosim.components import isolated
+
+    idle = isolated._idle_cpus(0.01)
+    assert 0.0 <= idle <= isolated._cpus() + 1e-9
