@@ -358,13 +358,20 @@ def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatc
 
 
 def test_many_pythonfmu_runs_do_not_grow(tmp_path):
-    """A short version of benchmarks/memory.py (10,000 runs: see docs/faults.md)."""
+    """A short version of benchmarks/memory.py (10,000 runs: see docs/faults.md), in a fresh
+    process as a sweep worker is (inside this test session's large process, allocator noise
+    of a few kB per run would extrapolate past the bound)."""
+    import subprocess
     import sys
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-    from memory import measure
-
-    m = measure(runs=140, warmup=40, folder=tmp_path)
+    bench = Path(__file__).resolve().parents[2] / "benchmarks"
+    code = (
+        f"import json, sys; sys.path.insert(0, {str(bench)!r}); from memory import measure; "
+        f"print(json.dumps(measure(runs=140, warmup=40, folder={str(tmp_path)!r})))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads(proc.stdout.strip().splitlines()[-1])
     assert m["mb_at_10000"] < 50, m
     assert m["maps_end"] - m["maps_warm"] < 10, m
 
