@@ -269,6 +269,44 @@ def fmi_headers_dir() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
+def compile_library(source: Path, lib: Path, flags, includes=(), defines=None, libs=("-lm",)) -> None:
+    """``$CC`` (default gcc) ``-shared -fPIC`` a test FMU's C source against fmpy's FMI headers;
+    a RuntimeError with the command and the compiler's messages when it fails."""
+    cc = shutil.which(os.environ.get("CC", "gcc"))
+    if cc is None:
+        raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
+    cmd = [
+        cc,
+        "-shared",
+        "-fPIC",
+        *flags,
+        f"-I{fmi_headers_dir()}",
+        *(f"-I{d}" for d in includes),
+        *(f'-D{k}="{v}"' for k, v in (defines or {}).items()),
+        str(source),
+        "-o",
+        str(lib),
+        *libs,
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling {Path(source).name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
+
+
+def pack_fmu(fmu: Path, tmp: Path, files: dict[str, str | bytes | Path]) -> Path:
+    """Zip ``files`` (archive name -> bytes, or a file to copy) into ``fmu``, atomically: the
+    archive is written in ``tmp`` and renamed, so a concurrent reader never sees half of it."""
+    part = Path(tmp) / fmu.name
+    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+        for arcname, content in files.items():
+            if isinstance(content, Path):
+                zf.write(content, arcname)
+            else:
+                zf.writestr(arcname, content)
+    os.replace(part, fmu)
+    return fmu
+
+
 def _is_fresh(target: Path, sources) -> bool:
     return target.exists() and target.stat().st_mtime > max(Path(s).stat().st_mtime for s in sources)
 
@@ -291,37 +329,24 @@ def build_msd_fmu(fmi_version: int, out_dir: str | Path) -> Path:
     if _is_fresh(fmu, sources):
         return fmu
 
-    cc = shutil.which(os.environ.get("CC", "gcc"))
-    if cc is None:
-        raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / f"{spec.model_identifier}.so"
-        cmd = [
-            cc,
-            "-shared",
-            "-fPIC",
-            "-O2",
-            "-Wall",
-            "-Wextra",
-            "-fvisibility=hidden",
-            f"-I{fmi_headers_dir()}",
-            f"-I{MSD_DIR}",
-            f'-D{define}="{spec.token}"',
-            str(MSD_DIR / spec.source),
-            "-o",
-            str(lib),
-            "-lm",
-        ]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling {spec.source} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-        part = Path(tmp) / fmu.name
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("modelDescription.xml", _model_description(fmi_version))
-            zf.write(lib, f"binaries/{spec.platform}/{lib.name}")
-        os.replace(part, fmu)
-    return fmu
+        compile_library(
+            MSD_DIR / spec.source,
+            lib,
+            ("-O2", "-Wall", "-Wextra", "-fvisibility=hidden"),
+            includes=[MSD_DIR],
+            defines={define: spec.token},
+        )
+        return pack_fmu(
+            fmu,
+            Path(tmp),
+            {
+                "modelDescription.xml": _model_description(fmi_version),
+                f"binaries/{spec.platform}/{lib.name}": lib,
+            },
+        )
 
 
 def msd_exact(

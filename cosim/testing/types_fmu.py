@@ -15,16 +15,12 @@ One table per FMI version generates both modelDescription.xml and the C variable
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import subprocess
 import tempfile
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .cfmu import fmi_headers_dir
+from .cfmu import compile_library, pack_fmu
 
 TYPES_DIR = Path(__file__).parent / "types"
 
@@ -314,36 +310,26 @@ def build_types_fmu(fmi_version: int, out_dir) -> Path:
     sources = [TYPES_DIR / spec.source, TYPES_DIR / "types_core.h", Path(__file__)]
     if fmu.exists() and fmu.stat().st_mtime > max(s.stat().st_mtime for s in sources):
         return fmu
-    cc = shutil.which(os.environ.get("CC", "gcc"))
-    if cc is None:
-        raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
     define = "TYPES_TOKEN" if fmi_version == 3 else "TYPES_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         (Path(tmp) / "types_vars.h").write_text(_vars_header(spec.variables))
         lib = Path(tmp) / f"{spec.model_identifier}.so"
-        cmd = [
-            cc,
-            "-shared",
-            "-fPIC",
-            "-O1",
-            "-Wall",
-            "-fvisibility=hidden",
-            f"-I{fmi_headers_dir()}",
-            f"-I{tmp}",
-            f"-I{TYPES_DIR}",
-            f'-D{define}="{spec.token}"',
-            str(TYPES_DIR / spec.source),
-            "-o",
-            str(lib),
-        ]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling {spec.source} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-        part = Path(tmp) / fmu.name
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("modelDescription.xml", _model_description(fmi_version))
-            zf.write(lib, f"binaries/{spec.platform}/{lib.name}")
-        os.replace(part, fmu)
+        compile_library(
+            TYPES_DIR / spec.source,
+            lib,
+            ("-O1", "-Wall", "-fvisibility=hidden"),
+            includes=[tmp, TYPES_DIR],
+            defines={define: spec.token},
+            libs=(),
+        )
+        pack_fmu(
+            fmu,
+            Path(tmp),
+            {
+                "modelDescription.xml": _model_description(fmi_version),
+                f"binaries/{spec.platform}/{lib.name}": lib,
+            },
+        )
     return fmu
 
 

@@ -16,15 +16,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import zipfile
 import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from ..cfmu import Var, _fmt, _is_fresh, add_variables, fmi_headers_dir
+from ..cfmu import Var, _fmt, _is_fresh, add_variables, compile_library, pack_fmu
 
 CONF_DIR = Path(__file__).parent
 
@@ -102,18 +100,6 @@ def model_description(
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def _pack(fmu: Path, tmp: Path, files: dict[str, bytes | Path]) -> Path:
-    part = tmp / fmu.name
-    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
-        for arcname, content in files.items():
-            if isinstance(content, Path):
-                zf.write(content, arcname)
-            else:
-                zf.writestr(arcname, content)
-    os.replace(part, fmu)
-    return fmu
-
-
 def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     """Compile and pack ``FeedThrough.fmu`` (FMI 2.0) or ``FeedThrough3.fmu`` (FMI 3.0)."""
     if fmi_version not in (2, 3):
@@ -126,31 +112,17 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     wrapper = CONF_DIR.parent / "msd" / f"msd{fmi_version}.c"  # ft*.c include it
     if _is_fresh(fmu, [source, wrapper, CONF_DIR / "ft_model.h", Path(__file__)]):
         return fmu
-    cc = shutil.which(os.environ.get("CC", "gcc"))
-    if cc is None:
-        raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / f"{name}.so"
-        cmd = [
-            cc,
-            "-shared",
-            "-fPIC",
-            "-O2",
-            "-Wall",
-            "-fvisibility=hidden",
-            f"-I{fmi_headers_dir()}",
-            f"-I{CONF_DIR}",
-            f'-D{define}="{FT_TOKENS[fmi_version]}"',
-            str(source),
-            "-o",
-            str(lib),
-            "-lm",
-        ]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling {source.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-        return _pack(
+        compile_library(
+            source,
+            lib,
+            ("-O2", "-Wall", "-fvisibility=hidden"),
+            includes=[CONF_DIR],
+            defines={define: FT_TOKENS[fmi_version]},
+        )
+        return pack_fmu(
             fmu,
             Path(tmp),
             {
@@ -192,7 +164,7 @@ def build_refused_fmu(kind: str, out_dir) -> Path:
     fmu = out_dir / f"{kind}.fmu"
     token = f"{{00000000-0000-0000-0000-{zlib.crc32(kind.encode()):012d}}}"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
-        return _pack(
+        return pack_fmu(
             fmu,
             Path(tmp),
             {"modelDescription.xml": model_description(version, kind, token, interfaces=interfaces), **files},

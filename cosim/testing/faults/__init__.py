@@ -11,11 +11,7 @@ Integer output ``steps``.
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
 import tempfile
-import zipfile
 from pathlib import Path
 
 HERE = Path(__file__).parent
@@ -81,7 +77,7 @@ _MD = f"""<?xml version="1.0" encoding="UTF-8"?>
 
 def build_fault_fmu(out_dir) -> Path:
     """Compile and pack ``Faulty.fmu`` into ``out_dir`` (cached; appears atomically)."""
-    from ..cfmu import fmi_headers_dir
+    from ..cfmu import compile_library, pack_fmu
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -89,30 +85,8 @@ def build_fault_fmu(out_dir) -> Path:
     src = HERE / "faulty2.c"
     if fmu.exists() and fmu.stat().st_mtime > max(src.stat().st_mtime, Path(__file__).stat().st_mtime):
         return fmu
-    cc = shutil.which(os.environ.get("CC", "gcc"))
-    if cc is None:
-        raise RuntimeError("building the fault test FMU needs gcc (or $CC) on PATH")
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         lib = Path(tmp) / "Faulty.so"
-        cmd = [
-            cc,
-            "-shared",
-            "-fPIC",
-            "-O1",
-            "-Wall",
-            f"-I{fmi_headers_dir()}",
-            f'-DFAULTY_GUID="{GUID}"',
-            str(src),
-            "-o",
-            str(lib),
-            "-lm",
-        ]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling {src.name} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-        part = Path(tmp) / fmu.name
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("modelDescription.xml", _MD)
-            zf.write(lib, "binaries/linux64/Faulty.so")
-        os.replace(part, fmu)
+        compile_library(src, lib, ("-O1", "-Wall"), defines={"FAULTY_GUID": GUID})
+        pack_fmu(fmu, Path(tmp), {"modelDescription.xml": _MD, "binaries/linux64/Faulty.so": lib})
     return fmu
