@@ -17,6 +17,7 @@ import logging
 import mmap
 import os
 import pickle
+import select
 import signal
 import struct
 import sys
@@ -86,7 +87,7 @@ def main() -> None:
     from ..breadcrumb import CRUMB
     from ..errors import ComponentError
     from .fmu import FmuComponent
-    from .isolated import CTRL_DT, CTRL_T
+    from .isolated import CTRL_DT, CTRL_T, SPIN_S, pickled, spin_until_readable
 
     size = os.fstat(memfd).st_size
     mm = mmap.mmap(memfd, size, mmap.MAP_SHARED)
@@ -115,8 +116,7 @@ def main() -> None:
 
     def ok() -> None:
         if obj_out is not None:
-            data = pickle.dumps(obj_out.tolist(), protocol=pickle.HIGHEST_PROTOCOL)
-            os.write(w, b"O" + struct.pack("<I", len(data)) + data)
+            os.write(w, pickled(b"O", obj_out.tolist()))
         if collect.records:
             send(b"K")
         else:
@@ -131,15 +131,11 @@ def main() -> None:
         refused = isinstance(exc, FmuRefused)
         send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
 
-    import select
-
-    from . import isolated
-
-    spin_s = isolated.SPIN_S  # between runs; each run's start says its own
+    spin_s = SPIN_S  # between runs; each run's start says its own
     poller = select.poll()
     poller.register(r, select.POLLIN | select.POLLHUP | select.POLLERR)
     while True:
-        isolated.spin_until_readable(poller, spin_s)
+        spin_until_readable(poller, spin_s)
         tag = _read_exact(r, 1)
         if tag in (b"P", b"Q"):  # String/Binary inputs: with a step (P), or at t0 (Q, no reply)
             (n,) = struct.unpack("<I", _read_exact(r, 4))

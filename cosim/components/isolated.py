@@ -70,10 +70,12 @@ def _spin_budget_s() -> float:
         try:
             return max(0.0, float(text)) * 1e-6
         except ValueError:
-            pass  # said once, by the run that uses it (run_spin_s)
+            global _SPIN_BAD_TEXT
+            _SPIN_BAD_TEXT = text  # said once, by the run that uses it (run_spin_s)
     return 1e-3
 
 
+_SPIN_BAD_TEXT: str | None = None
 SPIN_S = _spin_budget_s()
 #: isolated FMUs initialized in this process and not yet terminated (this run's hosts)
 _LIVE: set[int] = set()
@@ -106,7 +108,6 @@ def _idle_cpus(interval_s: float = 0.02) -> float:
 
 
 _RUN_SPIN: float | None = None  # this run's decision (reset when its last host terminates)
-_SPIN_WARNED = False
 
 
 def run_spin_s() -> float:
@@ -115,17 +116,13 @@ def run_spin_s() -> float:
     else 0. On an idle machine spinning wins even with more hosts than cores (their yields keep
     the cores from halting); beside other work it only steals that work's time, and the cores
     are awake anyway."""
-    global _RUN_SPIN, _SPIN_WARNED
-    text = os.environ.get("COSIM_SPIN_US")
-    if text is not None:
-        try:
-            float(text)
-        except ValueError:
-            if not _SPIN_WARNED:
-                _SPIN_WARNED = True
-                logging.getLogger("cosim").warning(
-                    "COSIM_SPIN_US=%r is not a number of microseconds: using %g", text, SPIN_S * 1e6
-                )
+    global _RUN_SPIN, _SPIN_BAD_TEXT
+    if _SPIN_BAD_TEXT is not None:
+        logging.getLogger("cosim").warning(
+            "COSIM_SPIN_US=%r is not a number of microseconds: using %g", _SPIN_BAD_TEXT, SPIN_S * 1e6
+        )
+        _SPIN_BAD_TEXT = None
+    if "COSIM_SPIN_US" in os.environ:
         return SPIN_S
     if SPIN_S <= 0:
         return SPIN_S
@@ -243,7 +240,8 @@ def _frame(tag: bytes, payload) -> bytes:
     return tag + struct.pack("<I", len(data)) + data
 
 
-def _pickled(tag: bytes, values: list) -> bytes:
+def pickled(tag: bytes, values: list) -> bytes:
+    """A frame of String/Binary values: tag, length, pickle (both sides of the channel)."""
     data = pickle.dumps(values, protocol=pickle.HIGHEST_PROTOCOL)
     return tag + struct.pack("<I", len(data)) + data
 
@@ -525,7 +523,7 @@ class IsolatedFmu(Component):
             self.gather_side_inputs()
             if self._n_oin:  # String/Binary inputs at t0: the host sets them with the others
                 assert self.object_in is not None  # bound by bind_side
-                self._send(_pickled(b"Q", self.object_in.tolist()), "exitInitializationMode")
+                self._send(pickled(b"Q", self.object_in.tolist()), "exitInitializationMode")
         # every component is initialized by now: this run's hosts are known
         self._spin_s = run_spin_s()
         start = {"op": "start", "t0": t0, "spin_us": self._spin_s * 1e6}
@@ -553,7 +551,7 @@ class IsolatedFmu(Component):
         try:
             if self._n_oin:
                 assert self.object_in is not None  # bound by bind_side
-                os.write(self._w, _pickled(b"P", self.object_in.tolist()))
+                os.write(self._w, pickled(b"P", self.object_in.tolist()))
             else:
                 os.write(self._w, b"S")
         except BrokenPipeError:
@@ -562,9 +560,11 @@ class IsolatedFmu(Component):
 
     def finish_step(self) -> None:
         self._pending = False
-        if spin_until_readable(self._poll, self._spin_s):
-            pass
-        elif self._wait_ms is not None and not self._poll.poll(self._wait_ms):
+        if (
+            not spin_until_readable(self._poll, self._spin_s)
+            and self._wait_ms is not None
+            and not self._poll.poll(self._wait_ms)
+        ):
             assert self.timeout is not None  # _wait_ms comes from it
             raise self._timed_out("doStep", self.timeout)
         tag = os.read(self._r, 1)
