@@ -11,6 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from importer_runs import TAU, TW, N, fmi3_outputs, fmpy_outputs, libcosim_outputs
 from native_kit import live_fmpy_logger, native_fmus, native_unzipped  # noqa: F401  (fixtures)
 
 from cosim.door.native import build as nbuild
@@ -22,20 +23,10 @@ OUTS = (
     + [f"ee_pos[{i}]" for i in range(1, 4)]
     + ["energy", "handle_angle", "door_angle", "base_lateral_velocity"]
 )
-TAU = [1.5, -20.0, -4.0, 0.3, 0.05]
-TW = [0.8, 1.2]
-N = 300
 
 
 def _fmpy_run(unzipdir, kit, params=None, n=N):
-    p = kit.Plant(unzipdir, params)
-    p.set_array("tau", TAU)
-    p.set_array("tau_wheel", TW)
-    for _ in range(n):
-        p.step(1e-3)
-    vals = np.array(p.fmu.getReal(p.vr(OUTS)))
-    p.free()
-    return vals
+    return fmpy_outputs(unzipdir, kit, OUTS, params, n)
 
 
 def test_no_python_in_the_binary(native_unzipped):
@@ -137,52 +128,16 @@ def test_same_ports_as_the_pinocchio_plant(native_fmus, door_fmus):
 
 
 def test_libcosim_matches_fmpy(native_fmus, native_unzipped, kit):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
     ref = _fmpy_run(native_unzipped, kit)
-    log_output_level(CosimLogLevel.WARNING)
-    ex = CosimExecution.from_step_size(step_size=1_000_000)  # 1 ms in ns
-    slave = CosimLocalSlave(fmu_path=str(native_fmus["fmi2"]), instance_name="plant")
-    idx = ex.add_local_slave(local_slave=slave)
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(observer=obs)
-    vr = {v.name.decode(): v.reference for v in ex.slave_variables(idx)}
-    for i, v in enumerate(TAU):
-        assert ex.real_initial_value(idx, vr[f"tau[{i + 1}]"], v)
-    for i, v in enumerate(TW):
-        assert ex.real_initial_value(idx, vr[f"tau_wheel[{i + 1}]"], v)
-    assert ex.step(N)
-    got = np.array(obs.last_real_values(idx, [vr[n] for n in OUTS]))
+    got = libcosim_outputs(native_fmus["fmi2"], OUTS)
     err = np.abs(got - ref).max()
     print(f"libcosim vs fmpy after {N} steps: max |difference| = {err:.3e}")
     assert err < 1e-12
-    del ex, slave, obs
 
 
 def test_fmi3_matches_fmi2(native_fmus, native_unzipped, kit, tmp_path):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi3 import FMU3Slave
-
     ref = _fmpy_run(native_unzipped, kit)
-    d = extract(str(native_fmus["fmi3"]), str(tmp_path / "fmu3"))
-    md = read_model_description(d)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU3Slave(
-        guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant3"
-    )
-    fmu.instantiate()
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    fmu.setFloat64([vr[f"tau[{i + 1}]"] for i in range(5)], TAU)
-    fmu.setFloat64([vr[f"tau_wheel[{i + 1}]"] for i in range(2)], TW)
-    for k in range(N):
-        fmu.doStep(currentCommunicationPoint=k * 1e-3, communicationStepSize=1e-3)
-    got = np.array(fmu.getFloat64([vr[n] for n in OUTS]))
-    fmu.terminate()
-    fmu.freeInstance()
+    got = fmi3_outputs(native_fmus["fmi3"], tmp_path / "fmu3", OUTS)
     assert np.abs(got - ref).max() < 1e-12
 
 
