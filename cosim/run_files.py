@@ -26,6 +26,7 @@ import errno
 import logging
 import os
 import socket
+import threading
 import time as _time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -137,6 +138,8 @@ class RunFiles(Observer):
         self.results: Results | None = None
         self.resource_error: str | None = None
         self._written = 0  # recorder rows already in signals.csv
+        self._writer: threading.Thread | None = None  # the chunk being written, if any
+        self._writer_error: BaseException | None = None
         self._next = 1  # next tick at which the clock is read
         self._stride = 1
         self._last_flush = 0.0
@@ -218,7 +221,7 @@ class RunFiles(Observer):
         self._last_check = now
         self._next = k + self._stride
         if now - self._last_flush >= FLUSH_S:
-            self.flush()
+            self.flush(wait=False)
             self._check_memory()
 
     def _check_memory(self) -> None:
@@ -296,13 +299,43 @@ class RunFiles(Observer):
         fmi2Terminate / fmi2FreeInstance then loses nothing)."""
         self.flush()
 
-    def flush(self) -> None:
-        """Append the rows recorded since the last flush to signals.csv (whole rows, one write)."""
+    def flush(self, wait: bool = True) -> None:
+        """Append the rows recorded since the last flush to signals.csv (whole rows, one write).
+
+        ``wait=False`` (the periodic flush during the run) formats and writes them on a
+        background thread: pyarrow formats without the GIL, so the stepping goes on (on the
+        other core, or in the time the master waits for an isolated FMU). One chunk at a time;
+        a failure of the previous chunk is raised here, in the run's thread."""
+        self._join_writer()
         rec = self.recorder
         lo, hi = self._written, rec.rows
         self._last_flush = _time.monotonic()
         if hi <= lo or self.resource_error:
             return
+        if wait:
+            self._write_rows(lo, hi)
+            return
+        self._writer = threading.Thread(target=self._write_rows_caught, args=(lo, hi), daemon=True)
+        self._writer.start()
+
+    def _join_writer(self) -> None:
+        writer = self._writer
+        if writer is not None:
+            writer.join()
+            self._writer = None
+        err, self._writer_error = self._writer_error, None
+        if err is not None:
+            raise err
+
+    def _write_rows_caught(self, lo: int, hi: int) -> None:
+        try:
+            self._write_rows(lo, hi)
+        except BaseException as exc:  # raised in the run's thread by the next flush
+            self._writer_error = exc
+
+    def _write_rows(self, lo: int, hi: int) -> None:
+        """Rows lo:hi of the recorder (appended only, never rewritten) to signals.csv."""
+        rec = self.recorder
         ticks, data = rec.ticks[lo:hi], rec.columns(lo, hi)  # one typed column per signal
         part = self.folder / ".signals.part"
         assert self.system is not None, "set by start"
