@@ -145,3 +145,29 @@ def test_sigterm_on_a_sweep_stops_its_workers(tmp_path, faulty_fmu):
     from cosim.sweep.journal import FINAL
 
     assert all(r["status"] not in FINAL for r in interrupted)  # rerun on resume
+
+
+def test_disk_full_in_a_background_flush(tmp_path, faulty_fmu, monkeypatch, capsys):
+    """The periodic flush writes on a background thread: its ENOSPC still fails the run cleanly
+    (exit 1, the reason said once) and the chunks written before stay whole rows."""
+    from cosim import cli, run_files
+
+    monkeypatch.setattr(run_files, "FLUSH_S", 0.05)
+    real, parts = run_files.write_signals, []
+
+    def full_at_second_chunk(path, *args):
+        if Path(path).name == ".signals.part":
+            parts.append(path)
+            if len(parts) == 2:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real(path, *args)
+
+    monkeypatch.setattr(run_files, "write_signals", full_at_second_chunk)
+    path = scenario(tmp_path, faulty_fmu, "none", sleep=0.002, stop=1.0)
+    code = cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress", "--no-report"])
+    err = capsys.readouterr().err
+    assert code == 1 and "the disk is full" in err and "Traceback" not in err, err
+    lines = (tmp_path / "out" / "base" / "signals.csv").read_text().splitlines()
+    assert 1 < len(lines) < 101, len(lines)  # the first chunk only
+    width = len(lines[0].split(","))
+    assert all(len(line.split(",")) == width for line in lines)
