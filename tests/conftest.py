@@ -33,6 +33,22 @@ def vdp_fmu(fmu_dir):
     return build_vdp_fmu(fmu_dir)
 
 
+@pytest.fixture(autouse=True)
+def _no_embedded_python_left_behind():
+    """A pythonfmu FMU loaded in this process by another importer (fmpy, libcosim) puts its
+    resources folder on sys.path and imports its model and its own pythonfmu copy from it;
+    cosim's own FMU component forgets them when it frees the FMU, the other importers do not.
+    Forget them after each test, so that a later test's ``import pythonfmu`` gets the real one."""
+    import sys
+
+    from cosim.components.embedded_python import forget_imports_from
+
+    before = set(sys.path)
+    yield
+    for entry in [p for p in sys.path if p and p not in before]:
+        forget_imports_from(entry)
+
+
 # -- process exit -------------------------------------------------------------------------
 # Still needed after isolation (issue #12): cosim runs now host pythonfmu FMUs in separate
 # processes by default, but the door tests load the pythonfmu plant into *this* process

@@ -46,6 +46,7 @@ from ..ports import (
 )
 from . import fmu_cache
 from .base import TYPE_ORDER, Component
+from .embedded_python import forget_imports_from
 from .fmu_description import closest, fmu_interface, fmu_metadata, output_dependencies, read_description
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -700,6 +701,9 @@ class FmuComponent(Component):
                 self.log.debug("freeInstance failed: %s", exc)
         self.fmu = None
         self._state = "none"
+        extracted = getattr(self, "_extracted", None)
+        if extracted and self._python_hosted():  # its model and its pythonfmu copy: not ours
+            forget_imports_from(extracted)
         if self._unzipdir:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
