@@ -26,6 +26,8 @@ from xml.etree import ElementTree as ET
 import numpy as np
 
 MSD_DIR = Path(__file__).parent / "msd"
+#: the FMI functions the C test FMUs do not provide, one header per FMI version
+STUBS = {2: Path(__file__).parent / "fmi2_unsupported.h", 3: Path(__file__).parent / "fmi3_unsupported.h"}
 
 
 @dataclass(frozen=True)
@@ -270,8 +272,9 @@ def fmi_headers_dir() -> Path:
 
 
 def compile_library(source: Path, lib: Path, flags, includes=(), defines=None, libs=("-lm",)) -> None:
-    """``$CC`` (default gcc) ``-shared -fPIC`` a test FMU's C source against fmpy's FMI headers;
-    a RuntimeError with the command and the compiler's messages when it fails."""
+    """``$CC`` (default gcc) ``-shared -fPIC`` a test FMU's C source against fmpy's FMI headers
+    and the shared stubs of this folder (``fmi2_unsupported.h``, ``fmi3_unsupported.h``); a
+    RuntimeError with the command and the compiler's messages when it fails."""
     cc = shutil.which(os.environ.get("CC", "gcc"))
     if cc is None:
         raise RuntimeError("building the C test FMUs needs gcc (or $CC) on PATH")
@@ -281,6 +284,7 @@ def compile_library(source: Path, lib: Path, flags, includes=(), defines=None, l
         "-fPIC",
         *flags,
         f"-I{fmi_headers_dir()}",
+        f"-I{Path(__file__).parent}",
         *(f"-I{d}" for d in includes),
         *(f'-D{k}="{v}"' for k, v in (defines or {}).items()),
         str(source),
@@ -325,7 +329,7 @@ def build_msd_fmu(fmi_version: int, out_dir: str | Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / f"{spec.model_identifier}.fmu"
-    sources = [MSD_DIR / spec.source, MSD_DIR / "msd_model.h", Path(__file__)]
+    sources = [MSD_DIR / spec.source, MSD_DIR / "msd_model.h", STUBS[fmi_version], Path(__file__)]
     if _is_fresh(fmu, sources):
         return fmu
 

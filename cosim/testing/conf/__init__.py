@@ -22,7 +22,7 @@ import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from ..cfmu import Var, _fmt, _is_fresh, add_variables, compile_library, pack_fmu
+from ..cfmu import STUBS, Var, _fmt, _is_fresh, add_variables, compile_library, pack_fmu
 
 CONF_DIR = Path(__file__).parent
 
@@ -110,7 +110,7 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     fmu = out_dir / f"{name}.fmu"
     source = CONF_DIR / f"ft{fmi_version}.c"
     wrapper = CONF_DIR.parent / "msd" / f"msd{fmi_version}.c"  # ft*.c include it
-    if _is_fresh(fmu, [source, wrapper, CONF_DIR / "ft_model.h", Path(__file__)]):
+    if _is_fresh(fmu, [source, wrapper, CONF_DIR / "ft_model.h", STUBS[fmi_version], Path(__file__)]):
         return fmu
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
