@@ -4,7 +4,9 @@
 than any of its sources (the wrappers, ``MODEL_FILES``, the URDFs, this file). The model and the
 wrappers' shared part (``fmu_common.py``) travel inside each FMU as the package ``doorrobot_model``
 in ``resources/`` so the FMU never imports ``cosim``; the host Python needs numpy, scipy and
-pinocchio (``pin``).
+pinocchio (``pin``). The plant's native core (``libplant_core.so``, ``plant_core_build``) is
+compiled once per build (cached by source hash) and shipped in the same package; without a
+compiler or headers the FMUs are built without it and run the plant's Python path.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import tempfile
 from cosim.builders import produces
 
 HERE = pathlib.Path(__file__).resolve().parent
-MODEL_FILES = ("plant.py", "robot.py", "fmu_common.py")  # copied into doorrobot_model/
+MODEL_FILES = ("plant.py", "plant_core.py", "robot.py", "fmu_common.py")  # copied into doorrobot_model/
 FMUS = (("DoorRobot.fmu", "plant_fmu.py", "pythonfmu"), ("DoorRobot3.fmu", "plant_fmu3.py", "pythonfmu3"))
 
 
@@ -28,6 +30,8 @@ def sources() -> list[pathlib.Path]:
     files = [HERE / f for f in MODEL_FILES] + [
         HERE / "plant_fmu.py",
         HERE / "plant_fmu3.py",
+        HERE / "plant_core.cpp",
+        HERE / "plant_core_build.py",
         pathlib.Path(__file__).resolve(),
     ]
     files += sorted((HERE / "urdf").glob("*.urdf"))
@@ -41,7 +45,7 @@ def is_stale(fmu: pathlib.Path) -> bool:
     return any(src.stat().st_mtime > t for src in sources())
 
 
-def _stage(tmp: pathlib.Path, script: str) -> pathlib.Path:
+def _stage(tmp: pathlib.Path, script: str, core: pathlib.Path | None) -> pathlib.Path:
     pkg = tmp / "doorrobot_model"
     pkg.mkdir()
     (pkg / "__init__.py").write_text(
@@ -50,15 +54,17 @@ def _stage(tmp: pathlib.Path, script: str) -> pathlib.Path:
     for f in MODEL_FILES:
         shutil.copy2(HERE / f, pkg / f)
     shutil.copytree(HERE / "urdf", pkg / "urdf", ignore=shutil.ignore_patterns("READY"))
+    if core is not None:
+        shutil.copy2(core, pkg / core.name)  # loaded by doorrobot_model.plant_core
     shutil.copy2(HERE / script, tmp / script)
     return pkg
 
 
-def _build_one(fmu: pathlib.Path, script: str, tool: str) -> pathlib.Path:
+def _build_one(fmu: pathlib.Path, script: str, tool: str, core: pathlib.Path | None) -> pathlib.Path:
     builder_mod = importlib.import_module(f"{tool}.builder")
     with tempfile.TemporaryDirectory(prefix="doorrobot_build_") as td:
         tmp = pathlib.Path(td)
-        pkg = _stage(tmp, script)
+        pkg = _stage(tmp, script, core)
         saved_modules = {
             k: v
             for k, v in sys.modules.items()
@@ -148,11 +154,16 @@ def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     result = []
+    core: pathlib.Path | None | bool = False  # compiled on the first FMU that needs building
     for name, script, tool in FMUS:
         fmu = out_dir / name
         if force or is_stale(fmu):
+            if core is False:
+                from .plant_core_build import compile_core
+
+                core = compile_core()
             tmp_fmu = out_dir / (name + f".tmp{os.getpid()}.fmu")
-            _build_one(tmp_fmu, script, tool)
+            _build_one(tmp_fmu, script, tool, core or None)
             if tool == "pythonfmu":
                 _patch_fmi2_description(tmp_fmu)
             os.replace(tmp_fmu, fmu)  # atomic: a half-written FMU is never seen under its name

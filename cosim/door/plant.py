@@ -63,7 +63,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import robot as _robot  # a sibling module both in cosim.door and in the FMU's copy
+from . import plant_core as _plant_core  # siblings both in cosim.door and in the FMU's copy
+from . import robot as _robot
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -296,9 +297,15 @@ class DoorRobotPlant:
     ``initialize`` and every ``do_step`` (see ``OUTPUTS``).
     """
 
-    def __init__(self, urdf_dir=None, log=None):
+    def __init__(self, urdf_dir=None, log=None, core=None):
+        """``core``: the native core's library (a path), False for the Python path, None to use
+        ``plant_core.library_path()`` (``$DOORROBOT_PLANT_CORE`` or the library beside the module)."""
         self.urdf_dir = pathlib.Path(urdf_dir) if urdf_dir else _robot.URDF_DIR
         self.log = log or (lambda msg, level="info": None)
+        self.core_spec = core
+        self._native = None  # plant_core.NativeCore while the native path is active
+        self._native_model = None  # the model the core holds a copy of
+        self.core_status = ""  # "native" or "python (<why>)", set by initialize
         self.params = {p.name: p.default for p in PARAMETERS}
         self.tau = np.zeros(5)
         self.tau_wheel = np.zeros(2)
@@ -416,6 +423,8 @@ class DoorRobotPlant:
         self.fs_fc = float(P["force_sensor_cutoff"])
         self._update_extra_flag()
         self._tunables_dirty = False
+        if getattr(self, "_native", None) is not None:
+            self._native.set_params(self)
 
     def set_param(self, name, value):
         p = PARAM_BY_NAME[name]
@@ -519,8 +528,11 @@ class DoorRobotPlant:
         self._sensor_pending = True
         self._last_h = 1e-3
         self.handle_lever = float(P["handle_lever"])
+        self.latch_enabled = bool(P["latch_enabled"])
+        self.hinge_x, self.hinge_y = (float(v) for v in self.hinge_xy)
         self.door_stop_torque = 0.0
         self._set_active()
+        self._select_core()
         self.initialized = True
         if self.hybrid:
             self._init_modes()
@@ -528,6 +540,40 @@ class DoorRobotPlant:
             self.grasp = True
         self._handle_grasp()
         self._update_outputs()
+
+    def _select_core(self):
+        """The native core for the paths it covers (fixed-step RK4, not hybrid, rigid grasp), else
+        the Python path. ``core_status`` says which (and why not native); a change is logged."""
+        why = ""
+        if self.core_spec is False:
+            why = "core=False"
+        elif self.integrator != "rk4" or self.hybrid or self.compliant:
+            why = "integrator/hybrid/compliant grasp not covered by the core"
+        native = None
+        if not why:
+            if self._native is not None and self._native_model is self.model:
+                native = self._native
+            else:
+                lib, why = _plant_core.load(
+                    None if self.core_spec is None else self.core_spec, len(REAL_OUTPUTS)
+                )
+                if lib is not None:
+                    frames = (self.f_grip, self.f_anchor, self.f_M, self.f_base)
+                    native = _plant_core.NativeCore(lib, self.model, frames, len(REAL_OUTPUTS))
+        self._native = native
+        if native is None:
+            status = f"python ({why})"
+            if status != self.core_status:
+                self.log(f"plant core: Python path ({why})")
+        else:
+            status = "native"
+            if status != self.core_status:
+                self.log(f"plant core: native ({native.lib._name})")
+            self._native_model = self.model
+            native.bind_state(self.y)
+            native.set_params(self)
+            self.lam = native.out[len(REAL_OUTPUTS) :]  # lambda, written by every native call
+        self.core_status = status
 
     def _set_active(self):
         """Frozen velocity coordinates: the lateral base speed (always) and the door (latched).
@@ -848,6 +894,8 @@ class DoorRobotPlant:
         self._tw = self.tau_wheel.tolist()
         if self._sat:
             self._saturate()
+        if self._native is not None:
+            return self._step_native(t, h)
         if self.hybrid:
             n = max(1, int(math.ceil(h / self.substep - 1e-9)))
             dt = h / n
@@ -907,6 +955,52 @@ class DoorRobotPlant:
         self.time = t + h
         self._update_outputs()
         return True
+
+    def _step_native(self, t, h):
+        """do_step on the native core: all sub-steps (with _after_substep's latch, door stop and
+        projection) and the end-of-step outputs in one C++ call."""
+        nc = self._native
+        if nc._y is not self.y:  # the state array was replaced
+            nc.bind_state(self.y)
+        u = nc.u
+        u[:5] = self._tau_list
+        u[5:] = self._tw
+        n = max(1, int(math.ceil(h / self.substep - 1e-9)))
+        events, latched = nc.step(t, h, n, self.latched, self.welded)
+        self._cache_valid = False  # self.data no longer holds the terms of self.y
+        if events:
+            self._native_events(events, latched)
+        self.time = t + h
+        self._native_outputs_done()
+        return True
+
+    def _native_events(self, events, latched):
+        for te, released, handle in events:
+            if released:
+                self.log(f"t={te:.4f}: latch released (handle {math.degrees(handle):.1f} deg)")
+            else:
+                self.log(f"t={te:.4f}: latch closed")
+        self.latched = latched
+        self._set_active()
+
+    def _native_outputs_done(self):
+        """The eager part of _update_outputs from the core's output buffer (the rest: refresh)."""
+        y, o = self.y, self._native.out
+        self.handle_angle = float(y[IHANDLE])
+        self.door_angle = float(y[IDOOR])
+        self.latch_closed = bool(self.latched)
+        cfn, res, stop = o[_O_CFN], o[_O_RES], o[_O_STOP]
+        self.contact_force_norm, self.constraint_residual, self.door_stop_torque = (
+            float(cfn),
+            float(res),
+            float(stop),
+        )
+        self.tau_contact = o[_O_TAUC : _O_TAUC + 5].copy()
+        self._out_dirty = True
+        self._attrs_dirty = True
+        self._sensor_pending = True
+        if self.fs_noise > 0.0 or self.fs_fc > 0.0:
+            self.refresh()  # the sensor samples every step
 
     def _after_substep(self):
         y = self.y
@@ -1250,6 +1344,8 @@ class DoorRobotPlant:
             local = oMh.actInv(oMg.translation)
             model.frames[self.f_anchor].placement = pin.SE3(np.eye(3), local)
             self.anchor_local = local.copy()
+            if self._native is not None:
+                self._native.set_anchor(local)
             self.grasped = True
             self.welded = not self.compliant
             self.t_grasp = self.time
@@ -1279,11 +1375,22 @@ class DoorRobotPlant:
             raise FloatingPointError(
                 f"non-finite state at t={self.time} (singular mass matrix or constraint Jacobian?)"
             )
-        self._ensure_terms()  # also kept for the next step's first stage
         self.q = y[IQ : IQ + 5]
         self.qd = y[IQD : IQD + 5]
         self.base_pose = y[IX : ITH + 1]
         self.base_vel = y[IV : IW + 1]
+        if self._native is not None:
+            nc = self._native
+            self._tau_list = self.tau.tolist()
+            self._tw = self.tau_wheel.tolist()
+            if self._sat:
+                self._saturate()
+            nc.u[:5] = self._tau_list
+            nc.u[5:] = self._tw
+            nc.outputs(self.time, self.latched, self.welded)
+            self._native_outputs_done()
+            return
+        self._ensure_terms()  # also kept for the next step's first stage
         self.handle_angle = float(y[IHANDLE])
         self.door_angle = float(y[IDOOR])
         self.latch_closed = bool(self.latched)
@@ -1316,6 +1423,11 @@ class DoorRobotPlant:
     def refresh(self):
         """Compute the state-only outputs (kinematics, energy, contact-force components) and the
         flat output lists of ``output_values``. Once per step, on first use."""
+        if self._native is not None:
+            self._native_lists()
+            if self._attrs_dirty:
+                self._native_attrs()
+            return self
         if not self._out_dirty:
             return self
         self._out_dirty = False
@@ -1355,14 +1467,7 @@ class DoorRobotPlant:
             cf = [0.0, 0.0, 0.0]
         if self._sensor_pending:
             self._sensor_pending = False
-            x = np.array(cf)
-            if self.fs_noise > 0.0:
-                x = x + self.fs_noise * self._rng.standard_normal(3)
-            if self._cf_meas is None or self.fs_fc <= 0.0:
-                self._cf_meas = x
-            else:
-                alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
-                self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
+            self._sample_sensor(cf)
         self.contact_force_measured = self._cf_meas
         self.hybrid_events = float(self.n_events)
         self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
@@ -1411,13 +1516,61 @@ class DoorRobotPlant:
         ]
         return self
 
+    def _sample_sensor(self, cf):
+        """One force-sensor sample of cf: noise, then the first-order filter (into _cf_meas)."""
+        x = np.array(cf)
+        if self.fs_noise > 0.0:
+            x = x + self.fs_noise * self._rng.standard_normal(3)
+        if self._cf_meas is None or self.fs_fc <= 0.0:
+            self._cf_meas = x
+        else:
+            alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
+            self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
+
     def output_values(self):
         """All outputs as two flat lists, (reals, booleans), in the order of ``REAL_OUTPUTS`` /
         ``BOOL_OUTPUTS`` (the FMU wrappers serve their getters from these); built once per step.
         The lists are the plant's own: do not modify them."""
         if self._out_dirty:
-            self.refresh()
+            if self._native is not None:
+                self._native_lists()
+            else:
+                self.refresh()
         return self._outs_real, self._outs_bool
+
+    def _native_lists(self):
+        """output_values' lists from the core's buffer (the force sensor, if on, applied here)."""
+        if not self._out_dirty:
+            return
+        self._out_dirty = False
+        vals = self._native.out[: len(REAL_OUTPUTS)].tolist()
+        if self._sensor_pending:
+            self._sensor_pending = False
+            if self.fs_noise > 0.0 or self.fs_fc > 0.0:
+                self._sample_sensor(vals[_O_CF : _O_CF + 3])
+                vals[_O_CFM : _O_CFM + 3] = self._cf_meas.tolist()
+            else:
+                self._cf_meas = np.array(vals[_O_CF : _O_CF + 3])
+        self._outs_real = vals
+        self._outs_bool = [
+            bool(self.latched),
+            bool(self.grasped),
+            bool(self.grasp_refused),
+            bool(self.grasp_contact),
+        ]
+
+    def _native_attrs(self):
+        """The output attributes (``refresh``) from the lists of _native_lists."""
+        self._attrs_dirty = False
+        v = self._outs_real
+        self.base_lateral_velocity = v[_O_LAT]
+        self.ee_pos = np.array(v[_O_EE : _O_EE + 3])
+        self.ee_euler = np.array(v[_O_EE + 3 : _O_EE + 6])
+        self.contact_force = np.array(v[_O_CF : _O_CF + 3])
+        self.energy = v[_O_ENERGY]
+        self.handle_reaction = v[_O_HR]
+        self.contact_force_measured = self._cf_meas
+        self.hybrid_events = float(self.n_events)
 
     # convenience for tests and tools
     def gripper_to_handle_distance(self):
@@ -1488,6 +1641,17 @@ REAL_OUTPUTS = tuple(
     for i in range(max(n, 1))
 )
 BOOL_OUTPUTS = tuple(nm for nm, n, typ, _, _ in OUTPUT_PORTS if typ == "bool")
+# positions in REAL_OUTPUTS of what the native path reads back from the core's output buffer
+_O_LAT = REAL_OUTPUTS.index("base_lateral_velocity")
+_O_EE = REAL_OUTPUTS.index("ee_pos[1]")
+_O_CF = REAL_OUTPUTS.index("contact_force[1]")
+_O_CFN = REAL_OUTPUTS.index("contact_force_norm")
+_O_RES = REAL_OUTPUTS.index("constraint_residual")
+_O_ENERGY = REAL_OUTPUTS.index("energy")
+_O_TAUC = REAL_OUTPUTS.index("tau_contact[1]")
+_O_CFM = REAL_OUTPUTS.index("contact_force_measured[1]")
+_O_HR = REAL_OUTPUTS.index("handle_reaction")
+_O_STOP = REAL_OUTPUTS.index("door_stop_torque")
 
 OUTPUTS = (
     "q",

@@ -4,12 +4,14 @@ fmpy, is compared bit for bit with a plain-Python plant run with the same parame
 for every output, in declaration order, in other orders and in mixed requests."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
 
 from cosim.door import robot
 from cosim.door.plant import BOOL_OUTPUTS, OUTPUT_PORTS, REAL_OUTPUTS, DoorRobotPlant
+from cosim.door.plant_core_build import compile_core
 
 ARM = robot.ArmModel()
 
@@ -29,10 +31,12 @@ def _model_outputs(plant):
     return reals, bools
 
 
-def test_output_lists_match_attributes(kit):
+@pytest.mark.parametrize("native", [False, True], ids=["python", "native"])
+def test_output_lists_match_attributes(kit, native):
+    core = compile_core() if native else False
     params, q = kit.grasp_params(-math.radians(60.0))
     for grasp in (False, True):
-        p = DoorRobotPlant()
+        p = DoorRobotPlant(core=core)
         p.params.update(params)
         p.params["grasp0"] = grasp
         p.initialize()
@@ -44,6 +48,7 @@ def test_output_lists_match_attributes(kit):
             assert len(reals) == len(REAL_OUTPUTS) and len(bools) == len(BOOL_OUTPUTS)
             assert (reals, bools) == _model_outputs(p)
         assert p.grasped == grasp
+        assert p.core_status == "native" if native else p.core_status.startswith("python")
 
 
 def _inputs(k, qn):
@@ -82,7 +87,8 @@ def test_fmu_getters_match_model(door_fmus, kit, tmp_path, kind):
             set_real([vr[name]], [float(value)])
     fmu.exitInitializationMode()
 
-    plant = DoorRobotPlant()
+    # the library the FMU carries: the same arithmetic, so bit for bit
+    plant = DoorRobotPlant(core=pathlib.Path(d) / "resources" / "doorrobot_model" / "libplant_core.so")
     plant.params.update(params)
     plant.initialize()
 
@@ -114,6 +120,7 @@ def test_fmu_getters_match_model(door_fmus, kit, tmp_path, kind):
             plant.do_step(k * 1e-3, 1e-3)
         assert get_real(vr_real) == _model_outputs(plant)[0]
         assert not plant.grasped and plant.time > 0.19
+        assert plant.core_status == "native"
     finally:
         fmu.terminate()
         fmu.freeInstance()
