@@ -8,6 +8,8 @@ each through fmpy: doStep alone; doStep + every output after every step through 
 getReal/getBoolean (which build ctypes arrays per call); doStep + every output through the raw
 fmi2GetReal/fmi2GetBoolean with preallocated arrays, one call per type (what cosim's FMU component
 does); plus the plain-Python plant (no FMI layer) without and with its outputs built every step.
+Each of these rows runs on the plant's Python path ($DOORROBOT_PLANT_CORE=python) and on its
+native core (cosim/door/plant_core.cpp), interleaved, best of --repeat: before/after in one run.
 
 In the same run, the native MuJoCo plant (fmus/DoorRobotNative.fmu, C, no Python at run time):
 contact model (wheels, pads) and ideal model (the Pinocchio plant's structure), through fmpy
@@ -22,7 +24,8 @@ PATH`` adds the native rows of another build of DoorRobotNative.fmu (e.g. an old
 same run, interleaved with this build's, for before/after figures on a shared machine. ``--repeat N``
 takes the best of N runs of each native row (default 3).
 
-    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio] [--compare PATH]
+    python benchmarks/plant.py [--seconds 5] [--substep 0.001] [--no-pinocchio] [--no-mujoco]
+                               [--compare PATH] [--repeat N]
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ from cosim.door import robot  # noqa: E402
 from cosim.door.build import build_door_fmus  # noqa: E402
 from cosim.door.native.build import build_native_fmus  # noqa: E402
 from cosim.door.plant import DoorRobotPlant  # noqa: E402
+from cosim.door.plant_core import ENV as CORE_ENV  # noqa: E402
+from cosim.door.plant_core_build import compile_core  # noqa: E402
 
 H = 1e-3
 K_HANDLE = 16.5 * 0.1 / math.radians(60.0)
@@ -154,8 +159,8 @@ def run_fmu(path, seconds, substep, case, read_outputs):
     return wall / seconds, cpu / seconds
 
 
-def run_python(seconds, substep, case, read_outputs=False):
-    p = DoorRobotPlant()
+def run_python(seconds, substep, case, read_outputs=False, core=None):
+    p = DoorRobotPlant(core=core)
     p.params["substep"] = substep
     if case == "grasp":
         params, q = grasp_params(substep)
@@ -176,6 +181,40 @@ def run_python(seconds, substep, case, read_outputs=False):
         wall += time.perf_counter() - t0
         cpu += time.process_time() - c0
     return wall / seconds, cpu / seconds
+
+
+PIN_LAYERS = (
+    ("DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only", "fmu", None),
+    ("DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)", "fmu", "fmpy"),
+    ("DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)", "fmu", "raw"),
+    ("plain Python plant", "python", False),
+    ("plain Python plant + all outputs", "python", True),
+)
+
+
+def pinocchio_rows(fmu2, core_lib, args, case):
+    """The Pinocchio plant's rows, each on its Python path and on its native core
+    (``$DOORROBOT_PLANT_CORE=python`` / ``plant_core``), interleaved, best of ``--repeat``."""
+    best: dict = {}
+    for _ in range(args.repeat):
+        for layer, kind, read in PIN_LAYERS:
+            for core in ("python path", "native core"):
+                saved = os.environ.get(CORE_ENV)
+                os.environ[CORE_ENV] = "python" if core == "python path" else ""
+                try:
+                    if kind == "fmu":
+                        r = run_fmu(fmu2, args.seconds, args.substep, case, read)
+                    else:
+                        lib = False if core == "python path" else core_lib
+                        r = run_python(args.seconds, args.substep, case, read, lib)
+                finally:
+                    if saved is None:
+                        os.environ.pop(CORE_ENV)
+                    else:
+                        os.environ[CORE_ENV] = saved
+                key = (layer, core)
+                best[key] = min(best.get(key, r), r)
+    return [(f"{layer} [{core}]", w) for (layer, core), w in best.items()]
 
 
 def native_params(case, model, substep, integrator=0):
@@ -315,7 +354,8 @@ def main(argv=None):
     ap.add_argument("--substep", type=float, default=1e-3, help="RK4 sub-step (s)")
     ap.add_argument("--no-pinocchio", action="store_true", help="only the native plant")
     ap.add_argument("--compare", type=pathlib.Path, help="another DoorRobotNative.fmu: its native rows too")
-    ap.add_argument("--repeat", type=int, default=3, help="best of N for each native row")
+    ap.add_argument("--repeat", type=int, default=3, help="best of N for each native and Pinocchio row")
+    ap.add_argument("--no-mujoco", action="store_true", help="only the Pinocchio plant")
     args = ap.parse_args(argv)
     global ARM
     ARM = robot.ArmModel()
@@ -332,31 +372,24 @@ def main(argv=None):
     print(
         f"{'case':<14}{'plant / layer':<66}{'wall s/sim s':>13}{'x real time':>12}{'CPU s/sim s':>13}{'x (CPU)':>9}"
     )
+    core_lib = compile_core()
     for case, label in (("zero", "zero inputs"), ("grasp", "grasped pull")):
         rows = []
         if not args.no_pinocchio:
-            rows += [
-                (
-                    "DoorRobot.fmu (Pinocchio, RK4), fmpy, doStep only",
-                    run_fmu(fmu2, args.seconds, args.substep, case, None),
-                ),
-                (
-                    "DoorRobot.fmu, fmpy, doStep + all outputs (fmpy get*)",
-                    run_fmu(fmu2, args.seconds, args.substep, case, "fmpy"),
-                ),
-                (
-                    "DoorRobot.fmu, fmpy, doStep + all outputs (raw fmi2Get*)",
-                    run_fmu(fmu2, args.seconds, args.substep, case, "raw"),
-                ),
-                ("plain Python plant", run_python(args.seconds, args.substep, case)),
-                ("plain Python plant + all outputs", run_python(args.seconds, args.substep, case, True)),
-            ]
-        builds = [("", native)] + ([("[compare] ", args.compare)] if args.compare else [])
+            rows += pinocchio_rows(fmu2, core_lib, args, case)
+        if args.no_mujoco:
+            builds = []
+        else:
+            builds = [("", native)] + ([("[compare] ", args.compare)] if args.compare else [])
         for model, integ, iname in (
-            ("contact", 0, "implicitfast, default"),
-            ("contact", 2, "RK4"),
-            ("ideal", 0, "implicitfast, default"),
-            ("ideal", 2, "RK4"),
+            ()
+            if args.no_mujoco
+            else (
+                ("contact", 0, "implicitfast, default"),
+                ("contact", 2, "RK4"),
+                ("ideal", 0, "implicitfast, default"),
+                ("ideal", 2, "RK4"),
+            )
         ):
             # best of N, the builds interleaved (the native runs are short; a shared machine
             # scatters single runs)
