@@ -1,9 +1,9 @@
 """The door-and-robot plant: a differential-drive mobile manipulator that can grasp a door handle.
 
 Plain Python + numpy + Pinocchio; no FMI here (``plant_fmu.py`` / ``plant_fmu3.py`` wrap it).
-This module imports nothing from ``cosim`` but its sibling ``robot`` (relative import), so the FMU
-build copies ``plant.py``, ``robot.py`` and ``urdf/`` into a package of its own inside the FMU's
-resources.
+This module imports nothing from ``cosim`` but its siblings ``robot`` and ``plant_core`` (relative
+imports), so the FMU build copies them, ``urdf/`` and the compiled core into a package of its own
+inside the FMU's resources.
 
 Model
 -----
@@ -52,6 +52,11 @@ grasp rows, solved in C++ (sparse Cholesky of M, Schur complement). This is the 
 exactly; the frozen accelerations are set to 0. The terms of the state reached at the end of a
 sub-step serve the next sub-step's first stage. Outputs are computed once per step, on first use
 (``refresh`` / ``output_values``).
+
+Native core: on the paths it covers (fixed-step RK4, no hybrid events, free or welded grasp) the
+whole ``do_step`` -- the same stages, forces, latch logic, projection and outputs -- is one call
+into ``libplant_core.so`` (``plant_core.cpp``, bound by ``plant_core.py``), which agrees with this
+Python code to round-off; ``core_status`` says which path runs (docs/plant.md, "Native core").
 """
 
 from __future__ import annotations
@@ -989,12 +994,9 @@ class DoorRobotPlant:
         self.handle_angle = float(y[IHANDLE])
         self.door_angle = float(y[IDOOR])
         self.latch_closed = bool(self.latched)
-        cfn, res, stop = o[_O_CFN], o[_O_RES], o[_O_STOP]
-        self.contact_force_norm, self.constraint_residual, self.door_stop_torque = (
-            float(cfn),
-            float(res),
-            float(stop),
-        )
+        self.contact_force_norm = float(o[_O_CFN])
+        self.constraint_residual = float(o[_O_RES])
+        self.door_stop_torque = float(o[_O_STOP])
         self.tau_contact = o[_O_TAUC : _O_TAUC + 5].copy()
         self._out_dirty = True
         self._attrs_dirty = True
