@@ -20,8 +20,14 @@ A block is a plain class::
 Reading an input or writing an output goes straight to the orchestrator's buffers, so no
 per-step allocation or name lookup happens. Scalar ports read as ``float`` (or ``int`` /
 ``bool``); array ports (``Input(size=5)``) read as a numpy view of the live buffer --
-copy it if you keep it past the step. Parameters are plain attributes, set from the
+copy its values if you keep them past the step. Parameters are plain attributes, set from the
 scenario's ``parameters:`` before ``setup`` and changeable by scenario events.
+
+The ports are bound before ``setup`` and stay bound to the same buffers until ``finish``, so
+the views of ``_gather_index`` (the inputs as positions in one buffer, read with one ``take``)
+and ``_output_span`` (outputs tiling one slice, written in one assignment) may be prepared in
+``setup`` and used in every ``step``. A block used stand-alone (no system) keeps its inputs in
+one private buffer and its outputs in another, in declaration order.
 """
 
 from __future__ import annotations
@@ -165,11 +171,17 @@ class Block:
 
     # -- binding to buffers -----------------------------------------------------------------
     def _bind_private(self):
+        """Inputs in one private buffer, outputs in another (declaration order), as a system
+        lays out each side of a block."""
         slots = {}
-        for name, decl in self.port_declarations().items():
-            buf = np.zeros(decl.size, dtype=float)
-            buf[:] = decl.start
-            slots[name] = (buf, 0, decl.size)
+        for causality in ("input", "output"):
+            decls = [d for d in self.port_declarations().values() if d.causality == causality]
+            buf = np.zeros(sum(d.size for d in decls), dtype=float)
+            a = 0
+            for decl in decls:
+                buf[a : a + decl.size] = decl.start
+                slots[decl.name] = (buf, a, a + decl.size)
+                a += decl.size
         self._bind(slots)
 
     def _bind(self, slots: dict[str, tuple[np.ndarray, int, int]]):

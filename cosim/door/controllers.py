@@ -62,6 +62,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 
 from ..block import Block, Input, Output, Parameter
@@ -149,23 +150,14 @@ class HybridController(Block):
         self._delay = max(0, int(self.measurement_delay))
         self._touch = False
         self._hist = []
-        self._E = np.zeros((2, NZ))  # rows e, e'
-        self._e, self._ed = self._E
-        self._Z = np.zeros((3, NZ))  # rows zeta', zeta_d', zeta_d''
-        self._zd, self._zd_d, self._zdd_d = self._Z
-        # the three rows come from six inputs; read them with one take when they share a buffer
-        # (and the measurements are not delayed copies)
-        self._gather = None if self._delay else self._gather_index(self._Z_PORTS)
-        self._N = np.zeros((2, 3))
-        self._ilam = np.zeros(2)
+        self._ilam = [0.0, 0.0]
         self._m_prev = 0
-        self._eye = np.eye(NZ)
         self._lim = np.asarray(self.tau_limit, float)
         self._has_lim = bool(np.any(self._lim > 0))
         self._lim_inf = np.where(self._lim > 0, self._lim, np.inf)
-        self._lam_out = np.zeros(2)
-        self._lam_ref = np.zeros(2)
-        self._zero5 = np.zeros(5)
+        self._setup_inputs()
+        self._setup_work()
+        self._setup_outputs()
         self.setup_law()
         self._compute(0.0)
 
@@ -175,136 +167,275 @@ class HybridController(Block):
     def step(self, t, dt):
         self._compute(dt)
 
-    # ----------------------------------------------------------------- the law
+    # ------------------------------------------------------- buffers and layout
+    # The law works on one flat work vector filled from the inputs by one ``take`` per step (the
+    # Pinocchio configuration and velocity, the adaptive regressor, then the rows of K below), and
+    # its vector algebra on rows of 7 (zeta coordinates) stacked so that each product is one call:
+    # [zeta', zeta_r'] C^T, [zeta_r'', s_f] M, and the linear combinations [zeta_r', zeta_r'', s]
+    # of [e, e', zeta_d', zeta_d''] and [w, w - h] of the rows SF .. UM.
     _MEAS = ("q", "qd", "base_pose", "base_vel", "contact_force", "door_angle", "grasped")
-    _Z_PORTS = ("base_vel", "qd", "base_vel_d", "qd_d", "base_acc_d", "qdd_d")  # rows of _Z
+    _REFS = ("q_d", "qd_d", "qdd_d", "base_d", "base_vel_d", "base_acc_d", "lambda_d", "phase")
+    _OUTS = ("tau", "tau_wheel", "lambda_a", "lambda_ref", "n_constraints", "s_norm", "tau_force")
+    # rows of K: gathered from the inputs (Q, QR: q and q_d in columns 2..6; ZD, ZD2: zeta'; ZD_D,
+    # ZD_D2: zeta_d'; ZDD_D: zeta_d''), the rest computed (E, ED: e, e'; s in SF, then s_f)
+    (Q, ZD, QR, ZD_D, E, ED, ZD_D2, ZDD_D, ZD2, ZR_D, ZR_DD, SF) = range(12)
+    (CZD, CZR, MZR, MSF, G, UM, W, WH) = range(12, 20)
 
-    def _measure(self):
-        """The measured inputs, as a tuple of copies when delayed (``measurement_delay`` steps)."""
-        if not self._delay:
-            self._m = (
-                self.q,
-                self.qd,
-                self.base_pose,
-                self.base_vel,
-                self.contact_force,
-                self.door_angle,
-                self.grasped,
-            )
-            return
-        now = (
-            self.q.copy(),
-            self.qd.copy(),
-            self.base_pose.copy(),
-            self.base_vel.copy(),
-            self.contact_force.copy(),
-            self.door_angle,
-            self.grasped,
+    def _setup_inputs(self):
+        """The input copy ``_xin``: the ports of _MEAS + _REFS in that order (the measurements
+        first: ``measurement_delay`` replaces them by older copies), then the constants 0 and 1."""
+        decl = self.port_declarations()
+        names = self._MEAS + self._REFS
+        at, n = {}, 0
+        for name in names:
+            at[name] = n
+            n += decl[name].size
+        self._at, self._n_meas = at, at[self._REFS[0]]
+        self._xin = np.zeros(n + 2)
+        self._xin[n + 1] = 1.0
+        self._xin_ports = self._xin[:n]
+        self._zero, self._one = n, n + 1
+        # one take when the ports share a buffer (always, when a system or _bind_private bound them)
+        self._gather = self._gather_index(names)
+        self._copies = [(self._xin[at[k] : at[k] + decl[k].size], k) for k in names]
+        self._pos = tuple(at[k] for k in ("base_pose", "base_d", "contact_force", "door_angle"))
+        self._pos += tuple(at[k] for k in ("grasped", "phase", "lambda_d"))
+
+    def _setup_work(self):
+        """The work vector [qp (9), vp (8), regressor Theta (15), K (20 x NZ)] and its views; its
+        part up to K's last gathered row is ``_xin`` taken at ``_widx``."""
+        at, z = self._at, self._zero
+
+        def zeta(base, arm):
+            return [at[base], at[base] + 1, *range(at[arm], at[arm] + 5)]
+
+        def joints(name):
+            return [*range(at[name], at[name] + 5)]
+
+        bp, bv = at["base_pose"], at["base_vel"]
+        qp = [bp, bp + 1, z, z, *joints("q")]  # the heading's cos, sin are set per step
+        vp = [bv, z, bv + 1, *joints("qd")]  # no lateral velocity
+        theta = zeta("base_acc_d", "qdd_d") + zeta("base_vel_d", "qd_d") + [self._one]
+        rows = {self.Q: [z, z, *joints("q")], self.QR: [z, z, *joints("q_d")]}
+        rows[self.ZD] = rows[self.ZD2] = zeta("base_vel", "qd")
+        rows[self.ZD_D] = rows[self.ZD_D2] = zeta("base_vel_d", "qd_d")
+        rows[self.ZDD_D] = zeta("base_acc_d", "qdd_d")
+        gathered = [i for r in range(max(rows) + 1) for i in rows.get(r, [z] * NZ)]
+        self._widx = np.array(qp + vp + theta + gathered, dtype=np.intp)
+        w = np.zeros(9 + 8 + 15 + (self.WH + 1) * NZ)
+        self._w_gathered = w[: len(self._widx)]
+        self._qp, self._vp, self._theta = w[0:9], w[9:17], w[17:32]
+        self.nom.qp, self.nom.vp = self._qp, self._vp  # the nominal model reads them in place
+        K = self._K = w[32:].reshape(-1, NZ)
+        self.nom.G = K[self.G]  # and writes G^ in place
+
+        def rows_of(first, last):
+            return K[first : last + 1]
+
+        self._x_meas, self._x_ref, self._e2 = (
+            rows_of(self.Q, self.ZD),
+            rows_of(self.QR, self.ZD_D),
+            rows_of(self.E, self.ED),
         )
-        self._hist.append(now)
-        if len(self._hist) > self._delay + 1:
-            self._hist.pop(0)
-        self._m = self._hist[0]
+        self._err_in, self._err_out = rows_of(self.E, self.ZDD_D), rows_of(self.ZR_D, self.SF)
+        self._c_in, self._c_out = rows_of(self.ZD2, self.ZR_D), rows_of(self.CZD, self.CZR)
+        self._m_in, self._m_out = rows_of(self.ZR_DD, self.SF), rows_of(self.MZR, self.MSF)
+        self._law_in, self._law_out = rows_of(self.SF, self.UM), rows_of(self.W, self.WH)
+        self._err_coef = np.zeros((3, 4))  # [zeta_r', zeta_r'', s] on [e, e', zeta_d', zeta_d'']
+        self._err_coef[0, 2] = self._err_coef[1, 3] = self._err_coef[2, 1] = 1.0
+        self._lam = None
+        # [w, w - h] on [s_f, C zeta', C zeta_r', M zeta_r'', M s_f, G, u_m] (s_f, M s_f: per step)
+        self._law_coef = np.array([[0.0, 0, 1, 1, 0, 1, 1], [0.0, -1, 1, 1, 0, 0, 1]])
+        self._gains = None
+        # constraint buffers per number of constraints m = 1, 2
+        self._nrows = np.zeros(6)
+        N = self._nrows.reshape(2, 3)
+        self._N = {m: N[:m] for m in (1, 2)}
+        self._J1 = {m: np.zeros((m, NZ)) for m in (1, 2)}
+        self._S = {m: np.zeros((m, m)) for m in (1, 2)}
+        self._Zt = {m: np.zeros((NZ, m)) for m in (1, 2)}
+        self._vm = {m: np.zeros(m) for m in (1, 2)}  # J1 s, then u_f
+        self._zwh = {m: np.zeros(m) for m in (1, 2)}
+        self._sinvT = np.zeros((2, 2))
+        self._t7, self._jf = np.zeros(NZ), np.zeros(NZ)
 
-    def _errors(self):
-        q, qd, bp, bv = self._m[:4]
-        x, y, th = bp.tolist()  # Python floats: the same arithmetic as numpy scalars, faster
-        xd, yd, thd = self.base_d.tolist()
-        c, s = math.cos(th), math.sin(th)
-        e, ed = self._e, self._ed
-        e[0] = c * (x - xd) + s * (y - yd)
-        e[1] = _wrap(th - thd)
-        np.subtract(q, self.q_d, out=e[2:])
-        Z = self._Z
+    def _setup_outputs(self):
+        """The output vector: [F_fwd, T_yaw] then the ports of _OUTS in order (``_out``), written by
+        one ``take`` when the ports tile one slice of one buffer (in whatever order)."""
+        decl = self.port_declarations()
+        at, n = {}, 0
+        for name in self._OUTS:
+            at[name] = n
+            n += decl[name].size
+        self._oext = np.zeros(n + 2)
+        out = self._out = self._oext[2:]
+        self._tau_z, self._tau = self._oext[:NZ], out[at["tau"] : at["tau"] + 5]
+        self._tau_force = out[at["tau_force"] : at["tau_force"] + 5]
+        self._scalars = out[at["tau_wheel"] : at["s_norm"] + 1]  # tau_wheel .. s_norm, contiguous
+        self._oat = at
+        span = self._output_span(self._OUTS)
+        self._span = None
+        if span is not None:
+            buf, lo, off = span
+            self._span = buf[lo : lo + n]
+            self._perm = np.zeros(n, dtype=np.intp)  # span[i] = out[perm[i]]
+            for name, a in at.items():
+                self._perm[off[name] : off[name] + decl[name].size] = range(a, a + decl[name].size)
+        self._out_ports = [(k, out[a : a + decl[k].size], decl[k].is_array) for k, a in at.items()]
+
+    # ----------------------------------------------------------------- the law
+    def _read(self):
+        """Inputs into ``_xin`` (the measurements ``measurement_delay`` steps old)."""
         if self._gather is not None:
             buf, idx = self._gather
-            buf.take(idx, out=Z.reshape(-1), mode="clip")
+            buf.take(idx, out=self._xin_ports, mode="clip")
         else:
-            Z[0, :2], Z[0, 2:] = bv, qd
-            Z[1, :2], Z[1, 2:] = self.base_vel_d, self.qd_d
-            Z[2, :2], Z[2, 2:] = self.base_acc_d, self.qdd_d
-        np.subtract(Z[0], Z[1], out=ed)
-        LE = self.Lambda * self._E  # rows Lambda e, Lambda e'
-        zr_d = Z[1] - LE[0]
-        zr_dd = Z[2] - LE[1]
-        s = ed + LE[0]
-        return zr_d, zr_dd, s
+            for view, name in self._copies:
+                view[:] = getattr(self, name)
+        if self._delay:
+            meas = self._xin[: self._n_meas]
+            self._hist.append(meas.copy())
+            if len(self._hist) > self._delay + 1:
+                self._hist.pop(0)
+            meas[:] = self._hist[0]
 
-    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt) -> np.ndarray:
-        """Model-based eq. 9 (in zeta): w = M^ zeta_r'' + C^ zeta_r' + G^ - K_p s_f
-        (``Kp_s`` = K_p s_f, computed by the caller)."""
-        return M @ zr_dd + C @ zr_d + G - Kp_s
+    def _constraints(self, v) -> int:
+        """m, the number of active constraints (v: the inputs as floats)."""
+        if not self.force_control:
+            return 0
+        _, _, cf, _, gr, ph, _ = self._pos
+        m = 0
+        phase = int(v[ph])
+        if phase != PHASE_APPROACH and v[gr]:
+            m = 1 if phase >= PHASE_PULL else 2
+        thr = float(self.contact_threshold)
+        if thr > 0.0:
+            c0, c1, c2 = v[cf : cf + 3]
+            fn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+            self._touch = fn > (0.5 * thr if self._touch else thr)
+            if not self._touch:
+                m = 0
+        return m
+
+    def _errors(self, v):
+        """Rows E, ED (e, e'), ZR_D, ZR_DD (zeta_r', zeta_r'') and SF (s, projected later)."""
+        bp, bd = self._pos[:2]
+        x, y, th = v[bp : bp + 3]
+        xd, yd, thd = v[bd : bd + 3]
+        c, s = math.cos(th), math.sin(th)
+        self._qp[2], self._qp[3] = c, s
+        np.subtract(self._x_meas, self._x_ref, out=self._e2)
+        e = self._K[self.E]
+        e[0] = c * (x - xd) + s * (y - yd)
+        e[1] = _wrap(th - thd)
+        lam = float(self.Lambda)
+        if (
+            lam != self._lam
+        ):  # zeta_r' = zeta_d' - Lambda e, zeta_r'' = zeta_d'' - Lambda e', s = e' + Lambda e
+            self._err_coef[0, 0] = self._err_coef[1, 1] = -lam
+            self._err_coef[2, 0] = lam
+            self._lam = lam
+        self._err_coef.dot(self._err_in, out=self._err_out)
+
+    def _project(self, m, nrows):
+        """s_f = s - Z^T J1 s in row SF; returns (J1, Z^T) of the m constraints."""
+        M = self.nom.M
+        self._nrows[:] = nrows
+        J1 = self._J1[m]
+        self._N[m].dot(self.nom.Jp, out=J1)
+        MiJT, info = _lapack.dposv(M, J1.T)[1:]  # M^-1 J1^T (7, m), Cholesky (M^ is SPD)
+        if info:
+            MiJT = np.linalg.solve(M, J1.T)
+        S, Zt = self._S[m], self._Zt[m]
+        J1.dot(MiJT, out=S)
+        if m == 1:
+            np.divide(MiJT, S[0, 0], out=Zt)
+        else:  # Z^T = M^-1 J1^T S^-T, the 2 x 2 inverse in closed form
+            a, b, c, d = S.ravel().tolist()
+            det = a * d - b * c
+            self._sinvT.ravel()[:] = (d / det, -c / det, -b / det, a / det)
+            MiJT.dot(self._sinvT, out=Zt)
+        sf, js = self._K[self.SF], self._vm[m]
+        J1.dot(sf, out=js)
+        Zt.dot(js, out=self._t7)
+        np.subtract(sf, self._t7, out=sf)
+        return J1, Zt
+
+    def _law(self, dt, ns) -> float:
+        """Hook of the subclasses: fill row UM (a torque added to w) and return a gain g added to
+        K_p on s_f (w gets - g s_f); called with s_f in row SF and ns = |s_f|."""
+        return 0.0
+
+    def _force_law(self, m, dt, v, nrows, J1, Zt):
+        """tau_z = w + J1^T u_f (into ``_tau_z``, tau_force); returns lambda_a, lambda_d (2 each)."""
+        _, _, cf, _, _, _, ld = self._pos
+        c0, c1, c2 = v[cf : cf + 3]
+        p0, p1, _ = self.nom.p.tolist()
+        F0, F1, F2 = self.door.force_world_xyz(c0, c1, c2, p0, p1)
+        if m != self._m_prev:
+            self._ilam[m:] = [0.0] * (2 - m)
+        zwh = self._zwh[m]
+        self._K[self.WH].dot(Zt, out=zwh)  # Z (w - h)
+        zw = zwh.tolist()
+        lam, lam_d, uf = [0.0, 0.0], [0.0, 0.0], self._vm[m]
+        ilam, kl, ki = self._ilam, self.K_lambda, self.K_I
+        for i in range(m):
+            n0, n1, n2 = nrows[3 * i : 3 * i + 3]
+            lam[i] = n0 * F0 + n1 * F1 + n2 * F2
+            lam_d[i] = v[ld + i]
+            e_lam = lam[i] - lam_d[i]
+            ilam[i] += e_lam * dt
+            uf[i] = lam_d[i] - zw[i] - kl * e_lam - ki * ilam[i]
+        jf = self._jf
+        uf.dot(J1, out=jf)
+        np.add(self._K[self.W], jf, out=self._tau_z)
+        self._tau_force[:] = jf[2:]
+        return lam, lam_d
 
     def _compute(self, dt):
-        self._measure()
-        q, qd, bp, bv, cf, door_angle, grasped = self._m
-        nom = self.nom.update(bp, q, bv, qd)
-        M, C, G = nom.M, nom.C, nom.G
-        zr_d, zr_dd, s = self._errors()
-        m = 0
-        if self.force_control:
-            ph = self.phase
-            if ph != PHASE_APPROACH and grasped:
-                m = 1 if ph >= PHASE_PULL else 2
-            thr = float(self.contact_threshold)
-            if thr > 0.0:
-                fn = math.sqrt(float(cf @ cf))
-                self._touch = fn > (0.5 * thr if self._touch else thr)
-                if not self._touch:
-                    m = 0
-        lam_out = self._lam_out
-        lam_ref = self._lam_ref
-        lam_out[:] = 0.0
-        lam_ref[:] = 0.0
+        self._read()
+        v = self._xin.tolist()
+        self._xin.take(self._widx, out=self._w_gathered, mode="clip")
+        self._errors(v)
+        m = self._constraints(v)
+        nom = self.nom.compute(gripper=m > 0)
         if m:
-            N = self.door.normals(nom.p, door_angle, self._N)[:m]
-            J1 = N @ nom.Jp
-            MiJT, info = _lapack.dposv(M, J1.T)[1:]  # M^-1 J1^T (7, m), Cholesky (M^ is SPD)
-            if info:
-                MiJT = np.linalg.solve(M, J1.T)
-            S = J1 @ MiJT
-            if m == 1:
-                Z = MiJT.T / S[0, 0]
-            else:  # 2 x 2 inverse in closed form
-                a, b, c, d = S[0, 0], S[0, 1], S[1, 0], S[1, 1]
-                det = a * d - b * c
-                Z = np.array([[d, -b], [-c, a]]) @ MiJT.T / det
-            s_f = s - Z.T @ (J1 @ s)
-        else:
-            s_f = s
-        Kp_s = self.k_s * (M @ s_f) + self.k_floor * s_f  # K_p s_f, K_p = k_s M^ + k_floor I
-        w = self.position_law(M, C, G, zr_d, zr_dd, s_f, Kp_s, dt)
+            p0, p1, p2 = nom.p.tolist()
+            nrows = self.door.normal_rows(p0, p1, p2, v[self._pos[3]])
+            J1, Zt = self._project(m, nrows)
+        sf = self._K[self.SF]
+        ns = math.sqrt(float(sf.dot(sf)))
+        self._c_in.dot(nom.Ct, out=self._c_out)  # [C zeta', C zeta_r']
+        self._m_in.dot(nom.M, out=self._m_out)  # [M zeta_r'', M s_f] (M symmetric)
+        g = self._law(dt, ns)
+        gains = (float(self.k_s), float(self.k_floor) + g)
+        if gains != self._gains:  # K_p s_f = k_s M s_f + k_floor s_f
+            self._law_coef[:, 4] = -gains[0]
+            self._law_coef[:, 0] = -gains[1]
+            self._gains = gains
+        self._law_coef.dot(self._law_in, out=self._law_out)  # [w, w - h], h = C^ zeta' + G^
         if m:
-            F = self.door.force_world(cf, nom.p)
-            lam = N @ F
-            lam_d = self.lambda_d[:m]
-            e_lam = lam - lam_d
-            if m != self._m_prev:
-                self._ilam[m:] = 0.0
-            self._ilam[:m] += e_lam * dt
-            h = C @ self._zd + G
-            u_f = lam_d - Z @ (w - h) - self.K_lambda * e_lam - self.K_I * self._ilam[:m]
-            jf = J1.T @ u_f
-            tau_z = w + jf
-            self.tau_force = jf[2:]
-            lam_out[:m] = lam
-            lam_ref[:m] = lam_d
+            lam, lam_d = self._force_law(m, dt, v, nrows, J1, Zt)
         else:
-            tau_z = w
-            self._ilam[:] = 0.0
-            self.tau_force = self._zero5
+            self._tau_z[:] = self._K[self.W]
+            self._tau_force[:] = 0.0
+            self._ilam[:] = [0.0, 0.0]
+            lam = lam_d = [0.0, 0.0]
         self._m_prev = m
-        tau = tau_z[2:]
         if self._has_lim:
-            tau = np.clip(tau, -self._lim_inf, self._lim_inf)
-        self.tau = tau
-        F_fwd, T_yaw = float(tau_z[0]), float(tau_z[1])
+            np.clip(self._tau, -self._lim_inf, self._lim_inf, out=self._tau)
+        F_fwd, T_yaw = self._oext[:2].tolist()
         r, b = self.wheel_radius, self.track_width
-        self.tau_wheel = (0.5 * (F_fwd * r - 2.0 * T_yaw * r / b), 0.5 * (F_fwd * r + 2.0 * T_yaw * r / b))
-        self.lambda_a = lam_out
-        self.lambda_ref = lam_ref
-        self.n_constraints = m
-        self.s_norm = math.sqrt(float(s_f @ s_f))
+        tw = (0.5 * (F_fwd * r - 2.0 * T_yaw * r / b), 0.5 * (F_fwd * r + 2.0 * T_yaw * r / b))
+        self._scalars[:] = (*tw, *lam, *lam_d, m, ns)
+        self._write_outputs()
+
+    def _write_outputs(self):
+        if self._span is not None:
+            self._out.take(self._perm, out=self._span, mode="clip")
+            return
+        for name, view, is_array in self._out_ports:
+            setattr(self, name, view if is_array else view[0])
 
 
 class ModelBased(HybridController):
@@ -331,45 +462,46 @@ class RobustAdaptive(HybridController):
         "desired", "", "Theta from the desired ('desired') or the reference ('reference', paper) motion"
     )
 
+    _OUTS = HybridController._OUTS + ("rho_hat", "um_norm")
+
     def setup_law(self):
         self._U = np.zeros((NZ, 2 * NZ + 1))
-        self._theta = np.zeros(2 * NZ + 1)
-        self._theta[-1] = 1.0
-        self._a = np.asarray(self.a0, float).copy()
+        self._a = [float(a) for a in self.a0]
         self._Km = None
-        self._Y = np.zeros(3)
+        self._km_s = np.zeros(NZ)
+        at = self._oat
+        self._ra_out = self._out[at["rho_hat"] : at["um_norm"] + 1]
 
-    def position_law(self, M, C, G, zr_d, zr_dd, s_f, Kp_s, dt):
+    def _law(self, dt, ns):
+        K = self._K
         if self._Km is None:  # gains from the inertia at the first configuration
-            self._Km = float(self.k_adapt) * np.diag(M).copy() + float(self.k_adapt_floor)
-            self._Gamma = np.asarray(self.Gamma, float)
-            self._amax = np.asarray(self.a_max, float)
-        th = self._theta
+            self._Km = float(self.k_adapt) * np.diag(self.nom.M).copy() + float(self.k_adapt_floor)
+            self._Gamma = [float(g) for g in self.Gamma]
+            self._amax = [float(a) for a in self.a_max]
+        th = self._theta  # [zeta_d'', zeta_d', 1], gathered with the inputs
         if self.regressor == "reference":
-            th[:NZ] = zr_dd
-            th[NZ : 2 * NZ] = zr_d
-        else:  # desired-compensation regressor (see the docstring)
-            th[:NZ] = self._zdd_d
-            th[NZ : 2 * NZ] = self._zd_d
-        um = self._U @ th
-        zd = self._zd
-        Y = self._Y
-        Y[0] = math.sqrt(float(zd @ zd))
-        Y[1] = math.sqrt(float(np.count_nonzero(zd)))
-        Y[2] = 1.0
-        rho = float(Y @ self._a)
-        ns = math.sqrt(float(s_f @ s_f))
-        w = M @ zr_dd + C @ zr_d + G - Kp_s + um
-        if rho > 0:
-            w -= s_f * (rho * rho / (ns * rho + float(self.delta)))
+            th[:NZ] = K[self.ZR_DD]
+            th[NZ : 2 * NZ] = K[self.ZR_D]
+        um = K[self.UM]
+        self._U.dot(th, out=um)
+        zd, s_f = K[self.ZD2], K[self.SF]
+        y0, y1 = math.sqrt(float(zd.dot(zd))), math.sqrt(float(np.count_nonzero(zd)))  # Y_r, Y2 = 1
+        a0, a1, a2 = self._a
+        rho = y0 * a0 + y1 * a1 + a2
+        gain = rho * rho / (ns * rho + float(self.delta)) if rho > 0 else 0.0
         if self.adapt and dt > 0:
-            g = dt / float(th @ th)  # normalised gradient (th[-1] = 1 >= 1)
+            g = dt / float(th.dot(th))  # normalised gradient (th[-1] = 1 >= 1)
             sig = float(self.sigma)
             if sig:
                 self._U *= 1.0 - dt * sig
-            self._U -= ((g * self._Km) * s_f)[:, None] * th  # np.outer, without its overhead
-            a = self._a + dt * self._Gamma * Y * ns
-            self._a = np.minimum(np.maximum(a, 0.0), self._amax)
-        self.rho_hat = self._a
-        self.um_norm = float(math.sqrt(um @ um))
-        return w
+            np.multiply(self._Km, s_f, out=self._km_s)
+            # U -= g (K_m s_f) Theta^T as one rank-1 update (BLAS dger on U^T, in place)
+            self._U = _blas.dger(-g, th, self._km_s, a=self._U.T, overwrite_a=True).T
+            G0, G1, G2 = self._Gamma
+            m0, m1, m2 = self._amax
+            a0 = min(max(a0 + dt * G0 * y0 * ns, 0.0), m0)
+            a1 = min(max(a1 + dt * G1 * y1 * ns, 0.0), m1)
+            a2 = min(max(a2 + dt * G2 * ns, 0.0), m2)
+            self._a = [a0, a1, a2]
+        self._ra_out[:] = (a0, a1, a2, math.sqrt(float(um.dot(um))))
+        return gain

@@ -11,8 +11,11 @@ slip means ``v_y = 0``, so N is the constant selection of velocity columns ``ZET
 reduced matrices are plain sub-blocks: M1 = N^T M N, C1 = N^T C N, G1 = N^T G (N' = 0 in these
 coordinates).
 
-``update(...)`` makes one Pinocchio call per quantity (crba, Coriolis matrix, gravity, joint
-Jacobians) into preallocated arrays; nothing is rebuilt per step.
+``update(...)`` makes one Pinocchio call per quantity (crba, Coriolis matrix, gravity, gripper
+placement and Jacobian) into preallocated arrays; nothing is rebuilt per step. ``compute()`` does
+the same from ``qp`` / ``vp`` filled by the caller (the controllers gather them with their other
+inputs), and skips the gripper terms when no constraint needs them. The Coriolis matrix is kept
+transposed (``Ct``; ``C`` is its transposed view): the controllers multiply stacked row vectors by it.
 
 Door geometry for the holonomic constraints (``DoorGeometry``): the gripper point welded to the
 handle can move only as the handle (rotation about its spindle, along the door normal) and the
@@ -41,18 +44,11 @@ ZETA_V = np.array([0, 2, 3, 4, 5, 6, 7])  # Pinocchio velocity indices of zeta' 
 NZ = 7
 
 
-def _flat_indices(rows_cols, shape) -> dict[str, np.ndarray]:
-    """Flat positions of the elements (rows[i, j], cols[i, j]) of an array of ``shape``, for
-    either memory order ("C", "F")."""
-    return {order: np.ravel_multi_index(tuple(rows_cols), shape, order=order) for order in "CF"}
-
-
-def _pick(a: np.ndarray, flat: dict[str, np.ndarray], out: np.ndarray) -> None:
-    """out = the elements of a at ``flat`` (``_flat_indices``), by one ``take`` on a flat view of a
-    in its memory order (Pinocchio returns C or Fortran arrays): several times cheaper than
-    fancy indexing or ``np.take`` on the 2-D array."""
-    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
-    a.ravel(order="K").take(flat[order], out=out, mode="clip")
+def _flat_indices(rows, cols, shape) -> np.ndarray:
+    """Positions of the elements (rows[i, j], cols[i, j]) in the C-order flattening of an array of
+    ``shape``: ``a.take(flat, out=...)`` picks a sub-block in one call (a view, no copy, for the
+    C-contiguous arrays Pinocchio returns; right for any layout)."""
+    return np.ravel_multi_index((rows, cols), shape)
 
 
 class NominalModel:
@@ -94,18 +90,23 @@ class NominalModel:
         self.f_M = self.model.getFrameId(R.ARM_BASE_FRAME)
         self.qp = np.zeros(self.model.nq)
         self.vp = np.zeros(self.model.nv)
-        # flat positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays, for
-        # ``_pick``: M from crba's upper triangle (mirrored), C, and the position rows of J
+        # flat positions of the zeta sub-blocks in Pinocchio's (nv x nv) and (6 x nv) arrays: M from
+        # crba's upper triangle (mirrored), C transposed, and the position rows of J
         nv = self.model.nv
         rows, cols = np.meshgrid(ZETA_V, ZETA_V, indexing="ij")
-        self._iM = _flat_indices((np.minimum(rows, cols), np.maximum(rows, cols)), (nv, nv))
-        self._iC = _flat_indices((rows, cols), (nv, nv))
-        self._iJ = _flat_indices(np.meshgrid(np.arange(3), ZETA_V, indexing="ij"), (6, nv))
+        self._iM = _flat_indices(np.minimum(rows, cols), np.maximum(rows, cols), (nv, nv))
+        self._iCt = _flat_indices(cols, rows, (nv, nv))
+        self._iJ = _flat_indices(*np.meshgrid(np.arange(3), ZETA_V, indexing="ij"), (6, nv))
         self.M = np.zeros((NZ, NZ))
-        self.C = np.zeros((NZ, NZ))
+        self.Ct = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
         self.Jp = np.zeros((3, NZ))
         self.p = np.zeros(3)
+
+    @property
+    def C(self) -> np.ndarray:
+        """The reduced Coriolis matrix (a view of ``Ct``)."""
+        return self.Ct.T
 
     def load(self, base_pose, q, base_vel, qd):
         qp, vp = self.qp, self.vp
@@ -118,13 +119,20 @@ class NominalModel:
     def update(self, base_pose, q, base_vel, qd):
         """M, C, G (reduced, 7 coordinates), gripper position and position Jacobian (world axes)."""
         self.load(base_pose, q, base_vel, qd)
-        model, data, qp, vp = self.model, self.data, self.qp, self.vp
-        _pick(pin.crba(model, data, qp), self._iM, self.M)  # upper triangle, mirrored
-        _pick(pin.computeCoriolisMatrix(model, data, qp, vp), self._iC, self.C)
+        return self.compute()
+
+    def compute(self, gripper: bool = True):
+        """``update`` from ``qp`` and ``vp`` as they are; the gripper position and Jacobian only
+        when ``gripper`` (the constraints need them)."""
+        model, data, qp = self.model, self.data, self.qp
+        pin.crba(model, data, qp).take(self._iM, out=self.M, mode="clip")  # upper triangle, mirrored
+        pin.computeCoriolisMatrix(model, data, qp, self.vp).take(self._iCt, out=self.Ct, mode="clip")
         pin.computeGeneralizedGravity(model, data, qp).take(ZETA_V, out=self.G, mode="clip")
-        # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
-        self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
-        _pick(pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED), self._iJ, self.Jp)
+        if gripper:
+            # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
+            self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
+            J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
+            J.take(self._iJ, out=self.Jp, mode="clip")
         return self
 
     def gripper_in_M(self) -> np.ndarray:
@@ -173,13 +181,12 @@ class DoorGeometry:
             ]
         )
 
-    def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
-        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi
-        (scalar arithmetic: the same as ``door_normal`` / ``spindle``, without small arrays)."""
+    def normal_rows(self, p0: float, p1: float, p2: float, phi: float) -> tuple[float, ...]:
+        """The rows [lever, door] of ``normals`` as six floats (scalar arithmetic: the same as
+        ``door_normal`` / ``spindle``, without small arrays)."""
         a = self.yaw0 - phi
         n0, n1 = math.cos(a), math.sin(a)  # door normal (n0, n1, 0)
         hd = self.handle_distance
-        p0, p1, p2 = p.tolist()
         h0, h1 = self.hinge.tolist()
         r0 = h0 + hd * n1 - p0  # spindle - p, spindle = hinge + hd (n1, -n0)
         r1 = h1 - hd * n0 - p1
@@ -189,21 +196,27 @@ class DoorGeometry:
         r1 -= rn * n1
         nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         if nr > 1e-9:
-            out[0] = (r0 / nr, r1 / nr, r2 / nr)
-        else:
-            out[0] = (0.0, 0.0, 1.0)
-        out[1] = (n0, n1, 0.0)
+            return (r0 / nr, r1 / nr, r2 / nr, n0, n1, 0.0)
+        return (0.0, 0.0, 1.0, n0, n1, 0.0)
+
+    def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
+        """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""
+        rows = self.normal_rows(*np.asarray(p, float).tolist(), phi)
+        out[0], out[1] = rows[:3], rows[3:]
         return out
 
-    def force_world(self, cf, p: np.ndarray) -> np.ndarray:
-        """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
-        p0, p1 = np.asarray(p, float).tolist()[:2]
+    def force_world_xyz(self, c0: float, c1: float, c2: float, p0: float, p1: float) -> tuple[float, ...]:
+        """``force_world`` for floats: the force (c0, c1, c2) of a gripper at (p0, p1, -)."""
         h0, h1 = self.hinge.tolist()
         d0, d1 = p0 - h0, p1 - h1
         nd = math.hypot(d0, d1)
         e0, e1 = d0 / nd, d1 / nd  # radial er; tangential et = (e1, -e0)
-        c0, c1, c2 = np.asarray(cf, float).tolist()
-        return np.array([c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2])
+        return (c0 * e0 + c1 * e1, c0 * e1 - c1 * e0, c2)
+
+    def force_world(self, cf, p: np.ndarray) -> np.ndarray:
+        """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
+        p0, p1 = np.asarray(p, float).tolist()[:2]
+        return np.array(self.force_world_xyz(*np.asarray(cf, float).tolist(), p0, p1))
 
 
 # --- reduced dynamics (paper eqs 5-8), used by tests and documentation -------------------------

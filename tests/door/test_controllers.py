@@ -258,3 +258,27 @@ def test_measurement_delay_and_contact_threshold():
     off.contact_force = [6.0, 0.0, 0.0]
     off.step(0.0, 1e-3)
     assert off.n_constraints == 2
+
+
+@pytest.mark.parametrize("cls", [ModelBased, RobustAdaptive])
+def test_port_layout_does_not_change_the_outputs(cls):
+    """With its ports in one buffer per side (a system, or stand-alone) the controller reads its
+    inputs with one take and writes its outputs with one take; with a buffer per port, port by
+    port: the same numbers, through the constraint phases (m = 2, 1, 0)."""
+    shared, q = grasped_controller(cls)
+    apart, _ = grasped_controller(cls)
+    apart._bind({name: (buf[a:b].copy(), 0, b - a) for name, (buf, a, b) in apart._cosim_slots.items()})
+    for ctl in (shared, apart):
+        ctl.setup(0.0)
+    assert shared._gather is not None and shared._span is not None
+    assert apart._gather is None and apart._span is None
+    outs = [name for name, decl in cls.port_declarations().items() if decl.causality == "output"]
+    for k in range(30):
+        for ctl in (shared, apart):
+            ctl.q = q + 0.001 * math.sin(k)
+            ctl.phase = 1 if k < 10 else 3
+            ctl.grasped = k < 20
+            ctl.step(k * 1e-3, 1e-3)
+        for name in outs:
+            assert np.array_equal(getattr(shared, name), getattr(apart, name)), name
+    assert shared.n_constraints == 0
