@@ -157,6 +157,7 @@ class HybridController(Block):
         self._lim_inf = np.where(self._lim > 0, self._lim, np.inf)
         self._setup_inputs()
         self._setup_work()
+        self._setup_constraints()
         self._setup_outputs()
         self.setup_law()
         self._compute(0.0)
@@ -232,11 +233,8 @@ class HybridController(Block):
         def rows_of(first, last):
             return K[first : last + 1]
 
-        self._x_meas, self._x_ref, self._e2 = (
-            rows_of(self.Q, self.ZD),
-            rows_of(self.QR, self.ZD_D),
-            rows_of(self.E, self.ED),
-        )
+        self._x_meas, self._x_ref = rows_of(self.Q, self.ZD), rows_of(self.QR, self.ZD_D)
+        self._e2 = rows_of(self.E, self.ED)
         self._err_in, self._err_out = rows_of(self.E, self.ZDD_D), rows_of(self.ZR_D, self.SF)
         self._c_in, self._c_out = rows_of(self.ZD2, self.ZR_D), rows_of(self.CZD, self.CZR)
         self._m_in, self._m_out = rows_of(self.ZR_DD, self.SF), rows_of(self.MZR, self.MSF)
@@ -246,8 +244,10 @@ class HybridController(Block):
         self._lam = None
         # [w, w - h] on [s_f, C zeta', C zeta_r', M zeta_r'', M s_f, G, u_m] (s_f, M s_f: per step)
         self._law_coef = np.array([[0.0, 0, 1, 1, 0, 1, 1], [0.0, -1, 1, 1, 0, 0, 1]])
-        self._gains = None
-        # constraint buffers per number of constraints m = 1, 2
+        self._k_s = self._g_sf = None
+
+    def _setup_constraints(self):
+        """Buffers of the constraint algebra, per number of constraints m = 1, 2."""
         self._nrows = np.zeros(6)
         N = self._nrows.reshape(2, 3)
         self._N = {m: N[:m] for m in (1, 2)}
@@ -361,17 +361,16 @@ class HybridController(Block):
         np.subtract(sf, self._t7, out=sf)
         return J1, Zt
 
-    def _law(self, dt, ns) -> float:
+    def _law(self, dt, v, ns) -> float:
         """Hook of the subclasses: fill row UM (a torque added to w) and return a gain g added to
-        K_p on s_f (w gets - g s_f); called with s_f in row SF and ns = |s_f|."""
+        K_p on s_f (w gets - g s_f); called with s_f in row SF, ns = |s_f| and v the inputs."""
         return 0.0
 
-    def _force_law(self, m, dt, v, nrows, J1, Zt):
+    def _force_law(self, m, dt, v, p, nrows, J1, Zt):
         """tau_z = w + J1^T u_f (into ``_tau_z``, tau_force); returns lambda_a, lambda_d (2 each)."""
         _, _, cf, _, _, _, ld = self._pos
         c0, c1, c2 = v[cf : cf + 3]
-        p0, p1, _ = self.nom.p.tolist()
-        F0, F1, F2 = self.door.force_world_xyz(c0, c1, c2, p0, p1)
+        F0, F1, F2 = self.door.force_world_xyz(c0, c1, c2, p[0], p[1])
         if m != self._m_prev:
             self._ilam[m:] = [0.0] * (2 - m)
         zwh = self._zwh[m]
@@ -400,22 +399,24 @@ class HybridController(Block):
         m = self._constraints(v)
         nom = self.nom.compute(gripper=m > 0)
         if m:
-            p0, p1, p2 = nom.p.tolist()
-            nrows = self.door.normal_rows(p0, p1, p2, v[self._pos[3]])
+            p = nom.p.tolist()
+            nrows = self.door.normal_rows(*p, v[self._pos[3]])
             J1, Zt = self._project(m, nrows)
         sf = self._K[self.SF]
         ns = math.sqrt(float(sf.dot(sf)))
         self._c_in.dot(nom.Ct, out=self._c_out)  # [C zeta', C zeta_r']
         self._m_in.dot(nom.M, out=self._m_out)  # [M zeta_r'', M s_f] (M symmetric)
-        g = self._law(dt, ns)
-        gains = (float(self.k_s), float(self.k_floor) + g)
-        if gains != self._gains:  # K_p s_f = k_s M s_f + k_floor s_f
-            self._law_coef[:, 4] = -gains[0]
-            self._law_coef[:, 0] = -gains[1]
-            self._gains = gains
+        g_sf = float(self.k_floor) + self._law(dt, v, ns)  # K_p s_f = k_s M s_f + k_floor s_f
+        k_s = float(self.k_s)
+        if k_s != self._k_s:
+            self._law_coef[:, 4] = -k_s
+            self._k_s = k_s
+        if g_sf != self._g_sf:
+            self._law_coef[:, 0] = -g_sf
+            self._g_sf = g_sf
         self._law_coef.dot(self._law_in, out=self._law_out)  # [w, w - h], h = C^ zeta' + G^
         if m:
-            lam, lam_d = self._force_law(m, dt, v, nrows, J1, Zt)
+            lam, lam_d = self._force_law(m, dt, v, p, nrows, J1, Zt)
         else:
             self._tau_z[:] = self._K[self.W]
             self._tau_force[:] = 0.0
@@ -469,10 +470,11 @@ class RobustAdaptive(HybridController):
         self._a = [float(a) for a in self.a0]
         self._Km = None
         self._km_s = np.zeros(NZ)
+        self._zd_at = self._at["base_vel"], self._at["qd"]
         at = self._oat
         self._ra_out = self._out[at["rho_hat"] : at["um_norm"] + 1]
 
-    def _law(self, dt, ns):
+    def _law(self, dt, v, ns):
         K = self._K
         if self._Km is None:  # gains from the inertia at the first configuration
             self._Km = float(self.k_adapt) * np.diag(self.nom.M).copy() + float(self.k_adapt_floor)
@@ -485,7 +487,9 @@ class RobustAdaptive(HybridController):
         um = K[self.UM]
         self._U.dot(th, out=um)
         zd, s_f = K[self.ZD2], K[self.SF]
-        y0, y1 = math.sqrt(float(zd.dot(zd))), math.sqrt(float(np.count_nonzero(zd)))  # Y_r, Y2 = 1
+        bv, qd = self._zd_at
+        moving = NZ - (v[bv : bv + 2] + v[qd : qd + 5]).count(0.0)  # nonzero entries of zeta'
+        y0, y1 = math.sqrt(float(zd.dot(zd))), math.sqrt(moving)  # Y_r = [y0, y1, 1]
         a0, a1, a2 = self._a
         rho = y0 * a0 + y1 * a1 + a2
         gain = rho * rho / (ns * rho + float(self.delta)) if rho > 0 else 0.0
