@@ -130,6 +130,7 @@ class NominalModel:
         pin.computeGeneralizedGravity(model, data, qp).take(ZETA_V, out=self.G, mode="clip")
         if gripper:
             # computeCoriolisMatrix has filled the joint placements and Jacobians (data.oMi, data.J)
+            # copied: ``translation`` views the memory of the temporary SE3 (no base to keep it alive)
             self.p[:] = pin.updateFramePlacement(model, data, self.f_grip).translation
             J = pin.getFrameJacobian(model, data, self.f_grip, pin.LOCAL_WORLD_ALIGNED)
             J.take(self._iJ, out=self.Jp, mode="clip")
