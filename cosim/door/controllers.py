@@ -467,6 +467,7 @@ class RobustAdaptive(HybridController):
 
     def setup_law(self):
         self._U = np.zeros((NZ, 2 * NZ + 1))
+        self._Ut = self._U.T  # Fortran order: BLAS updates it in place
         self._a = [float(a) for a in self.a0]
         self._Km = None
         self._km_s = np.zeros(NZ)
@@ -486,10 +487,10 @@ class RobustAdaptive(HybridController):
             th[NZ : 2 * NZ] = K[self.ZR_D]
         um = K[self.UM]
         self._U.dot(th, out=um)
-        zd, s_f = K[self.ZD2], K[self.SF]
+        s_f = K[self.SF]
         bv, qd = self._zd_at
-        moving = NZ - (v[bv : bv + 2] + v[qd : qd + 5]).count(0.0)  # nonzero entries of zeta'
-        y0, y1 = math.sqrt(float(zd.dot(zd))), math.sqrt(moving)  # Y_r = [y0, y1, 1]
+        zeta_d = v[bv : bv + 2] + v[qd : qd + 5]  # zeta' as floats
+        y0, y1 = math.hypot(*zeta_d), math.sqrt(NZ - zeta_d.count(0.0))  # Y_r = [|zeta'|, |sgn zeta'|, 1]
         a0, a1, a2 = self._a
         rho = y0 * a0 + y1 * a1 + a2
         gain = rho * rho / (ns * rho + float(self.delta)) if rho > 0 else 0.0
@@ -500,7 +501,9 @@ class RobustAdaptive(HybridController):
                 self._U *= 1.0 - dt * sig
             np.multiply(self._Km, s_f, out=self._km_s)
             # U -= g (K_m s_f) Theta^T as one rank-1 update (BLAS dger on U^T, in place)
-            self._U = _blas.dger(-g, th, self._km_s, a=self._U.T, overwrite_a=True).T
+            Ut = _blas.dger(-g, th, self._km_s, a=self._Ut, overwrite_a=True)
+            if Ut is not self._Ut:  # not in place after all (a copying SciPy)
+                self._Ut[:] = Ut
             G0, G1, G2 = self._Gamma
             m0, m1, m2 = self._amax
             a0 = min(max(a0 + dt * G0 * y0 * ns, 0.0), m0)
