@@ -328,10 +328,9 @@ class HybridController(Block):
         e = self._K[self.E]
         e[0] = c * (x - xd) + s * (y - yd)
         e[1] = _wrap(th - thd)
+        # zeta_r' = zeta_d' - Lambda e, zeta_r'' = zeta_d'' - Lambda e', s = e' + Lambda e
         lam = float(self.Lambda)
-        if (
-            lam != self._lam
-        ):  # zeta_r' = zeta_d' - Lambda e, zeta_r'' = zeta_d'' - Lambda e', s = e' + Lambda e
+        if lam != self._lam:
             self._err_coef[0, 0] = self._err_coef[1, 1] = -lam
             self._err_coef[2, 0] = lam
             self._lam = lam
@@ -489,8 +488,8 @@ class RobustAdaptive(HybridController):
         self._U.dot(th, out=um)
         s_f = K[self.SF]
         bv, qd = self._zd_at
-        zeta_d = v[bv : bv + 2] + v[qd : qd + 5]  # zeta' as floats
-        y0, y1 = math.hypot(*zeta_d), math.sqrt(NZ - zeta_d.count(0.0))  # Y_r = [|zeta'|, |sgn zeta'|, 1]
+        zeta_dot = v[bv : bv + 2] + v[qd : qd + 5]  # the measured zeta' as floats
+        y0, y1 = math.hypot(*zeta_dot), math.sqrt(NZ - zeta_dot.count(0.0))  # Y_r = [|zeta'|, |sgn zeta'|, 1]
         a0, a1, a2 = self._a
         rho = y0 * a0 + y1 * a1 + a2
         gain = rho * rho / (ns * rho + float(self.delta)) if rho > 0 else 0.0
