@@ -21,7 +21,13 @@ import tempfile
 from cosim.builders import produces
 
 HERE = pathlib.Path(__file__).resolve().parent
-MODEL_FILES = ("plant.py", "plant_core.py", "robot.py", "fmu_common.py")  # copied into doorrobot_model/
+MODEL_FILES = (
+    "plant.py",
+    "plant_core.py",
+    "robot.py",
+    "fmu_common.py",
+    "units.py",
+)  # copied into doorrobot_model/
 FMUS = (("DoorRobot.fmu", "plant_fmu.py", "pythonfmu"), ("DoorRobot3.fmu", "plant_fmu3.py", "pythonfmu3"))
 
 

@@ -17,25 +17,7 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 from .plant import BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUTPUTS, DoorRobotPlant
-
-# SI decomposition (exponents of kg, m, s, rad) of the units the plant declares: FMI 3 unit
-# definitions (plant_fmu3.py) and the units patched into the FMI 2 description (build.py)
-UNIT_DEFS = {
-    "m": dict(m=1),
-    "rad": dict(rad=1),
-    "s": dict(s=1),
-    "kg": dict(kg=1),
-    "J": dict(kg=1, m=2, s=-2),
-    "N": dict(kg=1, m=1, s=-2),
-    "N.m": dict(kg=1, m=2, s=-2),
-    "m/s": dict(m=1, s=-1),
-    "rad/s": dict(rad=1, s=-1),
-    "1/s": dict(s=-1),
-    "N.s/m": dict(kg=1, s=-1),
-    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1),
-    "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
-    "1": dict(),
-}
+from .units import UNIT_DEFS  # noqa: F401  (the wrappers and build.py read it from here)
 
 
 def _dedupe_sys_path():

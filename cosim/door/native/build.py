@@ -20,6 +20,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 
+from ..units import UNIT_DEFS
 from . import mjcf, variables
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -27,23 +28,6 @@ SRC = HERE / "src"
 FMUS = {
     2: ("DoorRobotNative", "dr_fmi2.c", "linux64", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e21}"),
     3: ("DoorRobotNative3", "dr_fmi3.c", "x86_64-linux", "{6f0d2c4e-9a1b-4c3d-8e5f-7a6b5c4d3e31}"),
-}
-UNIT_DEFS = {
-    "m": dict(m=1),
-    "rad": dict(rad=1),
-    "s": dict(s=1),
-    "kg": dict(kg=1),
-    "J": dict(kg=1, m=2, s=-2),
-    "N": dict(kg=1, m=1, s=-2),
-    "N.m": dict(kg=1, m=2, s=-2),
-    "m/s": dict(m=1, s=-1),
-    "rad/s": dict(rad=1, s=-1),
-    "1/s": dict(s=-1),
-    "Hz": dict(s=-1),
-    "N.s/m": dict(kg=1, s=-1),
-    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1),
-    "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
-    "1": dict(),
 }
 DESCRIPTION = (
     "Differential-drive mobile manipulator (5-DOF arm) opening a latched door with a sprung "
@@ -77,6 +61,7 @@ def sources() -> list[pathlib.Path]:
         HERE / "variables.py",
         pathlib.Path(__file__).resolve(),
         HERE.parent / "plant.py",
+        HERE.parent / "units.py",
     ]
     files += sorted((HERE.parent / "urdf").glob("*.urdf"))
     return files
