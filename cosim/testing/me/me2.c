@@ -118,46 +118,19 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet, fmi2B
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) { ((Inst *)c)->c.time = time; return fmi2OK; }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
-{
-    size_t i;
-    for (i = 0; i < nx && i < MODEL_NX; i++) ((Inst *)c)->c.r[model_states[i]] = x[i];
-    return fmi2OK;
-}
+{ core_set_states(&((Inst *)c)->c, x, nx); return fmi2OK; }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx)
-{
-    Inst *inst = c;
-    size_t i;
-    model_eval(inst->c.time, inst->c.r);
-    for (i = 0; i < nx && i < MODEL_NX; i++) dx[i] = inst->c.r[model_derivs[i]];
-    return fmi2OK;
-}
+{ core_get_derivatives(&((Inst *)c)->c, dx, nx); return fmi2OK; }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz)
-{
-    Inst *inst = c;
-    double zz[MODEL_NZ > 0 ? MODEL_NZ : 1];
-    size_t i;
-    model_eval(inst->c.time, inst->c.r);
-    model_indicators(inst->c.time, inst->c.r, zz);
-    for (i = 0; i < nz && i < MODEL_NZ; i++) z[i] = zz[i];
-    return fmi2OK;
-}
+{ core_get_indicators(&((Inst *)c)->c, z, nz); return fmi2OK; }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
-{
-    size_t i;
-    for (i = 0; i < nx && i < MODEL_NX; i++) x[i] = ((Inst *)c)->c.r[model_states[i]];
-    return fmi2OK;
-}
+{ core_get_states(&((Inst *)c)->c, x, nx); return fmi2OK; }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
-{
-    size_t i;
-    (void)c;
-    for (i = 0; i < nx && i < MODEL_NX; i++) x[i] = model_nominals[i];
-    return fmi2OK;
-}
+{ (void)c; core_get_nominals(x, nx); return fmi2OK; }
 
 #ifdef MODEL_CS
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet)

@@ -143,46 +143,19 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSet, fmi3Bo
 fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) { ((Inst *)c)->c.time = time; return fmi3OK; }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t nx)
-{
-    size_t i;
-    for (i = 0; i < nx && i < MODEL_NX; i++) ((Inst *)c)->c.r[model_states[i]] = x[i];
-    return fmi3OK;
-}
+{ core_set_states(&((Inst *)c)->c, x, nx); return fmi3OK; }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t nx)
-{
-    Inst *inst = c;
-    size_t i;
-    model_eval(inst->c.time, inst->c.r);
-    for (i = 0; i < nx && i < MODEL_NX; i++) dx[i] = inst->c.r[model_derivs[i]];
-    return fmi3OK;
-}
+{ core_get_derivatives(&((Inst *)c)->c, dx, nx); return fmi3OK; }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 z[], size_t nz)
-{
-    Inst *inst = c;
-    double zz[MODEL_NZ > 0 ? MODEL_NZ : 1];
-    size_t i;
-    model_eval(inst->c.time, inst->c.r);
-    model_indicators(inst->c.time, inst->c.r, zz);
-    for (i = 0; i < nz && i < MODEL_NZ; i++) z[i] = zz[i];
-    return fmi3OK;
-}
+{ core_get_indicators(&((Inst *)c)->c, z, nz); return fmi3OK; }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx)
-{
-    size_t i;
-    for (i = 0; i < nx && i < MODEL_NX; i++) x[i] = ((Inst *)c)->c.r[model_states[i]];
-    return fmi3OK;
-}
+{ core_get_states(&((Inst *)c)->c, x, nx); return fmi3OK; }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx)
-{
-    size_t i;
-    (void)c;
-    for (i = 0; i < nx && i < MODEL_NX; i++) x[i] = model_nominals[i];
-    return fmi3OK;
-}
+{ (void)c; core_get_nominals(x, nx); return fmi3OK; }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) { (void)c; *n = MODEL_NZ; return fmi3OK; }
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) { (void)c; *n = MODEL_NX; return fmi3OK; }

@@ -86,3 +86,38 @@ static int core_set(Core *c, unsigned vr, double value)
     c->r[vr] = value;
     return 0;
 }
+
+/* The Model Exchange state functions, shared by both wrappers (n: the caller's array size). */
+static void core_set_states(Core *c, const double x[], size_t n)
+{
+    size_t i;
+    for (i = 0; i < n && i < MODEL_NX; i++) c->r[model_states[i]] = x[i];
+}
+
+static void core_get_states(const Core *c, double x[], size_t n)
+{
+    size_t i;
+    for (i = 0; i < n && i < MODEL_NX; i++) x[i] = c->r[model_states[i]];
+}
+
+static void core_get_derivatives(Core *c, double dx[], size_t n)
+{
+    size_t i;
+    model_eval(c->time, c->r);
+    for (i = 0; i < n && i < MODEL_NX; i++) dx[i] = c->r[model_derivs[i]];
+}
+
+static void core_get_indicators(Core *c, double z[], size_t n)
+{
+    double zz[MODEL_NZ > 0 ? MODEL_NZ : 1];
+    size_t i;
+    model_eval(c->time, c->r);
+    model_indicators(c->time, c->r, zz);
+    for (i = 0; i < n && i < MODEL_NZ; i++) z[i] = zz[i];
+}
+
+static void core_get_nominals(double x[], size_t n)
+{
+    size_t i;
+    for (i = 0; i < n && i < MODEL_NX; i++) x[i] = model_nominals[i];
+}
