@@ -166,9 +166,18 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
             made = ", ".join(b.produces) or "(cannot be loaded: missing optional dependencies?)"
             print(f"{name:<10} {b.target:<40} {made}")
         return 0
-    for name, paths in build_fmus(args.out, args.only, force=args.force).items():
-        for path in paths:
-            print(f"ready ({name}): {path}")
+    # what the builders say while they work (a compile that takes a minute says so when it starts)
+    progress = logging.StreamHandler(sys.stderr)
+    progress.setLevel(logging.INFO)
+    progress.setFormatter(logging.Formatter("%(message)s"))
+    progress.addFilter(lambda record: record.levelno < logging.WARNING)  # warnings: the root handler
+    logging.getLogger("cosim").addHandler(progress)
+    try:
+        for name, paths in build_fmus(args.out, args.only, force=args.force).items():
+            for path in paths:
+                print(f"ready ({name}): {path}")
+    finally:
+        logging.getLogger("cosim").removeHandler(progress)
     return 0
 
 
