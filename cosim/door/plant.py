@@ -310,6 +310,11 @@ class DoorRobotPlant:
         self.core_spec = core
         self._native = None  # plant_core.NativeCore while the native path is active
         self._native_model = None  # the model the core holds a copy of
+        # the core for single derivatives (hybrid / compliant paths: _deriv only), and whether the
+        # modes it holds are stale (set by every mode change: _select_constraints, _update_anchor)
+        self._nderiv = None
+        self._nd_dirty = True
+        self._nd_inputs = (None, None)  # the (_tau_list, _tw) lists last copied into the core
         self.core_status = ""  # "native" or "python (<why>)", set by initialize
         self.params = {p.name: p.default for p in PARAMETERS}
         self.tau = np.zeros(5)
@@ -430,6 +435,8 @@ class DoorRobotPlant:
         self._tunables_dirty = False
         if getattr(self, "_native", None) is not None:
             self._native.set_params(self)
+        if getattr(self, "_nderiv", None) is not None:
+            self._nderiv.set_params(self)
 
     def set_param(self, name, value):
         p = PARAM_BY_NAME[name]
@@ -547,17 +554,21 @@ class DoorRobotPlant:
         self._update_outputs()
 
     def _select_core(self):
-        """The native core for the paths it covers (fixed-step RK4, not hybrid, rigid grasp), else
-        the Python path. ``core_status`` says which (and why not native); a change is logged."""
+        """The native core with fixed-step RK4, else the Python path. Not hybrid and with a rigid
+        grasp it does whole steps (``_native``); hybrid or with a compliant grasp only the state
+        derivatives (``_nderiv``: the event and mode logic stays in Python). ``core_status`` says
+        which (and why not native); a change is logged."""
         why = ""
         if self.core_spec is False:
             why = "core=False"
-        elif self.integrator != "rk4" or self.hybrid or self.compliant:
-            why = "integrator/hybrid/compliant grasp not covered by the core"
+        elif self.integrator != "rk4":
+            why = "integrator solve_ivp not covered by the core"
+        per_deriv = self.hybrid or self.compliant
         native = None
         if not why:
-            if self._native is not None and self._native_model is self.model:
-                native = self._native
+            current = self._native if self._native is not None else self._nderiv
+            if current is not None and self._native_model is self.model:
+                native = current
             else:
                 lib, why = _plant_core.load(
                     None if self.core_spec is None else self.core_spec, len(REAL_OUTPUTS)
@@ -565,19 +576,25 @@ class DoorRobotPlant:
                 if lib is not None:
                     frames = (self.f_grip, self.f_anchor, self.f_M, self.f_base)
                     native = _plant_core.NativeCore(lib, self.model, frames, len(REAL_OUTPUTS))
-        self._native = native
+        self._native = native if not per_deriv else None
+        self._nderiv = native if per_deriv else None
+        self._nd_dirty = True
+        self._nd_inputs = (None, None)
         if native is None:
             status = f"python ({why})"
             if status != self.core_status:
                 self.log(f"plant core: Python path ({why})")
         else:
             status = "native"
-            if status != self.core_status:
-                self.log(f"plant core: native ({native.lib._name})")
+            scope = "derivatives; events and modes in Python" if per_deriv else "whole steps"
+            if (status, per_deriv) != (self.core_status, getattr(self, "_core_per_deriv", None)):
+                self.log(f"plant core: native ({native.lib._name}; {scope})")
             self._native_model = self.model
-            native.bind_state(self.y)
             native.set_params(self)
-            self.lam = native.out[len(REAL_OUTPUTS) :]  # lambda, written by every native call
+            if not per_deriv:
+                native.bind_state(self.y)
+                self.lam = native.out[len(REAL_OUTPUTS) :]  # lambda, written by every native call
+        self._core_per_deriv = per_deriv if native is not None else None
         self.core_status = status
 
     def _set_active(self):
@@ -614,6 +631,7 @@ class DoorRobotPlant:
             self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = entry
             self._frozen = frozen
         self._cache_valid = False
+        self._nd_dirty = True  # the per-derivative core needs the new modes
 
     def _load(self, yl):
         """Pinocchio configuration and velocity from the state (as a list)."""
@@ -742,6 +760,7 @@ class DoorRobotPlant:
             self.anchor_local = local.copy()
             self.grasp_slip += math.sqrt(float(shift @ shift)) if contact else 0.0
             self._cache_valid = False
+            self._nd_dirty = True  # the anchor moved
             self._ensure_terms()
 
     def _forces(self, t, yl):
@@ -855,8 +874,39 @@ class DoorRobotPlant:
         return a
 
     def _deriv(self, t, y, out=None):
-        """dy/dt at (t, y) into ``out``: the free-motion terms, forces and KKT solve inlined
-        (this is the hot path: four calls per RK4 sub-step)."""
+        """dy/dt at (t, y) into ``out`` (the hot path: four calls per RK4 sub-step, ~90 per step
+        with located events): on the per-derivative native core when loaded, else in Python."""
+        nd = self._nderiv
+        if nd is None:
+            return self._deriv_python(t, y, out)
+        if self._nd_dirty:
+            nd.set_mode(
+                self.grasped,
+                self.welded,
+                self.latched,
+                self.hybrid,
+                self._frozen,
+                self.locks,
+                self.slip_dir,
+                self.t_grasp,
+                self.anchor_local,
+            )
+            self._nd_dirty = False
+        if self._nd_inputs[0] is not self._tau_list or self._nd_inputs[1] is not self._tw:
+            nd.u[:5] = self._tau_list  # (every change of the held inputs makes new lists)
+            nd.u[5:] = self._tw
+            self._nd_inputs = (self._tau_list, self._tw)
+        dy = np.empty(NPOS + NVEL) if out is None else out
+        nd.deriv(t, y, dy)
+        self._cache_valid = False  # self.data does not hold the terms of y (nor of anything new)
+        if self.grasped and not self.welded:  # what _forces leaves behind
+            aux = nd.aux.tolist()
+            self.lam = np.array(aux[:3])
+            self._contact_state = (aux[3] > 0.0, aux[4], aux[5])
+        return dy
+
+    def _deriv_python(self, t, y, out=None):
+        """_deriv in Python: the free-motion terms, forces and KKT solve inlined."""
         yl = y.tolist()
         model, data = self.model, self.data
         if not self._cache_valid:
@@ -1077,7 +1127,7 @@ class DoorRobotPlant:
         """Multipliers of the held coordinates at (t, y): {velocity index: generalised force}."""
         self._cache_valid = False
         self._deriv(t, y, self._scratch)
-        lc = self.data.lambda_c
+        lc = self.data.lambda_c if self._nderiv is None else self._nderiv.lam_c
         return {i: float(lc[r]) for r, i in enumerate(self._frozen) if i in self.locks}
 
     def _release(self, i, lam):

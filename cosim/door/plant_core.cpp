@@ -50,6 +50,8 @@ struct Params {
   double cv, cc, fsmooth, fvs, fzero, dA, dw, klim, clim, cbase, cyaw, cdoor, kdoor, kh, ch,
       latch_thr, kp, kd, project, rw, track, door_closer, door_fric, h_preload, h_fric,
       latch_fric, crr, crr_v, handle_lever, latch_enabled, hinge_x, hinge_y;
+  // compliant grasp (spring-damper, friction, grip ramp) and stick/slip friction of the arm
+  double g_k, g_c, g_delay, g_ramp, g_force, g_mu, stick_slip;
   double q_lower[5], q_upper[5];
 };
 constexpr int NPARAM = sizeof(Params) / sizeof(double);
@@ -58,6 +60,21 @@ struct Rows {  // constraint rows of one (latched, welded) combination
   MatrixXd C;
   VectorXd drift, rdrift;
   int nfrozen;
+};
+
+// The current modes of the per-derivative path (dr_deriv), pushed by Python when they change:
+// which contact (free / welded / compliant), the latch, the frozen coordinates (unit constraint
+// rows, in plant._frozen's order, then the 3 welded grasp rows), the holds and slip directions.
+struct Mode {
+  bool set = false;
+  int grasped = 0, welded = 0, latched = 0, hybrid = 0;
+  int nfrozen = 1;
+  int frozen[10] = {1};
+  int locked[10] = {0};   // 1: held (plant.locks)
+  double slip[10] = {0};  // plant.slip_dir (+1 / -1, 0 when absent)
+  double t_grasp = 0.0;
+  MatrixXd C;
+  VectorXd drift;
 };
 
 struct Core {
@@ -74,6 +91,10 @@ struct Core {
   double y_cache[NY];
   int c_latched = -1, c_welded = -1;
   double k[4][NY], yt[NY];
+  Mode mode;
+  Data::Matrix6x Jg, Ja;  // frame Jacobians (per-derivative path)
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jr;  // gripper minus anchor, linear rows
+  Eigen::Vector3d d, dd, n;  // compliant grasp: deflection, its rate, pressing direction
   std::string error;
 };
 
@@ -135,7 +156,7 @@ void ensure_terms(Core &c, const double *y, int latched, int welded) {
 }
 
 // generalised forces into c.Q (plant._forces and the non-hybrid part of _add_extra_forces)
-void forces(Core &c, double t, const double *y, const double *u, int latched) {
+void forces(Core &c, double t, const double *y, const double *u, int latched, const Mode *hm = nullptr) {
   const Params &p = c.p;
   const double dist = p.dA != 0.0 ? p.dA * std::sin(p.dw * t) : 0.0;
   double *Q = c.Q.data();
@@ -165,6 +186,20 @@ void forces(Core &c, double t, const double *y, const double *u, int latched) {
   if (!latched) Q[8] -= p.door_closer;
   Q[9] += p.h_preload;
   if (p.crr != 0.0) Q[0] -= p.crr * std::tanh(y[IV] / p.crr_v);
+  if (hm != nullptr && hm->hybrid) {
+    // hybrid: the Coulomb force of each slipping coordinate in its mode's direction (held ones
+    // carry theirs as a multiplier), replacing the sgn terms (plant._add_extra_forces)
+    for (int i = 8; i < 10; ++i) {
+      const double f = i == 8 ? p.door_fric : p.h_fric + (latched ? p.latch_fric : 0.0);
+      if (f != 0.0 && !hm->locked[i] && !(i == 8 && latched)) Q[i] -= f * hm->slip[i];
+    }
+    if (p.stick_slip != 0.0)
+      for (int i = 3; i < 8; ++i) {
+        Q[i] += sgn_dz(y[9 + i], p.cc, p.fzero);  // undo the sgn term above
+        if (!hm->locked[i]) Q[i] -= p.cc * hm->slip[i];
+      }
+    return;
+  }
   const double f8 = latched ? 0.0 : p.door_fric;
   if (f8 != 0.0) Q[8] -= sgn_dz(y[IDOORD], f8, p.fzero);
   const double f9 = p.h_fric + (latched ? p.latch_fric : 0.0);
@@ -341,6 +376,104 @@ void outputs(Core &c, double t, const double *y, const double *u, int latched, i
   for (int i = 0; i < 3; ++i) out[k++] = lam[i];
 }
 
+// ---- per-derivative path: one state derivative in the modes Python pushed (dr_set_mode), for
+// the paths whose logic stays in Python (hybrid events, compliant grasp): plant._deriv with its
+// _terms, _contact_kinematics, _forces, _add_extra_forces, _contact_force and forwardDynamics.
+
+// grip (squeeze) force at t: 0 until the clench starts, then a Hermite ramp (plant._grip)
+double grip(const Core &c, double t) {
+  const Params &p = c.p;
+  const double t0 = c.mode.t_grasp + p.g_delay;
+  if (t <= t0) return 0.0;
+  if (p.g_ramp <= 0 || t >= t0 + p.g_ramp) return p.g_force;
+  const double s = (t - t0) / p.g_ramp;
+  return p.g_force * (3 * s * s - 2 * std::pow(s, 3.0));
+}
+
+// the terms of y in the current mode (plant._terms, _contact_kinematics)
+void mode_terms(Core &c, const double *y) {
+  load(c, y);
+  Model &m = c.model;
+  Data &d = c.data;
+  Mode &md = c.mode;
+  if (!md.grasped) {
+    pinocchio::crba(m, d, c.q);
+    pinocchio::nonLinearEffects(m, d, c.q, c.v);
+    return;
+  }
+  pinocchio::computeAllTerms(m, d, c.q, c.v);
+  c.Jg.setZero();
+  c.Ja.setZero();
+  pinocchio::getFrameJacobian(m, d, c.f_grip, LWA, c.Jg);
+  pinocchio::getFrameJacobian(m, d, c.f_anchor, LWA, c.Ja);
+  const Eigen::Vector3d e = pinocchio::updateFramePlacement(m, d, c.f_grip).translation() -
+                            pinocchio::updateFramePlacement(m, d, c.f_anchor).translation();
+  if (!md.welded) {  // compliant: deflection, its rate and the pressing direction
+    c.Jr = c.Jg.topRows(3) - c.Ja.topRows(3);
+    const Eigen::Vector3d nn = -c.Ja.block(0, 9, 3, 1);
+    c.n = nn / std::sqrt(nn.dot(nn));
+    c.d = e;
+    c.dd = c.Jr * c.v;
+    return;
+  }
+  const int nf = md.nfrozen;
+  md.C.middleRows(nf, 3) = c.Jg.topRows(3) - c.Ja.topRows(3);
+  if (md.latched) md.C.block(nf, 8, 3, 1).setZero();  // the door does not move while latched
+  const Eigen::Vector3d g = pinocchio::getFrameClassicalAcceleration(m, d, c.f_grip, LWA).linear() -
+                            pinocchio::getFrameClassicalAcceleration(m, d, c.f_anchor, LWA).linear();
+  const Eigen::Vector3d ed = md.C.middleRows(nf, 3) * c.v;
+  for (int i = 0; i < 3; ++i) md.drift[nf + i] = g[i] + c.p.kd * ed[i] + c.p.kp * e[i];
+}
+
+// the compliant contact force on the handle (plant._contact_force): lam = -f and the contact
+// state (touching, excess over the friction cap, grip force) into aux[0..5]; Q += Jr^T (-f)
+void contact_force(Core &c, double t, double *aux) {
+  const Params &p = c.p;
+  Eigen::Vector3d f = p.g_k * c.d + p.g_c * c.dd;
+  const Eigen::Vector3d &n = c.n;
+  const double P = f.dot(n);
+  const double Ng = grip(c, t);
+  if (Ng <= 0.0 && P <= 0.0) {
+    f.setZero();
+    aux[3] = 0.0;
+    aux[4] = 0.0;
+  } else {
+    const Eigen::Vector3d ft = f - P * n;
+    const double cap = p.g_mu * (Ng + std::max(P, 0.0));
+    const double nt = std::sqrt(ft.dot(ft));
+    if (nt > cap) f = f - ft * (1.0 - cap / nt);
+    aux[3] = 1.0;
+    aux[4] = nt - cap;
+  }
+  aux[5] = Ng;
+  for (int i = 0; i < 3; ++i) aux[i] = -f[i];
+  c.Q.noalias() += c.Jr.transpose() * (-f);
+}
+
+// dy/dt at (t, y) in the current mode; the multipliers (all rows) into lc, lam and the contact
+// state into aux (compliant grasp)
+void mode_deriv(Core &c, double t, const double *y, const double *u, double *dy, double *lc, double *aux) {
+  Mode &md = c.mode;
+  mode_terms(c, y);
+  c.cache_valid = false;  // data no longer holds dr_step's cached terms
+  forces(c, t, y, u, md.latched, &md);
+  if (md.grasped && !md.welded) contact_force(c, t, aux);
+  pinocchio::forwardDynamics(c.model, c.data, c.Q, md.C, md.drift);
+  const double *a = c.data.ddq.data();
+  const double v = y[IV], th = y[ITH];
+  dy[0] = v * std::cos(th);
+  dy[1] = v * std::sin(th);
+  dy[2] = y[IW];
+  for (int i = 0; i < 7; ++i) dy[3 + i] = y[IQD + i];
+  dy[10] = a[0];
+  dy[11] = a[2];
+  for (int i = 3; i < 10; ++i) dy[9 + i] = a[i];
+  for (int r = 0; r < md.nfrozen; ++r)  // frozen accelerations are exactly 0 (a[1] is not in dy)
+    if (md.frozen[r] >= 3) dy[9 + md.frozen[r]] = 0.0;
+  const int nr = static_cast<int>(md.C.rows());
+  for (int r = 0; r < nr; ++r) lc[r] = c.data.lambda_c[r];
+}
+
 template <class F>
 int guarded(void *h, F &&f) {
   Core *c = static_cast<Core *>(h);
@@ -377,6 +510,9 @@ void *dr_create(const char *model_text, const int *frames, char *err, int n) {
     c->v = VectorXd::Zero(nv);
     c->Q = VectorXd::Zero(nv);
     c->tau_nle = VectorXd::Zero(nv);
+    c->Jg = Data::Matrix6x::Zero(6, nv);
+    c->Ja = Data::Matrix6x::Zero(6, nv);
+    c->Jr = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, nv);
     for (int latched = 0; latched < 2; ++latched)
       for (int welded = 0; welded < 2; ++welded) {
         Rows &r = c->rows[latched][welded];
@@ -466,6 +602,51 @@ int dr_outputs(void *h, double t, const double *y, const double *u, int latched,
   return guarded(h, [&](Core &c) {
     if (!c.have_params) throw std::runtime_error("plant core: parameters not set");
     outputs(c, t, y, u, latched, welded, out);
+    return 0;
+  });
+}
+
+// The modes of dr_deriv. flags: grasped, welded, latched, hybrid; frozen[nfrozen]: the frozen
+// velocity coordinates in row order; locked[10], slip[10]: the holds and slip directions by
+// velocity index; t_grasp: when the grasp closed; anchor[3]: the anchor in the handle frame.
+int dr_set_mode(void *h, const int *flags, const int *frozen, int nfrozen, const int *locked, const double *slip,
+                double t_grasp, const double *anchor) {
+  return guarded(h, [&](Core &c) {
+    if (nfrozen < 1 || nfrozen > 10) throw std::runtime_error("plant core: bad frozen count");
+    Mode &md = c.mode;
+    md.grasped = flags[0];
+    md.welded = flags[1];
+    md.latched = flags[2];
+    md.hybrid = flags[3];
+    md.nfrozen = nfrozen;
+    const int nv = c.model.nv;
+    md.C = MatrixXd::Zero(nfrozen + (md.welded ? 3 : 0), nv);
+    md.drift = VectorXd::Zero(md.C.rows());
+    for (int r = 0; r < nfrozen; ++r) {
+      if (frozen[r] < 0 || frozen[r] >= nv) throw std::runtime_error("plant core: bad frozen index");
+      md.frozen[r] = frozen[r];
+      md.C(r, frozen[r]) = 1.0;
+    }
+    for (int i = 0; i < 10; ++i) {
+      md.locked[i] = locked[i];
+      md.slip[i] = slip[i];
+    }
+    md.t_grasp = t_grasp;
+    c.model.frames[c.f_anchor].placement =
+        SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(anchor[0], anchor[1], anchor[2]));
+    c.cache_valid = false;
+    md.set = true;
+    return 0;
+  });
+}
+
+// One state derivative dy (NY) at (t, y) with the inputs u in the modes of dr_set_mode; the
+// constraint multipliers (one per row: frozen, then welded grasp) into lc (at most 13) and
+// lambda plus the compliant contact state (touching, excess, grip force) into aux (6).
+int dr_deriv(void *h, double t, const double *y, const double *u, double *dy, double *lc, double *aux) {
+  return guarded(h, [&](Core &c) {
+    if (!c.have_params || !c.mode.set) throw std::runtime_error("plant core: parameters or mode not set");
+    mode_deriv(c, t, y, u, dy, lc, aux);
     return 0;
   });
 }

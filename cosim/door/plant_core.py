@@ -53,6 +53,13 @@ PARAM_ORDER = (
     "latch_enabled",
     "hinge_x",
     "hinge_y",
+    "g_k",
+    "g_c",
+    "g_delay",
+    "g_ramp",
+    "g_force",
+    "g_mu",
+    "stick_slip",
 )
 NPARAM = len(PARAM_ORDER) + 10
 MAX_EVENTS = 16
@@ -137,7 +144,13 @@ def _open(path: pathlib.Path):
         ctypes.c_int,
         ctypes.c_void_p,
     ]
+    _I = ctypes.POINTER(ctypes.c_int)
+    lib.dr_set_mode.argtypes = [ctypes.c_void_p, _I, _I, ctypes.c_int, _I, _D, ctypes.c_double, _D]
+    lib.dr_deriv.argtypes = [ctypes.c_void_p, ctypes.c_double, *[ctypes.c_void_p] * 5]
     return lib, ""
+
+
+MAX_ROWS = 13  # constraint rows: up to 10 frozen coordinates and 3 welded grasp rows
 
 
 class NativeCore:
@@ -164,6 +177,18 @@ class NativeCore:
         self._p_ev = self.events.ctypes.data
         self._step = lib.dr_step
         self._pbuf = np.zeros(NPARAM)
+        # per-derivative path (dr_deriv): the multipliers of every row, and aux = lambda (3),
+        # then the compliant contact state (touching, excess over the friction cap, grip force)
+        self.lam_c = np.zeros(MAX_ROWS)
+        self.aux = np.zeros(6)
+        self._deriv = lib.dr_deriv
+        self._p_lc = self.lam_c.ctypes.data
+        self._p_aux = self.aux.ctypes.data
+        self._flags = (ctypes.c_int * 4)()
+        self._frozen = (ctypes.c_int * 10)()
+        self._locked = (ctypes.c_int * 10)()
+        self._slip = (ctypes.c_double * 10)()
+        self._anchor = (ctypes.c_double * 3)()
 
     def __del__(self):
         h, self.h = getattr(self, "h", None), None
@@ -211,3 +236,30 @@ class NativeCore:
         self._check(
             self.lib.dr_outputs(self.h, t, self._p_y, self._p_u, int(latched), int(welded), self._p_out)
         )
+
+    def set_mode(self, grasped, welded, latched, hybrid, frozen, locks, slip_dir, t_grasp, anchor):
+        """The modes of ``deriv``: contact kind, latch, frozen coordinates (row order), holds
+        (velocity indices), slip directions ({index: +-1}), grasp time, anchor (handle frame)."""
+        self._flags[:] = [int(grasped), int(welded), int(latched), int(hybrid)]
+        self._frozen[: len(frozen)] = list(frozen)
+        self._locked[:] = [int(i in locks) for i in range(10)]
+        self._slip[:] = [float(slip_dir.get(i, 0)) for i in range(10)]
+        self._anchor[:] = [float(v) for v in anchor]
+        self._check(
+            self.lib.dr_set_mode(
+                self.h,
+                self._flags,
+                self._frozen,
+                len(frozen),
+                self._locked,
+                self._slip,
+                t_grasp,
+                self._anchor,
+            )
+        )
+
+    def deriv(self, t, y, dy):
+        """dy/dt at (t, y) (contiguous float arrays) with the inputs in ``u``, in the modes of
+        ``set_mode``; the multipliers into ``lam_c``, lambda and the contact state into ``aux``."""
+        if self._deriv(self.h, t, y.ctypes.data, self._p_u, dy.ctypes.data, self._p_lc, self._p_aux):
+            self._check(-1)

@@ -20,6 +20,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from cosim.door import robot
 from cosim.door.plant import REAL_OUTPUTS, DoorRobotPlant
@@ -134,21 +135,116 @@ def _tip_in_M(theta):
     return np.array([hx, hy + py, pz])
 
 
-@pytest.mark.parametrize(
-    "params",
-    [
-        {"integrator": "solve_ivp", "friction_coulomb": 0.0},
-        {"friction_stick_slip": True},
-        {"grasp_compliant": True},
-    ],
-    ids=["solve_ivp", "hybrid", "compliant"],
-)
-def test_paths_the_core_does_not_cover_run_in_python(core_lib, params):
+def test_solve_ivp_runs_in_python(core_lib):
+    p = DoorRobotPlant(core=core_lib)
+    p.params.update({"integrator": "solve_ivp", "friction_coulomb": 0.0})
+    p.initialize()
+    assert p.core_status == "python (integrator solve_ivp not covered by the core)"
+    assert p.do_step(0.0, H)
+
+
+# --- hybrid events and the compliant grasp: the core computes single derivatives (dr_deriv)
+
+# the plant of scenarios/paper_realistic.yaml (stick/slip, compliant grasp, unilateral door stop,
+# handle stops, closer, frictions, payload, motor limits, force sensor), read from the scenario
+REALISTIC = yaml.safe_load((HERE.parents[1] / "scenarios" / "paper_realistic.yaml").read_text())[
+    "components"
+]["plant"]["parameters"]
+
+
+def _at_handle(theta=0.0):
+    q = robot.inverse_kinematics(_tip_in_M(theta), math.pi / 2, 0.0, elbow=1)
+    return q, {f"q0[{i + 1}]": q[i] for i in range(5)}
+
+
+def _realistic_case(case):
+    """(params, inputs, seconds) of a short realistic run with many events."""
+    params = dict(REALISTIC)
+    if case == "door_shuts":  # free arm, unlatched door swinging shut: door stop impact, latch
+        q, qp = _at_handle(0.0)
+        params.update(qp, door_angle0=0.06)
+        hold = _hold(q, np.zeros(3))
+        return params, lambda t, p: (hold(p), [0.0, 0.0], False), 0.3
+    q, qp = _at_handle(0.0)
+    params.update(qp, grasp_clench_delay=0.15, grasp_clench_time=0.3)
+    if case == "welded":
+        params.update(grasp_compliant=False)
+    free, press = _hold(q, np.zeros(3)), _hold(q, np.array([0.0, 0.0, -60.0]))
+    # free until 0.05 s, then grasped (compliant: touching only while pressing, then clenched)
+    return params, lambda t, p: ((press if t >= 0.1 else free)(p), [0.0, 0.0], t >= 0.05), 0.3
+
+
+@pytest.mark.parametrize("case", ["compliant", "welded", "door_shuts"])
+def test_native_deriv_equals_python(core_lib, case):
+    """Every derivative of a realistic run (event location, multipliers, consistent modes) on
+    the native core, compared with the Python _deriv at the same (t, y) in the same modes: dy,
+    the multipliers of every constraint row and, compliant, lambda and the contact state."""
+    params, inputs, seconds = _realistic_case(case)
     p = DoorRobotPlant(core=core_lib)
     p.params.update(params)
     p.initialize()
-    assert p.core_status.startswith("python (integrator/hybrid/compliant")
-    assert p.do_step(0.0, H)
+    assert p.core_status == "native" and p._nderiv is not None and p._native is None
+    native = p._deriv
+    worst = [0.0, 0.0]
+    modes = set()
+
+    def both(t, y, out=None):
+        y0 = y.copy()
+        dn = native(t, y, out).copy()
+        ln = p._nderiv.lam_c[: p._C.shape[0]].copy()
+        lam_n, cs_n = p.lam.copy(), p._contact_state
+        dp = p._deriv_python(t, y0)
+        lp = p.data.lambda_c
+        worst[0] = max(worst[0], np.abs(dn - dp).max() / max(1.0, np.abs(dp).max()))
+        worst[1] = max(worst[1], np.abs(ln - lp).max() / max(1.0, np.abs(lp).max()))
+        if p.grasped and not p.welded:
+            assert cs_n[0] == p._contact_state[0]
+            assert cs_n[1:] == pytest.approx(p._contact_state[1:], rel=1e-12, abs=1e-9)
+            worst[1] = max(worst[1], np.abs(lam_n - p.lam).max() / max(1.0, np.abs(p.lam).max()))
+        contact = p._contact_state[0] if p.grasped and not p.welded else None
+        modes.add((p.grasped, p.welded, p.latched, bool(p.locks), contact))
+        return dn if out is None else out
+
+    p._deriv = both
+    for k in range(int(round(seconds / H))):
+        tau, tw, grasp = inputs(k * H, p)
+        p.tau[:], p.tau_wheel[:], p.grasp = tau, tw, grasp
+        assert p.do_step(k * H, H)
+    assert worst[0] < 1e-12 and worst[1] < 1e-12, worst
+    expect = {
+        # (grasped, welded, latched, holds, compliant contact)
+        "compliant": {
+            (False, False, True, True, None),
+            (True, False, True, True, True),
+            (True, False, True, False, False),
+        },
+        "welded": {
+            (False, False, True, True, None),
+            (True, True, True, True, None),
+            (True, True, True, False, None),
+        },
+        "door_shuts": {(False, False, False, True, None), (False, False, True, True, None)},
+    }[case]
+    assert expect <= modes, modes
+    assert p.n_events > 10
+
+
+@pytest.mark.parametrize("case", ["compliant", "door_shuts"])
+def test_realistic_run_native_vs_python(core_lib, case):
+    """The same run on both paths: the same events at the same times (the event location's
+    bisection sees the same signs), states and outputs equal to round-off amplified by it."""
+    params, inputs, seconds = _realistic_case(case)
+    py, py_logs, py_out = _run(False, params, lambda t, p: inputs(t, p), seconds)
+    nat, nat_logs, nat_out = _run(core_lib, params, lambda t, p: inputs(t, p), seconds)
+    assert nat._nderiv is not None and py.core_status.startswith("python")
+    assert nat.n_events == py.n_events > 10
+    assert len(nat.impulses) == len(py.impulses)
+    strip = lambda logs: [m for m in logs if not m.startswith("plant core:")]  # noqa: E731
+    assert strip(nat_logs) == strip(py_logs)
+    assert np.abs(nat.y - py.y).max() < 1e-8
+    scale = np.maximum(1.0, np.abs(py_out).max(axis=0))
+    worst = np.abs(nat_out - py_out).max(axis=0) / scale
+    assert worst.max() < 1e-8, REAL_OUTPUTS[int(worst.argmax())]
 
 
 def test_fallback_without_library(tmp_path, monkeypatch):
