@@ -183,6 +183,11 @@ class NativeCore:
         self.aux = np.zeros(6)
         self._deriv = lib.dr_deriv
         self._p_lc = self.lam_c.ctypes.data
+        # fixed state / derivative buffers: copying into them is cheaper than arr.ctypes.data
+        self.y_in = np.zeros(NY)
+        self.dy = np.zeros(NY)
+        self._p_yin = self.y_in.ctypes.data
+        self._p_dy = self.dy.ctypes.data
         self._p_aux = self.aux.ctypes.data
         self._flags = (ctypes.c_int * 4)()
         self._frozen = (ctypes.c_int * 10)()
@@ -259,7 +264,9 @@ class NativeCore:
         )
 
     def deriv(self, t, y, dy):
-        """dy/dt at (t, y) (contiguous float arrays) with the inputs in ``u``, in the modes of
-        ``set_mode``; the multipliers into ``lam_c``, lambda and the contact state into ``aux``."""
-        if self._deriv(self.h, t, y.ctypes.data, self._p_u, dy.ctypes.data, self._p_lc, self._p_aux):
+        """dy/dt at (t, y) into dy with the inputs in ``u``, in the modes of ``set_mode``; the
+        multipliers into ``lam_c``, lambda and the contact state into ``aux``."""
+        self.y_in[:] = y
+        if self._deriv(self.h, t, self._p_yin, self._p_u, self._p_dy, self._p_lc, self._p_aux):
             self._check(-1)
+        dy[:] = self.dy
