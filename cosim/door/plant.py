@@ -56,7 +56,10 @@ sub-step serve the next sub-step's first stage. Outputs are computed once per st
 Native core: on the paths it covers (fixed-step RK4, no hybrid events, free or welded grasp) the
 whole ``do_step`` -- the same stages, forces, latch logic, projection and outputs -- is one call
 into ``libplant_core.so`` (``plant_core.cpp``, bound by ``plant_core.py``), which agrees with this
-Python code to round-off; ``core_status`` says which path runs (docs/plant.md, "Native core").
+Python code to round-off. With hybrid events or the compliant grasp the core computes only
+``_deriv`` (``dr_deriv``: terms, contact kinematics, forces, KKT solve in the modes Python pushes
+when they change); event location, mode switching and anchor updates stay here. ``core_status``
+says which path runs (docs/plant.md, "Native core").
 """
 
 from __future__ import annotations

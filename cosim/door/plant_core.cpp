@@ -10,6 +10,12 @@
 // cheap to keep, so that both paths agree to round-off. Everything else (hybrid events, compliant
 // grasp, solve_ivp, grasp closing, the force sensor) stays in Python.
 //
+// For the hybrid and compliant paths, whose event location calls plant._deriv ~90 times per
+// step, dr_deriv is one state derivative in the current modes (the hybrid Coulomb terms with the
+// holds and slip directions, the compliant contact force with its friction cap and grip ramp,
+// the current constraint rows); Python pushes the modes (dr_set_mode) when they change and keeps
+// all of the event and mode logic.
+//
 // Plain C ABI for ctypes (cosim/door/plant_core.py); errors never cross it as exceptions: a
 // negative return and dr_error() give the message.
 #include <pinocchio/multibody.hpp>
