@@ -219,12 +219,9 @@ void accel(Core &c, double t, const double *y, const double *u, int latched, int
   pinocchio::forwardDynamics(c.model, c.data, c.Q, r.C, r.drift);
 }
 
-// dy/dt at (t, y) into dy; the terms of y are reused when cached (plant._deriv)
-void deriv(Core &c, double t, const double *y, const double *u, int latched, int welded, double *dy) {
-  ensure_terms(c, y, latched, welded);
-  accel(c, t, y, u, latched, welded);
-  c.cache_valid = false;  // the next stage moves y (and stage 1 recomputes unless it matches)
-  const double *a = c.data.ddq.data();
+// dy/dt from the state y and the accelerations a (10 Pinocchio velocity coordinates; a[1], the
+// lateral base speed, is not a state)
+void state_derivative(const double *y, const double *a, double *dy) {
   const double v = y[IV], th = y[ITH];
   dy[0] = v * std::cos(th);
   dy[1] = v * std::sin(th);
@@ -233,6 +230,14 @@ void deriv(Core &c, double t, const double *y, const double *u, int latched, int
   dy[10] = a[0];
   dy[11] = a[2];
   for (int i = 3; i < 10; ++i) dy[9 + i] = a[i];
+}
+
+// dy/dt at (t, y) into dy; the terms of y are reused when cached (plant._deriv)
+void deriv(Core &c, double t, const double *y, const double *u, int latched, int welded, double *dy) {
+  ensure_terms(c, y, latched, welded);
+  accel(c, t, y, u, latched, welded);
+  c.cache_valid = false;  // the next stage moves y (and stage 1 recomputes unless it matches)
+  state_derivative(y, c.data.ddq.data(), dy);
   if (latched) dy[17] = 0.0;  // a[8]: the frozen door
 }
 
@@ -465,15 +470,7 @@ void mode_deriv(Core &c, double t, const double *y, const double *u, double *dy,
   forces(c, t, y, u, md.latched, &md);
   if (md.grasped && !md.welded) contact_force(c, t, aux);
   pinocchio::forwardDynamics(c.model, c.data, c.Q, md.C, md.drift);
-  const double *a = c.data.ddq.data();
-  const double v = y[IV], th = y[ITH];
-  dy[0] = v * std::cos(th);
-  dy[1] = v * std::sin(th);
-  dy[2] = y[IW];
-  for (int i = 0; i < 7; ++i) dy[3 + i] = y[IQD + i];
-  dy[10] = a[0];
-  dy[11] = a[2];
-  for (int i = 3; i < 10; ++i) dy[9 + i] = a[i];
+  state_derivative(y, c.data.ddq.data(), dy);
   for (int r = 0; r < md.nfrozen; ++r)  // frozen accelerations are exactly 0 (a[1] is not in dy)
     if (md.frozen[r] >= 3) dy[9 + md.frozen[r]] = 0.0;
   const int nr = static_cast<int>(md.C.rows());
