@@ -41,7 +41,7 @@ def _record(stop: float, dest: pathlib.Path) -> pathlib.Path:
     import yaml
 
     import cosim
-    from cosim.results import read_signals
+    from cosim.results.store import read_signals
 
     [r] = cosim.run_scenario(
         str(ROOT / SCENARIO),

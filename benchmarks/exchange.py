@@ -31,9 +31,9 @@ import yaml
 from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
 
-from cosim.master import Master
-from cosim.scenario import load_scenario
-from cosim.system import build_system
+from cosim.execution.master import Master
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
 from cosim.testing import build_msd_fmu
 from cosim.testing.types_fmu import build_types_fmu
 

@@ -26,7 +26,7 @@ import yaml
 
 from cosim.api import run_variant
 from cosim.components import isolated
-from cosim.scenario import load_scenario
+from cosim.scenario.loader import load_scenario
 from cosim.testing import build_msd_fmu
 
 
@@ -53,7 +53,7 @@ def scenario(folder: Path, fmu: Path, n: int, steps: int, isolation: str, algori
 
 def timed(path: Path, out: Path) -> tuple[float, float]:
     """(stepping seconds, start-up seconds): the loop time is wall time minus initialization."""
-    from cosim.observers import Observer
+    from cosim.execution.observers import Observer
 
     class Clock(Observer):
         def step_complete(self, k, t, bus):

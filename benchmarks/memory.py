@@ -36,7 +36,7 @@ def n_maps() -> int:
 
 def measure(runs: int, warmup: int, isolation: str = "auto", folder: Path | None = None) -> dict:
     from cosim.api import run_variant
-    from cosim.scenario import load_scenario
+    from cosim.scenario.loader import load_scenario
     from cosim.testing import build_vdp_fmu
 
     tmp = Path(folder or tempfile.mkdtemp())

@@ -20,9 +20,9 @@ from pathlib import Path
 import fmpy
 import yaml
 
-from cosim.master import Master
-from cosim.scenario import load_scenario
-from cosim.system import build_system
+from cosim.execution.master import Master
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
 from cosim.testing.mefmu import build_me_fmu
 
 

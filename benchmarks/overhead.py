@@ -23,7 +23,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.api import run_variant
-from cosim.scenario import load_scenario
+from cosim.scenario.loader import load_scenario
 from cosim.testing import build_msd_fmu
 
 M1 = dict(m=1.0, k=1.0, c=0.1, x0=1.0, v0=0.0)

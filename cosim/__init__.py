@@ -19,7 +19,7 @@ _LAZY = {
     "load_scenario": ("cosim.scenario", "load_scenario"),
     "load_run": ("cosim.results", "load_run"),
     "open_system": ("cosim.interactive", "open_system"),
-    "Observer": ("cosim.observers", "Observer"),
+    "Observer": ("cosim.execution.observers", "Observer"),
     "load_results": ("cosim.results", "load_results"),
     "Results": ("cosim.results", "Results"),
     "ResultsFolder": ("cosim.results", "ResultsFolder"),

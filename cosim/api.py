@@ -8,15 +8,19 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .checks import check_system_memory
-from .errors import ScenarioError
-from .master import Master, Outcome
-from .observers import Observer
-from .outdir import REPORT_BYTES, check_output_folder, results_bytes
-from .results import Results, update_metrics
-from .run_files import RunFiles
-from .scenario import LoadedScenario, load_scenario
-from .system import System, build_system
+from cosim.checks import check_system_memory
+from cosim.errors import ScenarioError
+from cosim.execution.master import Master
+from cosim.execution.observers import Observer, Outcome
+from cosim.fmi.description import read_description
+from cosim.report import write_report
+from cosim.results.outdir import REPORT_BYTES, check_output_folder, results_bytes
+from cosim.results.run_files import RunFiles
+from cosim.results.store import Results, update_metrics, write_json
+from cosim.scenario.loader import load_scenario
+from cosim.scenario.schema import LoadedScenario
+from cosim.system.build import System, build_system
+from cosim.system.factory import isolation_default
 
 log = logging.getLogger("cosim")
 
@@ -83,7 +87,7 @@ def run_variant(
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
     it to check the scenario; otherwise it is built here. ``observers`` are called by the
-    master besides the recorder, the progress bar and the run's files (see ``cosim.observers``).
+    master besides the recorder, the progress bar and the run's files (see ``cosim.execution.observers``).
     """
     name = variant or "base"
     sc = loaded.get(variant)
@@ -91,7 +95,7 @@ def run_variant(
     if system is None:
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
-    files = RunFiles(Path(out) / name, loaded, variant, master.recorder)
+    files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely)
     master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
     results = files.results
@@ -108,7 +112,6 @@ def run_variant(
 
 
 def _add_warning(path: Path, meta: dict, warning: str) -> None:
-    from .results import write_json
 
     meta.setdefault("warnings", []).append(warning)
     write_json(path, meta)
@@ -146,7 +149,7 @@ def run_scenario(
     Results go to ``out`` (default ``results/<scenario name>/``); the comparative report
     is written to ``out/report.html`` afterwards, even when a run failed part-way.
     ``overrides`` (a partial scenario) applies on top of every variant and is recorded in
-    each run.json. ``observers`` watch every variant's run (see ``cosim.observers``).
+    each run.json. ``observers`` watch every variant's run (see ``cosim.execution.observers``).
     An ``.fmu`` file instead of a scenario runs that FMU on its own (see :func:`run_fmu`); a dict
     is a scenario built in code (``cosim.load_scenario(data, folder)`` resolves its paths
     elsewhere than the working directory). ``isolation`` ("none", "auto", "process") applies to
@@ -167,7 +170,6 @@ def run_scenario(
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
     names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
-    from .components.factory import isolation_default
 
     with isolation_default(isolation):
         systems = build_systems(loaded, names)  # fail on bad input before anything runs
@@ -217,10 +219,6 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
 
 def write_report_safely(out: Path) -> Path | None:
     """Write ``out/report.html``; a report problem is logged, never hides the results."""
-    try:
-        from .report import write_report
-    except ImportError:
-        return None
     try:
         return write_report(out)
     except Exception as exc:
@@ -305,8 +303,6 @@ def fmu_scenario(
     every output; return its path (it reruns with ``cosim run``)."""
     import yaml
 
-    from .components.fmu_description import read_description
-
     path = Path(fmu).resolve()
     md = read_description(path, where=str(fmu))
     name = _identifier(md.modelName)
@@ -338,7 +334,6 @@ def run_fmu(
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
     ``scenario.yaml`` and the report go to ``out`` (default ``results/<model name>/``)."""
-    from .components.fmu_description import read_description
 
     md = read_description(Path(fmu).resolve(), where=str(fmu))
     out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)

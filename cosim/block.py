@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .ports import BOOLEAN, REAL, canonical_type
+from cosim.ports import BOOLEAN, REAL, canonical_type
 
 
 class _PortDecl:

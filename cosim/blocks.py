@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .block import Block, Input, Output, Parameter
+from cosim.block import Block, Input, Output, Parameter
 
 
 class Constant(Block):

@@ -26,6 +26,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Protocol, TypeVar
 
+from cosim.errors import CosimError
+
 GROUP = "cosim.fmu_builders"
 log = logging.getLogger("cosim")
 
@@ -119,8 +121,6 @@ def build_fmus(
     chosen = list(known) if names is None else list(names)
     unknown = [n for n in chosen if n not in known]
     if unknown:
-        from .errors import CosimError
-
         raise CosimError(
             f"no FMU builder named {', '.join(map(repr, unknown))}; known: "
             f"{', '.join(sorted(known)) or 'none'}"

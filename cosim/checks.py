@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from .errors import ScenarioError
+from cosim.errors import ScenarioError
 
 #: more communication steps than this is refused (the recorder keeps one row per step)
 MAX_STEPS = 1_000_000_000

@@ -19,13 +19,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CosimError, ScenarioError
-from .master import Master, Outcome
-from .ports import split_element
-from .results import Results
-from .run_files import RunFiles
-from .scenario import LoadedScenario, load_scenario
-from .system import System, build_system
+from cosim.errors import ComponentError, CosimError, ScenarioError
+from cosim.execution.master import Master
+from cosim.execution.observers import Outcome
+from cosim.ports import split_element
+from cosim.results.run_files import RunFiles
+from cosim.results.store import Results
+from cosim.scenario.loader import load_scenario
+from cosim.scenario.schema import LoadedScenario
+from cosim.system.build import System, build_system
 
 
 class Simulation:
@@ -128,8 +130,6 @@ class Simulation:
         try:
             return fn(*args)
         except CosimError as exc:
-            from .errors import ComponentError
-
             if isinstance(exc, ComponentError):
                 self.master.fail(exc)
                 self.master.end()

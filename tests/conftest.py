@@ -74,7 +74,7 @@ def pytest_unconfigure(config):
     if _exit_status is not None and not hasattr(config, "workerinput"):
         sys.stdout.flush()
         sys.stderr.flush()
-        from cosim.components import fmu_cache
+        from cosim.fmi import cache as fmu_cache
 
         fmu_cache.cleanup()  # os._exit skips atexit
         os._exit(_exit_status)

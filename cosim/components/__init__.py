@@ -1,18 +1,12 @@
-"""Component adapters: one interface for FMUs and Python blocks, as the master sees them.
+"""Component adapters: one interface (``base.Component``) for FMUs and Python blocks, as the
+master sees them: ``fmu`` (co-simulation), ``fmu_me`` (Model Exchange, with ``solvers``),
+``isolated`` + ``fmu_host`` (an FMU in its own process), ``python`` (Python blocks), ``aliases``.
 
-``build_component`` (in ``factory``) also dispatches ``isolation: process`` to
-``isolated.IsolatedFmu``. Imported lazily, so the isolated-FMU host process
-(``fmu_host``) loads only the FMU adapter, not the scenario schema.
+Layer: imports the base layer (errors, ports, block, checks), ``cosim.runtime`` and
+``cosim.fmi``; never the scenario, the system or anything above. Which adapter a scenario's
+component gets is decided by ``cosim.system.factory``.
 """
 
-from .base import Component
+from cosim.components.base import Component
 
-__all__ = ["Component", "build_component"]
-
-
-def __getattr__(name):
-    if name == "build_component":
-        from .factory import build_component
-
-        return build_component
-    raise AttributeError(f"module 'cosim.components' has no attribute {name!r}")
+__all__ = ["Component"]

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..ports import BINARY, BOOLEAN, BUSES, FLOAT_BUS, INTEGER, OBJECT_BUS, REAL, STRING, WIDE_BUS, Port
+from cosim.ports import BINARY, BOOLEAN, BUSES, FLOAT_BUS, INTEGER, OBJECT_BUS, REAL, STRING, WIDE_BUS, Port
 
 TYPE_ORDER = {REAL: 0, INTEGER: 1, BOOLEAN: 2, STRING: 3, BINARY: 4}
 

@@ -28,11 +28,13 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
-from .. import breadcrumb as _bc
-from ..breadcrumb import CRUMB as _CRUMB
-from ..checks import value_problem
-from ..errors import ComponentError, FmuRefused, ScenarioError
-from ..ports import (
+from cosim.checks import value_problem
+from cosim.components.base import TYPE_ORDER, Component
+from cosim.components.embedded_python import forget_imports_from
+from cosim.errors import ComponentError, FmuRefused, ScenarioError
+from cosim.fmi import cache as fmu_cache
+from cosim.fmi.description import closest, fmu_interface, fmu_metadata, output_dependencies, read_description
+from cosim.ports import (
     BINARY,
     BOOLEAN,
     FLOAT_BUS,
@@ -44,10 +46,8 @@ from ..ports import (
     coerce_value,
     split_element,
 )
-from . import fmu_cache
-from .base import TYPE_ORDER, Component
-from .embedded_python import forget_imports_from
-from .fmu_description import closest, fmu_interface, fmu_metadata, output_dependencies, read_description
+from cosim.runtime import breadcrumb as _bc
+from cosim.runtime.breadcrumb import CRUMB as _CRUMB
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 

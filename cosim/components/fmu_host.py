@@ -22,6 +22,13 @@ import signal
 import struct
 import sys
 
+from cosim.components.aliases import apply_aliases
+from cosim.components.fmu import FmuComponent
+from cosim.components.isolated import CTRL_DT, CTRL_T, SPIN_S, pickled, spin_until_readable
+from cosim.errors import ComponentError, FmuRefused
+from cosim.fmi import cache as fmu_cache
+from cosim.runtime.breadcrumb import CRUMB
+
 
 def _die_with_parent(parent: int) -> None:
     try:
@@ -84,11 +91,6 @@ def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides
     import numpy as np
 
-    from ..breadcrumb import CRUMB
-    from ..errors import ComponentError
-    from .fmu import FmuComponent
-    from .isolated import CTRL_DT, CTRL_T, SPIN_S, pickled, spin_until_readable
-
     size = os.fstat(memfd).st_size
     mm = mmap.mmap(memfd, size, mmap.MAP_SHARED)
     page = mmap.PAGESIZE
@@ -126,7 +128,6 @@ def main() -> None:
         msg = str(exc)
         if exc.where and msg.startswith(f"{exc.where}: "):
             msg = msg[len(exc.where) + 2 :]
-        from ..errors import FmuRefused
 
         refused = isinstance(exc, FmuRefused)
         send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
@@ -166,8 +167,6 @@ def main() -> None:
             if op == "init":
                 comp = FmuComponent(msg["name"], msg["path"], msg["parameters"], msg["every"], msg["where"])
                 if msg.get("ports"):  # the same aliases as in the parent: the same layout
-                    from ..aliases import apply_aliases
-
                     apply_aliases(comp, msg["ports"], msg["where"])
                 n_in, n_out = msg["n_in"], msg["n_out"]
                 outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
@@ -207,8 +206,6 @@ def main() -> None:
             continue
         ok()
     try:
-        from . import fmu_cache
-
         fmu_cache.cleanup()
         logging.shutdown()
         sys.stdout.flush()

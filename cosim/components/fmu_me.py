@@ -2,7 +2,7 @@
 
 Same Component interface as :class:`cosim.components.fmu.FmuComponent` (ports from the
 model description, batched raw get/set calls on preallocated buffers), plus its own ODE
-solver (:mod:`cosim.solvers`: CVode by default, RK4 or Euler for deterministic runs).
+solver (:mod:`cosim.components.solvers`: CVode by default, RK4 or Euler for deterministic runs).
 
 Inside ``do_step(t, dt)``, as FMI 2.0 (sec. 3.1) and 3.0 (sec. 3.1) specify for an importer:
 
@@ -22,26 +22,25 @@ Inside ``do_step(t, dt)``, as FMI 2.0 (sec. 3.1) and 3.0 (sec. 3.1) specify for 
 from __future__ import annotations
 
 import ctypes
-import functools
 import logging
 import shutil
-import zipfile
 from ctypes import POINTER, byref, c_uint
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi2 import (
     FMU2Model,
 )
 from fmpy.fmi3 import FMU3Model, fmi3Boolean
 
-from ..errors import ComponentError, ScenarioError
-from ..ports import REAL, Port
-from ..solvers import SOLVERS, OdeCalls, SolverError, make_solver
-from .base import TYPE_ORDER, Component
-from .fmu_description import closest, fmu_metadata, fmu_ports
+from cosim.components.base import TYPE_ORDER, Component
+from cosim.components.fmu import FmuComponent
+from cosim.components.solvers import SOLVERS, OdeCalls, SolverError, make_solver
+from cosim.errors import ComponentError, ScenarioError
+from cosim.fmi.description import closest, fmu_metadata, fmu_ports, peek_description
+from cosim.ports import REAL, Port
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -64,22 +63,6 @@ _FMI3 = {
 }
 
 INTERFACES = ("co-simulation", "model-exchange")
-
-
-@functools.lru_cache(maxsize=64)
-def _read(filename: str, mtime_ns: int, size: int):
-    return read_model_description(filename, validate=False)
-
-
-def peek_description(path: Path):
-    """The model description of ``path``, or None if it cannot be read (the CS adapter reports why)."""
-    try:
-        if not path.exists() or not zipfile.is_zipfile(path):
-            return None
-        st = path.stat()
-        return _read(str(path.resolve()), st.st_mtime_ns, st.st_size)
-    except Exception:  # noqa: BLE001 -- malformed FMUs are reported by the CS adapter
-        return None
 
 
 def wants_model_exchange(path: Path, interface: str | None, where: str) -> bool:
@@ -261,7 +244,6 @@ class FmuMEComponent(Component):
             self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
         else:
             self.fmu = FMU2Model(**kwargs)
-            from .fmu import FmuComponent
 
             # the process-wide FMI 2 logger (fmpy's proxy keeps one): see fmu._dispatch_log
             cb = FmuComponent._fmi2_callbacks(self)  # type: ignore[arg-type]

@@ -41,11 +41,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import breadcrumb
-from ..errors import ComponentError, FmuRefused
-from ..ports import OBJECT_BUS, WIDE_BUS
-from .base import Component
-from .fmu import FmuComponent, show_event_value
+from cosim.components.base import Component
+from cosim.components.fmu import FmuComponent, show_event_value
+from cosim.errors import ComponentError, FmuRefused
+from cosim.ports import OBJECT_BUS, WIDE_BUS
+from cosim.runtime import breadcrumb
 
 PAGE = mmap.PAGESIZE
 CTRL_T, CTRL_DT = 8, 9  # float64 slots of page 0 (0..3 are the host's breadcrumb)

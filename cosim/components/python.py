@@ -12,12 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from ..block import Block
-from ..checks import describe
-from ..errors import ComponentError, ScenarioError
-from ..ports import Port
-from .base import Component
-from .fmu_description import closest
+from cosim.block import Block
+from cosim.checks import describe
+from cosim.components.base import Component
+from cosim.errors import ComponentError, ScenarioError
+from cosim.fmi.description import closest
+from cosim.ports import Port
 
 
 def load_class(spec: str, folder: Path, where: str) -> type[Block]:

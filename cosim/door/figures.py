@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from cosim.ports import match_signals
 from cosim.report.figures import Curve, FigureBlock, Panel, time_figure, with_unit, xy_figure
-from cosim.results import ResultsFolder
+from cosim.results.store import ResultsFolder
 
 PAPER_FORCE_N = 16.5  # contact force the paper's co-simulation settles at (Fig. 8c)
 

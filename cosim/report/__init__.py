@@ -20,8 +20,14 @@ import importlib
 import logging
 from pathlib import Path
 
+from cosim.report.decimate import pack_figure
+from cosim.report.figures import FigureBlock, plot_specs, repeats, spec_figure, text_columns, variant_colours
+from cosim.report.html import now_text, render_page
 from cosim.report.index import write_index
-from cosim.results import ResultsFolder, load_results
+from cosim.report.metrics_table import metric_rows
+from cosim.report.payload import plotly_payload
+from cosim.report.status import STATUS_WORD, folder_verdicts, overall
+from cosim.results.store import ResultsFolder, load_results
 
 __all__ = ["write_report", "write_index", "build_report", "load_results", "hook_figures"]
 
@@ -35,7 +41,6 @@ MIN_POINTS_PER_TRACE = 300
 
 def _summary(results: ResultsFolder, rows, generated: str, verdicts: dict) -> dict:
     """What the index reads: the scenario, the page's verdict, each variant's, the metrics."""
-    from cosim.report.status import STATUS_WORD, overall
 
     run = results.first_run
     level = overall(verdicts, results.problems)
@@ -85,7 +90,6 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
         module_name, _, func_name = str(spec).partition(":")
         hook = getattr(importlib.import_module(module_name), func_name)
         blocks = list(hook(results, colours))
-        from cosim.report.figures import FigureBlock
 
         wrong = [type(b).__name__ for b in blocks if not isinstance(b, FigureBlock)]
         if wrong:
@@ -99,12 +103,6 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
 
 def build_report(results: ResultsFolder) -> str:
     """The report page for loaded results, as a string."""
-    from cosim.report.decimate import pack_figure
-    from cosim.report.figures import plot_specs, repeats, spec_figure, text_columns, variant_colours
-    from cosim.report.html import now_text, render_page
-    from cosim.report.metrics_table import metric_rows
-    from cosim.report.payload import plotly_payload
-    from cosim.report.status import folder_verdicts
 
     colours = variant_colours(results)
     figures_title, extra = hook_figures(results, colours)

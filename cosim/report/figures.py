@@ -16,7 +16,7 @@ import numpy as np
 
 from cosim.ports import group_ports, match_signals
 from cosim.report.style import FONT, colour
-from cosim.results import Results, ResultsFolder
+from cosim.results.store import Results, ResultsFolder
 
 DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"]
 PHASE_FILLS = ["#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2", "#eeca3b"]

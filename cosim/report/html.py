@@ -15,9 +15,9 @@ from datetime import datetime, timezone
 from cosim.report import payload
 from cosim.report.figures import FigureBlock
 from cosim.report.metrics_table import MetricRow, format_value, relative_to_best
-from cosim.report.status import BAD, OK, WARN, Verdict, overall
+from cosim.report.status import BAD, OK, WARN, Verdict, folder_verdicts, overall
 from cosim.report.style import BASE_CSS
-from cosim.results import Results, ResultsFolder
+from cosim.results.store import Results, ResultsFolder
 
 CSS = (
     BASE_CSS
@@ -384,8 +384,6 @@ def render_page(
     (``extra``, under ``extra_title``), then the signal plots."""
     figures: list[dict] = []
     if verdicts is None:
-        from cosim.report.status import folder_verdicts
-
         verdicts = folder_verdicts(results)
     errors = {
         name: str(m["metrics_error"])

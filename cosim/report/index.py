@@ -13,6 +13,8 @@ import re
 from datetime import datetime
 from pathlib import Path
 
+from cosim.report.metrics_table import format_value
+from cosim.report.status import STATUS_WORD
 from cosim.report.style import BASE_CSS
 
 HEADLINE_METRICS = 4
@@ -37,7 +39,6 @@ def read_summary(report: Path) -> dict | None:
 
 def summary_level(summary: dict) -> tuple[str, str]:
     """(level, status word) of a report's summary; older summaries said completed / partial."""
-    from cosim.report.status import STATUS_WORD
 
     level = summary.get("level")
     if level not in STATUS_WORD:
@@ -58,7 +59,6 @@ def _when(report: Path, summary: dict) -> tuple[float, float]:
 
 
 def _fmt(value) -> str:
-    from cosim.report.metrics_table import format_value
 
     return format_value(value)
 

@@ -2,19 +2,12 @@
 
 ``run_sweep(path, out=None, workers=None, scheduler=None)`` expands a sweep file into runs
 (variant x grid point x sample), runs the ones not yet finished, and writes ``runs.parquet``,
-``runs.csv`` and ``report.html`` into the output folder. See ``SWEEP.md``.
+``runs.csv`` and ``report.html`` into the output folder. See ``docs/sweeps.md``.
+
+Layer: above ``cosim.api`` (a sweep runs scenarios through it); only ``cosim.cli`` imports it.
 """
 
+from cosim.sweep.run import SweepResult, run_sweep
+from cosim.sweep.spec import load_sweep
+
 __all__ = ["run_sweep", "load_sweep", "SweepResult"]
-
-
-def __getattr__(name):  # lazy: worker processes import cosim.sweep.worker only
-    if name in ("run_sweep", "SweepResult"):
-        from . import run
-
-        return getattr(run, name)
-    if name == "load_sweep":
-        from .spec import load_sweep
-
-        return load_sweep
-    raise AttributeError(name)

@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import CosimError
+from cosim.errors import CosimError
+from cosim.runtime import signals
+from cosim.sweep.run import run_sweep
 
 
 def run_sweep_command(args: argparse.Namespace) -> int:
     """0: every run completed; 1: some run failed; 2: bad input (raised); 128 + signal: interrupted
     (130 Ctrl-C, 143 SIGTERM)."""
-    from .run import run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers must be at least 1, got {args.workers}")
@@ -53,8 +54,6 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     if result.report is not None:
         print(f"report: {result.report}")
     if result.interrupted:
-        from .. import signals
-
         print(
             f"interrupted by {signals.name()}: run the same command again to resume "
             "(the runs in flight are rerun)",

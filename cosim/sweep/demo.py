@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..block import Block, Input, Output, Parameter
-from ..results import Results
+from cosim.block import Block, Input, Output, Parameter
+from cosim.results.store import Results
 
 
 class Reference(Block):

@@ -28,7 +28,9 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from .worker import run_one
+from cosim.errors import CosimError
+from cosim.runtime import signals
+from cosim.sweep.worker import run_one
 
 OnRow = Callable[[dict], None]
 
@@ -59,7 +61,6 @@ def _quiet_worker():
     import logging
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from .. import signals
 
     signals.install()
     try:
@@ -207,7 +208,6 @@ class DaskBackend:
         return f"Dask cluster {self.address}{n}"
 
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
-        from ..errors import CosimError
 
         try:
             from distributed import Client, as_completed

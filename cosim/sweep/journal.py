@@ -17,6 +17,9 @@ import os
 import time
 from pathlib import Path
 
+from cosim.errors import CosimError
+from cosim.results.run_files import describe_os_error
+
 FINAL = ("completed", "failed")
 #: columns that differ between two executions of the same runs (timing, placement)
 VOLATILE = ("wall_time_s", "run_time_s", "worker", "attempts", "finished_at")
@@ -71,8 +74,6 @@ class Journal:
     def append(self, row: dict) -> None:
         """One whole line, or nothing: a single ``write`` on an O_APPEND descriptor, cut back
         to the previous size if the disk fills part-way (so a journal never holds half a row)."""
-        from ..errors import CosimError
-        from ..run_files import describe_os_error
 
         row.setdefault("finished_at", time.strftime("%Y-%m-%dT%H:%M:%S"))
         line = (json.dumps(_clean(row)) + "\n").encode("utf-8")

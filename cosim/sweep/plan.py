@@ -21,10 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import MAX_SWEEP_RUNS, check_recording_memory
-from ..errors import ScenarioError
-from ..scenario import LoadedScenario, load_scenario, scenario_fingerprint
-from .spec import SCALED, Distribution, LoadedSweep, split_path
+from cosim.checks import MAX_SWEEP_RUNS, check_recording_memory
+from cosim.errors import ScenarioError
+from cosim.scenario.loader import load_scenario
+from cosim.scenario.schema import LoadedScenario, scenario_fingerprint
+from cosim.sweep.spec import SCALED, Distribution, LoadedSweep, split_path
+from cosim.system.build import build_system
 
 
 @dataclass
@@ -206,7 +208,6 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
 def check_plan(plan: Plan) -> None:
     """Build (without running) each variant with the first grid point's and first sample's
     overrides: unknown parameter names, wiring, FMU files -- before anything runs."""
-    from ..system import build_system
 
     seen = set()
     for run in plan.runs:

@@ -19,13 +19,14 @@ from itertools import combinations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..report.metrics_table import better_direction as _better_direction
-from ..report.metrics_table import finite_number
-from ..report.style import BASE_CSS, colour
-from .journal import FIXED, STATUS
+from cosim.api import write_report_safely
+from cosim.report.metrics_table import better_direction as _better_direction
+from cosim.report.metrics_table import finite_number
+from cosim.report.style import BASE_CSS, colour
+from cosim.sweep.journal import FIXED, STATUS
 
 if TYPE_CHECKING:
-    from .plan import Plan
+    from cosim.sweep.plan import Plan
 
 CSS = (
     BASE_CSS
@@ -285,7 +286,6 @@ def write_sweep_report(out: Path, plan: Plan, rows: list[dict], meta: dict) -> P
     )
 
     worst = worst_runs(rows, rank_by, meta, spec.report.worst)
-    from ..api import write_report_safely
 
     for r in worst[: spec.report.run_reports]:
         folder = out / "runs" / r["key"]

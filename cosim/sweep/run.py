@@ -8,12 +8,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..outdir import check_output_folder
-from ..results import write_json
-from .execute import DaskBackend, LocalBackend
-from .journal import FINAL, Journal, flatten, write_tables
-from .plan import Plan, Run, make_plan
-from .spec import load_sweep
+from cosim.results.outdir import check_output_folder
+from cosim.results.store import write_json
+from cosim.runtime import signals
+from cosim.sweep.execute import DaskBackend, LocalBackend
+from cosim.sweep.journal import FINAL, Journal, flatten, write_tables
+from cosim.sweep.plan import Plan, Run, make_plan
+from cosim.sweep.report import write_sweep_report
+from cosim.sweep.spec import load_sweep
 
 log = logging.getLogger("cosim.sweep")
 
@@ -154,8 +156,6 @@ def run_sweep(
 
     import signal as _signal
 
-    from .. import signals
-
     saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
     signals.reset()
     signals.install()  # SIGTERM / SIGHUP stop the sweep like Ctrl-C (workers stopped)
@@ -199,8 +199,6 @@ def finish(out: Path, plan: Plan, journal_rows: dict, meta: dict, report: bool =
     counts["missing"] = len(plan.runs) - len(rows)
     result = SweepResult(out, plan, rows, 0, 0, 0.0, "", counts=counts)
     if report:
-        from .report import write_sweep_report
-
         try:
             result.report = write_sweep_report(out, plan, rows, meta)
         except Exception as exc:  # a report problem never hides the results

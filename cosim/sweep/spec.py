@@ -36,10 +36,10 @@ from pydantic import (
     model_validator,
 )
 
-from ..checks import describe, real, safe_name_problem
-from ..errors import ScenarioError
-from ..scenario import bool_hint, cap_lines
-from ..yamlsource import YamlSource
+from cosim.checks import describe, real, safe_name_problem
+from cosim.errors import ScenarioError
+from cosim.scenario.schema import bool_hint, cap_lines
+from cosim.scenario.yamlsource import YamlSource
 
 _STRICT = ConfigDict(extra="forbid")
 

@@ -17,12 +17,17 @@ import threading
 import time
 from pathlib import Path
 
+from cosim.api import run_variant
+from cosim.components import isolated
+from cosim.results.run_files import describe_os_error, is_resource_error
+from cosim.runtime import signals
+from cosim.scenario.loader import load_scenario
+
 _CACHE: dict = {}
 _LOCK = threading.Lock()  # one run at a time per process (Dask workers may have threads)
 
 
 def _scenario(path: str, file_hash: str):
-    from ..scenario import load_scenario
 
     hit = _CACHE.get(path)
     if hit is None or hit.hash != file_hash:
@@ -45,8 +50,6 @@ def run_one(task: dict) -> dict:
 
 def _run(task: dict) -> dict:
     t0 = time.perf_counter()
-    from .. import signals
-    from ..components import isolated
 
     signals.reset()
     isolated.no_spare_cpu()
@@ -78,7 +81,6 @@ def _run(task: dict) -> dict:
             )
             + "\n"
         )
-        from ..api import run_variant
 
         loaded = _scenario(task["scenario"], task["scenario_hash"]).with_overrides(task["overrides"])
         result = run_variant(loaded, task["variant"], folder, progress=False)
@@ -101,8 +103,6 @@ def _run(task: dict) -> dict:
     except KeyboardInterrupt:
         row.update(status="interrupted", stop_reason="interrupted")
     except OSError as exc:
-        from ..run_files import describe_os_error, is_resource_error
-
         if is_resource_error(exc):
             msg = (
                 exc.strerror

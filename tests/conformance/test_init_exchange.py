@@ -13,7 +13,7 @@ from fmpy import simulate_fmu
 from cosim.api import check_scenario, run_scenario
 from cosim.components.fmu import FmuComponent
 from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
+from cosim.scenario.loader import load_scenario
 from cosim.testing.conf import build_feedthrough_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -116,7 +116,7 @@ def test_missing_dependencies_attribute_means_may_depend_on_all(tmp_path):
     # but only assumed, so a loop through it is broken there instead of refused
     from fmpy import read_model_description
 
-    from cosim.components.fmu_description import fmu_ports, output_dependencies
+    from cosim.fmi.description import fmu_ports, output_dependencies
     from cosim.testing.conf import model_description
 
     xml = re.sub(

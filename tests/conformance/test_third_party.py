@@ -68,7 +68,7 @@ def cosim_cli(*args, cwd=None):
     "name", ["HarmonicOscillator6D", "DrivingForce", "MobileCrane", "MobileCraneStraight"]
 )
 def test_inspect_lists_variables(name):  # reads modelDescription.xml only: nothing is loaded
-    from cosim.components.fmu_description import describe_fmu
+    from cosim.fmi.description import describe_fmu
 
     text = describe_fmu(crane_fmu(name))
     assert "FMI version:  2.0" in text and "PythonFMU" in text
@@ -94,7 +94,7 @@ def test_run_agrees_with_fmpy(name, inputs, outputs, tmp_path):
     path.write_text(yaml.safe_dump(data))
     proc = cosim_cli("run", path, "--out", tmp_path / "out", "--no-progress", "--no-report")
     assert proc.returncode == 0, proc.stderr
-    from cosim.results import load_run
+    from cosim.results.store import load_run
 
     res = load_run(tmp_path / "out" / "base")
     ref = fmpy_reference(

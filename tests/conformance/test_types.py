@@ -18,12 +18,12 @@ import pytest
 import yaml
 
 from cosim.api import run_scenario
-from cosim.cli import main
+from cosim.cli.main import main
 from cosim.errors import ScenarioError
 from cosim.ports import coerce_value, parse_start
-from cosim.results import load_run
-from cosim.scenario import load_scenario
-from cosim.system import build_system
+from cosim.results.store import load_run
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
 from cosim.testing.types_fmu import (
     FMI2_VARS,
     FMI3_VARS,
@@ -434,7 +434,7 @@ def test_only_connected_inputs_are_set_and_only_used_outputs_read(tmp_path, type
     a, b = system.component("a"), system.component("b")
     assert a.read_outputs == {"Float64_out", "String_out"} and b.read_outputs == {"Int64_out"}
     assert b.driven_inputs == {"Float64_in": {0}, "String_in": {0}}
-    from cosim.master import Master
+    from cosim.execution.master import Master
 
     m = Master(system, progress=False)
     assert m.run().status == "completed"
@@ -494,8 +494,8 @@ def test_report_is_written_for_string_and_int64_signals(tmp_path, types3_fmu):
 
 def test_typed_rows_can_be_written_in_chunks(tmp_path):
     """The streaming writer's path: Recorder.columns(a, b) + write_signals(..., append=True)."""
-    from cosim.recorder import Recorder
-    from cosim.results import read_columns, write_signals
+    from cosim.execution.recorder import Recorder
+    from cosim.results.store import read_columns, write_signals
 
     wide = np.array([2**62 + 3, -1], dtype=np.int64)
     obj = np.array(["x", b"\x00\xff"], dtype=object)

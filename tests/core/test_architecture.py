@@ -33,7 +33,7 @@ except SystemExit:
     pass
 code = main(["run", sys.argv[1], "--out", sys.argv[2], "--no-progress"])
 after_run = sorted(sys.modules)
-from cosim.components.fmu_description import read_description
+from cosim.fmi.description import read_description
 from cosim.errors import ScenarioError
 from pathlib import Path
 try:   # the hint for a missing FMU loads the builders, not their dependencies
@@ -131,7 +131,7 @@ def _toy_builder(out_dir, force: bool = False) -> list[Path]:
 
 def test_one_results_type_for_a_run_and_one_for_a_folder(tmp_path):
     from cosim.errors import CosimError
-    from cosim.results import Results, ResultsFolder, load_results, load_run, write_signals
+    from cosim.results.store import Results, ResultsFolder, load_results, load_run, write_signals
 
     folder = tmp_path / "out" / "base"
     folder.mkdir(parents=True)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cosim.api import run_scenario
-from cosim.cli import main
+from cosim.cli.main import main
 from cosim.testing import msd_exact
 
 from helpers import write_scenario
@@ -202,7 +202,7 @@ def test_fmi3_error_and_log_message_are_forwarded(tmp_path, fmus):
 
 
 def test_parse_assignment_reads_yaml_values_and_keeps_parameter_names_whole():
-    from cosim.scenario import parse_assignment
+    from cosim.scenario.schema import parse_assignment
 
     assert parse_assignment("time.stop=5") == {"time": {"stop": 5}}
     assert parse_assignment("components.plant.parameters.q0[1]=0.5") == {
@@ -244,7 +244,7 @@ def test_cli_set_overrides_every_variant_and_is_recorded(tmp_path, fmus, capsys)
 
 
 def cosim_load(folder):
-    from cosim.results import load_run
+    from cosim.results.store import load_run
 
     return load_run(folder)
 

@@ -17,7 +17,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from cosim.cli import main  # noqa: E402
+from cosim.cli.main import main  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 from cosim.sweep.plan import make_plan  # noqa: E402
 from cosim.sweep.spec import load_sweep  # noqa: E402
@@ -246,7 +246,8 @@ def test_random_yaml_document_as_sweep(folder, data):
 def test_random_set_override(folder, path, value):
     """``--set PATH=VALUE`` as ``cosim run`` applies it, up to building the systems."""
     from cosim.api import build_systems
-    from cosim.scenario import load_scenario, parse_assignment
+    from cosim.scenario.loader import load_scenario
+    from cosim.scenario.schema import parse_assignment
 
     (folder / "base.yaml").write_text(dump(SCENARIO))
     loaded = load_scenario(folder / "base.yaml")

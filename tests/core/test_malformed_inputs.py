@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
+from cosim.cli.main import main
 
 CORPUS = Path(__file__).parent / "corpus"
 SWEEPS = sorted(p for p in (CORPUS / "sweeps").glob("*.yaml") if not p.name.startswith("scenario_"))
@@ -221,12 +221,12 @@ def test_disk_full_before_the_run(good, tmp_path, capsys, monkeypatch):
 
 def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
     """ENOSPC in the middle of writing results: the run fails cleanly (exit 1), saying why."""
-    import cosim.run_files
+    import cosim.results.run_files
 
     def full(path, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(cosim.run_files, "write_signals", full)
+    monkeypatch.setattr(cosim.results.run_files, "write_signals", full)
     code = main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 1, err

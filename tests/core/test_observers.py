@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from cosim.algorithms import ALGORITHMS, Algorithm, GaussSeidel, Jacobi
 from cosim.api import run_scenario
-from cosim.master import Master
-from cosim.observers import Observer
-from cosim.scenario import load_scenario
-from cosim.system import build_system
+from cosim.execution.algorithms import ALGORITHMS, Algorithm, GaussSeidel, Jacobi
+from cosim.execution.master import Master
+from cosim.execution.observers import Observer
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
 
 from helpers import write_scenario
 

@@ -21,7 +21,7 @@ from cosim.door.controllers import ModelBased
 from cosim.door.metrics import compute
 from cosim.door.nominal import NominalModel
 from cosim.errors import ScenarioError
-from cosim.results import read_signals
+from cosim.results.store import read_signals
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SCEN = REPO / "scenarios"

@@ -8,7 +8,7 @@ import yaml
 
 from cosim.api import run_scenario
 from cosim.door.thirdparty import build_thirdparty_plant
-from cosim.results import read_signals
+from cosim.results.store import read_signals
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SCEN = REPO / "scenarios"

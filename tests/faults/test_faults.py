@@ -346,7 +346,7 @@ def test_sigkill_leaves_readable_results(tmp_path, faulty_fmu):
 
 
 def test_leak_is_warned_and_results_are_on_disk(tmp_path, faulty_fmu, monkeypatch, caplog):
-    from cosim import run_files
+    from cosim.results import run_files
 
     monkeypatch.setattr(run_files, "MEMORY_WARN_MB", 40.0)
     # 40 MB blocks: above glibc's largest mmap threshold, so fresh pages even in a long session

@@ -72,7 +72,7 @@ def test_journal_line_is_whole_or_absent(tmp_path, monkeypatch):
 
 
 def test_resource_failure_of_a_run_is_retried_on_resume(tmp_path, faulty_fmu, monkeypatch):
-    from cosim import run_files
+    from cosim.results import run_files
     from cosim.sweep.journal import FINAL
     from cosim.sweep.worker import run_one
 
@@ -86,7 +86,7 @@ def test_resource_failure_of_a_run_is_retried_on_resume(tmp_path, faulty_fmu, mo
         return real(path, *args)
 
     monkeypatch.setattr(run_files, "write_signals", full)
-    from cosim.scenario import load_scenario
+    from cosim.scenario.loader import load_scenario
 
     loaded = load_scenario(path)
     task = {
@@ -150,7 +150,8 @@ def test_sigterm_on_a_sweep_stops_its_workers(tmp_path, faulty_fmu):
 def test_disk_full_in_a_background_flush(tmp_path, faulty_fmu, monkeypatch, capsys):
     """The periodic flush writes on a background thread: its ENOSPC still fails the run cleanly
     (exit 1, the reason said once) and the chunks written before stay whole rows."""
-    from cosim import cli, run_files
+    from cosim.cli import main as cli
+    from cosim.results import run_files
 
     monkeypatch.setattr(run_files, "FLUSH_S", 0.05)
     real, parts = run_files.write_signals, []

@@ -7,8 +7,8 @@ from me_helpers import write_scenario
 
 import cosim
 from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
-from cosim.system import build_system
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
 
 STOP, STEP = 3.0, 0.01
 OUT = {"vdp": ["x0", "x1"], "ball": ["h", "v"], "stair": ["x", "s"]}
@@ -69,7 +69,7 @@ def test_bouncing_ball_event_times(tmp_path, me_fmus, fmi):
     system = build_system(load_scenario(sc))
     comp = system.component("m")
     assert type(comp).__name__ == "FmuMEComponent"  # ME only: chosen without asking
-    from cosim.master import Master
+    from cosim.execution.master import Master
 
     assert Master(system, progress=False).run().status == "completed"
     ref = _fmpy(fmu, 1e-10, record_events=True)

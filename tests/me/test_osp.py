@@ -8,7 +8,7 @@ from me_helpers import write_scenario
 
 import cosim
 from cosim.errors import ScenarioError
-from cosim.ssp import read_ssp
+from cosim.scenario.loader import read_ssp
 
 OSP = """<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
    <StartTime>0.0</StartTime>

@@ -11,8 +11,7 @@ from me_helpers import write_scenario
 
 import cosim
 from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
-from cosim.ssp import read_ssp
+from cosim.scenario.loader import load_scenario, read_ssp
 
 SSD = """<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"

@@ -6,9 +6,9 @@ from me_helpers import write_scenario
 
 import cosim
 from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
-from cosim.system import build_system
-from cosim.transforms import parse_unit, unit_conversion
+from cosim.scenario.loader import load_scenario
+from cosim.system.build import build_system
+from cosim.units import parse_unit, unit_conversion
 
 
 def _scenario(tmp_path, components, connections, **extra):

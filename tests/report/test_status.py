@@ -13,7 +13,7 @@ from cosim.report import build_report, load_results, write_index, write_report
 from cosim.report.index import read_summary
 from cosim.report.payload import embedded_figures
 from cosim.report.status import BAD, OK, WARN, classify
-from cosim.results import Results, ResultsFolder
+from cosim.results.store import Results, ResultsFolder
 
 from _synthetic import write_small_run
 
@@ -162,7 +162,7 @@ def test_cli_summary_uses_the_same_verdicts(tmp_path, capsys, monkeypatch):
     from types import SimpleNamespace
 
     import cosim.api
-    from cosim import cli
+    from cosim.cli import main as cli
 
     res = Results(
         np.array([0.0, 1.0]),

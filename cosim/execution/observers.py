@@ -18,14 +18,27 @@ and override what you need.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from .errors import ComponentError
-    from .master import Outcome
-    from .system import System
+    from cosim.errors import ComponentError
+    from cosim.system.build import System
+
+
+@dataclass
+class Outcome:
+    """How a run ended."""
+
+    status: str  # "completed" | "failed" | "interrupted"
+    stop_reason: str  # "reached stop time", "stopped by the FMU at t = ..." (completed early), ...
+    steps: int  # communication steps completed
+    stopped_at: float  # simulated time reached
+    wall_time_s: float
+    error_where: str | None = None
+    refused: bool = False  # failed because a component cannot run here (bad input: exit 2)
 
 
 class Observer:

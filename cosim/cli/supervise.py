@@ -6,8 +6,8 @@ API) starts the real run as a child, ``python -m cosim.cli run ...`` with the sa
 arguments, and waits for it:
 
 * The child keeps the FMI call in progress (component, call, simulation time) in a small
-  file-backed shared-memory block (``cosim.breadcrumb``) and streams its results to disk
-  (``cosim.run_files``). When the child dies without saying it finished normally, the parent
+  file-backed shared-memory block (``cosim.runtime.breadcrumb``) and streams its results to disk
+  (``cosim.results.run_files``). When the child dies without saying it finished normally, the parent
   reads the breadcrumb, marks the variant's ``run.json`` as failed with a message naming the
   component, the FMI call, the time and the signal or exit code, writes the report from what
   was flushed, runs the variants that were still to come (each in a fresh child) and exits 1.
@@ -35,7 +35,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import breadcrumb
+from cosim.api import write_report_safely
+from cosim.results.store import write_json
+from cosim.runtime import breadcrumb
+from cosim.scenario.loader import load_scenario
 
 GRACE_S = float(os.environ.get("COSIM_GRACE_S", "10"))
 CHILD_ENV = "COSIM_SUPERVISED"
@@ -122,8 +125,6 @@ def _mark(folder: Path, status: str, reason: str, where: str | None) -> dict | N
     if stopped is not None and tm.get("step"):
         meta["steps"] = int(round((stopped - tm.get("start", 0.0)) / tm["step"]))
     try:
-        from .results import write_json
-
         tmp = folder / ".run.json.tmp"
         write_json(tmp, meta)
         os.replace(tmp, path)
@@ -140,7 +141,6 @@ def _variants_after(argv: list[str], variant: str | None) -> list[str]:
         return []
     try:
         i = argv.index("run")
-        from .scenario import load_scenario
 
         names = list(load_scenario(argv[i + 1]).variants)
     except Exception:
@@ -203,7 +203,6 @@ def run_supervised(argv: list[str]) -> int:
                     f"{detail}\n  results up to the failure written to {folder}",
                     file=sys.stderr,
                 )
-                from .api import write_report_safely
 
                 out = Path(folder).parent
                 if "--no-report" not in args:

@@ -9,7 +9,7 @@ writing of the results that follows. ``received`` is the first signal number, an
 A Python signal handler runs only between bytecodes of the main thread: while native code
 (an FMU's ``doStep``) hangs, no handler runs. ``cosim run`` therefore supervises its run from
 a parent process that forwards the signal and, if the child does not stop within a grace
-period, kills it and records the run as interrupted (see ``cosim.supervise``).
+period, kills it and records the run as interrupted (see ``cosim.cli.supervise``).
 """
 
 from __future__ import annotations

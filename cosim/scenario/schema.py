@@ -28,9 +28,9 @@ from pydantic import (
     model_validator,
 )
 
-from .checks import MAX_STEPS, real, safe_name_problem
-from .errors import ScenarioError
-from .yamlsource import YamlSource, load_yaml
+from cosim.checks import MAX_STEPS, real, safe_name_problem
+from cosim.errors import ScenarioError
+from cosim.scenario.yamlsource import YamlSource, load_yaml
 
 _STRICT = ConfigDict(extra="forbid")
 NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
@@ -426,45 +426,6 @@ class DataSource:
     def where(self, path) -> str:
         keys = ".".join(str(k) for k in path)
         return f"scenario dict{' at ' + keys if keys else ''}"
-
-
-def load_scenario(path: str | Path | dict, folder: str | Path = ".") -> LoadedScenario:
-    """Read, validate and merge a scenario file (or a scenario dict, whose relative paths are
-    resolved against ``folder``); raise ScenarioError with file:line on problems."""
-    if isinstance(path, dict):
-        source: YamlSource | DataSource = DataSource(path, folder)
-    else:
-        from .osp import is_osp
-
-        if Path(path).suffix.lower() in (".ssp", ".ssd") or is_osp(Path(path)):  # SSP / OSP alone
-            from .ssp import load_ssp_scenario
-
-            return load_ssp_scenario(path)
-        source = YamlSource(Path(path))
-    data = source.data
-    if not isinstance(data, dict):
-        raise ScenarioError(
-            "a scenario must be a YAML mapping (name:, time:, components:, ...)", where=str(source.path)
-        )
-    if data.get("ssp"):  # import an SSP's system, YAML on top
-        from .ssp import merge_into_scenario
-
-        source.data = data = merge_into_scenario(data, source.path.parent)
-    try:
-        base = Scenario.model_validate(data)
-    except ValidationError as exc:
-        raise ScenarioError(_format_errors(exc, source)) from None
-    variants = {}
-    base_data = {k: v for k, v in data.items() if k != "variants"}
-    for name, override in base.variants.items():
-        merged = deep_merge(base_data, override)
-        try:
-            variants[name] = Scenario.model_validate(merged)
-        except ValidationError as exc:
-            raise ScenarioError(
-                f"in variant {name!r}:\n" + _format_errors(exc, source, ("variants", name))
-            ) from None
-    return LoadedScenario(source, base, variants)
 
 
 def parse_assignment(text: str) -> dict:

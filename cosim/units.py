@@ -1,18 +1,11 @@
-"""Connection transforms: linear factor/offset (SSP's LinearTransformation) and unit conversion.
+"""Units: SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) with a factor and offset.
 
-A connection ``{from: a.x, to: b.u, factor: 2.0, offset: 1.0}`` delivers
-``u = factor * x' + offset``, where ``x'`` is ``x`` converted to ``b.u``'s unit when both
-ends declare units that differ (``unit_conversion: false`` turns that off). Units are
-compared through their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) with a factor
-and offset: an FMU's ``<UnitDefinitions>`` when it defines the unit, else the table below
-(SI prefixes, common derived and non-SI units). Units of different dimensions are refused
-with a message naming both; a unit that cannot be interpreted, and a dimensionless end
-(``"1"``, which many exporters write for "no unit"), are left alone.
+A unit is an FMU's ``<UnitDefinitions>`` entry when it defines it, else the table below (SI
+prefixes, common derived and non-SI units). Units of different dimensions are refused with a
+message naming both; a unit that cannot be interpreted, and a dimensionless end (``"1"``,
+which many exporters write for "no unit"), are left alone.
 
-Nothing changes on the common path: a connection without a transform stays a plain
-``np.take`` into the input buffer. For a component with transformed inputs, index, factor
-and offset arrays are precomputed at build time and applied to its input buffer after the
-take (``push_inputs`` and ``start`` are wrapped once, per component).
+Base layer: imports only ``cosim.errors``; the SSP reader and the connection transforms use it.
 """
 
 from __future__ import annotations
@@ -23,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ScenarioError
+from cosim.errors import ScenarioError
 
-log = logging.getLogger("cosim.transforms")
+log = logging.getLogger("cosim.units")
 
-_DIMS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+DIMS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 @dataclass(frozen=True)
@@ -46,7 +39,7 @@ class Unit:
 
 
 def _u(factor=1.0, offset=0.0, **exps) -> Unit:
-    return Unit(tuple(exps.get(d, 0) for d in _DIMS), factor, offset)
+    return Unit(tuple(exps.get(d, 0) for d in DIMS), factor, offset)
 
 
 ONE = _u()
@@ -177,14 +170,14 @@ def parse_unit(text: str) -> Unit | None:
     return result
 
 
-def _unit_of(component, name: str) -> Unit | None:
+def unit_of(component, name: str) -> Unit | None:
     """A component's unit ``name``: its FMU's unit definition if it has one, else the table."""
     md = getattr(component, "md", None)
     for u in getattr(md, "unitDefinitions", None) or []:
         if u.name == name and u.baseUnit is not None:
             b = u.baseUnit
             return Unit(
-                tuple(int(getattr(b, d) or 0) for d in _DIMS), float(b.factor or 1.0), float(b.offset or 0.0)
+                tuple(int(getattr(b, d) or 0) for d in DIMS), float(b.factor or 1.0), float(b.offset or 0.0)
             )
     return parse_unit(name)
 
@@ -193,7 +186,7 @@ def unit_conversion(src_comp, src_unit: str, dst_comp, dst_unit: str, where: str
     """(factor, offset) taking a value in ``src_unit`` to ``dst_unit``; identity when unknown or equal."""
     if not src_unit or not dst_unit or src_unit == dst_unit:
         return 1.0, 0.0
-    a, b = _unit_of(src_comp, src_unit), _unit_of(dst_comp, dst_unit)
+    a, b = unit_of(src_comp, src_unit), unit_of(dst_comp, dst_unit)
     if a is None or b is None:
         log.debug("no conversion %s -> %s (unit not known)", src_unit, dst_unit)
         return 1.0, 0.0
@@ -210,57 +203,4 @@ def unit_conversion(src_comp, src_unit: str, dst_comp, dst_unit: str, where: str
 
 
 def _dims_text(u: Unit) -> str:
-    return ".".join(f"{d}{e if e != 1 else ''}" for d, e in zip(_DIMS, u.dims) if e) or "1"
-
-
-def connection_transform(conn) -> tuple[float, float]:
-    """Effective (factor, offset) of a connection: its linear transform after unit conversion."""
-    f, o = 1.0, 0.0
-    if getattr(conn, "unit_conversion", True):
-        f, o = unit_conversion(
-            conn.src.component, conn.src.port.unit, conn.dst.component, conn.dst.port.unit, conn.where
-        )
-    F, O = getattr(conn, "factor", 1.0), getattr(conn, "offset", 0.0)
-    return F * f, F * o + O
-
-
-def install(system) -> None:
-    """Apply every non-identity transform to its target's input buffer after each gather."""
-    per: dict[str, list] = {}
-    for conn in system.connections:
-        f, o = connection_transform(conn)
-        if f == 1.0 and o == 0.0:
-            continue
-        if conn.dst.port.dtype != "Real":
-            raise ScenarioError(
-                f"{conn.src.text} -> {conn.dst.text}: a factor, offset or unit conversion "
-                f"needs Real ports; {conn.dst.text} is {conn.dst.port.dtype}",
-                where=conn.where,
-            )
-        comp = conn.dst.component
-        base = comp.in_offsets[conn.dst.port.name]
-        for pos in conn.dst.offsets(base):
-            per.setdefault(comp.name, []).append((pos, f, o))
-    for name, items in per.items():
-        comp = system.component(name)
-        idx = np.array([p for p, _, _ in items], dtype=np.intp)
-        fac = np.array([f for _, f, _ in items])
-        off = np.array([o for _, _, o in items])
-        _wrap(comp, idx, fac, off)
-        comp.input_transforms = list(zip(idx.tolist(), fac.tolist(), off.tolist()))
-
-
-def _wrap(comp, idx, fac, off) -> None:
-    buf = comp.in_buf
-    push, start = comp.push_inputs, comp.start
-
-    def push_inputs():
-        buf[idx] = buf[idx] * fac + off
-        push()
-
-    def start_(t0):
-        buf[idx] = buf[idx] * fac + off
-        start(t0)
-
-    comp.push_inputs = push_inputs
-    comp.start = start_
+    return ".".join(f"{d}{e if e != 1 else ''}" for d, e in zip(DIMS, u.dims) if e) or "1"

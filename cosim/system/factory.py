@@ -6,10 +6,14 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from ..scenario import ComponentSpec, LoadedScenario
-from .base import Component
-from .fmu import FmuComponent
-from .python import PythonComponent
+from cosim.components.aliases import alias_parameters, apply_aliases
+from cosim.components.base import Component
+from cosim.components.fmu import FmuComponent
+from cosim.components.fmu_me import FmuMEComponent, wants_model_exchange
+from cosim.components.isolated import IsolatedFmu
+from cosim.components.python import PythonComponent
+from cosim.errors import ScenarioError
+from cosim.scenario.schema import ComponentSpec, LoadedScenario
 
 ISOLATION_MODES = ("none", "auto", "process")
 #: the isolation of FMUs without an ``isolation:`` key (``cosim run --isolate``: "process";
@@ -36,26 +40,18 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
     isolation = spec.isolation or DEFAULT_ISOLATION or os.environ.get("COSIM_ISOLATION", "auto")
     parameters = spec.parameters
     if spec.ports:
-        from ..aliases import alias_parameters
-
         parameters = alias_parameters(spec.ports, parameters)
     comp: Component
     if spec.fmu is not None:
-        from .fmu_me import FmuMEComponent, wants_model_exchange
-
         path = loaded.resolve(spec.fmu)
         wants_me = wants_model_exchange(path, spec.interface, where)
         if not wants_me and (spec.solver or spec.tolerance or spec.solver_step):
-            from ..errors import ScenarioError
-
             raise ScenarioError(
                 f"{path.name} runs as co-simulation; solver/tolerance/solver_step "
                 "need interface: model-exchange",
                 where=where,
             )
         if wants_me and spec.isolation == "process":
-            from ..errors import ScenarioError
-
             raise ScenarioError(
                 f"isolation: process is not available for Model Exchange ({path.name} is "
                 "integrated by cosim's solver in this process); use interface: co-simulation "
@@ -79,8 +75,6 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
             # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
             # segfaults, their library cannot be unloaded and leaks per instance
             if isolation == "process" or (isolation == "auto" and not fmu._may_unload()):
-                from .isolated import IsolatedFmu
-
                 comp = IsolatedFmu(
                     name,
                     fmu.path,
@@ -95,7 +89,5 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
         assert spec.python is not None  # the schema demands exactly one of fmu / python
         comp = PythonComponent(name, spec.python, loaded.folder, parameters, spec.every, where)
     if spec.ports:
-        from ..aliases import apply_aliases
-
         apply_aliases(comp, spec.ports, where)
     return comp

@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .observers import Observer
-from .ports import FLOAT_BUS, OBJECT_BUS, TYPES, WIDE_BUS
+from cosim.execution.observers import Observer
+from cosim.ports import FLOAT_BUS, OBJECT_BUS, TYPES, WIDE_BUS
 
 if TYPE_CHECKING:
-    from .system import System
+    from cosim.system.build import System
 
 
 def column_dtype(type_name: str):

@@ -32,51 +32,16 @@ import shutil
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
-from .errors import ScenarioError
+from cosim.fmi.description import peek_description
+from cosim.scenario.xml import NS, SspError, _float, _parse, _where
+from cosim.units import DIMS, Unit, parse_unit, unit_of
 
 if TYPE_CHECKING:
-    from .yamlsource import YamlSource
+    pass
 
-NS = {
-    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
-    "ssb": "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary",
-}
 _TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
-
-
-class SspError(ScenarioError):
-    """A problem in an SSP file, with the file, line and element."""
-
-
-def _where(file: str, el) -> str:
-    tag = el.tag.split("}")[-1] if isinstance(el.tag, str) else "?"
-    name = el.get("name")
-    label = f"<{tag}{f' name={name!r}' if name else ''}>"
-    return f"{file}:{el.sourceline} {label}"
-
-
-def _parse(data: bytes, file: str):
-    from lxml import etree
-
-    try:
-        return etree.fromstring(data, parser=etree.XMLParser(remove_comments=True, resolve_entities=False))
-    except etree.XMLSyntaxError as exc:
-        raise SspError(f"not well-formed XML: {exc.msg}", where=f"{file}:{exc.lineno}") from None
-
-
-def _float(el, attr, file, default=None):
-    text = el.get(attr)
-    if text is None:
-        return default
-    try:
-        return float(text)
-    except ValueError:
-        raise SspError(f"attribute {attr}={text!r} is not a number", where=_where(file, el)) from None
 
 
 class _Archive:
@@ -130,14 +95,13 @@ class _Archive:
 
 
 def _units(root, file) -> dict:
-    from .transforms import _DIMS, Unit
 
     units = {}
     for u in root.findall("ssd:Units/ssc:Unit", NS):
         b = u.find("ssc:BaseUnit", NS)
         if b is None:
             raise SspError("a unit needs a ssc:BaseUnit", where=_where(file, u))
-        dims = tuple(int(b.get(d, 0)) for d in _DIMS)
+        dims = tuple(int(b.get(d, 0)) for d in DIMS)
         units[u.get("name")] = Unit(dims, _float(b, "factor", file, 1.0), _float(b, "offset", file, 0.0))
     return units
 
@@ -307,7 +271,6 @@ class SspReader:
             spec["interface"] = "model-exchange"
         elif impl == "CoSimulation":
             spec["interface"] = "co-simulation"
-        from .components.fmu_me import peek_description
 
         md = peek_description(fmu)
         self.meta[name] = (md, w)
@@ -338,7 +301,6 @@ class SspReader:
         return f * value + o
 
     def _conversion(self, src_unit, dst_unit, md_dst, where, md_src=None):
-        from .transforms import _unit_of, parse_unit
 
         class _Holder:  # unit lookup: SSD definitions first, then the FMU's, then the table
             pass
@@ -348,7 +310,7 @@ class SspReader:
                 return self.units[name]
             h = _Holder()
             h.md = md
-            return _unit_of(h, name) if md is not None else parse_unit(name)
+            return unit_of(h, name) if md is not None else parse_unit(name)
 
         a, b = unit(src_unit, md_src), unit(dst_unit, md_dst)
         if a is None or b is None:
@@ -461,78 +423,3 @@ class SspReader:
         if offset != 0.0:
             conn["offset"] = offset
         self.connections.append(conn if len(conn) > 2 else f"{conn['from']} -> {conn['to']}")
-
-
-def read_ssp(path) -> dict:
-    """The SSP's system as a partial scenario dict (see the module docstring).
-
-    An OSP system structure file (``OspSystemStructure.xml``) is read the same way (cosim/osp.py).
-    """
-    from .osp import is_osp, read_osp
-
-    if is_osp(Path(path)):
-        return read_osp(path)
-    return SspReader(Path(path)).read()
-
-
-def merge_into_scenario(data: dict, folder: Path) -> dict:
-    """A scenario dict with ``ssp:`` -> the SSP's system with the YAML merged on top."""
-    from .scenario import deep_merge
-
-    ref = Path(data["ssp"]).expanduser()
-    ssp = read_ssp(ref if ref.is_absolute() else folder / ref)
-    merged = dict(data)
-    merged["components"] = deep_merge(ssp["components"], data.get("components") or {})
-    merged["connections"] = list(ssp["connections"]) + list(data.get("connections") or [])
-    merged["time"] = deep_merge(ssp["time"], data.get("time") or {})
-    merged.setdefault("name", ssp["name"])
-    if not merged.get("description"):
-        merged["description"] = ssp["description"]
-    return merged
-
-
-def load_ssp_scenario(path, step: float | None = None):
-    """``cosim run system.ssp``: a LoadedScenario running the SSP alone on its default experiment."""
-    from pydantic import ValidationError
-
-    from .scenario import LoadedScenario, Scenario, _format_errors
-
-    path = Path(path)
-    ssp = read_ssp(path)
-    data = {
-        "name": ssp["name"],
-        "description": ssp["description"],
-        "ssp": str(path.resolve()),
-        "time": dict(ssp["time"]),
-    }
-    if step is not None:
-        data["time"]["step"] = step
-    ssp_source = _SspSource(path, data)
-    ssp_source.data = merge_into_scenario(data, path.parent)
-    # _SspSource duck-types YamlSource (path, data, where); it is not a subclass
-    source = cast("YamlSource", ssp_source)
-    try:
-        base = Scenario.model_validate(ssp_source.data)
-    except ValidationError as exc:
-        raise ScenarioError(_format_errors(exc, source)) from None
-    return LoadedScenario(source, base, {})
-
-
-class _SspSource:
-    """Stands in for a YamlSource when the scenario is an SSP file itself."""
-
-    def __init__(self, path: Path, data: dict):
-        import yaml
-
-        self.path = Path(path)
-        self.text = (
-            yaml.safe_dump(data, sort_keys=False)
-            + f"# {hashlib.sha256(self.path.read_bytes()).hexdigest()}\n"
-        )
-        self.data = data
-
-    def line(self, path):
-        return None
-
-    def where(self, path) -> str:
-        return str(self.path)

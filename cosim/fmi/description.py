@@ -14,8 +14,9 @@ from typing import Any
 
 from fmpy import read_model_description
 
-from ..errors import ScenarioError
-from ..ports import TYPES, Port, parse_start, split_element
+from cosim.builders import built_file_names
+from cosim.errors import ScenarioError
+from cosim.ports import TYPES, Port, parse_start, split_element
 
 #: every variable type cosim carries (see cosim.ports.TYPES for the bus each one travels on)
 SUPPORTED_TYPES = set(TYPES)
@@ -38,8 +39,6 @@ def read_description(
     reuse the same parsed description.
     """
     if not path.exists():
-        from ..builders import built_file_names  # only on this error path: loads the builders
-
         hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
         raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
     stat = path.stat()
@@ -495,3 +494,19 @@ def describe_fmu(path: Path) -> str:
         for n in iface.not_carried:
             lines.append(f"    {n.name}: {n.type} {n.causality} -- {n.reason}")
     return "\n".join(lines)
+
+
+@functools.lru_cache(maxsize=64)
+def _peek(filename: str, mtime_ns: int, size: int):
+    return read_model_description(filename, validate=False)
+
+
+def peek_description(path: Path):
+    """The model description of ``path``, or None if it cannot be read (the CS adapter reports why)."""
+    try:
+        if not path.exists() or not zipfile.is_zipfile(path):
+            return None
+        st = path.stat()
+        return _peek(str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except Exception:  # noqa: BLE001 -- malformed FMUs are reported by the CS adapter
+        return None

@@ -14,8 +14,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .checks import size_text
-from .errors import CosimError
+from cosim.checks import size_text
+from cosim.errors import CosimError
 
 
 class OutputError(CosimError):

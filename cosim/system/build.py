@@ -14,16 +14,18 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from .checks import value_problem
-from .components import Component, build_component
-from .components.fmu_description import closest
-from .errors import ScenarioError
-from .ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_problem, split_element
-from .scenario import CONNECTION, ConnectionSpec, LoadedScenario, Scenario
+from cosim.checks import value_problem
+from cosim.components import Component
+from cosim.system.factory import build_component
+from cosim.errors import ScenarioError
+from cosim.fmi.description import closest
+from cosim.ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_problem, split_element
+from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario, Scenario
+from cosim.system.transforms import install as install_transforms
 
 if TYPE_CHECKING:
-    from .components.fmu import FmuComponent
-    from .components.isolated import IsolatedFmu
+    from cosim.components.fmu import FmuComponent
+    from cosim.components.isolated import IsolatedFmu
 
 
 @dataclass
@@ -614,7 +616,6 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         not_carried=not_carried,
         warnings=warnings,
     )
-    from .transforms import install as install_transforms
 
     install_transforms(system)
     return system

@@ -23,10 +23,11 @@ import math
 import re
 from pathlib import Path
 
-from .ssp import SspError, _parse, _where
+from cosim.fmi.description import peek_description
+from cosim.scenario.xml import SspError, _parse, _where
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
-log = logging.getLogger("cosim.osp")
+log = logging.getLogger("cosim.scenario.osp")
 
 
 def is_osp(path: Path) -> bool:
@@ -87,7 +88,6 @@ def read_osp(path) -> dict:
             file,
             (algo.text or "").strip(),
         )
-    from .components.fmu_me import peek_description
 
     components, mds, steps = {}, {}, {}
     sims = _child(root, "Simulators")

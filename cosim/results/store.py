@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import CosimError
-from .ports import split_element
+from cosim.errors import CosimError
+from cosim.ports import split_element
+from cosim.execution.recorder import column_dtype
 
 
 def _typed(col: np.ndarray) -> np.ndarray:
@@ -247,7 +250,6 @@ def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.nd
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    from .recorder import column_dtype
 
     types = types or {}
     column_types = {}
@@ -347,6 +349,37 @@ def read_signals(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
     return time, names, np.column_stack([np.asarray(c, dtype=object) for c in cols])
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def effective_status(meta: dict) -> dict:
+    """``meta`` with a ``running`` status whose writer is gone read as ``incomplete``."""
+    if meta.get("status") != "running":
+        return meta
+    pid, host = meta.get("pid"), meta.get("host")
+    if pid and host == socket.gethostname() and _pid_alive(int(pid)):
+        return meta
+    stopped = meta.get("last_flush_t")
+    out = dict(meta)
+    out["status"] = "incomplete"
+    out.setdefault(
+        "stop_reason",
+        "stopped unexpectedly: the process ended without recording how "
+        "(killed, or a crash in native code); results up to the last "
+        "flush" + (f" (t={stopped:g})" if stopped is not None else ""),
+    )
+    if stopped is not None:
+        out.setdefault("stopped_at", stopped)
+    return out
+
+
 def _read_json(path: Path, problems: list[str]) -> dict | None:
     if not path.is_file():
         return None
@@ -372,7 +405,6 @@ def load_run(folder: str | Path, strict: bool = True) -> Results:
         if not (path / "run.json").is_file():
             problems.append("run.json is missing")
         meta = {}
-    from .run_files import effective_status
 
     meta = effective_status(meta)  # a killed run's 'running' reads as 'incomplete'
 

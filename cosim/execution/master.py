@@ -11,28 +11,14 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 import numpy as np
 
-from .algorithms import Algorithm, make_algorithm
-from .errors import ComponentError, FmuRefused
-from .observers import Observer, Progress
-from .recorder import Recorder
-from .system import Event, System
-
-
-@dataclass
-class Outcome:
-    """How a run ended."""
-
-    status: str  # "completed" | "failed" | "interrupted"
-    stop_reason: str  # "reached stop time", "stopped by the FMU at t = ..." (completed early), ...
-    steps: int  # communication steps completed
-    stopped_at: float  # simulated time reached
-    wall_time_s: float
-    error_where: str | None = None
-    refused: bool = False  # failed because a component cannot run here (bad input: exit 2)
+from cosim.errors import ComponentError, FmuRefused
+from cosim.execution.algorithms import Algorithm, make_algorithm
+from cosim.execution.observers import Observer, Outcome, Progress
+from cosim.execution.recorder import Recorder
+from cosim.system.build import Event, System
 
 
 class Master:

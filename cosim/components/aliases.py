@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import copy
 
-from .errors import ScenarioError
-from .ports import split_element
+from cosim.errors import ScenarioError
+from cosim.fmi.description import closest
+from cosim.ports import split_element
 
 
 def _split_map(ports: dict[str, str]):
@@ -63,7 +64,6 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
             if own in group:
                 return kind, group[own]
         valid = sorted(set(comp.inputs) | set(comp.outputs) | set(comp.parameters))
-        from .components.fmu_description import closest
 
         raise ScenarioError(
             f"alias target {own!r} is not a port of {comp.name}{closest(own, valid)}; "

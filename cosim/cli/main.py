@@ -13,7 +13,23 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import CosimError
+from cosim.api import check_scenario, fmu_scenario, is_fmu_file, run_fmu, run_scenario
+from cosim.builders import build_fmus, builders
+from cosim.cli import supervise
+from cosim.components import fmu
+from cosim.components.fmu_me import describe_me_fmu
+from cosim.components.python import describe_block
+from cosim.errors import CosimError
+from cosim.fmi import cache as fmu_cache
+from cosim.fmi.description import describe_fmu, peek_description
+from cosim.report import write_index, write_report
+from cosim.report.status import BAD, OK, classify_results
+from cosim.results.outdir import write_error_message
+from cosim.runtime import signals, watchdog
+from cosim.scenario.loader import load_scenario
+from cosim.scenario.schema import deep_merge, parse_assignment
+from cosim.sweep.cli import run_sweep_command
+from cosim.system import factory
 
 EPILOG = """examples:
   cosim run examples/two_masses.yaml                   run every variant, write results + report
@@ -31,8 +47,6 @@ EPILOG = """examples:
 
 
 def _cmd_run(args) -> int:
-    from .api import is_fmu_file, run_fmu, run_scenario
-    from .scenario import deep_merge, parse_assignment
 
     overrides: dict = {}
     for assignment in args.set or []:
@@ -40,8 +54,6 @@ def _cmd_run(args) -> int:
     if getattr(args, "timeout", None) is not None:
         overrides = deep_merge(overrides, {"timeout": args.timeout})
     if getattr(args, "isolate", False):
-        from .components import factory
-
         factory.DEFAULT_ISOLATION = "process"
     if is_fmu_file(args.scenario):
         if args.variant:
@@ -67,7 +79,6 @@ def _cmd_run(args) -> int:
             report=not args.no_report,
             overrides=overrides or None,
         )
-    from .report.status import BAD, OK, classify_results
 
     code = 0
     for r in runs:
@@ -90,8 +101,6 @@ def _cmd_run(args) -> int:
             for reason in verdict.reasons:
                 print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
         else:
-            from . import signals
-
             code = signals.exit_code() if o.status == "interrupted" else 2 if o.refused else max(code, 1)
             if o.refused:  # the FMU cannot run here: bad input, nothing was simulated
                 print(
@@ -121,9 +130,6 @@ def _cmd_run(args) -> int:
 def _cmd_validate(args) -> int:
     import tempfile
 
-    from .api import check_scenario, fmu_scenario, is_fmu_file
-    from .scenario import load_scenario
-
     if is_fmu_file(args.scenario):  # the FMU on its own, as 'cosim run model.fmu' would run it
         with tempfile.TemporaryDirectory(prefix="cosim-validate-") as tmp:
             loaded = load_scenario(fmu_scenario(args.scenario, tmp))
@@ -140,15 +146,11 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_inspect(args) -> int:
-    from .components.fmu_description import describe_fmu
-    from .components.python import describe_block
 
     target = args.fmu
     if ":" in target and not Path(target).exists():  # a Python block: module:Class
         print(describe_block(target, Path.cwd()))
     else:
-        from .components.fmu_me import describe_me_fmu, peek_description
-
         md = peek_description(Path(target))
         if md is not None and md.coSimulation is None and md.modelExchange is not None:
             print(describe_me_fmu(Path(target)))  # Model Exchange only
@@ -159,7 +161,6 @@ def _cmd_inspect(args) -> int:
 
 def _cmd_build_fmus(args: argparse.Namespace) -> int:
     """Run the registered FMU builders (entry points ``cosim.fmu_builders``; see cosim.builders)."""
-    from .builders import build_fmus, builders
 
     if args.list:
         for name, b in sorted(builders().items()):
@@ -182,7 +183,6 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args) -> int:
-    from .report import write_index, write_report
 
     folder = Path(args.results)
     if not folder.is_dir():
@@ -195,7 +195,6 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep.cli import run_sweep_command
 
     return run_sweep_command(args)
 
@@ -318,8 +317,6 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     import signal as _signal
 
-    from . import signals, watchdog
-
     saved = {s: _signal.getsignal(s) for s in signals.HANDLED}
     signals.reset()
     signals.install()  # SIGTERM / SIGHUP end a run like Ctrl-C
@@ -333,8 +330,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"interrupted by {signals.name()}", file=sys.stderr)
         return signals.exit_code()
     except OSError as exc:  # writing results failed part-way (disk full, folder removed...)
-        from .outdir import write_error_message
-
         print(f"error: {screenful(write_error_message(exc))}", file=sys.stderr)
         return 1
     except (RecursionError, MemoryError) as exc:
@@ -381,7 +376,6 @@ def _exit_fast_if_embedded_python(code: int) -> None:
     were written, turning a good run into a crash. Results, logs and reports are complete and
     flushed at this point, so skipping finalization loses nothing.
     """
-    from .components import fmu, fmu_cache
 
     if fmu.embedded_python_loaded:
         fmu_cache.cleanup()  # os._exit skips atexit
@@ -394,10 +388,9 @@ def _exit_fast_if_embedded_python(code: int) -> None:
 def entry_point() -> None:
     """Console-script entry: run ``main`` and exit with its code.
 
-    ``cosim run`` runs the scenario in a supervised child process (``cosim.supervise``), so a
+    ``cosim run`` runs the scenario in a supervised child process (``cosim.cli.supervise``), so a
     crash in an FMU's native code is reported with the component, call and time, not suffered.
     """
-    from . import supervise
 
     argv = sys.argv[1:]
     if supervise.wanted(argv):

@@ -32,7 +32,7 @@ from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 from yaml.resolver import Resolver
 
-from .errors import ScenarioError
+from cosim.errors import ScenarioError
 
 MAX_FILE_BYTES = 2 * 1024 * 1024  # a scenario or sweep file is a few kB
 MAX_DEPTH = 50  # scenarios nest about 7 deep

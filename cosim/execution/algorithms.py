@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .components.base import Component
-    from .system import System
+    from cosim.components.base import Component
+    from cosim.system.build import System
 
 _NO_GATHER = np.zeros(0, dtype=np.intp)  # a component that reads nothing from the bus per step
 

@@ -7,14 +7,14 @@ and ``cosim.load_run``:
 * ``run.json`` exists from the start with ``status: running`` (plus the writer's pid and
   host), and is rewritten at the end with how the run ended. A folder whose ``run.json``
   still says ``running`` while its writer is gone is read as ``incomplete`` ("stopped
-  unexpectedly", see :func:`effective_status`).
+  unexpectedly", see :func:`cosim.results.store.effective_status`).
 * ``signals.csv`` gets its header at the start and the new recorded rows appended at least
   every ``FLUSH_S`` seconds of wall time, and at the end: whole rows, one ``write`` per chunk
   (truncated back if the disk fills mid-write). The clock is read only every few steps,
   chosen from the measured step rate, so the common path pays one counter comparison.
-* The breadcrumb's simulation time (``cosim.breadcrumb``) is set at every communication point,
+* The breadcrumb's simulation time (``cosim.runtime.breadcrumb``) is set at every communication point,
   and the run-level wall-clock limit and per-component ``timeout:`` are enforced here with
-  the watchdog thread (``cosim.watchdog``).
+  the watchdog thread (``cosim.runtime.watchdog``).
 
 A disk that fills or a folder that cannot be written stops the run with a clear message
 (``resource_error`` on the outcome), never a traceback.
@@ -29,22 +29,25 @@ import socket
 import threading
 import time as _time
 from pathlib import Path
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import breadcrumb, signals
-from .errors import ComponentError
-from .observers import Observer
-from .results import Results, write_json, write_signals
-from .scenario import scenario_fingerprint
+from cosim.runtime import breadcrumb, signals
+from cosim.errors import ComponentError
+from cosim.execution.observers import Observer
+from cosim.results.store import Results, write_json, write_signals
+from cosim.scenario.schema import scenario_fingerprint
+from cosim.runtime.watchdog import Watchdog
+from cosim.runtime import watchdog
 
 if TYPE_CHECKING:
-    from .master import Outcome
-    from .recorder import Recorder
-    from .scenario import LoadedScenario
-    from .system import System
-    from .watchdog import Watchdog
+    from cosim.execution.observers import Outcome
+    from cosim.execution.recorder import Recorder
+    from cosim.scenario.schema import LoadedScenario
+    from cosim.system.build import System
+    from cosim.runtime.watchdog import Watchdog
 
 log = logging.getLogger("cosim")
 
@@ -94,42 +97,21 @@ def rss_mb(pid: int | str = "self") -> float:
         return 0.0
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OSError):
-        return True
-    return True
-
-
-def effective_status(meta: dict) -> dict:
-    """``meta`` with a ``running`` status whose writer is gone read as ``incomplete``."""
-    if meta.get("status") != "running":
-        return meta
-    pid, host = meta.get("pid"), meta.get("host")
-    if pid and host == socket.gethostname() and _pid_alive(int(pid)):
-        return meta
-    stopped = meta.get("last_flush_t")
-    out = dict(meta)
-    out["status"] = "incomplete"
-    out.setdefault(
-        "stop_reason",
-        "stopped unexpectedly: the process ended without recording how "
-        "(killed, or a crash in native code); results up to the last "
-        "flush" + (f" (t={stopped:g})" if stopped is not None else ""),
-    )
-    if stopped is not None:
-        out.setdefault("stopped_at", stopped)
-    return out
-
-
 class RunFiles(Observer):
     """Writes one variant's folder; ``results`` holds the recorded signals after ``finish``."""
 
-    def __init__(self, folder: Path, loaded: LoadedScenario, variant: str | None, recorder: Recorder):
+    def __init__(
+        self,
+        folder: Path,
+        loaded: LoadedScenario,
+        variant: str | None,
+        recorder: Recorder,
+        write_report: Callable[[Path], object] | None = None,
+    ):
+        """``write_report(out)`` is called when the watchdog ends a hung run (the report comes from
+        a layer above this one, so the caller hands it in)."""
         self.folder = Path(folder)
+        self._write_report = write_report
         self.loaded, self.variant, self.recorder = loaded, variant, recorder
         self.name = variant or "base"
         self.handler: logging.Handler | None = None
@@ -196,7 +178,6 @@ class RunFiles(Observer):
         wall = getattr(sc, "timeout", None)
         if not timeouts and not wall:
             return
-        from .watchdog import Watchdog
 
         self._watchdog = Watchdog(timeouts, wall, self._on_flag, self._on_hang)
         self._watchdog.start()
@@ -253,7 +234,6 @@ class RunFiles(Observer):
 
     def _on_hang(self, message: str) -> None:
         """From the watchdog thread: the main thread is stuck in native code for good."""
-        from . import watchdog
 
         try:
             self.flush()
@@ -276,12 +256,11 @@ class RunFiles(Observer):
                 f"{self.name}: FAILED: {reason}\n  results up to the last flush written to {self.folder}",
                 file=__import__("sys").stderr,
             )
-            try:
-                from .api import write_report_safely
-
-                write_report_safely(self.folder.parent)
-            except Exception:
-                pass
+            if self._write_report is not None:
+                try:
+                    self._write_report(self.folder.parent)
+                except Exception:
+                    pass
             breadcrumb.set_info(normal_exit=True, exit_code=1)  # run.json is written: not a crash
             watchdog.hard_stop(1)
 

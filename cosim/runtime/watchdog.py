@@ -1,7 +1,7 @@
 """Timeouts without isolation: a thread that watches the FMI call in progress and the run's wall clock.
 
 It polls (20 times a second or faster for short timeouts) the breadcrumb the FMU adapters
-write before every FMI call (``cosim.breadcrumb``) and the main thread's current Python frame:
+write before every FMI call (``cosim.runtime.breadcrumb``) and the main thread's current Python frame:
 when the same call of a component with ``timeout:`` has been in progress for longer than that
 timeout, or the run exceeds its wall-clock ``timeout:``, it *flags* the run. The next
 communication point (the call returned late) then fails the run cleanly with the samples kept.
@@ -21,7 +21,7 @@ import sys
 import threading
 import time
 
-from . import breadcrumb
+from cosim.runtime import breadcrumb
 
 log = logging.getLogger("cosim")
 
