@@ -8,12 +8,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cosim import report as reports  # called as reports.write_report: one seam to patch
 from cosim.checks import check_system_memory
 from cosim.errors import ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
 from cosim.fmi.description import read_description
-from cosim.report import write_report
 from cosim.results.outdir import REPORT_BYTES, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
@@ -220,7 +220,7 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
 def write_report_safely(out: Path) -> Path | None:
     """Write ``out/report.html``; a report problem is logged, never hides the results."""
     try:
-        return write_report(out)
+        return reports.write_report(out)
     except Exception as exc:
         log.error("writing the report in %s failed: %s: %s", out, type(exc).__name__, exc)
         return None

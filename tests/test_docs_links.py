@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.door.tables import replace_block
 
 ROOT = Path(__file__).resolve().parents[1]

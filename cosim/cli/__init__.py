@@ -2,6 +2,6 @@
 (``supervise``). A thin layer over ``cosim.api`` and ``cosim.sweep``: the top of the package.
 """
 
-from cosim.cli.main import entry_point, main
+from cosim.cli.commands import entry_point, main
 
 __all__ = ["entry_point", "main"]

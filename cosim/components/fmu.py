@@ -81,7 +81,7 @@ def show_event_value(const_slots: dict, port_name: str, values: list) -> None:
 
 
 #: Set once an FMU that embeds Python (pythonfmu) has been loaded into this process; the CLI
-#: then ends the process without interpreter finalization (see ``cosim.cli.main``).
+#: then ends the process without interpreter finalization (see ``cosim.cli.commands``).
 embedded_python_loaded = False
 
 # FMI type -> (ctypes type, numpy dtype, function suffix); String/Binary move Python objects

@@ -16,11 +16,11 @@ import numpy as np
 
 from cosim.checks import value_problem
 from cosim.components import Component
-from cosim.system.factory import build_component
 from cosim.errors import ScenarioError
 from cosim.fmi.description import closest
 from cosim.ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_problem, split_element
 from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario, Scenario
+from cosim.system.factory import build_component
 from cosim.system.transforms import install as install_transforms
 
 if TYPE_CHECKING:

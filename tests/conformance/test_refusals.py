@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.testing.conf import MISSING_MODULE, build_broken_python_fmu, build_refused_fmu
 
 ROOT = Path(__file__).resolve().parents[2]

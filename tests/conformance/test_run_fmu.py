@@ -8,7 +8,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from cosim.api import DEFAULT_STEPS, fmu_experiment, run_fmu
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.results.store import load_run
 from cosim.testing.conf import build_feedthrough_fmu
 

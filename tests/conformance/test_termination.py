@@ -10,7 +10,7 @@ import yaml
 from fmpy import simulate_fmu
 
 from cosim.api import run_fmu, run_scenario
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.testing.conf import build_feedthrough_fmu
 
 

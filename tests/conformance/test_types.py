@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from cosim.api import run_scenario
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.errors import ScenarioError
 from cosim.ports import coerce_value, parse_start
 from cosim.results.store import load_run

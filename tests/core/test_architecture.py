@@ -20,6 +20,8 @@ import pytest
 
 from cosim import builders
 
+import import_graph
+
 REPO = Path(__file__).resolve().parents[2]
 HEAVY = ("pinocchio", "pin", "pythonfmu", "pythonfmu3", "dask", "distributed", "cosim.door")
 
@@ -161,3 +163,44 @@ def test_one_results_type_for_a_run_and_one_for_a_folder(tmp_path):
         load_run(folder)
     lenient = load_results(tmp_path / "out").variants[0]  # the report keeps going
     assert lenient.partial and "signals.csv could not be read" in lenient.problems[0]
+
+
+# -- the layers (issue #21): no import cycle, no upward import, no cosim import inside a function --
+
+COSIM = REPO / "cosim"
+
+
+def test_no_import_cycles():
+    modules, found = import_graph.edges(COSIM)
+    assert import_graph.cycles(modules, found) == []
+
+
+def test_each_layer_imports_only_layers_below_it():
+    modules, found = import_graph.edges(COSIM)
+    unplaced = sorted(m for m in modules if m != import_graph.FACADE and import_graph.layer_of(m) is None)
+    assert unplaced == [], "every module belongs to a layer (tests/core/import_graph.py LAYERS)"
+    assert import_graph.upward(found) == []
+
+
+def test_no_function_level_imports_of_cosim_modules():
+    _, found = import_graph.edges(COSIM)
+    assert import_graph.function_level(found) == []
+
+
+def test_the_checks_catch_a_deliberate_cycle_an_upward_and_a_lazy_import():
+    planted = {
+        # the execution layer reaching up into the API, and the API importing it back: a cycle
+        "cosim.execution.planted": "from cosim.api import run_scenario\n",
+        "cosim.api": (COSIM / "api.py").read_text(encoding="utf-8")
+        + "\nfrom cosim.execution import planted\n",
+        # a component importing the system builder inside a function
+        "cosim.components.planted_lazy": "def f():\n    from cosim.system.build import build_system\n",
+    }
+    modules, found = import_graph.edges(COSIM, planted)
+    assert ["cosim.api", "cosim.execution.planted"] in import_graph.cycles(modules, found)
+    up = import_graph.upward(found)
+    assert any(u.startswith("cosim.execution.planted:1 (execution) imports cosim.api (api)") for u in up)
+    assert any(u.startswith("cosim.components.planted_lazy:2 (components) imports cosim.system") for u in up)
+    assert import_graph.function_level(found) == [
+        "cosim.components.planted_lazy:2 imports cosim.system.build inside a function"
+    ]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 
 CORPUS = Path(__file__).parent / "corpus"
 CASES = sorted(CORPUS.glob("*.yaml"))

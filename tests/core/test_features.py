@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cosim.api import run_scenario
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.testing import msd_exact
 
 from helpers import write_scenario

@@ -17,7 +17,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from cosim.cli.main import main  # noqa: E402
+from cosim.cli.commands import main  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 from cosim.sweep.plan import make_plan  # noqa: E402
 from cosim.sweep.spec import load_sweep  # noqa: E402

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 
 CORPUS = Path(__file__).parent / "corpus"
 SWEEPS = sorted(p for p in (CORPUS / "sweeps").glob("*.yaml") if not p.name.startswith("scenario_"))

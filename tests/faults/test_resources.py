@@ -150,7 +150,7 @@ def test_sigterm_on_a_sweep_stops_its_workers(tmp_path, faulty_fmu):
 def test_disk_full_in_a_background_flush(tmp_path, faulty_fmu, monkeypatch, capsys):
     """The periodic flush writes on a background thread: its ENOSPC still fails the run cleanly
     (exit 1, the reason said once) and the chunks written before stay whole rows."""
-    from cosim.cli import main as cli
+    from cosim.cli import commands as cli
     from cosim.results import run_files
 
     monkeypatch.setattr(run_files, "FLUSH_S", 0.05)

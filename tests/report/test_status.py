@@ -162,7 +162,7 @@ def test_cli_summary_uses_the_same_verdicts(tmp_path, capsys, monkeypatch):
     from types import SimpleNamespace
 
     import cosim.api
-    from cosim.cli import main as cli
+    from cosim.cli import commands as cli
 
     res = Results(
         np.array([0.0, 1.0]),

@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.sweep import run_sweep
 
 from sweep_helpers import journal_lines, small_sweep, stable, table, tracking_scenario, write

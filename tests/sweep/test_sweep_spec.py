@@ -3,7 +3,7 @@
 import pytest
 import yaml
 
-from cosim.cli.main import main
+from cosim.cli.commands import main
 from cosim.errors import ScenarioError
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_sweep

@@ -13,7 +13,7 @@ import os
 import sys
 from pathlib import Path
 
-from cosim.api import check_scenario, fmu_scenario, is_fmu_file, run_fmu, run_scenario
+from cosim import api
 from cosim.builders import build_fmus, builders
 from cosim.cli import supervise
 from cosim.components import fmu
@@ -55,10 +55,10 @@ def _cmd_run(args) -> int:
         overrides = deep_merge(overrides, {"timeout": args.timeout})
     if getattr(args, "isolate", False):
         factory.DEFAULT_ISOLATION = "process"
-    if is_fmu_file(args.scenario):
+    if api.is_fmu_file(args.scenario):
         if args.variant:
             raise CosimError("--variant needs a scenario file; an FMU runs on its own as 'base'")
-        runs = run_fmu(
+        runs = api.run_fmu(
             args.scenario,
             out=args.out,
             stop=getattr(args, "stop", None),
@@ -71,7 +71,7 @@ def _cmd_run(args) -> int:
         for key, value in (("stop", getattr(args, "stop", None)), ("step", getattr(args, "step", None))):
             if value is not None:
                 overrides = deep_merge(overrides, {"time": {key: value}})
-        runs = run_scenario(
+        runs = api.run_scenario(
             args.scenario,
             variant=args.variant,
             out=args.out,
@@ -130,16 +130,16 @@ def _cmd_run(args) -> int:
 def _cmd_validate(args) -> int:
     import tempfile
 
-    if is_fmu_file(args.scenario):  # the FMU on its own, as 'cosim run model.fmu' would run it
+    if api.is_fmu_file(args.scenario):  # the FMU on its own, as 'cosim run model.fmu' would run it
         with tempfile.TemporaryDirectory(prefix="cosim-validate-") as tmp:
-            loaded = load_scenario(fmu_scenario(args.scenario, tmp))
-            for line in check_scenario(loaded):
+            loaded = load_scenario(api.fmu_scenario(args.scenario, tmp))
+            for line in api.check_scenario(loaded):
                 print(f"ok  {line}")
         print(f"{args.scenario}: valid (an FMU; 'cosim run {args.scenario}' simulates it on its own)")
         return 0
     loaded = load_scenario(args.scenario)
     variants = [args.variant] if args.variant else None
-    for line in check_scenario(loaded, variants):
+    for line in api.check_scenario(loaded, variants):
         print(f"ok  {line}")
     print(f"{args.scenario}: valid")
     return 0
