@@ -2,9 +2,10 @@
 
     python benchmarks/trees.py --ref a0c0c24 [--repeat 5] [--pattern REGEX] -- benchmarks/overhead.py --repeat 1
 
-``--ref`` is exported with ``git archive`` into a temporary folder; the script (this tree's file,
-so both trees run the same measurement) runs with ``PYTHONPATH`` set to each tree in turn, in a
-fresh process each time, alternating, so that both see the same machine load. Every number the
+``--ref`` is exported with ``git archive`` into a temporary folder; each tree runs its own copy of
+the script (the same measurement written against that tree's module paths; give an absolute path
+to run one file in both), with ``PYTHONPATH`` set to that tree, in a fresh process each time,
+alternating, so that both see the same machine load. Every number the
 script prints on a line that matches ``--pattern`` (default: lines ending in ``us/step``) is a
 figure; the best (lowest) of ``--repeat`` runs per figure and tree is printed with the ratio
 new / old. Lower is better for time-per-step figures; use ``--higher`` for rates (x real time).
@@ -44,8 +45,11 @@ def figures(output: str, pattern: re.Pattern) -> dict[str, float]:
 
 
 def run_once(tree: pathlib.Path, script: list[str]) -> str:
+    """The script as that tree has it (a relative path is taken inside the tree)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    proc = subprocess.run([sys.executable, *script], cwd=tree, env=env, capture_output=True, text=True)
+    path = tree / script[0] if not pathlib.Path(script[0]).is_absolute() else pathlib.Path(script[0])
+    cmd = [sys.executable, str(path), *script[1:]]
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(script)} failed in {tree}:\n{proc.stderr[-2000:]}")
     return proc.stdout
@@ -64,7 +68,6 @@ def main() -> None:
     )
     args = parser.parse_args()
     script = [a for a in args.script if a != "--"]
-    script[0] = str(ROOT / script[0])
     pattern = re.compile(args.pattern)
     best = max if args.higher else min
     with tempfile.TemporaryDirectory(prefix="cosim-trees-") as tmp:
