@@ -114,8 +114,11 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
     with zipfile.ZipFile(fmu) as z:
         items = {n: z.read(n) for n in z.namelist()}
     root = ET.fromstring(items["modelDescription.xml"])
+    variables, cs, ms = root.find("ModelVariables"), root.find("CoSimulation"), root.find("ModelStructure")
+    # elements every FMI 2 co-simulation description has (pythonfmu writes them)
+    assert variables is not None and cs is not None and ms is not None
     used = []
-    for sv in root.find("ModelVariables"):
+    for sv in variables:
         m = re.match(r"\[([^\]]+)\] ", sv.get("description", ""))
         real = sv.find("Real")
         if m and real is not None and m.group(1) in UNIT_DEFS:
@@ -127,14 +130,13 @@ def _patch_fmi2_description(fmu: pathlib.Path) -> None:
         for u in used:
             ue = ET.SubElement(ud, "Unit", name=u)
             ET.SubElement(ue, "BaseUnit", {k: str(v) for k, v in UNIT_DEFS[u].items()})
-        pos = list(root).index(root.find("CoSimulation")) + 1
+        pos = list(root).index(cs) + 1
         root.insert(pos, ud)
-    ms = root.find("ModelStructure")
     outs = ms.find("Outputs")
     if outs is not None and ms.find("InitialUnknowns") is None:
         iu = ET.SubElement(ms, "InitialUnknowns")
         for u in outs:
-            ET.SubElement(iu, "Unknown", index=u.get("index"))
+            ET.SubElement(iu, "Unknown", index=u.attrib["index"])  # required on every Unknown
     items["modelDescription.xml"] = ET.tostring(root, encoding="utf-8", xml_declaration=True)
     tmp = fmu.with_suffix(".patch")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
@@ -160,16 +162,17 @@ def build_door_fmus(out_dir: str | pathlib.Path = "fmus", force: bool = False) -
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     result = []
-    core: pathlib.Path | None | bool = False  # compiled on the first FMU that needs building
+    core: pathlib.Path | None = None  # compiled on the first FMU that needs building (None: failed)
+    compiled = False
     for name, script, tool in FMUS:
         fmu = out_dir / name
         if force or is_stale(fmu):
-            if core is False:
+            if not compiled:
                 from .plant_core_build import compile_core
 
-                core = compile_core()
+                core, compiled = compile_core(), True
             tmp_fmu = out_dir / (name + f".tmp{os.getpid()}.fmu")
-            _build_one(tmp_fmu, script, tool, core or None)
+            _build_one(tmp_fmu, script, tool, core)
             if tool == "pythonfmu":
                 _patch_fmi2_description(tmp_fmu)
             os.replace(tmp_fmu, fmu)  # atomic: a half-written FMU is never seen under its name

@@ -176,7 +176,15 @@ class HybridController(Block):
     # of [e, e', zeta_d', zeta_d''] and [w, w - h] of the rows SF .. UM.
     _MEAS = ("q", "qd", "base_pose", "base_vel", "contact_force", "door_angle", "grasped")
     _REFS = ("q_d", "qd_d", "qdd_d", "base_d", "base_vel_d", "base_acc_d", "lambda_d", "phase")
-    _OUTS = ("tau", "tau_wheel", "lambda_a", "lambda_ref", "n_constraints", "s_norm", "tau_force")
+    _OUTS: tuple[str, ...] = (
+        "tau",
+        "tau_wheel",
+        "lambda_a",
+        "lambda_ref",
+        "n_constraints",
+        "s_norm",
+        "tau_force",
+    )
     # rows of K: gathered from the inputs (Q, QR: q and q_d in columns 2..6; ZD, ZD2: zeta'; ZD_D,
     # ZD_D2: zeta_d'; ZDD_D: zeta_d''), the rest computed (E, ED: e, e'; s in SF, then s_f)
     (Q, ZD, QR, ZD_D, E, ED, ZD_D2, ZDD_D, ZD2, ZR_D, ZR_DD, SF) = range(12)
@@ -399,7 +407,7 @@ class HybridController(Block):
         nom = self.nom.compute(gripper=m > 0)
         if m:
             p = nom.p.tolist()
-            nrows = self.door.normal_rows(*p, v[self._pos[3]])
+            nrows = self.door.normal_rows(p[0], p[1], p[2], v[self._pos[3]])
             J1, Zt = self._project(m, nrows)
         sf = self._K[self.SF]
         ns = math.sqrt(float(sf.dot(sf)))

@@ -77,10 +77,10 @@ def _fig4(results, colours) -> list[FigureBlock]:
         # the port's unit is the position's (m); its third element, the heading, is an angle
         units = [_unit(results, c, "m") for c in base[:2]] + ["rad"]
         panels = [
-            Panel(c.label, [c], units[i], True) for i, c in enumerate(_curves(base[:2], ref[:2], labels[:2]))
+            Panel(c.name, [c], units[i], True) for i, c in enumerate(_curves(base[:2], ref[:2], labels[:2]))
         ]
         panels += [
-            Panel(c.label, [c], units[2], True) for c in _curves(base[2:3], ref[2:3], labels[2:3], angle=True)
+            Panel(c.name, [c], units[2], True) for c in _curves(base[2:3], ref[2:3], labels[2:3], angle=True)
         ]
         fig = time_figure(results, colours, "Fig. 4b — vehicle pose over time", panels)
         if fig:
@@ -115,7 +115,7 @@ def _fig5(results, colours) -> list[FigureBlock]:
                 )
             )
     if ee:
-        panels = [Panel(c.label, [c], unit) for c in _curves(ee, ref, ["x_e", "y_e", "z_e"])]
+        panels = [Panel(c.name, [c], unit) for c in _curves(ee, ref, ["x_e", "y_e", "z_e"])]
         fig = time_figure(results, colours, "Fig. 5b — end-effector position over time", panels)
         if fig:
             out.append(FigureBlock("Fig. 5b — end-effector position over time", fig, anchor="fig5b"))
@@ -153,7 +153,7 @@ def _fig6(results, colours) -> list[FigureBlock]:
     if lam:
         unit = _unit(results, lam[0], "N")
         labels = [f"λ{i + 1}" for i in range(len(lam))]
-        panels = [Panel(c.label, [c], unit) for c in _curves(lam, lam_d, labels)]
+        panels = [Panel(c.name, [c], unit) for c in _curves(lam, lam_d, labels)]
         fig = time_figure(results, colours, with_unit("Fig. 6b — constraint force", unit), panels)
         if fig:
             out.append(FigureBlock("Fig. 6b — constraint force", fig, anchor="fig6b", caption=caption))
@@ -166,7 +166,7 @@ def _fig7(results, colours) -> list[FigureBlock]:
         return []
     unit = _unit(results, eul[0], "rad")
     panels = [
-        Panel(c.label, [c], unit)
+        Panel(c.name, [c], unit)
         for c in _curves(eul, eul_d, ["α (= q1)", "β (= q2+q3+q4)", "γ (= q5)"], angle=True)
     ]
     fig = time_figure(results, colours, with_unit("Fig. 7 — Euler angles (ZYZ)", unit), panels)

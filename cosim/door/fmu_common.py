@@ -14,7 +14,7 @@ import operator
 import pathlib
 import sys
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from .plant import BOOL_OUTPUTS, INPUT_PORTS, OUTPUT_PORTS, PARAMETERS, REAL_OUTPUTS, DoorRobotPlant
 from .units import UNIT_DEFS  # noqa: F401  (the wrappers and build.py read it from here)
@@ -23,8 +23,7 @@ from .units import UNIT_DEFS  # noqa: F401  (the wrappers and build.py read it f
 def _dedupe_sys_path():
     """The pythonfmu C wrapper appends the resources folder to sys.path on every instantiation;
     drop the repeats so that a long-running host does not accumulate them."""
-    seen = set()
-    sys.path[:] = [p for p in sys.path if not (p in seen or seen.add(p))]
+    sys.path[:] = list(dict.fromkeys(sys.path))  # the first of each, in order
 
 
 def _units(unit: str, n: int):
@@ -48,7 +47,25 @@ class PlantVariable(NamedTuple):
     setter: Callable | None
 
 
-class PlantSlaveMixin:
+if TYPE_CHECKING:
+
+    class _Slave:
+        """What the mixin uses of the slave class it is combined with (pythonfmu's ``Fmi2Slave``,
+        pythonfmu3's ``Fmi3Slave``); for the type checker only: at run time the mixin's base is
+        ``object``, the slave class comes after it in the wrapper's bases."""
+
+        resources: str | None  # the FMU's resources folder
+        vars: dict[int, Any]  # value reference -> registered variable
+
+        def log(self, msg: str, status: Any = ..., category: str | None = None, debug: Any = ...) -> None: ...
+
+        def get_boolean(self, vrs: list[int]) -> list[bool]: ...
+
+else:
+    _Slave = object
+
+
+class PlantSlaveMixin(_Slave):
     """The FMI-independent part of both wrappers; put it before ``Fmi2Slave`` / ``Fmi3Slave`` in
     the bases so that its ``get_boolean`` and the ``super()`` fallbacks reach the slave class.
 
@@ -56,7 +73,7 @@ class PlantSlaveMixin:
     wrapper calls ``_init_plant()``, registers ``plant_variables()`` in order, then
     ``_init_fast_paths()``."""
 
-    _STATUS = None
+    _STATUS: Any = None  # Fmi2Status / Fmi3Status, set by the wrapper
 
     def _init_plant(self):
         _dedupe_sys_path()

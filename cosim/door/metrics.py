@@ -124,7 +124,9 @@ def compute(results, scenario=None) -> dict:
     return out
 
 
-compute.meta = {
+# the columns' units, direction and labels, read by cosim.api (getattr(metrics_fn, "meta")): the
+# attribute convention of metrics functions (the sweep demo's too)
+compute.meta = {  # type: ignore[attr-defined]  # an attribute on a function, which mypy does not model
     "ee_rms_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, RMS"},
     "ee_max_mm": {"unit": "mm", "better": "lower", "label": "end-effector error, max"},
     "ee_rms_settled_mm": {

@@ -96,7 +96,8 @@ class NominalModel:
         rows, cols = np.meshgrid(ZETA_V, ZETA_V, indexing="ij")
         self._iM = _flat_indices(np.minimum(rows, cols), np.maximum(rows, cols), (nv, nv))
         self._iCt = _flat_indices(cols, rows, (nv, nv))
-        self._iJ = _flat_indices(*np.meshgrid(np.arange(3), ZETA_V, indexing="ij"), (6, nv))
+        jr, jc = np.meshgrid(np.arange(3), ZETA_V, indexing="ij")
+        self._iJ = _flat_indices(jr, jc, (6, nv))
         self.M = np.zeros((NZ, NZ))
         self.Ct = np.zeros((NZ, NZ))
         self.G = np.zeros(NZ)
@@ -202,7 +203,8 @@ class DoorGeometry:
 
     def normals(self, p: np.ndarray, phi: float, out: np.ndarray) -> np.ndarray:
         """Rows [lever, door] of the constraint normals for a gripper at p (world), door angle phi."""
-        rows = self.normal_rows(*np.asarray(p, float).tolist(), phi)
+        p0, p1, p2 = np.asarray(p, float).tolist()
+        rows = self.normal_rows(p0, p1, p2, phi)
         out[0], out[1] = rows[:3], rows[3:]
         return out
 
@@ -217,7 +219,8 @@ class DoorGeometry:
     def force_world(self, cf, p: np.ndarray) -> np.ndarray:
         """The plant's contact force (radial, tangential, vertical in the door frame) in world axes."""
         p0, p1 = np.asarray(p, float).tolist()[:2]
-        return np.array(self.force_world_xyz(*np.asarray(cf, float).tolist(), p0, p1))
+        c0, c1, c2 = np.asarray(cf, float).tolist()
+        return np.array(self.force_world_xyz(c0, c1, c2, p0, p1))
 
 
 # --- reduced dynamics (paper eqs 5-8), used by tests and documentation -------------------------

@@ -526,10 +526,10 @@ class DoorPlanner(Block):
         misses = np.linalg.norm(self.ik.arm.positions(qs[:first]) - p[:first], axis=1)
         far = np.flatnonzero(misses > 1e-6)
         if far.size:
-            i = int(far[0])
+            k = int(far[0])
             raise ValueError(
-                f"planned gripper position {np.round(p[i], 4).tolist()} at t={ts[i]:.2f} s "
-                f"is out of reach within the joint limits (misses by {misses[i] * 1e3:.1f} mm)"
+                f"planned gripper position {np.round(p[k], 4).tolist()} at t={ts[k]:.2f} s "
+                f"is out of reach within the joint limits (misses by {misses[k] * 1e3:.1f} mm)"
             )
         if outside.size:
             raise ValueError(
@@ -707,6 +707,12 @@ class DoorPlanner(Block):
         )
 
     TABLE_CHUNK = 2000
+    # _lookup's table (None until the first lookup after setup): _table's (span, rows), the time
+    # of its first row, the step it was built for and its number of rows
+    _tab: tuple | None
+    _tab_t0: float
+    _tab_dt: float
+    _tab_n: int
 
     def _lookup(self, t, dt):
         """Row of the reference table at time t (built ``TABLE_CHUNK`` steps ahead at a time)."""

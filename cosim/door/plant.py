@@ -67,6 +67,7 @@ from __future__ import annotations
 import math
 import pathlib
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -80,7 +81,7 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 @dataclass(frozen=True)
 class Param:
     name: str
-    default: object
+    default: bool | int | float | str  # its type gives the kind
     unit: str
     description: str
     tunable: bool = False  # may change between steps (otherwise fixed after initialisation)
@@ -317,9 +318,12 @@ class DoorRobotPlant:
         # modes it holds are stale (set by every mode change: _select_constraints, _update_anchor)
         self._nderiv = None
         self._nd_dirty = True
-        self._nd_inputs = (None, None)  # the (_tau_list, _tw) lists last copied into the core
+        # the (_tau_list, _tw) lists last copied into the core
+        self._nd_inputs: tuple[list[float] | None, list[float] | None] = (None, None)
         self.core_status = ""  # "native" or "python (<why>)", set by initialize
-        self.params = {p.name: p.default for p in PARAMETERS}
+        # by name, each value of its parameter's kind (bool, int, real or str; set_param may hold
+        # any value the FMU was given until initialize reads it)
+        self.params: dict[str, Any] = {p.name: p.default for p in PARAMETERS}
         self.tau = np.zeros(5)
         self.tau_wheel = np.zeros(2)
         self.grasp = False
@@ -436,10 +440,11 @@ class DoorRobotPlant:
         self.fs_fc = float(P["force_sensor_cutoff"])
         self._update_extra_flag()
         self._tunables_dirty = False
-        if getattr(self, "_native", None) is not None:
-            self._native.set_params(self)
-        if getattr(self, "_nderiv", None) is not None:
-            self._nderiv.set_params(self)
+        native, nderiv = getattr(self, "_native", None), getattr(self, "_nderiv", None)
+        if native is not None:
+            native.set_params(self)
+        if nderiv is not None:
+            nderiv.set_params(self)
 
     def set_param(self, name, value):
         p = PARAM_BY_NAME[name]
@@ -539,7 +544,7 @@ class DoorRobotPlant:
         self.grasp_slip = 0.0
         self.grasp_contact = False
         self._rng = np.random.default_rng(int(P["force_sensor_seed"]))
-        self._cf_meas = None
+        self._cf_meas: np.ndarray | None = None  # the force sensor's last sample (None: none yet)
         self._sensor_pending = True
         self._last_h = 1e-3
         self.handle_lever = float(P["handle_lever"])
@@ -616,12 +621,12 @@ class DoorRobotPlant:
             self._C, self._drift, self._rdrift, self._nfrozen, self._Jv = self._cons[
                 bool(self.welded), bool(self.latched)
             ]
-            self._frozen = (1, 8) if self.latched else (1,)
+            self._frozen: tuple[int, ...] = (1, 8) if self.latched else (1,)
         else:
-            frozen = {1} | set(self.locks)
+            held = {1} | set(self.locks)
             if self.latched:
-                frozen.add(8)
-            frozen = tuple(sorted(frozen))
+                held.add(8)
+            frozen = tuple(sorted(held))
             key = (bool(self.welded), frozen)
             entry = self._cons_cache.get(key)
             if entry is None:
@@ -1018,6 +1023,7 @@ class DoorRobotPlant:
         """do_step on the native core: all sub-steps (with _after_substep's latch, door stop and
         projection) and the end-of-step outputs in one C++ call."""
         nc = self._native
+        assert nc is not None  # do_step calls this on the native path only
         if nc._y is not self.y:  # the state array was replaced
             nc.bind_state(self.y)
         u = nc.u
@@ -1043,6 +1049,7 @@ class DoorRobotPlant:
 
     def _native_outputs_done(self):
         """The eager part of _update_outputs from the core's output buffer (the rest: refresh)."""
+        assert self._native is not None  # the native path's outputs
         y, o = self.y, self._native.out
         self.handle_angle = float(y[IHANDLE])
         self.door_angle = float(y[IDOOR])
@@ -1523,7 +1530,9 @@ class DoorRobotPlant:
         if self._sensor_pending:
             self._sensor_pending = False
             self._sample_sensor(cf)
-        self.contact_force_measured = self._cf_meas
+        meas = self._cf_meas
+        assert meas is not None  # sampled at the first refresh after initialize (_sensor_pending)
+        self.contact_force_measured = meas
         self.hybrid_events = float(self.n_events)
         self.handle_reaction = (-self.kh * yl[IHANDLE] + self.h_preload) / self.handle_lever
         pe = data.potential_energy if current else pin.computePotentialEnergy(model, data)
@@ -1556,7 +1565,7 @@ class DoorRobotPlant:
             self.door_angle,
             energy,
             *self.tau_contact.tolist(),
-            *self._cf_meas.tolist(),
+            *meas.tolist(),
             self.handle_reaction,
             self.grip_force,
             self.grasp_slip,
@@ -1571,8 +1580,9 @@ class DoorRobotPlant:
         ]
         return self
 
-    def _sample_sensor(self, cf):
-        """One force-sensor sample of cf: noise, then the first-order filter (into _cf_meas)."""
+    def _sample_sensor(self, cf) -> np.ndarray:
+        """One force-sensor sample of cf: noise, then the first-order filter (into _cf_meas, also
+        returned)."""
         x = np.array(cf)
         if self.fs_noise > 0.0:
             x = x + self.fs_noise * self._rng.standard_normal(3)
@@ -1581,6 +1591,7 @@ class DoorRobotPlant:
         else:
             alpha = 1.0 - math.exp(-2.0 * math.pi * self.fs_fc * max(self._last_h, 1e-12))
             self._cf_meas = self._cf_meas + alpha * (x - self._cf_meas)
+        return self._cf_meas
 
     def output_values(self):
         """All outputs as two flat lists, (reals, booleans), in the order of ``REAL_OUTPUTS`` /
@@ -1598,12 +1609,13 @@ class DoorRobotPlant:
         if not self._out_dirty:
             return
         self._out_dirty = False
+        assert self._native is not None  # the native path's outputs
         vals = self._native.out[: len(REAL_OUTPUTS)].tolist()
         if self._sensor_pending:
             self._sensor_pending = False
             if self.fs_noise > 0.0 or self.fs_fc > 0.0:
-                self._sample_sensor(vals[_O_CF : _O_CF + 3])
-                vals[_O_CFM : _O_CFM + 3] = self._cf_meas.tolist()
+                meas = self._sample_sensor(vals[_O_CF : _O_CF + 3])
+                vals[_O_CFM : _O_CFM + 3] = meas.tolist()
             else:
                 self._cf_meas = np.array(vals[_O_CF : _O_CF + 3])
         self._outs_real = vals
@@ -1617,14 +1629,15 @@ class DoorRobotPlant:
     def _native_attrs(self):
         """The output attributes (``refresh``) from the lists of _native_lists."""
         self._attrs_dirty = False
-        v = self._outs_real
+        v, meas = self._outs_real, self._cf_meas
+        assert v is not None and meas is not None  # refresh ran _native_lists first
         self.base_lateral_velocity = v[_O_LAT]
         self.ee_pos = np.array(v[_O_EE : _O_EE + 3])
         self.ee_euler = np.array(v[_O_EE + 3 : _O_EE + 6])
         self.contact_force = np.array(v[_O_CF : _O_CF + 3])
         self.energy = v[_O_ENERGY]
         self.handle_reaction = v[_O_HR]
-        self.contact_force_measured = self._cf_meas
+        self.contact_force_measured = meas
         self.hybrid_events = float(self.n_events)
 
     # convenience for tests and tools

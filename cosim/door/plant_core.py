@@ -166,7 +166,7 @@ class NativeCore:
         h = lib.dr_create(model.saveToString().encode(), ids, err, len(err))
         if not h:
             raise RuntimeError(f"plant core: cannot load the model: {err.value.decode()}")
-        self.h = ctypes.c_void_p(h)
+        self.h: ctypes.c_void_p | None = ctypes.c_void_p(h)  # None once destroyed
         self.u = np.zeros(7)
         self.out = np.zeros(n_out + NAUX)
         self.events = np.zeros(3 * MAX_EVENTS)

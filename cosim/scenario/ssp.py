@@ -32,6 +32,7 @@ import shutil
 import tempfile
 import zipfile
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from cosim.fmi.description import peek_description
@@ -301,16 +302,11 @@ class SspReader:
         return f * value + o
 
     def _conversion(self, src_unit, dst_unit, md_dst, where, md_src=None):
-
-        class _Holder:  # unit lookup: SSD definitions first, then the FMU's, then the table
-            pass
-
-        def unit(name, md):
+        def unit(name, md):  # unit lookup: SSD definitions first, then the FMU's, then the table
             if name in self.units:
                 return self.units[name]
-            h = _Holder()
-            h.md = md
-            return unit_of(h, name) if md is not None else parse_unit(name)
+            # unit_of reads the FMU's definitions from a component's ``md``
+            return unit_of(SimpleNamespace(md=md), name) if md is not None else parse_unit(name)
 
         a, b = unit(src_unit, md_src), unit(dst_unit, md_dst)
         if a is None or b is None:

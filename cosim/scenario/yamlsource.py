@@ -29,7 +29,7 @@ from pathlib import Path
 import yaml
 from yaml import events as ev
 from yaml.constructor import SafeConstructor
-from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from yaml.resolver import Resolver
 
 from cosim.errors import ScenarioError
@@ -374,7 +374,7 @@ class YamlSource:
         """Line of every key path (a key's own line for the key), walking the tree with a stack;
         aliases are walked as what they expand to (bounded by MAX_NODES)."""
         self._lines[()] = root.start_mark.line + 1
-        stack = [(root, ())]
+        stack: list[tuple[Node, tuple]] = [(root, ())]  # (node, its key path)
         while stack:
             node, path = stack.pop()
             if isinstance(node, MappingNode):

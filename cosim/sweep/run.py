@@ -67,6 +67,7 @@ class _Progress:
             self._postfix()
 
     def _postfix(self):
+        assert self.bar is not None  # called only with the bar enabled
         self.bar.set_postfix_str(
             f"done {self.done}, failed {self.failed}, remaining {self.total - self.done - self.failed}",
             refresh=False,

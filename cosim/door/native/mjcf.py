@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import pathlib
 import xml.etree.ElementTree as ET
+from typing import Any
 
 HERE = pathlib.Path(__file__).resolve().parent
 URDF_DIR = HERE.parent / "urdf"
@@ -64,6 +65,22 @@ STOP_SOLREF = "0.002 1"  # door stop and handle stops (joint limits): stiff, cri
 PAD_SOLREF = "0.003 1"  # pad-lever contact: 3 ms time constant (stiff; >= 2 x the 1 ms step)
 
 
+def _child(el: ET.Element, path: str) -> ET.Element:
+    """The element at ``path`` under el, which the file must have."""
+    found = el.find(path)
+    if found is None:
+        raise ValueError(f"<{el.tag} name={el.get('name')!r}> has no {path}")
+    return found
+
+
+def _attr(el: ET.Element, key: str) -> str:
+    """The attribute ``key`` of el, which the file must give."""
+    value = el.get(key)
+    if value is None:
+        raise ValueError(f"<{el.tag} name={el.get('name')!r}> has no attribute {key!r}")
+    return value
+
+
 def _floats(s, n=3):
     v = [float(x) for x in (s or "").split()]
     return v if v else [0.0] * n
@@ -87,35 +104,38 @@ class Urdf:
 
     def __init__(self, path):
         root = ET.parse(path).getroot()
-        self.links = {}
+        # link name -> pos, rpy (of the inertial frame), mass, I (ixx iyy izz ixy ixz iyz); None
+        # for a link without inertial
+        self.links: dict[str, dict[str, Any] | None] = {}
         for ln in root.findall("link"):
             inert = ln.find("inertial")
             if inert is None:
-                self.links[ln.get("name")] = None
+                self.links[_attr(ln, "name")] = None
                 continue
             o = inert.find("origin")
-            i = inert.find("inertia")
-            self.links[ln.get("name")] = {
+            i = _child(inert, "inertia")
+            self.links[_attr(ln, "name")] = {
                 "pos": _floats(o.get("xyz") if o is not None else None),
                 "rpy": _floats(o.get("rpy") if o is not None else None),
-                "mass": float(inert.find("mass").get("value")),
-                "I": [float(i.get(k)) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")],
+                "mass": float(_attr(_child(inert, "mass"), "value")),
+                "I": [float(_attr(i, k)) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")],
             }
-        self.joints = {}
-        self.children = {}
+        self.joints: dict[str, dict[str, Any]] = {}  # name -> the keys of d below
+        self.children: dict[str, list[dict[str, Any]]] = {}  # parent link -> its joints
         for j in root.findall("joint"):
             o = j.find("origin")
             ax = j.find("axis")
             lim = j.find("limit")
+            rng = (float(_attr(lim, "lower")), float(_attr(lim, "upper"))) if lim is not None else None
             d = {
-                "name": j.get("name"),
+                "name": _attr(j, "name"),
                 "type": j.get("type"),
-                "parent": j.find("parent").get("link"),
-                "child": j.find("child").get("link"),
+                "parent": _attr(_child(j, "parent"), "link"),
+                "child": _attr(_child(j, "child"), "link"),
                 "pos": _floats(o.get("xyz") if o is not None else None),
                 "rpy": _floats(o.get("rpy") if o is not None else None),
                 "axis": _floats(ax.get("xyz")) if ax is not None else [1.0, 0.0, 0.0],
-                "range": (float(lim.get("lower")), float(lim.get("upper"))) if lim is not None else None,
+                "range": rng,
             }
             self.joints[d["name"]] = d
             self.children.setdefault(d["parent"], []).append(d)
@@ -263,12 +283,13 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
                 rgba="0.2 0.2 0.2 1",
             )
     # the gripper: URDF site -> a body (anchor of the grasp; carries the fingers when contact)
-    grip_site = base.find(".//site[@name='gripper']")
-    link4 = base.find(".//body[@name='link4']")
+    grip_site = _child(base, ".//site[@name='gripper']")
+    link4 = _child(base, ".//body[@name='link4']")
     link4.remove(grip_site)
-    grip = ET.SubElement(link4, "body", name="gripper", pos=grip_site.get("pos"))
-    if grip_site.get("quat"):
-        grip.set("quat", grip_site.get("quat"))
+    grip = ET.SubElement(link4, "body", name="gripper", pos=_attr(grip_site, "pos"))
+    quat = grip_site.get("quat")
+    if quat:
+        grip.set("quat", quat)
     ET.SubElement(grip, "site", name="gripper_tip", size="0.005")
     if contact:
         y0 = LEVER_RADIUS + PAD_HALF[1] + FINGER_OPEN
@@ -301,7 +322,6 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
             )
 
     # ---------------------------------------------------------------- door
-    c, s = math.cos(P["door_yaw"]), math.sin(P["door_yaw"])
     dframe = ET.SubElement(
         wb,
         "body",
@@ -309,7 +329,6 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
         pos=_fmt([P["door_hinge_x"], P["door_hinge_y"], 0.0]),
         quat=_fmt([math.cos(P["door_yaw"] / 2), 0, 0, math.sin(P["door_yaw"] / 2)]),
     )
-    del c, s
     hinge = door.joints["door_hinge"]
     leaf = ET.SubElement(dframe, "body", name="door_leaf")
     _place(leaf, hinge)
@@ -344,6 +363,7 @@ def generate(variant="contact", robot_urdf=None, door_urdf=None, params=None) ->
     )
     hj = door.joints["handle_joint"]
     hli = door.links["handle"]
+    assert hli is not None, "the door URDF's handle link has an inertial"
     hb = ET.SubElement(
         leaf, "body", name="handle", pos=_fmt([0.0, -P["handle_distance"], P["handle_height"]])
     )

@@ -21,7 +21,7 @@ class Var(NamedTuple):
     kind: str  # real | bool | int
     causality: str  # input | output | parameter
     variability: str  # continuous | discrete | fixed | tunable
-    start: object  # None for outputs
+    start: bool | int | float | str | None  # None for outputs
     unit: str
     description: str
     cname: str  # C identifier (VR_<cname>)
