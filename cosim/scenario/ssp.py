@@ -199,6 +199,17 @@ class SspReader:
             owner, dot, rest = pname.partition(".")
             if dot:
                 bindings.setdefault(owner, []).insert(0, (rest, value, unit, pw))
+        local = self._elements(system, prefix, edges, bindings)
+        for p in bindings:
+            if p != "" and p not in local:
+                raise SspError(
+                    f"parameter binding for {p!r}, which is no element of this system", where=where_sys
+                )
+        for c in system.findall("ssd:Connections/ssd:Connection", NS):
+            edges.append(self._edge(c, prefix, local))
+
+    def _elements(self, system, prefix: str, edges: list, bindings: dict) -> set[str]:
+        """Read the components and subsystems of ``system``; returns their names."""
         local: set[str] = set()
         for el in system.findall("ssd:Elements/*", NS):
             tag = el.tag.split("}")[-1]
@@ -215,42 +226,41 @@ class SspReader:
                 raise SspError("signal dictionaries are not supported", where=_where(self.file, el))
             else:
                 raise SspError(f"unknown element {tag}", where=_where(self.file, el))
-        for p in bindings:
-            if p != "" and p not in local:
+        return local
+
+    def _edge(self, c, prefix: str, local: set[str]) -> tuple:
+        """One ssd:Connection of the system under ``prefix`` (elements ``local``) as an edge:
+        (source, destination, factor, offset, suppress unit conversion, where)."""
+        w = _where(self.file, c)
+        for attr in ("startConnector", "endConnector"):
+            if not c.get(attr):
+                raise SspError(f"a connection needs {attr}", where=w)
+        s_el, e_el = c.get("startElement"), c.get("endElement")
+        for el in (s_el, e_el):
+            if el is not None and el not in local:
                 raise SspError(
-                    f"parameter binding for {p!r}, which is no element of this system", where=where_sys
+                    f"connection names element {el!r}, which is not in this system "
+                    f"(elements: {', '.join(sorted(local)) or '(none)'})",
+                    where=w,
                 )
-        for c in system.findall("ssd:Connections/ssd:Connection", NS):
-            w = _where(self.file, c)
-            for attr in ("startConnector", "endConnector"):
-                if not c.get(attr):
-                    raise SspError(f"a connection needs {attr}", where=w)
-            s_el, e_el = c.get("startElement"), c.get("endElement")
-            for el in (s_el, e_el):
-                if el is not None and el not in local:
-                    raise SspError(
-                        f"connection names element {el!r}, which is not in this system "
-                        f"(elements: {', '.join(sorted(local)) or '(none)'})",
-                        where=w,
-                    )
-            # a connector of this system itself is addressed by the system's own path
-            src = (f"{prefix}{s_el}" if s_el else prefix.rstrip("."), c.get("startConnector"))
-            dst = (f"{prefix}{e_el}" if e_el else prefix.rstrip("."), c.get("endConnector"))
-            factor, offset = 1.0, 0.0
-            lt = c.find("ssc:LinearTransformation", NS)
-            if lt is None:
-                lt = c.find("ssd:LinearTransformation", NS)
-            if lt is not None:
-                factor, offset = _float(lt, "factor", self.file, 1.0), _float(lt, "offset", self.file, 0.0)
-            for other in (
-                "BooleanMappingTransformation",
-                "IntegerMappingTransformation",
-                "EnumerationMappingTransformation",
-            ):
-                if c.find(f"ssc:{other}", NS) is not None:
-                    raise SspError(f"ssc:{other} is not supported", where=w)
-            suppress = c.get("suppressUnitConversion", "false") in ("true", "1")
-            edges.append((src, dst, factor, offset, suppress, w))
+        # a connector of this system itself is addressed by the system's own path
+        src = (f"{prefix}{s_el}" if s_el else prefix.rstrip("."), c.get("startConnector"))
+        dst = (f"{prefix}{e_el}" if e_el else prefix.rstrip("."), c.get("endConnector"))
+        factor, offset = 1.0, 0.0
+        lt = c.find("ssc:LinearTransformation", NS)
+        if lt is None:
+            lt = c.find("ssd:LinearTransformation", NS)
+        if lt is not None:
+            factor, offset = _float(lt, "factor", self.file, 1.0), _float(lt, "offset", self.file, 0.0)
+        for other in (
+            "BooleanMappingTransformation",
+            "IntegerMappingTransformation",
+            "EnumerationMappingTransformation",
+        ):
+            if c.find(f"ssc:{other}", NS) is not None:
+                raise SspError(f"ssc:{other} is not supported", where=w)
+        suppress = c.get("suppressUnitConversion", "false") in ("true", "1")
+        return (src, dst, factor, offset, suppress, w)
 
     # -- components and parameters -------------------------------------------------------------
     def _component(self, el, path: str, system_params: list) -> None:

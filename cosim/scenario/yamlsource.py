@@ -84,117 +84,140 @@ class _Frame:
 
 def _compose(loader: _Loader, name: str):
     """The single document of the stream as a node tree (None when empty), built iteratively."""
-    anchors: dict[str, tuple] = {}  # anchor -> (node, expanded size, height)
-    open_anchors: set[str] = set()
-    stack: list[_Frame] = []
-    total = 0
-    root = None
-    seen_document = False
+    return _Composer(loader, name).compose()
 
-    def budget(n: int, mark):
-        nonlocal total
-        total += n
-        if total > MAX_NODES:
+
+class _Composer:
+    """The node tree of one stream, from the parser's events: a stack of open collections
+    (``_Frame``), the anchors defined so far, and the size budget (aliases expanded)."""
+
+    def __init__(self, loader: _Loader, name: str):
+        self.loader, self.name = loader, name
+        self.anchors: dict[str, tuple] = {}  # anchor -> (node, expanded size, height)
+        self.open_anchors: set[str] = set()
+        self.stack: list[_Frame] = []
+        self.total = 0
+        self.root = None
+
+    def compose(self):
+        seen_document = False
+        while True:
+            event = self.loader.get_event()
+            kind = type(event)
+            if kind is ev.StreamEndEvent:
+                break
+            if kind is ev.StreamStartEvent or kind is ev.DocumentEndEvent:
+                continue
+            if kind is ev.DocumentStartEvent:
+                if seen_document:
+                    raise _fail(
+                        "expected a single YAML document, found a second one ('---')",
+                        self.name,
+                        event.start_mark,
+                    )
+                seen_document = True
+                continue
+            if kind is ev.AliasEvent:
+                self._alias(event)
+            elif kind is ev.ScalarEvent:
+                self._scalar(event)
+            elif isinstance(event, (ev.SequenceStartEvent, ev.MappingStartEvent)):
+                self._start(event)
+            elif isinstance(event, (ev.SequenceEndEvent, ev.MappingEndEvent)):
+                self._end(event)
+            else:  # pragma: no cover - the parser emits nothing else
+                raise _fail(f"unexpected YAML event {type(event).__name__}", self.name, event.start_mark)
+        return self.root
+
+    def _budget(self, n: int, mark) -> None:
+        self.total += n
+        if self.total > MAX_NODES:
             raise _fail(
                 f"the document expands to more than {MAX_NODES} values (aliases included); "
                 "a scenario or sweep file needs far fewer -- is an alias (*name) repeated "
                 "inside itself?",
-                name,
+                self.name,
                 mark,
             )
 
-    def add(node, size: int, height: int, anchor, event_mark):
+    def _add(self, node, size: int, height: int, anchor) -> None:
         """Attach a finished node to its parent (or make it the root)."""
-        nonlocal root
         if anchor is not None:
-            anchors[anchor] = (node, size, height)
-        if not stack:
-            root = node
+            self.anchors[anchor] = (node, size, height)
+        if not self.stack:
+            self.root = node
             return
-        parent = stack[-1]
+        parent = self.stack[-1]
         parent.size += size
         parent.height = max(parent.height, height + 1)
         if isinstance(parent.node, SequenceNode):
             parent.node.value.append(node)
         elif parent.key is None:
-            _check_key(node, parent, name)
+            _check_key(node, parent, self.name)
             parent.key = node
         else:
             parent.node.value.append((parent.key, node))
             parent.key = None
 
-    while True:
-        event = loader.get_event()
-        kind = type(event)
-        if kind is ev.StreamEndEvent:
-            break
-        if kind is ev.StreamStartEvent or kind is ev.DocumentEndEvent:
-            continue
-        if kind is ev.DocumentStartEvent:
-            if seen_document:
-                raise _fail(
-                    "expected a single YAML document, found a second one ('---')", name, event.start_mark
-                )
-            seen_document = True
-            continue
-        if kind is ev.AliasEvent:
-            if event.anchor in open_anchors:
-                raise _fail(
-                    f"alias *{event.anchor} refers to a node that contains it (a recursive structure)",
-                    name,
-                    event.start_mark,
-                )
-            if event.anchor not in anchors:
-                raise _fail(
-                    f"alias *{event.anchor} names no anchor (&{event.anchor}) defined before it",
-                    name,
-                    event.start_mark,
-                )
-            if stack and isinstance(stack[-1].node, MappingNode) and stack[-1].key is None:
-                raise _fail(
-                    f"an alias (*{event.anchor}) cannot be a key; write the name", name, event.start_mark
-                )
-            node, size, height = anchors[event.anchor]
-            budget(size, event.start_mark)
-            if len(stack) + height > MAX_DEPTH:
-                raise _fail(
-                    f"alias *{event.anchor} nests the document deeper than {MAX_DEPTH} levels",
-                    name,
-                    event.start_mark,
-                )
-            add(node, size, height, None, event.start_mark)
-        elif kind is ev.ScalarEvent:
-            budget(1, event.start_mark)
-            tag = event.tag
-            if tag is None or tag == "!":
-                tag = loader.resolve(ScalarNode, event.value, event.implicit)
-            node = ScalarNode(tag, event.value, event.start_mark, event.end_mark, style=event.style)
-            node.explicit_tag = event.tag not in (None, "!")
-            add(node, 1, 1, event.anchor, event.start_mark)
-        elif isinstance(event, (ev.SequenceStartEvent, ev.MappingStartEvent)):
-            budget(1, event.start_mark)
-            if stack and isinstance(stack[-1].node, MappingNode) and stack[-1].key is None:
-                what = "a list" if isinstance(event, ev.SequenceStartEvent) else "a mapping"
-                raise _fail(f"{what} cannot be a key; keys are names", name, event.start_mark)
-            if len(stack) >= MAX_DEPTH:
-                raise _fail(f"the document is nested deeper than {MAX_DEPTH} levels", name, event.start_mark)
-            cls = SequenceNode if isinstance(event, ev.SequenceStartEvent) else MappingNode
-            tag = event.tag
-            if tag is None or tag == "!":
-                tag = loader.resolve(cls, None, event.implicit)
-            node = cls(tag, [], event.start_mark, event.end_mark, flow_style=event.flow_style)
-            if event.anchor is not None:
-                open_anchors.add(event.anchor)
-            stack.append(_Frame(node, event.anchor))
-        elif isinstance(event, (ev.SequenceEndEvent, ev.MappingEndEvent)):
-            frame = stack.pop()
-            frame.node.end_mark = event.end_mark
-            if frame.anchor is not None:
-                open_anchors.discard(frame.anchor)
-            add(frame.node, frame.size, frame.height, frame.anchor, event.start_mark)
-        else:  # pragma: no cover - the parser emits nothing else
-            raise _fail(f"unexpected YAML event {type(event).__name__}", name, event.start_mark)
-    return root
+    def _awaits_key(self) -> bool:
+        """Whether the next node is a key of the innermost open mapping."""
+        return (
+            bool(self.stack) and isinstance(self.stack[-1].node, MappingNode) and self.stack[-1].key is None
+        )
+
+    def _alias(self, event) -> None:
+        name, mark = self.name, event.start_mark
+        if event.anchor in self.open_anchors:
+            raise _fail(
+                f"alias *{event.anchor} refers to a node that contains it (a recursive structure)", name, mark
+            )
+        if event.anchor not in self.anchors:
+            raise _fail(
+                f"alias *{event.anchor} names no anchor (&{event.anchor}) defined before it", name, mark
+            )
+        if self._awaits_key():
+            raise _fail(f"an alias (*{event.anchor}) cannot be a key; write the name", name, mark)
+        node, size, height = self.anchors[event.anchor]
+        self._budget(size, mark)
+        if len(self.stack) + height > MAX_DEPTH:
+            raise _fail(
+                f"alias *{event.anchor} nests the document deeper than {MAX_DEPTH} levels", name, mark
+            )
+        self._add(node, size, height, None)
+
+    def _scalar(self, event) -> None:
+        self._budget(1, event.start_mark)
+        tag = event.tag
+        if tag is None or tag == "!":
+            tag = self.loader.resolve(ScalarNode, event.value, event.implicit)
+        node = ScalarNode(tag, event.value, event.start_mark, event.end_mark, style=event.style)
+        node.explicit_tag = event.tag not in (None, "!")
+        self._add(node, 1, 1, event.anchor)
+
+    def _start(self, event) -> None:
+        """A sequence or mapping opens: a new frame on the stack."""
+        self._budget(1, event.start_mark)
+        if self._awaits_key():
+            what = "a list" if isinstance(event, ev.SequenceStartEvent) else "a mapping"
+            raise _fail(f"{what} cannot be a key; keys are names", self.name, event.start_mark)
+        if len(self.stack) >= MAX_DEPTH:
+            raise _fail(f"the document is nested deeper than {MAX_DEPTH} levels", self.name, event.start_mark)
+        cls = SequenceNode if isinstance(event, ev.SequenceStartEvent) else MappingNode
+        tag = event.tag
+        if tag is None or tag == "!":
+            tag = self.loader.resolve(cls, None, event.implicit)
+        node = cls(tag, [], event.start_mark, event.end_mark, flow_style=event.flow_style)
+        if event.anchor is not None:
+            self.open_anchors.add(event.anchor)
+        self.stack.append(_Frame(node, event.anchor))
+
+    def _end(self, event) -> None:
+        """A sequence or mapping closes: its frame's node is attached to the parent."""
+        frame = self.stack.pop()
+        frame.node.end_mark = event.end_mark
+        if frame.anchor is not None:
+            self.open_anchors.discard(frame.anchor)
+        self._add(frame.node, frame.size, frame.height, frame.anchor)
 
 
 def _check_key(node, parent: _Frame, name: str) -> None:
