@@ -122,76 +122,94 @@ class LocalBackend:
 
     def run(self, tasks: list[dict], on_row: OnRow) -> None:
         queue, suspects = deque(tasks), deque[dict]()
-        lost: dict[str, int] = {}
+        lost: dict[str, int] = {}  # task key -> how many times its worker died under it
         pool = None
         empty_breaks = 0
         try:
             while queue or suspects:
                 pool = pool or self._pool()
                 isolated = bool(suspects)
-                source = suspects if isolated else queue
-                window = 1 if isolated else 2 * self.workers
-                inflight: dict = {}
-                self._inflight = inflight
-                broken: list[dict | None] = []
-                while (source or inflight) and not broken:
-                    while source and len(inflight) < window:
-                        task = source.popleft()
-                        try:
-                            inflight[pool.submit(run_one, task)] = task
-                        except BrokenProcessPool:
-                            source.appendleft(task)
-                            break
-                    if not inflight:
-                        broken.append(None)  # the pool broke before anything ran
-                        break
-                    done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-                    if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
-                        done, _ = wait(inflight)  # the rest fails at once, or has finished
-                    for fut in done:
-                        task = inflight.pop(fut)
-                        exc = fut.exception()
-                        if isinstance(exc, BrokenProcessPool):
-                            broken.append(task)
-                        elif exc is not None:  # e.g. a task that cannot be pickled
-                            on_row(error_row(task, f"{type(exc).__name__}: {exc}"))
-                        else:
-                            row = fut.result()
-                            row["attempts"] = lost.get(task["key"], 0) + 1
-                            on_row(row)
+                broken = self._round(pool, suspects if isolated else queue, isolated, lost, on_row)
                 if broken:
                     self._stop(pool)
                     pool = None
                     empty_breaks = empty_breaks + 1 if broken == [None] else 0
                     if empty_breaks >= 3:
                         raise RuntimeError("the local process pool keeps breaking before any run")
-                    for task in filter(None, broken):
-                        key = task["key"]
-                        lost[key] = lost.get(key, 0) + 1
-                        if isolated and lost[key] > self.retries:
-                            row = error_row(
-                                task,
-                                f"its worker process died {lost[key]} times "
-                                "(killed, or crashed in native code)",
-                            )
-                            row["attempts"] = lost[key]
-                            on_row(row)
-                        else:
-                            suspects.append(task)
+                    self._requeue(broken, isolated, lost, suspects, on_row)
         except BaseException as exc:
             self._stop(pool, kill=True)
             pool = None
             if isinstance(exc, KeyboardInterrupt):  # journal the runs in flight: rerun on resume
-                for task in list(getattr(self, "_inflight", {}).values()):
-                    row = error_row(task, "interrupted: the sweep was stopped (rerun on resume)")
-                    row["status"] = "interrupted"
-                    try:
-                        on_row(row)
-                    except Exception:
-                        pass
+                self._journal_interrupted(on_row)
             raise
         finally:
             self._stop(pool)
+
+    def _round(
+        self, pool: ProcessPoolExecutor, source: deque, isolated: bool, lost: dict[str, int], on_row: OnRow
+    ) -> list[dict | None]:
+        """Run the tasks of ``source`` on the pool (one at a time when ``isolated``, else a
+        window of twice the workers) until it is empty or the pool breaks. Returns the tasks the
+        broken pool lost (``[None]`` when it broke before anything ran); empty when all ran."""
+        window = 1 if isolated else 2 * self.workers
+        inflight: dict = {}
+        self._inflight = inflight
+        broken: list[dict | None] = []
+        while (source or inflight) and not broken:
+            while source and len(inflight) < window:
+                task = source.popleft()
+                try:
+                    inflight[pool.submit(run_one, task)] = task
+                except BrokenProcessPool:
+                    source.appendleft(task)
+                    break
+            if not inflight:
+                broken.append(None)  # the pool broke before anything ran
+                break
+            done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+            if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
+                done, _ = wait(inflight)  # the rest fails at once, or has finished
+            for fut in done:
+                task = inflight.pop(fut)
+                exc = fut.exception()
+                if isinstance(exc, BrokenProcessPool):
+                    broken.append(task)
+                elif exc is not None:  # e.g. a task that cannot be pickled
+                    on_row(error_row(task, f"{type(exc).__name__}: {exc}"))
+                else:
+                    row = fut.result()
+                    row["attempts"] = lost.get(task["key"], 0) + 1
+                    on_row(row)
+        return broken
+
+    def _requeue(
+        self, broken: list[dict | None], isolated: bool, lost: dict[str, int], suspects: deque, on_row: OnRow
+    ) -> None:
+        """The tasks a broken pool lost become suspects, run alone next; a suspect that has
+        killed its worker more than ``retries`` times is recorded as an error."""
+        for task in filter(None, broken):
+            key = task["key"]
+            lost[key] = lost.get(key, 0) + 1
+            if isolated and lost[key] > self.retries:
+                row = error_row(
+                    task,
+                    f"its worker process died {lost[key]} times (killed, or crashed in native code)",
+                )
+                row["attempts"] = lost[key]
+                on_row(row)
+            else:
+                suspects.append(task)
+
+    def _journal_interrupted(self, on_row: OnRow) -> None:
+        """An "interrupted" row for each run in flight when Ctrl-C came (rerun on resume)."""
+        for task in list(getattr(self, "_inflight", {}).values()):
+            row = error_row(task, "interrupted: the sweep was stopped (rerun on resume)")
+            row["status"] = "interrupted"
+            try:
+                on_row(row)
+            except Exception:
+                pass
 
 
 class DaskBackend:

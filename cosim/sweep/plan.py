@@ -121,18 +121,63 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
     """Every run of the sweep, in a stable order; bad paths or values raise ScenarioError."""
     spec = sweep.spec
     scenario = load_scenario(sweep.scenario_path)
+    variants = _variants(sweep, scenario)
+    dumps = {v: scenario.get(v).model_dump(mode="json") for v in variants}
+    mc = spec.monte_carlo
+    sampled = dict(mc.parameters) if mc else {}
+    _check_paths(sweep, dumps, sampled)
+
+    grid_paths = list(spec.grid)
+    _check_size(sweep, variants, grid_paths)
+    points = list(itertools.product(*(spec.grid[p] for p in grid_paths))) if grid_paths else [()]
+    samples: list[int | None] = list(range(mc.samples)) if mc else [None]
+    draws: dict[int | None, dict[str, Any]] = {
+        s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()}  # type: ignore[union-attr]  # ints only with mc
+        for s in samples
+        if s is not None
+    }
+    runs: list[Run] = []
+    keys: set[str] = set()
+    longest: dict[str, int] = {}  # variant -> most communication steps of any of its runs
+    for point, values in enumerate(points):
+        for sample in samples:
+            for v in variants:
+                params, scales = _run_values(
+                    dict(zip(grid_paths, values)), draws.get(sample), sampled, dumps[v]
+                )
+                overrides: dict = {}
+                for path, value in params.items():
+                    _merge_into(overrides, path, value)
+                merged = scenario.with_overrides(overrides).get(v)
+                longest[v] = max(longest.get(v, 0), merged.time.n_steps)
+                key = run_key(v, point, sample, overrides, scenario_fingerprint(merged))
+                if key in keys:  # pragma: no cover - point and sample are part of the key
+                    raise ScenarioError(f"two runs share the key {key}", where=str(sweep.path))
+                keys.add(key)
+                runs.append(Run(key, v, point, sample, params, scales, overrides))
+    plan = Plan(sweep, scenario, variants, runs, grid_paths, list(sampled), longest)
+    if check:
+        check_plan(plan)
+    return plan
+
+
+def _variants(sweep: LoadedSweep, scenario) -> list[str]:
+    """The variants the sweep runs (all of the scenario's by default), each checked to exist."""
     available = list(scenario.variants) or ["base"]
-    variants = spec.variants if spec.variants is not None else available
+    variants = sweep.spec.variants if sweep.spec.variants is not None else available
     for i, v in enumerate(variants):
         if v not in available and v != "base":
             raise ScenarioError(
                 f"variant {v!r} is not in {scenario.path.name}; it has: {', '.join(available)}",
                 where=sweep.where("variants", i),
             )
-    dumps = {v: scenario.get(v).model_dump(mode="json") for v in variants}
-    mc = spec.monte_carlo
-    sampled = dict(mc.parameters) if mc else {}
-    for section, paths in (("grid", spec.grid), ("monte_carlo", sampled)):
+    return variants
+
+
+def _check_paths(sweep: LoadedSweep, dumps: dict[str, dict], sampled: dict) -> None:
+    """Every grid and Monte Carlo path names a value in each variant (``dumps``); a scaled
+    Monte Carlo parameter names a number."""
+    for section, paths in (("grid", sweep.spec.grid), ("monte_carlo", sampled)):
         for path in paths:
             where = (
                 sweep.where(section, path)
@@ -154,7 +199,11 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
                         where=where,
                     )
 
-    grid_paths = list(spec.grid)
+
+def _check_size(sweep: LoadedSweep, variants: list[str], grid_paths: list[str]) -> None:
+    """At most MAX_SWEEP_RUNS runs (variants x grid points x samples)."""
+    spec = sweep.spec
+    mc = spec.monte_carlo
     sizes = [len(spec.grid[p]) for p in grid_paths]
     n_runs = math.prod(sizes) * (mc.samples if mc else 1) * len(variants)
     if n_runs > MAX_SWEEP_RUNS:
@@ -168,41 +217,19 @@ def make_plan(sweep: LoadedSweep, check: bool = True) -> Plan:
             "values or samples",
             where=str(sweep.path),
         )
-    points = list(itertools.product(*(spec.grid[p] for p in grid_paths))) if grid_paths else [()]
-    samples: list[int | None] = list(range(mc.samples)) if mc else [None]
-    draws: dict[int | None, dict[str, Any]] = {
-        s: {p: _draw(d, mc.seed, s, p) for p, d in sampled.items()}  # type: ignore[union-attr]  # ints only with mc
-        for s in samples
-        if s is not None
-    }
-    runs: list[Run] = []
-    keys: set[str] = set()
-    longest: dict[str, int] = {}  # variant -> most communication steps of any of its runs
-    for point, values in enumerate(points):
-        for sample in samples:
-            for v in variants:
-                params = dict(zip(grid_paths, values))
-                scales = {}
-                for path, drawn in (draws.get(sample) or {}).items():
-                    if sampled[path].kind in SCALED:
-                        scales[path] = 1.0 + drawn
-                        params[path] = _lookup(dumps[v], path)[1] * (1.0 + drawn)
-                    else:
-                        params[path] = drawn
-                overrides: dict = {}
-                for path, value in params.items():
-                    _merge_into(overrides, path, value)
-                merged = scenario.with_overrides(overrides).get(v)
-                longest[v] = max(longest.get(v, 0), merged.time.n_steps)
-                key = run_key(v, point, sample, overrides, scenario_fingerprint(merged))
-                if key in keys:  # pragma: no cover - point and sample are part of the key
-                    raise ScenarioError(f"two runs share the key {key}", where=str(sweep.path))
-                keys.add(key)
-                runs.append(Run(key, v, point, sample, params, scales, overrides))
-    plan = Plan(sweep, scenario, variants, runs, grid_paths, list(sampled), longest)
-    if check:
-        check_plan(plan)
-    return plan
+
+
+def _run_values(params: dict, drawn: dict[str, Any] | None, sampled: dict, dump: dict) -> tuple[dict, dict]:
+    """One run's parameter values (its grid point's ``params``, then its Monte Carlo draws) and
+    the scale factors of the scaled draws: (params, scales)."""
+    scales = {}
+    for path, d in (drawn or {}).items():
+        if sampled[path].kind in SCALED:
+            scales[path] = 1.0 + d
+            params[path] = _lookup(dump, path)[1] * (1.0 + d)
+        else:
+            params[path] = d
+    return params, scales
 
 
 def check_plan(plan: Plan) -> None:
