@@ -136,6 +136,16 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
     if not fmi3:
         attrs["numberOfEventIndicators"] = str(model.nz)
     root = ET.Element("fmiModelDescription", attrs)
+    _md_header(root, ident, cs)
+    mv = ET.SubElement(root, "ModelVariables")
+    index, zvrs = _md_variables(mv, model, fmi3)
+    _md_structure(root, model, index, zvrs, fmi3)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _md_header(root: ET.Element, ident: str, cs: bool) -> None:
+    """The interfaces, UnitDefinitions and DefaultExperiment."""
     ET.SubElement(root, "ModelExchange", {"modelIdentifier": ident})
     if cs:
         ET.SubElement(
@@ -147,7 +157,11 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
             ET.SubElement(units, "Unit", {"name": name}), "BaseUnit", {k: str(v) for k, v in exps.items()}
         )
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "3.0", "stepSize": "0.01"})
-    mv = ET.SubElement(root, "ModelVariables")
+
+
+def _md_variables(mv: ET.Element, model: MModel, fmi3: bool) -> tuple[dict[str, int], list[int]]:
+    """The model's variables (and, for FMI 3, time and the event indicators) in ModelVariables;
+    returns FMI 2's 1-based index of each variable and the event indicators' value references."""
     vr_of = {v.name: v.vr for v in model.variables}
     index = {}
     if fmi3:
@@ -191,6 +205,13 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
                     "variability": "continuous",
                 },
             )
+    return index, zvrs
+
+
+def _md_structure(
+    root: ET.Element, model: MModel, index: dict[str, int], zvrs: list[int], fmi3: bool
+) -> None:
+    """ModelStructure: outputs, derivatives, initial unknowns (and FMI 3's event indicators)."""
     outputs = [v for v in model.variables if v.causality == "output"]
     derivs = [v for v in model.variables if v.derivative]
     initial = [
@@ -218,8 +239,6 @@ def model_description(key: str, fmi_version: int, cs: bool | None = None) -> byt
         inits = ET.SubElement(ms, "InitialUnknowns")
         for v in initial:
             ET.SubElement(inits, "Unknown", {"index": str(index[v.name])})
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def _exported_names(fmi_version: int) -> list[str]:

@@ -244,30 +244,46 @@ def _model_description(fmi_version: int) -> bytes:
     index, by_name = {}, {v.name: v for v in table}
     for pos, v in enumerate(table, 1):
         index[v.name] = pos
-        caus = "output" if v.causality == "steps" else v.causality
-        var = v.variability or ("continuous" if v.type in ("Float64", "Float32") else "discrete")
-        attrs = {"name": v.name, "valueReference": str(v.vr), "causality": caus, "variability": var}
-        if v.causality == "parameter" or v.causality == "structuralParameter":
-            attrs["initial"] = "exact"
-        tattrs = {}
-        if v.type == "Enumeration":
-            tattrs["declaredType"] = "Options"
-        if fmi3:
-            if v.start is not None and v.type not in ("String", "Binary"):
-                tattrs["start"] = _fmt(v.start)
-            el = ET.SubElement(mv, v.type, {**attrs, **tattrs})
-            if v.start is not None and v.type in ("String", "Binary"):
-                ET.SubElement(el, "Start", {"value": _fmt(v.start)})
-            for d in v.dims:
-                if isinstance(d, str):
-                    ET.SubElement(el, "Dimension", {"valueReference": str(by_name[d].vr)})
-                else:
-                    ET.SubElement(el, "Dimension", {"start": str(d)})
-        else:
-            if v.start is not None:
-                tattrs["start"] = _fmt(v.start)
-            sv = ET.SubElement(mv, "ScalarVariable", attrs)
-            ET.SubElement(sv, _FMI2_TYPE[v.type], tattrs)
+        _md_variable(mv, v, by_name, fmi3)
+    _md_structure(root, table, index, by_name, fmi3)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _md_variable(mv: ET.Element, v: TVar, by_name: dict[str, TVar], fmi3: bool) -> None:
+    """One variable of the table in ModelVariables (FMI 3: with its start element and
+    dimensions; ``by_name`` resolves a dimension given by a structural parameter)."""
+    caus = "output" if v.causality == "steps" else v.causality
+    var = v.variability or ("continuous" if v.type in ("Float64", "Float32") else "discrete")
+    attrs = {"name": v.name, "valueReference": str(v.vr), "causality": caus, "variability": var}
+    if v.causality == "parameter" or v.causality == "structuralParameter":
+        attrs["initial"] = "exact"
+    tattrs = {}
+    if v.type == "Enumeration":
+        tattrs["declaredType"] = "Options"
+    if fmi3:
+        if v.start is not None and v.type not in ("String", "Binary"):
+            tattrs["start"] = _fmt(v.start)
+        el = ET.SubElement(mv, v.type, {**attrs, **tattrs})
+        if v.start is not None and v.type in ("String", "Binary"):
+            ET.SubElement(el, "Start", {"value": _fmt(v.start)})
+        for d in v.dims:
+            if isinstance(d, str):
+                ET.SubElement(el, "Dimension", {"valueReference": str(by_name[d].vr)})
+            else:
+                ET.SubElement(el, "Dimension", {"start": str(d)})
+    else:
+        if v.start is not None:
+            tattrs["start"] = _fmt(v.start)
+        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        ET.SubElement(sv, _FMI2_TYPE[v.type], tattrs)
+
+
+def _md_structure(
+    root: ET.Element, table: tuple[TVar, ...], index: dict[str, int], by_name: dict[str, TVar], fmi3: bool
+) -> None:
+    """ModelStructure: the outputs (the echoes and the step counter), each depending on its
+    source variable, as outputs and initial unknowns."""
     outputs = [v for v in table if v.causality in ("output", "steps")]
 
     def ref(name):
@@ -296,8 +312,6 @@ def _model_description(fmi_version: int) -> bytes:
             ET.SubElement(
                 inits, "Unknown", {"index": str(index[v.name]), "dependencies": ref(v.src) if v.src else ""}
             )
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def build_types_fmu(fmi_version: int, out_dir) -> Path:

@@ -107,6 +107,30 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
             "variableNamingConvention": "structured",
         },
     )
+    _md_header(root, ident, fmi3, vs)
+    mv = ET.SubElement(root, "ModelVariables")
+    if fmi3:
+        ET.SubElement(
+            mv,
+            "Float64",
+            name="time",
+            valueReference=str(len(vs)),
+            causality="independent",
+            variability="continuous",
+            description="simulation time",
+        )
+    index = {}
+    for pos, v in enumerate(vs, start=1):
+        index[v.name] = pos
+        _md_variable(mv, v, fmi3)
+    _md_structure(root, vs, index, fmi3)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _md_header(root: ET.Element, ident: str, fmi3: bool, vs: list[variables.Var]) -> None:
+    """The description's elements before ModelVariables: CoSimulation, UnitDefinitions,
+    LogCategories, DefaultExperiment."""
     ET.SubElement(
         root,
         "CoSimulation",
@@ -130,48 +154,41 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
     ):
         ET.SubElement(cats, "Category", name=name, description=text)
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="10.0", stepSize="0.001")
-    mv = ET.SubElement(root, "ModelVariables")
+
+
+def _md_variable(mv: ET.Element, v: variables.Var, fmi3: bool) -> None:
+    """One variable (``variables.Var``) in ModelVariables."""
+    a = {
+        "name": v.name,
+        "valueReference": str(v.vr),
+        "description": v.description,
+        "causality": v.causality,
+        "variability": v.variability,
+    }
+    if v.causality == "parameter":
+        a["initial"] = "exact"
+    elif v.causality == "output":
+        a["initial"] = "calculated"
+    t = {}
+    if v.start is not None:
+        t["start"] = _fmt(v.start)
+    if v.unit and v.kind == "real":
+        t["unit"] = v.unit
     if fmi3:
-        ET.SubElement(
-            mv,
-            "Float64",
-            name="time",
-            valueReference=str(len(vs)),
-            causality="independent",
-            variability="continuous",
-            description="simulation time",
-        )
-    index = {}
-    for pos, v in enumerate(vs, start=1):
-        index[v.name] = pos
-        a = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.causality == "parameter":
-            a["initial"] = "exact"
-        elif v.causality == "output":
-            a["initial"] = "calculated"
-        t = {}
-        if v.start is not None:
-            t["start"] = _fmt(v.start)
-        if v.unit and v.kind == "real":
-            t["unit"] = v.unit
-        if fmi3:
-            tag = {"real": "Float64", "bool": "Boolean", "str": "String", "int": "Int32"}[v.kind]
-            if tag == "String":
-                el = ET.SubElement(mv, tag, a)
-                ET.SubElement(el, "Start", value=str(v.start))
-            else:
-                ET.SubElement(mv, tag, {**a, **t})
+        tag = {"real": "Float64", "bool": "Boolean", "str": "String", "int": "Int32"}[v.kind]
+        if tag == "String":
+            el = ET.SubElement(mv, tag, a)
+            ET.SubElement(el, "Start", value=str(v.start))
         else:
-            sv = ET.SubElement(mv, "ScalarVariable", a)
-            ET.SubElement(
-                sv, {"real": "Real", "bool": "Boolean", "str": "String", "int": "Integer"}[v.kind], t
-            )
+            ET.SubElement(mv, tag, {**a, **t})
+    else:
+        sv = ET.SubElement(mv, "ScalarVariable", a)
+        ET.SubElement(sv, {"real": "Real", "bool": "Boolean", "str": "String", "int": "Integer"}[v.kind], t)
+
+
+def _md_structure(root: ET.Element, vs: list[variables.Var], index: dict[str, int], fmi3: bool) -> None:
+    """ModelStructure: every output is an output and an initial unknown (``index``: FMI 2's
+    1-based position of each variable)."""
     ms = ET.SubElement(root, "ModelStructure")
     outs = [v for v in vs if v.causality == "output"]
     if fmi3:
@@ -186,8 +203,6 @@ def model_description(fmi_version: int, mujoco_version: str) -> bytes:
         iu = ET.SubElement(ms, "InitialUnknowns")
         for v in outs:
             ET.SubElement(iu, "Unknown", index=str(index[v.name]))
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def _compile(fmi_version: int, tmp: pathlib.Path) -> pathlib.Path:
