@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from cosim.checks import value_problem
+from cosim.errors import ScenarioError
 from cosim.ports import BINARY, BOOLEAN, BUSES, FLOAT_BUS, INTEGER, OBJECT_BUS, REAL, STRING, WIDE_BUS, Port
 
 TYPE_ORDER = {REAL: 0, INTEGER: 1, BOOLEAN: 2, STRING: 3, BINARY: 4}
@@ -35,8 +37,12 @@ class Component:
     kind = ""
     #: the reason, once the component asked to end the simulation (checked after every step)
     stop_request: str | None = None
-    #: set by System (False: an FMU none of whose float-bus inputs is driven); read with a default
-    gathers_inputs: bool
+    #: how a scenario event reaches an unconnected input. False: its new value is written into
+    #: the input's bus slots, which the component reads every step (Python blocks, Model
+    #: Exchange FMUs). True: ``set_value`` sets it once, when the event fires (co-simulation
+    #: FMUs, which push only their connected inputs); ``show_event_inputs`` says where the
+    #: component then shows the value so that it is recorded
+    sets_event_inputs = False
 
     def __init__(self, name: str, every: int = 1):
         self.name = name
@@ -66,6 +72,10 @@ class Component:
         self.driven_inputs: dict[str, set[int]] | None = None
         #: outputs to read after each step (None: all)
         self.read_outputs: set[str] | None = None
+        #: variables of the model that cosim does not carry, one line each ("name (type,
+        #: causality): reason"), and the same lines by variable name (for messages)
+        self.not_carried: list[str] = []
+        self.not_carried_by_name: dict[str, str] = {}
 
     # -- layout: outputs and inputs ordered by type (Real, Integer, Boolean) -----------
     @staticmethod
@@ -156,6 +166,41 @@ class Component:
         declares it with ``direct_feedthrough``: every output on every input, or none."""
         deps = set(self.inputs) if self.direct_feedthrough else set()
         return {name: (deps, True) for name in self.outputs}
+
+    # -- what the system builder asks ---------------------------------------------------
+    def initial_value(self, name: str) -> list:
+        """The values an input holds before the run (one per element; fewer: the rest are 0):
+        what its unconnected bus slots are set to. By default the port's start values."""
+        return list(self.inputs[name].start or [])
+
+    def check_value(self, name: str, value: Any, where: str) -> None:
+        """Build-time check of a scenario event's value for the parameter or unconnected input
+        ``name`` (ScenarioError if it cannot be set). By default an input's value must fit its
+        port; a parameter is not checked."""
+        port = self.inputs.get(name)
+        if port is None:
+            return
+        problem = value_problem(value, port.fmi_type or port.dtype, port.size, port.is_array)
+        if problem:
+            raise ScenarioError(
+                f"event target {f'{self.name}.{name}'!r} ({port.dtype}): {problem}", where=where
+            )
+
+    def show_event_inputs(self, port: Port, target: np.ndarray, slots: list[int]) -> None:
+        """``port`` is an unconnected input that events may set: its elements are recorded from
+        ``target[slots]``. A component whose ``set_value`` applies such events
+        (``sets_event_inputs``) writes the new values there; by default nothing to do (the
+        event writes the slots itself)."""
+
+    @property
+    def gathers_inputs(self) -> bool:
+        """Does the algorithm gather this component's float-bus inputs every step? Yes, unless
+        events set its unconnected inputs itself (``sets_event_inputs``) and no float-bus
+        input is driven by a connection: then nothing it reads from the bus ever changes."""
+        if not self.sets_event_inputs:
+            return True
+        driven = self.driven_inputs
+        return any(p.bus == FLOAT_BUS for p in self.inputs.values() if driven is None or p.name in driven)
 
     # -- protocol ----------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:

@@ -211,6 +211,7 @@ class FmuComponent(Component):
     """An FMU instance stepped by the master."""
 
     kind = "fmu"
+    sets_event_inputs = True  # an event sets an unconnected input once (never every step)
 
     def __init__(
         self, name: str, path: Path, parameters: dict, every: int, where: str, interface: str | None = None
@@ -320,6 +321,12 @@ class FmuComponent(Component):
 
     def check_value(self, name: str, value, where: str) -> None:
         """Build-time check of an event's value for a parameter or input (ScenarioError if bad)."""
+        if name in self.parameters and self.parameters[name].variability != "tunable":
+            raise ScenarioError(
+                f"event target {f'{self.name}.{name}'!r} is a {self.parameters[name].variability} "
+                "parameter; only tunable parameters can change during a run",
+                where=where,
+            )
         port = self._settable.get(name)
         kind = f" ({port.dtype})" if port is not None else ""
         self._resolve(name, value, where, label=f"event target '{self.name}.{name}'{kind}")
@@ -327,6 +334,9 @@ class FmuComponent(Component):
     def initial_value(self, name: str) -> list:
         """The value an input holds before the run: its ``parameters:`` value, else its start."""
         return list(self._current.get(name) or self.inputs[name].start or [])
+
+    def show_event_inputs(self, port: Port, target: np.ndarray, slots: list[int]) -> None:
+        self._const_slots[port.name] = (target, slots)  # written by set_value
 
     def output_layout(self) -> list[Port]:
         # contiguous per FMI type so each type is one batched get call

@@ -44,7 +44,7 @@ import numpy as np
 from cosim.components.base import Component
 from cosim.components.fmu import FmuComponent, show_event_value
 from cosim.errors import ComponentError, FmuRefused
-from cosim.ports import OBJECT_BUS, WIDE_BUS
+from cosim.ports import OBJECT_BUS, WIDE_BUS, Port
 from cosim.runtime import breadcrumb
 
 PAGE = mmap.PAGESIZE
@@ -258,6 +258,7 @@ class IsolatedFmu(Component):
     """An FMU stepped through a host process; same ports, parameters and metadata as in-process."""
 
     kind = "fmu"
+    sets_event_inputs = True  # as in process
     _poll: select.poll  # set by _spawn, before any call to the host
 
     def __init__(
@@ -586,6 +587,9 @@ class IsolatedFmu(Component):
 
     def initial_value(self, name: str) -> list:
         return self._desc.initial_value(name)
+
+    def show_event_inputs(self, port: Port, target: np.ndarray, slots: list[int]) -> None:
+        self._const_slots[port.name] = (target, slots)  # written by set_value
 
     def terminate(self) -> None:
         """FMU terminated and freed in the host; a healthy host goes back to the pool."""

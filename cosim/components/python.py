@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from cosim.block import Block
-from cosim.checks import describe
+from cosim.checks import describe, value_problem
 from cosim.components.base import Component
 from cosim.errors import ComponentError, ScenarioError
 from cosim.fmi.description import closest
@@ -209,6 +209,22 @@ class PythonComponent(Component):
 
     def pull_outputs(self) -> None:
         pass  # outputs are written straight into the bus
+
+    def check_value(self, name: str, value: Any, where: str) -> None:
+        """As for any component; a parameter whose current value is a number or an array takes
+        a value of the same size."""
+        if name not in self.parameters:
+            super().check_value(name, value, where)
+            return
+        current = getattr(self.block, name, None)
+        if isinstance(current, (int, float, np.ndarray)) and not isinstance(current, bool):
+            port = self.parameters[name]
+            size = int(np.size(current))
+            problem = value_problem(value, port.fmi_type or port.dtype, size, isinstance(current, np.ndarray))
+            if problem:
+                raise ScenarioError(
+                    f"event target {f'{self.name}.{name}'!r} ({port.dtype}): {problem}", where=where
+                )
 
     def set_value(self, name: str, value: Any) -> None:
         if name in self.parameters:

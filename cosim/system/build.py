@@ -10,11 +10,10 @@ from __future__ import annotations
 import fnmatch
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from typing import Any
 
 import numpy as np
 
-from cosim.checks import value_problem
 from cosim.components import Component
 from cosim.errors import ScenarioError
 from cosim.fmi.description import closest
@@ -22,10 +21,6 @@ from cosim.ports import FLOAT_BUS, OBJECT_BUS, WIDE_BUS, Port, connection_proble
 from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario, Scenario
 from cosim.system.factory import build_component
 from cosim.system.transforms import install as install_transforms
-
-if TYPE_CHECKING:
-    from cosim.components.fmu import FmuComponent
-    from cosim.components.isolated import IsolatedFmu
 
 
 @dataclass
@@ -167,7 +162,7 @@ def _parse_endpoint(text: str, comps: dict[str, Component], role: str, where: st
             )
         raise ScenarioError(msg, where=where)
     port = wanted.get(base)
-    carried = getattr(comp, "not_carried_by_name", {})
+    carried = comp.not_carried_by_name
     if port is None and (port_text in carried or base in carried):
         raise ScenarioError(
             f"{comp_name}.{port_text} is not carried by cosim: {carried.get(port_text) or carried[base]}",
@@ -399,38 +394,16 @@ def _events(sc: Scenario, comps: dict[str, Component], connected_inputs, input_s
                         where=where,
                     )
                 port = comp.inputs[name]
-                if comp.kind == "fmu":  # set once, when the event fires (never every step)
-                    cast("FmuComponent | IsolatedFmu", comp).check_value(name, value, where)
+                comp.check_value(name, value, where)
+                if comp.sets_event_inputs:  # set once, when the event fires (never every step)
                     event.actions.append(("parameter", comp, name, value, None))
                     continue
-                problem = value_problem(value, port.fmi_type or port.dtype, port.size, port.is_array)
-                if problem:
-                    raise ScenarioError(f"event target {target!r} ({port.dtype}): {problem}", where=where)
                 values = np.broadcast_to(np.asarray(value, dtype=float), port.size)
                 event.actions.append(
                     ("input", comp, name, values, [s for _, s in input_slots[(comp_name, name)]])
                 )
             elif name in comp.parameters:
-                port = comp.parameters[name]
-                if comp.kind == "fmu":
-                    if port.variability != "tunable":
-                        raise ScenarioError(
-                            f"event target {target!r} is a {port.variability} parameter; "
-                            "only tunable parameters can change during a run",
-                            where=where,
-                        )
-                    cast("FmuComponent | IsolatedFmu", comp).check_value(name, value, where)
-                else:
-                    current = getattr(getattr(comp, "block", None), name, None)
-                    if isinstance(current, (int, float, np.ndarray)) and not isinstance(current, bool):
-                        size = int(np.size(current))
-                        problem = value_problem(
-                            value, port.fmi_type or port.dtype, size, isinstance(current, np.ndarray)
-                        )
-                        if problem:
-                            raise ScenarioError(
-                                f"event target {target!r} ({port.dtype}): {problem}", where=where
-                            )
+                comp.check_value(name, value, where)
                 event.actions.append(("parameter", comp, name, value, None))
             else:
                 valid = sorted(
@@ -498,7 +471,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         driven: dict[str, set[int]] = {}
         for port in c.input_layout():
             slots = []
-            initial = c.initial_value(port.name) if hasattr(c, "initial_value") else (port.start or [])
+            initial = c.initial_value(port.name)
             for e in range(1, port.size + 1):
                 src = src_of.get((c.name, port.name, e))
                 if src is None:
@@ -534,12 +507,6 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         if idx[WIDE_BUS] or idx[OBJECT_BUS] or any(p.bus != FLOAT_BUS for p in c.outputs.values()):
             c.bind_side(wide_bus, object_bus, idx[WIDE_BUS], idx[OBJECT_BUS], cross[c.name])
         gathers.append((c, np.asarray(idx[FLOAT_BUS], dtype=np.intp)))
-        # an FMU none of whose float-bus inputs is set needs no gather per step
-        c.gathers_inputs = c.kind != "fmu" or any(
-            p.bus == FLOAT_BUS
-            for p in c.inputs.values()
-            if p.name in cast("dict[str, set[int]]", c.driven_inputs)
-        )
 
     slot_names = [""] * offset[FLOAT_BUS]
     outputs, inputs, units, types = [], [], {}, {}
@@ -575,18 +542,14 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         c.read_outputs = read[c.name]
     connected_inputs = {(k[0], k[1]) for k in src_of}
     events = _events(sc, comps, connected_inputs, input_slots, loaded)
-    for c in components:  # FMU inputs that events set: show the new value in their slots
-        if c.kind == "fmu":
-            for port in c.inputs.values():
-                if (c.name, port.name) not in connected_inputs:
-                    target = buses[port.bus]
-                    if port.fmi_type == "UInt64":
-                        target = wide_bus.view(np.uint64)
-                    in_slots = [s for _, s in input_slots[(c.name, port.name)]]
-                    cast("FmuComponent | IsolatedFmu", c)._const_slots[port.name] = (target, in_slots)
-    not_carried = {
-        c.name: list(getattr(c, "not_carried", [])) for c in components if getattr(c, "not_carried", None)
-    }
+    for c in components:  # inputs that events may set: where their values are shown
+        for port in c.inputs.values():
+            if (c.name, port.name) not in connected_inputs:
+                target = buses[port.bus]
+                if port.fmi_type == "UInt64":
+                    target = wide_bus.view(np.uint64)
+                c.show_event_inputs(port, target, [s for _, s in input_slots[(c.name, port.name)]])
+    not_carried = {c.name: list(c.not_carried) for c in components if c.not_carried}
     warnings = []
     if not record_names:
         warnings.append(
