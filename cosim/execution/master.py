@@ -158,11 +158,10 @@ class Master:
 
     # -- helpers ---------------------------------------------------------------------------
     def _apply(self, event: Event) -> None:
-        for kind, comp, name, value, slots in event.actions:
-            if kind == "input":
-                self.system.bus[slots] = value
-            else:
-                comp.set_value(name, value)
+        """The event's actions, in the scenario's order (``cosim.system.events``)."""
+        bus = self.system.bus
+        for action in event.actions:
+            action.apply(bus)
 
     def _check_finite(self, t: float) -> None:
         bus = self.system.bus
