@@ -118,7 +118,7 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         not_carried=not_carried,
         warnings=build_warnings(records, not_carried),
     )
-    install_transforms(system)
+    install_transforms(connections)
     return system
 
 

@@ -19,6 +19,8 @@ from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario, Sc
 
 @dataclass
 class Endpoint:
+    """One end of a connection: a port of a component, or one element of an array port."""
+
     component: Component
     port: Port
     index: int | None  # 1-based element, or None for the whole port
@@ -37,10 +39,12 @@ class Endpoint:
 
 @dataclass
 class Connection:
+    """An output (``src``) driving an input (``dst``) of the same size and a compatible type."""
+
     src: Endpoint
     dst: Endpoint
     where: str
-    factor: float = 1.0  # dst = factor * convert_units(src) + offset (cosim/transforms.py)
+    factor: float = 1.0  # dst = factor * convert_units(src) + offset (cosim/system/transforms.py)
     offset: float = 0.0
     unit_conversion: bool = True
 
@@ -76,6 +80,9 @@ def _missing_ports_message(missing: list[PortNotFound]) -> str:
 
 
 def parse_endpoint(text: str, comps: dict[str, Component], role: str, where: str) -> Endpoint:
+    """``component.port`` or ``component.port[i]`` as the ``role`` ("source": an output,
+    "target": an input) of a connection; PortNotFound for a port the component lacks,
+    ScenarioError for any other misfit."""
     comp_name, dot, port_text = text.partition(".")
     if not dot or not port_text:
         raise ScenarioError(f"{text!r} must be 'component.port'", where=where)
@@ -138,13 +145,23 @@ def parse_endpoint(text: str, comps: dict[str, Component], role: str, where: str
     return Endpoint(comp, port, index, text)
 
 
+#: (where, source, target, the scenario's entry)
+Parsed = tuple[str, Endpoint, Endpoint, str | ConnectionSpec]
+
+
 def resolve_connections(
     sc: Scenario, comps: dict[str, Component], loaded: LoadedScenario
 ) -> list[Connection]:
-    result: list[Connection] = []
+    """The scenario's ``connections:``, in order, each end parsed and the pair checked (types,
+    sizes, an input element driven once); every missing port is reported in one error."""
     driven: dict[tuple[str, str, int], Connection] = {}
+    return [_connect(*entry, driven) for entry in _parse_all(sc, comps, loaded)]
+
+
+def _parse_all(sc: Scenario, comps: dict[str, Component], loaded: LoadedScenario) -> list[Parsed]:
+    """Both ends of every connection; the ports missing anywhere in one ScenarioError."""
     problems: list[PortNotFound] = []  # all at once: a swapped plant shows every misfit
-    parsed: list[tuple[str, Endpoint, Endpoint, str | ConnectionSpec]] = []
+    parsed: list[Parsed] = []
     item: str | dict[str, Any] | ConnectionSpec
     for i, item in enumerate(sc.connections):
         where = loaded.source.where(("connections", i))
@@ -166,32 +183,42 @@ def resolve_connections(
             parsed.append((where, ends[0], ends[1], item))
     if problems:
         raise ScenarioError(_missing_ports_message(problems))
-    for where, src, dst, item in parsed:
-        problem = connection_problem(src.port, dst.port)
-        if problem:
+    return parsed
+
+
+def _connect(
+    where: str,
+    src: Endpoint,
+    dst: Endpoint,
+    item: str | ConnectionSpec,
+    driven: dict[tuple[str, str, int], Connection],
+) -> Connection:
+    """One connection, its ends checked against each other and its input elements against
+    being driven already (``driven``: input element -> its connection, updated)."""
+    problem = connection_problem(src.port, dst.port)
+    if problem:
+        raise ScenarioError(
+            f"type mismatch: {src.text} is {src.port.type_name} but {dst.text} is "
+            f"{dst.port.type_name}: {problem}",
+            where=where,
+        )
+    if src.size != dst.size:
+        raise ScenarioError(
+            f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} has {dst.size}",
+            where=where,
+        )
+    conn = Connection(src, dst, where)
+    if not isinstance(item, str):
+        conn.factor, conn.offset, conn.unit_conversion = item.factor, item.offset, item.unit_conversion
+    elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
+    for e in elements:
+        key = (dst.component.name, dst.port.name, e)
+        if key in driven:
+            first = driven[key]
             raise ScenarioError(
-                f"type mismatch: {src.text} is {src.port.type_name} but {dst.text} is "
-                f"{dst.port.type_name}: {problem}",
+                f"input {dst.component.name}.{dst.port.name} is driven twice: "
+                f"by {first.src.text} ({first.where}) and by {src.text}",
                 where=where,
             )
-        if src.size != dst.size:
-            raise ScenarioError(
-                f"size mismatch: {src.text} has {src.size} element(s) but {dst.text} has {dst.size}",
-                where=where,
-            )
-        conn = Connection(src, dst, where)
-        if not isinstance(item, str):
-            conn.factor, conn.offset, conn.unit_conversion = item.factor, item.offset, item.unit_conversion
-        elements = [dst.index] if dst.index is not None else range(1, dst.port.size + 1)
-        for e in elements:
-            key = (dst.component.name, dst.port.name, e)
-            if key in driven:
-                first = driven[key]
-                raise ScenarioError(
-                    f"input {dst.component.name}.{dst.port.name} is driven twice: "
-                    f"by {first.src.text} ({first.where}) and by {src.text}",
-                    where=where,
-                )
-            driven[key] = conn
-        result.append(conn)
-    return result
+        driven[key] = conn
+    return conn

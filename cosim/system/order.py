@@ -8,7 +8,9 @@ from cosim.scenario.schema import LoadedScenario
 from cosim.system.connections import Connection
 
 
-def _through(conn_in: Connection, conn_out: Connection, feedthrough: dict) -> bool | None:
+def _through(
+    conn_in: Connection, conn_out: Connection, feedthrough: dict[str, dict[str, tuple[set[str], bool]]]
+) -> bool | None:
     """Does ``conn_out``'s source output depend on ``conn_in``'s target input (same component)
     within a step? True if declared, None if only assumed (no ModelStructure dependencies),
     False if not."""
@@ -58,14 +60,16 @@ def dependency_order(
     return order
 
 
-def _check_algebraic_loops(connections: list[Connection], declared_next: dict, loaded) -> None:
+def _check_algebraic_loops(
+    connections: list[Connection], declared_next: dict[int, list[Connection]], loaded: LoadedScenario
+) -> None:
     """A cycle of connections joined by declared direct feedthrough (a Python block with
     ``direct_feedthrough = True``, an FMU output whose ModelStructure lists the input) has no
     solution order: report it."""
     state: dict[int, int] = {}
     stack: list[Connection] = []
 
-    def visit(conn):
+    def visit(conn: Connection) -> None:
         state[id(conn)] = 1
         stack.append(conn)
         for nxt in declared_next[id(conn)]:

@@ -14,30 +14,33 @@ take (``push_inputs`` and ``start`` are wrapped once, per component).
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import numpy as np
 
 from cosim.errors import ScenarioError
+from cosim.system.connections import Connection
 from cosim.units import unit_conversion
 
 log = logging.getLogger("cosim.system.transforms")
 
 
-def connection_transform(conn) -> tuple[float, float]:
+def connection_transform(conn: Connection) -> tuple[float, float]:
     """Effective (factor, offset) of a connection: its linear transform after unit conversion."""
     f, o = 1.0, 0.0
-    if getattr(conn, "unit_conversion", True):
+    if conn.unit_conversion:
         f, o = unit_conversion(
             conn.src.component, conn.src.port.unit, conn.dst.component, conn.dst.port.unit, conn.where
         )
-    F, O = getattr(conn, "factor", 1.0), getattr(conn, "offset", 0.0)
+    F, O = conn.factor, conn.offset
     return F * f, F * o + O
 
 
-def install(system) -> None:
-    """Apply every non-identity transform to its target's input buffer after each gather."""
-    per: dict[str, list] = {}
-    for conn in system.connections:
+def install(connections: list[Connection]) -> None:
+    """Apply every non-identity transform to its target's input buffer after each gather
+    (the target then lists them in ``input_transforms``: (position, factor, offset))."""
+    per: dict[str, tuple[Any, list[tuple[int, float, float]]]] = {}
+    for conn in connections:
         f, o = connection_transform(conn)
         if f == 1.0 and o == 0.0:
             continue
@@ -50,17 +53,17 @@ def install(system) -> None:
         comp = conn.dst.component
         base = comp.in_offsets[conn.dst.port.name]
         for pos in conn.dst.offsets(base):
-            per.setdefault(comp.name, []).append((pos, f, o))
-    for name, items in per.items():
-        comp = system.component(name)
+            per.setdefault(comp.name, (comp, []))[1].append((pos, f, o))
+    for target, items in per.values():  # ``Any``: the component's methods are wrapped
         idx = np.array([p for p, _, _ in items], dtype=np.intp)
         fac = np.array([f for _, f, _ in items])
         off = np.array([o for _, _, o in items])
-        _wrap(comp, idx, fac, off)
-        comp.input_transforms = list(zip(idx.tolist(), fac.tolist(), off.tolist()))
+        _wrap(target, idx, fac, off)
+        target.input_transforms = list(zip(idx.tolist(), fac.tolist(), off.tolist()))
 
 
-def _wrap(comp, idx, fac, off) -> None:
+def _wrap(comp: Any, idx: np.ndarray, fac: np.ndarray, off: np.ndarray) -> None:
+    """``push_inputs`` and ``start`` of ``comp`` wrapped: the transforms first."""
     buf = comp.in_buf
     push, start = comp.push_inputs, comp.start
 
