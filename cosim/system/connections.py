@@ -52,9 +52,9 @@ class Connection:
 class PortNotFound(ScenarioError):
     """A connection names a port its component does not have."""
 
-    def __init__(self, message, where, component, kind, port):
+    def __init__(self, message: str, where: str, component: Component, direction: str, port: str):
         super().__init__(message, where)
-        self.component, self.kind, self.port = component, kind, port
+        self.component, self.direction, self.port = component, direction, port
 
 
 def _missing_ports_message(missing: list[PortNotFound]) -> str:
@@ -68,7 +68,7 @@ def _missing_ports_message(missing: list[PortNotFound]) -> str:
         if len(excs) == 1:
             lines.append(str(excs[0]))
             continue
-        lacks = {k: sorted({e.port for e in excs if e.kind == k}) for k in ("input", "output")}
+        lacks = {k: sorted({e.port for e in excs if e.direction == k}) for k in ("input", "output")}
         wanted = "; ".join(f"{k}s {', '.join(v)}" for k, v in lacks.items() if v)
         lines.append(
             f"{name}: the scenario connects ports that {name} does not have ({wanted}).\n"
@@ -93,7 +93,7 @@ def parse_endpoint(text: str, comps: dict[str, Component], role: str, where: str
             where=where,
         )
     wanted, other = (comp.outputs, comp.inputs) if role == "source" else (comp.inputs, comp.outputs)
-    kind = "output" if role == "source" else "input"
+    direction = "output" if role == "source" else "input"
     base, index = port_text, None
     if port_text not in wanted and port_text not in other:
         b, i = split_element(port_text)
@@ -126,11 +126,11 @@ def parse_endpoint(text: str, comps: dict[str, Component], role: str, where: str
         )
     if port is None:
         raise PortNotFound(
-            f"{comp_name} has no {kind} {port_text!r}{closest(port_text, wanted)}; "
-            f"{kind}s of {comp_name}: {', '.join(wanted) or '(none)'}",
+            f"{comp_name} has no {direction} {port_text!r}{closest(port_text, wanted)}; "
+            f"{direction}s of {comp_name}: {', '.join(wanted) or '(none)'}",
             where=where,
             component=comp,
-            kind=kind,
+            direction=direction,
             port=port_text,
         )
     if index is not None and not port.is_array:
