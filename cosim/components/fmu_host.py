@@ -26,7 +26,6 @@ from cosim.components.aliases import apply_aliases
 from cosim.components.fmu import FmuComponent
 from cosim.components.isolated import CTRL_DT, CTRL_T, SPIN_S, pickled, spin_until_readable
 from cosim.errors import ComponentError, FmuRefused
-from cosim.fmi import cache as fmu_cache
 from cosim.runtime.breadcrumb import CRUMB
 
 
@@ -85,133 +84,151 @@ def _bind_side(comp, mm, page, n_in, n_out, n_wide, n_object):
     return obj_out if n_oout else None
 
 
+class _Server:
+    """The host's side of the channel: one FMU component at a time, served until EOF."""
+
+    def __init__(self, r: int, w: int, mm: mmap.mmap):
+        import numpy as np  # after the parent-death signal is armed: the import takes a while
+
+        self.np = np
+        self.r, self.w, self.mm = r, w, mm
+        self.page = mmap.PAGESIZE
+        self.ctrl = np.ndarray((self.page // 8,), np.float64, mm, 0)
+        self.collect = _Collect()
+        log = logging.getLogger("cosim")
+        log.addHandler(self.collect)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+        self.comp: FmuComponent | None = None
+        self.obj_out = None  # String/Binary outputs (sent with every reply), or None
+        self.spin_s = SPIN_S  # between runs; each run's start says its own
+
+    # -- replies ---------------------------------------------------------------------------
+    def send(self, tag: bytes, payload: dict | None = None) -> None:
+        """A reply frame, with the log records collected since the last one."""
+        if payload is None and not self.collect.records:
+            os.write(self.w, tag)
+            return
+        payload = dict(payload or {})
+        payload["logs"], self.collect.records = self.collect.records, []
+        data = json.dumps(payload).encode()
+        if tag == b"K":
+            os.write(self.w, b"L" + struct.pack("<I", len(data)) + data + b"K")
+        else:
+            os.write(self.w, tag + struct.pack("<I", len(data)) + data)
+
+    def ok(self) -> None:
+        if self.obj_out is not None:
+            os.write(self.w, pickled(b"O", self.obj_out.tolist()))
+        if self.collect.records:
+            self.send(b"K")
+        else:
+            os.write(self.w, b"K")
+
+    def error(self, exc: ComponentError) -> None:
+        msg = str(exc)
+        if exc.where and msg.startswith(f"{exc.where}: "):
+            msg = msg[len(exc.where) + 2 :]
+        refused = isinstance(exc, FmuRefused)
+        self.send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
+
+    # -- requests --------------------------------------------------------------------------
+    def serve(self) -> None:
+        """Answer requests until the parent closes the pipe (``_read_exact`` then exits)."""
+        poller = select.poll()
+        poller.register(self.r, select.POLLIN | select.POLLHUP | select.POLLERR)
+        while True:
+            spin_until_readable(poller, self.spin_s)
+            tag = _read_exact(self.r, 1)
+            if tag in (b"P", b"Q"):  # String/Binary inputs: with a step (P), or at t0 (Q, no reply)
+                self.object_inputs()
+                if tag == b"Q":
+                    continue
+                tag = b"S"
+            if tag == b"S":
+                self.step()
+            else:
+                self.message()
+
+    def object_inputs(self) -> None:
+        (n,) = struct.unpack("<I", _read_exact(self.r, 4))
+        assert self.comp is not None and self.comp.object_in is not None  # bound at 'init'
+        self.comp.object_in[:] = pickle.loads(_read_exact(self.r, n))
+
+    def step(self) -> None:
+        """``S``: push the inputs, step, pull the outputs (all in shared memory)."""
+        comp, t = self.comp, self.ctrl[CTRL_T]
+        CRUMB[1] = t
+        assert comp is not None  # the parent sends 'init' before any step
+        try:
+            comp.push_inputs()
+            comp.do_step(t, self.ctrl[CTRL_DT])
+            comp.pull_outputs()
+        except ComponentError as exc:
+            self.error(exc)
+            return
+        if comp.stop_request:  # the FMU ended the simulation itself: tell the parent
+            self.send(b"T", {"reason": comp.stop_request})
+        self.ok()
+
+    def message(self) -> None:
+        """A framed JSON request: init, start, set, terminate."""
+        (n,) = struct.unpack("<I", _read_exact(self.r, 4))
+        msg = json.loads(_read_exact(self.r, n))
+        op = msg["op"]
+        try:
+            getattr(self, f"op_{op}")(msg)
+        except ComponentError as exc:
+            self.error(exc)
+            return
+        except Exception as exc:
+            failure = {"message": f"{op} failed: {type(exc).__name__}: {exc}", "where": None}
+            self.send(b"E", {**failure, "time": float(self.ctrl[CTRL_T])})
+            return
+        self.ok()
+
+    def op_init(self, msg: dict) -> None:
+        np, mm, page = self.np, self.mm, self.page
+        comp = FmuComponent(msg["name"], msg["path"], msg["parameters"], msg["every"], msg["where"])
+        self.comp = comp
+        if msg.get("ports"):  # the same aliases as in the parent: the same layout
+            apply_aliases(comp, msg["ports"], msg["where"])
+        n_in, n_out = msg["n_in"], msg["n_out"]
+        outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
+        ins = np.ndarray((n_in,), np.float64, mm, page)
+        comp.bind(outs, 0, ins)
+        self.obj_out = _bind_side(comp, mm, page, n_in, n_out, msg["n_wide"], msg["n_object"])
+        if msg.get("driven") is not None:
+            comp.driven_inputs = {k: set(v) for k, v in msg["driven"].items()}
+        if msg.get("read") is not None:
+            comp.read_outputs = set(msg["read"])
+        CRUMB[1] = msg["t0"]
+        comp.initialize(msg["t0"], msg["t_stop"])
+
+    def op_start(self, msg: dict) -> None:
+        self.spin_s = float(msg.get("spin_us", 0.0)) * 1e-6
+        assert self.comp is not None  # after 'init'
+        self.comp.start(msg["t0"])
+
+    def op_set(self, msg: dict) -> None:
+        assert self.comp is not None  # after 'init'
+        self.comp.set_value(msg["name"], msg["value"])
+
+    def op_terminate(self, msg: dict) -> None:
+        """Then wait for the next run's init (or EOF: exit)."""
+        if self.comp is not None:
+            self.comp.terminate()
+            self.comp = None
+        self.obj_out = None
+
+
 def main() -> None:
     r, w, memfd, parent = (int(a) for a in sys.argv[1:5])
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides
-    import numpy as np
-
     size = os.fstat(memfd).st_size
     mm = mmap.mmap(memfd, size, mmap.MAP_SHARED)
-    page = mmap.PAGESIZE
-    ctrl = np.ndarray((page // 8,), np.float64, mm, 0)
-    collect = _Collect()
-    log = logging.getLogger("cosim")
-    log.addHandler(collect)
-    log.setLevel(logging.INFO)
-    log.propagate = False
-    comp: FmuComponent | None = None
-
-    def send(tag: bytes, payload: dict | None = None) -> None:
-        if payload is None and not collect.records:
-            os.write(w, tag)
-            return
-        payload = dict(payload or {})
-        payload["logs"], collect.records = collect.records, []
-        data = json.dumps(payload).encode()
-        if tag == b"K":
-            os.write(w, b"L" + struct.pack("<I", len(data)) + data + b"K")
-        else:
-            os.write(w, tag + struct.pack("<I", len(data)) + data)
-
-    obj_out = None  # String/Binary outputs (sent with every reply), or None
-
-    def ok() -> None:
-        if obj_out is not None:
-            os.write(w, pickled(b"O", obj_out.tolist()))
-        if collect.records:
-            send(b"K")
-        else:
-            os.write(w, b"K")
-
-    def error(exc: ComponentError) -> None:
-        msg = str(exc)
-        if exc.where and msg.startswith(f"{exc.where}: "):
-            msg = msg[len(exc.where) + 2 :]
-
-        refused = isinstance(exc, FmuRefused)
-        send(b"E", {"message": msg, "where": exc.where, "time": exc.time, "refused": refused})
-
-    spin_s = SPIN_S  # between runs; each run's start says its own
-    poller = select.poll()
-    poller.register(r, select.POLLIN | select.POLLHUP | select.POLLERR)
-    while True:
-        spin_until_readable(poller, spin_s)
-        tag = _read_exact(r, 1)
-        if tag in (b"P", b"Q"):  # String/Binary inputs: with a step (P), or at t0 (Q, no reply)
-            (n,) = struct.unpack("<I", _read_exact(r, 4))
-            assert comp is not None and comp.object_in is not None  # bound at 'init'
-            comp.object_in[:] = pickle.loads(_read_exact(r, n))
-            if tag == b"Q":
-                continue
-            tag = b"S"
-        if tag == b"S":
-            t = ctrl[CTRL_T]
-            CRUMB[1] = t
-            assert comp is not None  # the parent sends 'init' before any step
-            try:
-                comp.push_inputs()
-                comp.do_step(t, ctrl[CTRL_DT])
-                comp.pull_outputs()
-            except ComponentError as exc:
-                error(exc)
-                continue
-            if comp.stop_request:  # the FMU ended the simulation itself: tell the parent
-                send(b"T", {"reason": comp.stop_request})
-            ok()
-            continue
-        (n,) = struct.unpack("<I", _read_exact(r, 4))
-        msg = json.loads(_read_exact(r, n))
-        op = msg["op"]
-        try:
-            if op == "init":
-                comp = FmuComponent(msg["name"], msg["path"], msg["parameters"], msg["every"], msg["where"])
-                if msg.get("ports"):  # the same aliases as in the parent: the same layout
-                    apply_aliases(comp, msg["ports"], msg["where"])
-                n_in, n_out = msg["n_in"], msg["n_out"]
-                outs = np.ndarray((n_out,), np.float64, mm, page + 8 * n_in)
-                ins = np.ndarray((n_in,), np.float64, mm, page)
-                comp.bind(outs, 0, ins)
-                obj_out = _bind_side(comp, mm, page, n_in, n_out, msg["n_wide"], msg["n_object"])
-                if msg.get("driven") is not None:
-                    comp.driven_inputs = {k: set(v) for k, v in msg["driven"].items()}
-                if msg.get("read") is not None:
-                    comp.read_outputs = set(msg["read"])
-                CRUMB[1] = msg["t0"]
-                comp.initialize(msg["t0"], msg["t_stop"])
-            elif op == "start":
-                spin_s = float(msg.get("spin_us", 0.0)) * 1e-6
-                assert comp is not None  # after 'init'
-                comp.start(msg["t0"])
-            elif op == "set":
-                assert comp is not None  # after 'init'
-                comp.set_value(msg["name"], msg["value"])
-            elif op == "terminate":  # then wait for the next run's init (or EOF: exit)
-                if comp is not None:
-                    comp.terminate()
-                    comp = None
-                obj_out = None
-        except ComponentError as exc:
-            error(exc)
-            continue
-        except Exception as exc:
-            send(
-                b"E",
-                {
-                    "message": f"{op} failed: {type(exc).__name__}: {exc}",
-                    "where": None,
-                    "time": float(ctrl[CTRL_T]),
-                },
-            )
-            continue
-        ok()
-    try:
-        fmu_cache.cleanup()
-        logging.shutdown()
-        sys.stdout.flush()
-        sys.stderr.flush()
-    finally:
-        os._exit(0)
+    _Server(r, w, mm).serve()  # never returns: the parent closing the pipe ends it (_read_exact)
 
 
 if __name__ == "__main__":

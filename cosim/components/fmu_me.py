@@ -21,46 +21,21 @@ Inside ``do_step(t, dt)``, as FMI 2.0 (sec. 3.1) and 3.0 (sec. 3.1) specify for 
 
 from __future__ import annotations
 
-import ctypes
-import logging
-import shutil
-from ctypes import POINTER, byref, c_uint
+from ctypes import byref
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from fmpy import extract
-from fmpy.fmi2 import (
-    FMU2Model,
-)
-from fmpy.fmi3 import FMU3Model, fmi3Boolean
-
-from cosim.components.base import TYPE_ORDER, Component
-from cosim.components.fmu import FmuComponent
+from cosim.components.base import Component
+from cosim.components.fmu_base import FmuAdapter
 from cosim.components.solvers import SOLVERS, OdeCalls, SolverError, make_solver
 from cosim.errors import ComponentError, ScenarioError
-from cosim.fmi.description import closest, fmu_metadata, fmu_ports, peek_description
-from cosim.ports import REAL, Port
+from cosim.fmi.description import describe_me_fmu, peek_description
+from cosim.fmi.model import FmuModel
+from cosim.fmi.status import FATAL, FmuLog
+from cosim.fmi.transfer import Transfer, build_transfers
+from cosim.ports import REAL
 
-STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-
-# FMI type -> (ctypes type, numpy dtype, getter/setter suffix)
-_FMI2 = {
-    "Real": (ctypes.c_double, np.float64, "Real"),
-    "Integer": (ctypes.c_int, np.int32, "Integer"),
-    "Enumeration": (ctypes.c_int, np.int32, "Integer"),
-    "Boolean": (ctypes.c_int, np.int32, "Boolean"),
-}
-_FMI3 = {
-    "Float64": (ctypes.c_double, np.float64, "Float64"),
-    "Float32": (ctypes.c_float, np.float32, "Float32"),
-    **{
-        t: (getattr(ctypes, f"c_{t.lower()}"), getattr(np, t.lower()), t)
-        for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
-    },
-    "Enumeration": (ctypes.c_int64, np.int64, "Int64"),
-    "Boolean": (ctypes.c_bool, np.bool_, "Boolean"),
-}
+__all__ = ["FmuMEComponent", "describe_me_fmu", "wants_model_exchange"]
 
 INTERFACES = ("co-simulation", "model-exchange")
 
@@ -86,23 +61,13 @@ def wants_model_exchange(path: Path, interface: str | None, where: str) -> bool:
     return md.coSimulation is None and md.modelExchange is not None
 
 
-class _Transfer:
-    """One batched get or set of the variables of one FMI type, on fixed buffers."""
-
-    def __init__(self, fn, name, inst, vrs, ctype, dtype, fmi3, view):
-        n = len(vrs)
-        self.fn, self.name, self.view = fn, name, view
-        self.vr = (c_uint * n)(*vrs)
-        self.direct = view.dtype == dtype
-        self.buf = view if self.direct else np.zeros(n, dtype=dtype)
-        ptr = self.buf.ctypes.data_as(POINTER(ctype))
-        self.args = (inst, self.vr, n, ptr, n) if fmi3 else (inst, self.vr, n, ptr)
-
-
-class FmuMEComponent(Component):
+class FmuMEComponent(FmuAdapter):
     """A Model Exchange FMU instance, integrated by its own solver within each step."""
 
     kind = "fmu-me"  # not "fmu": inputs set by events travel on the bus, as for blocks
+    #: as for a Python block without ``direct_feedthrough``: no output is taken to depend on
+    #: an input within a step (the inputs are held over the step the solver integrates)
+    feedthrough = Component.feedthrough
 
     def __init__(
         self,
@@ -114,21 +79,27 @@ class FmuMEComponent(Component):
         solver: str | None = None,
         tolerance: float | None = None,
         solver_step: float | None = None,
+        model: FmuModel | None = None,
     ):
         super().__init__(name, every)
-        self.path = Path(path).resolve()
-        self.where = where
-        md = peek_description(self.path)
-        if md is None:
-            raise ScenarioError(f"cannot read the model description of {self.path}", where=where)
-        if md.fmiVersion not in ("2.0", "3.0"):
-            raise ScenarioError(
-                f"{self.path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
-            )
-        if md.modelExchange is None:
-            raise ScenarioError(f"{self.path} has no Model Exchange interface", where=where)
-        self.md = md
-        self.fmi3 = md.fmiVersion.startswith("3")
+        self._use_model(model or FmuModel.model_exchange(Path(path), where), where)
+        self._check_solver(solver, tolerance, solver_step)
+        self._params = self.fmu_ports.check_parameters(parameters)
+        self.nx = self.md.numberOfContinuousStates
+        self.nz = self.md.numberOfEventIndicators
+        self._flog = FmuLog(name, f"component {name!r} ({self.path.name})")
+        self.log = self._flog.log
+        self._t = 0.0
+        self.fmu: Any = None  # fmpy FMU2Model / FMU3Model (their methods differ by version)
+        self.solver: Any = None  # a solvers.make_solver result (only CVode has stop_at_targets)
+        self._keep_alive: Any = None  # the instance's callbacks
+        self._state = "none"  # none | instantiated | step | fatal
+        self.n_events = 0
+        self.event_times: list[float] = []  # time, state and step events during the run
+
+    # -- build time ---------------------------------------------------------------------
+    def _check_solver(self, solver: str | None, tolerance: float | None, solver_step: float | None) -> None:
+        where = self.where
         self.solver_name = (solver or "cvode").lower()
         if self.solver_name not in SOLVERS:
             raise ScenarioError(
@@ -140,75 +111,21 @@ class FmuMEComponent(Component):
             raise ScenarioError(f"solver_step {solver_step} must be > 0", where=f"{where}.solver_step")
         self.tolerance = 1e-6 if tolerance is None else float(tolerance)
         self.solver_step = solver_step
-        self.inputs, self.outputs, self.parameters, self._settable = fmu_ports(md)
-        self._params = self._check_parameters(parameters)
-        self.nx = md.numberOfContinuousStates
-        self.nz = md.numberOfEventIndicators
-        self.log = logging.getLogger(f"cosim.fmu.{name}")
-        self._last_message = ""
-        self._t = 0.0
-        self.fmu: Any = None  # fmpy FMU2Model / FMU3Model (their methods differ by version)
-        self.solver: Any = None  # a solvers.make_solver result (only CVode has stop_at_targets)
-        self._unzipdir = None
-        self.n_events = 0
-        self.event_times: list[float] = []  # time, state and step events during the run
-
-    # -- build time ---------------------------------------------------------------------
-    def _check_parameters(self, parameters: dict):
-        resolved, unknown = [], []
-        for key, value in parameters.items():
-            port = self.parameters.get(key) or self.inputs.get(key)
-            if port is not None and port.is_array:
-                values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
-                if len(values) != port.size:
-                    raise ScenarioError(
-                        f"parameter {key!r} has {port.size} elements, got {len(values)}",
-                        where=f"{self.where}.parameters",
-                    )
-                resolved += [(self._settable[f"{key}[{i}]"], v) for i, v in enumerate(values, 1)]
-            elif key in self._settable:
-                resolved.append((self._settable[key], value))
-            else:
-                unknown.append(key)
-        if unknown:
-            valid = sorted(set(self.parameters) | set(self.inputs))
-            hint = closest(unknown[0], valid) if len(unknown) == 1 else ""
-            raise ScenarioError(
-                f"{self.md.modelName} has no parameter or input "
-                f"{', '.join(repr(k) for k in unknown)}{hint}; valid: {', '.join(valid) or '(none)'}",
-                where=f"{self.where}.parameters",
-            )
-        return resolved
-
-    def output_layout(self) -> list[Port]:
-        return sorted(self.outputs.values(), key=lambda p: (TYPE_ORDER[p.dtype], p.fmi_type))
-
-    def input_layout(self) -> list[Port]:
-        return sorted(self.inputs.values(), key=lambda p: (TYPE_ORDER[p.dtype], p.fmi_type))
 
     # -- status and logging ---------------------------------------------------------------
-    def _on_log(self, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
-        if status >= 1:
-            self._last_message = text
-        level = logging.INFO if status == 0 else logging.WARNING if status == 1 else logging.ERROR
-        self.log.log(level, "[%s] %s", STATUS[status] if 0 <= status < 6 else status, text)
+    @property
+    def _last_message(self) -> str:
+        return self._flog.last_message
 
     def _error(self, msg: str, t: float | None = None) -> ComponentError:
-        t = self._t if t is None else t
-        detail = f": {self._last_message}" if self._last_message else ""
-        return ComponentError(
-            f"{msg} at t={t:g}{detail}", where=f"component {self.name!r} ({self.path.name})", time=t
-        )
+        return self._flog.error(msg, self._t if t is None else t)
 
     def _check(self, status: int, call: str):
-        if status == 0:
-            return
-        if status == 1:
-            self.log.warning("%s returned Warning at t=%g", call, self._t)
-            return
-        label = STATUS[status] if 0 <= status < 6 else f"illegal status {status}"
-        raise self._error(f"{call} returned {label}")
+        error = self._flog.returned(status, call, self._t)
+        if error is not None:
+            if status == FATAL:
+                self._state = "fatal"
+            raise error
 
     def _guard(self, call: str, fn, *args):
         try:
@@ -216,42 +133,21 @@ class FmuMEComponent(Component):
         except ComponentError:
             raise
         except Exception as exc:  # fmpy raises on status >= Error
-            raise self._error(f"{call} failed: {exc}") from None
+            raise self._flog.failed(call, exc, self._t) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
         self._t = t0
-        self._unzipdir = extract(str(self.path))
-        me = self.md.modelExchange
-        kwargs = dict(
-            guid=self.md.guid,
-            unzipDirectory=self._unzipdir,
-            modelIdentifier=me.modelIdentifier,
-            instanceName=self.name,
-        )
+        calls = self.calls
         tol = self.tolerance if self.solver_name == "cvode" else None
-        if self.fmi3:
-            self.fmu = FMU3Model(**kwargs)
-            self._guard(
-                "instantiate",
-                self.fmu.instantiate,
-                False,
-                False,
-                lambda env, status, category, message: self._on_log(status, category, message),
-            )
-            self._apply_parameters()
-            self._guard("enterInitializationMode", self.fmu.enterInitializationMode, tol, t0, t_stop)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
-        else:
-            self.fmu = FMU2Model(**kwargs)
-
-            # the process-wide FMI 2 logger (fmpy's proxy keeps one): see fmu._dispatch_log
-            cb = FmuComponent._fmi2_callbacks(self)  # type: ignore[arg-type]
-            self._guard("instantiate", self.fmu.instantiate, False, cb, False)
-            self._guard("setupExperiment", self.fmu.setupExperiment, tol, t0, t_stop)
-            self._apply_parameters()
-            self._guard("enterInitializationMode", self.fmu.enterInitializationMode)
-            self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self.fmu = calls.model(**self.model.instance_kwargs(self.model.extract(self), self.name))
+        self._keep_alive = self._guard("instantiate", calls.instantiate, self.fmu, self._flog, False)
+        self._state = "instantiated"
+        calls.setup_experiment(self.fmu, self._guard, tol, t0, t_stop)  # FMI 2: before the parameters
+        self._apply_parameters()
+        calls.enter_initialization(self.fmu, self._guard, tol, t0, t_stop)
+        self._guard("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._state = "step"
         self._next_event = None
         self._event_iteration(t0)  # FMI 2: after exitInitializationMode the FMU is in event mode
         self._guard("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
@@ -259,27 +155,16 @@ class FmuMEComponent(Component):
         self.pull_outputs()
 
     def _apply_parameters(self):
-        for var, value in self._params:
-            self._set_variable(var, value)
-
-    def _set_variable(self, var, value):
-        kind = var.type
-        value = (
-            float(value)
-            if kind in ("Real", "Float64", "Float32")
-            else bool(value)
-            if kind == "Boolean"
-            else int(value)
-        )
-        suffix = (_FMI3 if self.fmi3 else _FMI2)[kind][2]
-        self._guard(f"set {var.name}", getattr(self.fmu, "set" + suffix), [var.valueReference], [value])
+        for port, values in self._params:
+            self.calls.set_port(self.fmu, port, values, self._guard)
 
     def _event_iteration(self, t: float) -> bool:
         """newDiscreteStates / updateDiscreteStates until converged; True if states were changed."""
-        update = self.fmu.updateDiscreteStates if self.fmi3 else self.fmu.newDiscreteStates
         changed = False
         for _ in range(1000):
-            needed, terminate, nominals, values, defined, t_next = self._guard("newDiscreteStates", update)
+            needed, terminate, nominals, values, defined, t_next = self._guard(
+                "newDiscreteStates", self.calls.update_discrete_states, self.fmu
+            )
             changed = changed or values or nominals
             if terminate:
                 raise self._error("the FMU asked to terminate the simulation", t)
@@ -293,74 +178,46 @@ class FmuMEComponent(Component):
 
     def _prepare(self, t0: float) -> None:
         """Raw function pointers, transfers, the solver."""
-        assert self.bus is not None and self.in_buf is not None  # bound before start
-        f = self.fmu._functions
-        p = "fmi3" if self.fmi3 else "fmi2"
-        table = _FMI3 if self.fmi3 else _FMI2
-        inst = self.fmu.component
-        self._inst = inst
-
-        def groups(layout, offsets):
-            out: dict[str, list[Port]] = {}
-            for port in layout:
-                out.setdefault(port.fmi_type, []).append(port)
-            for fmi_type, ports in out.items():
-                yield fmi_type, [r for q in ports for r in q.refs], offsets[ports[0].name]
-
-        self._pulls = []
-        for fmi_type, vrs, start in groups(self.output_layout(), self.out_offsets):
-            ctype, dtype, suffix = table[fmi_type]
-            self._pulls.append(
-                _Transfer(
-                    f[f"{p}Get{suffix}"],
-                    f"{p}Get{suffix}",
-                    inst,
-                    vrs,
-                    ctype,
-                    dtype,
-                    self.fmi3,
-                    self.bus[start : start + len(vrs)],
-                )
+        bus, in_buf = self.bus, self.in_buf
+        assert bus is not None and in_buf is not None  # bound before start
+        calls, f = self.calls, self.fmu._functions
+        inst = self._inst = self.fmu.component
+        self._pulls = [
+            t
+            for t in build_transfers(
+                calls, f, inst, "Get", self.output_layout(), self.out_offsets, lambda p: bus
             )
-        self._pushes = []
-        for fmi_type, vrs, start in groups(self.input_layout(), self.in_offsets):
-            ctype, dtype, suffix = table[fmi_type]
-            self._pushes.append(
-                _Transfer(
-                    f[f"{p}Set{suffix}"],
-                    f"{p}Set{suffix}",
-                    inst,
-                    vrs,
-                    ctype,
-                    dtype,
-                    self.fmi3,
-                    self.in_buf[start : start + len(vrs)],
-                )
+            if isinstance(t, Transfer)
+        ]
+        self._pushes = [
+            t
+            for t in build_transfers(
+                calls, f, inst, "Set", self.input_layout(), self.in_offsets, lambda p: in_buf
             )
+            if isinstance(t, Transfer)
+        ]
         self._last_in: bytes | None = None
         self._discrete_inputs = any(q.dtype != REAL for q in self.inputs.values())
         self._inputs_changed = False
+        p = calls.prefix
         self._completed = (
             f[f"{p}CompletedIntegratorStep"] if self.md.modelExchange.needsCompletedIntegratorStep else None
         )
-        if self.fmi3:
-            self._flags = (fmi3Boolean(), fmi3Boolean())
-        else:
-            self._flags = (ctypes.c_int(), ctypes.c_int())
+        self._flags = (calls.flag_type(), calls.flag_type())
         self._flag_refs = tuple(byref(x) for x in self._flags)
-        calls = OdeCalls(
+        ode = OdeCalls(
             inst,
             f[f"{p}SetTime"],
             f[f"{p}SetContinuousStates"],
             f[f"{p}GetContinuousStates"],
-            f[f"{p}GetContinuousStateDerivatives" if self.fmi3 else "fmi2GetDerivatives"],
+            f[calls.derivatives],
             f[f"{p}GetEventIndicators"],
             f[f"{p}GetNominalsOfContinuousStates"],
             self._check,
         )
         try:
             self.solver = make_solver(
-                self.solver_name, calls, self.nx, self.nz, t0, rtol=self.tolerance, step=self.solver_step
+                self.solver_name, ode, self.nx, self.nz, t0, rtol=self.tolerance, step=self.solver_step
             )
         except SolverError as exc:
             raise self._error(f"solver setup failed: {exc}", t0) from None
@@ -377,8 +234,7 @@ class FmuMEComponent(Component):
         if self._discrete_inputs:  # discrete inputs change only in event mode
             self._guard("enterEventMode", self.fmu.enterEventMode)
         for tr in self._pushes:
-            if not tr.direct:
-                tr.buf[:] = tr.view
+            tr.gather()
             status = tr.fn(*tr.args)
             if status:
                 self._check(status, tr.name)
@@ -446,75 +302,44 @@ class FmuMEComponent(Component):
             status = tr.fn(*tr.args)
             if status:
                 self._check(status, tr.name)
-            if not tr.direct:
-                tr.view[:] = tr.buf
+            tr.scatter()
 
     def set_value(self, name: str, value) -> None:
         """Events: tunable parameters and inputs change in event mode, then event iteration."""
-        port = self.parameters.get(name) or self.inputs.get(name)
         if self.fmu is None:
             raise self._error(f"cannot set {name} before initialization")
+        port, values = self.fmu_ports.assign(name, value, self.where)
         self._guard("enterEventMode", self.fmu.enterEventMode)
-        if port is not None and port.is_array:
-            values = list(value) if isinstance(value, (list, tuple)) else [value] * port.size
-            for i, v in enumerate(values, 1):
-                self._set_variable(self._settable[f"{name}[{i}]"], v)
-        else:
-            self._set_variable(self._settable[name], value)
+        self.calls.set_port(self.fmu, port, values, self._guard)
         self._event_iteration(self._t)
         self._guard("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
         self.solver.reset(self.solver.t)
 
     def terminate(self) -> None:
+        """Terminate and free the instance as far as its state allows: never call an FMU that
+        was not instantiated or that returned Fatal (FMI forbids it; some crash)."""
         if self.solver is not None:
             self.solver.free()
             self.solver = None
-        if self.fmu is not None:
+        fmu, state = self.fmu, self._state
+        if fmu is not None and state not in ("none", "fatal"):
             try:
-                self.fmu.terminate()
+                fmu.terminate()
             except Exception as exc:  # noqa: BLE001 -- a failed FMU may refuse; free it regardless
                 self.log.debug("terminate failed: %s", exc)
             try:
-                (self.fmu.fmi3FreeInstance if self.fmi3 else self.fmu.fmi2FreeInstance)(self.fmu.component)
-                if "pythonfmu" not in (self.md.generationTool or "").lower():
-                    self.fmu.freeLibrary()
+                self.calls.free_instance(fmu)
+                if self.model.may_unload:
+                    fmu.freeLibrary()
             except Exception as exc:  # noqa: BLE001
                 self.log.debug("freeInstance failed: %s", exc)
-            self.fmu = None
-        if self._unzipdir:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
-            self._unzipdir = None
+        self.fmu = None
+        self._state = "none"
 
     def metadata(self) -> dict:
-        return fmu_metadata(self.name, self.path, self.md) | {
+        return super().metadata() | {
             "interface": "model-exchange",
             "solver": self.solver_name,
             "tolerance": self.tolerance if self.solver_name == "cvode" else None,
             "solver_step": self.solver_step,
         }
-
-
-def describe_me_fmu(path: Path) -> str:
-    """``cosim inspect`` for an FMU without a Co-Simulation interface."""
-    md = peek_description(Path(path))
-    if md is None:
-        raise ScenarioError(f"cannot read the model description of {path}", where=str(path))
-    inputs, outputs, params, _ = fmu_ports(md)
-    me = md.modelExchange
-    lines = [
-        f"{path}",
-        f"  model:        {md.modelName}",
-        f"  FMI version:  {md.fmiVersion}",
-        f"  GUID/token:   {md.guid}",
-        f"  generator:    {md.generationTool or '-'}",
-        f"  model exchange: {md.numberOfContinuousStates} states, {md.numberOfEventIndicators} event "
-        f"indicators, needsCompletedIntegratorStep={me.needsCompletedIntegratorStep} "
-        "(cosim integrates it: solver cvode | rk4 | euler)",
-    ]
-    for title, group in (("inputs", inputs), ("outputs", outputs), ("parameters", params)):
-        lines.append(f"  {title} ({len(group)}):")
-        for p in group.values():
-            size = f"[{p.size}]" if p.is_array else ""
-            unit = f" [{p.unit}]" if p.unit else ""
-            lines.append(f"    {p.name}{size}: {p.fmi_type}{unit}")
-    return "\n".join(lines)

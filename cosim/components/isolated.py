@@ -1,7 +1,7 @@
 """``isolation: process``: an FMU that lives in its own process, behind the same Component interface.
 
-The parent side (:class:`IsolatedFmu`) reads the model description itself (ports, parameters,
-checks: no library is loaded in the parent) and starts ``python -m cosim.components.fmu_host``
+The parent side (:class:`IsolatedFmu`) takes the FMU model (:class:`cosim.fmi.model.FmuModel`:
+description, ports, parameter checks; no library is loaded in the parent) and starts ``python -m cosim.components.fmu_host``
 at ``initialize``. The two share one anonymous memory block (``memfd_create``, passed as a file
 descriptor, so nothing is left on disk whatever happens)::
 
@@ -41,9 +41,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.components.base import Component
-from cosim.components.fmu import FmuComponent, show_event_value
+from cosim.components.fmu import FmuComponent
+from cosim.components.fmu_base import CoSimulationAdapter, show_event_value
 from cosim.errors import ComponentError, FmuRefused
+from cosim.fmi.model import FmuModel
 from cosim.ports import OBJECT_BUS, WIDE_BUS
 from cosim.runtime import breadcrumb
 
@@ -254,10 +255,9 @@ def _default(obj):
     raise TypeError(f"cannot send {type(obj).__name__}")
 
 
-class IsolatedFmu(Component):
+class IsolatedFmu(CoSimulationAdapter):
     """An FMU stepped through a host process; same ports, parameters and metadata as in-process."""
 
-    kind = "fmu"
     _poll: select.poll  # set by _spawn, before any call to the host
 
     def __init__(
@@ -270,15 +270,16 @@ class IsolatedFmu(Component):
         timeout: float | None = None,
         desc: FmuComponent | None = None,
         ports: dict[str, str] | None = None,
+        model: FmuModel | None = None,
     ):
         super().__init__(name, every)
-        # the in-process adapter, for the description only: no library is loaded here
-        desc = desc or FmuComponent(name, path, parameters, every, where)
-        self._desc = desc
-        self.path, self.where, self.md, self.fmi3 = desc.path, where, desc.md, desc.fmi3
-        self.inputs, self.outputs, self.parameters = desc.inputs, desc.outputs, desc.parameters
-        self._settable = desc._settable
-        self.direct_feedthrough = desc.direct_feedthrough
+        # the model and ports of an in-process adapter already built (``desc``, which loaded
+        # no library), else read and checked here
+        if desc is not None:
+            self._use_model(desc.model, where, desc.fmu_ports)
+        else:
+            self._use_model(model or FmuModel.co_simulation(Path(path), where), where)
+            self.fmu_ports.check_parameters(parameters)
         self._parameters = dict(parameters)
         self._ports = dict(ports or {})  # aliases: the host renames its ports the same way
         self.timeout = timeout
@@ -293,7 +294,6 @@ class IsolatedFmu(Component):
         self._pending = False  # a step was started and its reply not read yet
         self._spin_s = 0.0  # how long to poll for a reply before sleeping (set at start)
         self._wait_ms = None if timeout is None else max(1, int(timeout * 1000))
-        self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
         self.stop_request: str | None = None  # set when the host relays the FMU's stop (T)
         self._n_win, self._n_wout = self.n_in_on(WIDE_BUS), self.n_out_on(WIDE_BUS)
         self._n_oin, self._n_oout = self.n_in_on(OBJECT_BUS), self.n_out_on(OBJECT_BUS)
@@ -301,12 +301,6 @@ class IsolatedFmu(Component):
         self._side_in = False  # Int64 / String / Binary inputs to gather each step
         self._obj_out: np.ndarray | None = None
         self._wide_out: np.ndarray | None = None
-
-    def output_layout(self):
-        return self._desc.output_layout()
-
-    def input_layout(self):
-        return self._desc.input_layout()
 
     # -- shared memory -------------------------------------------------------------------
     def bind(self, bus, out_start, in_buf):
@@ -530,9 +524,6 @@ class IsolatedFmu(Component):
         self._request(start, "exitInitializationMode", self.timeout)
         self._copy_outputs()
 
-    def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
-        return self._desc.feedthrough()
-
     def push_inputs(self) -> None:
         if self._side_in:  # the float inputs are already in shared memory
             self.gather_side_inputs()
@@ -578,14 +569,8 @@ class IsolatedFmu(Component):
 
     def set_value(self, name: str, value) -> None:
         self._request({"op": "set", "name": name, "value": value}, "set (event)", self.timeout)
-        port, values = self._desc._resolve(name, value, self.where)
+        port, values = self.fmu_ports.assign(name, value, self.where)
         show_event_value(self._const_slots, port.name, values)
-
-    def check_value(self, name: str, value, where: str) -> None:
-        self._desc.check_value(name, value, where)
-
-    def initial_value(self, name: str) -> list:
-        return self._desc.initial_value(name)
 
     def terminate(self) -> None:
         """FMU terminated and freed in the host; a healthy host goes back to the pool."""
@@ -621,7 +606,7 @@ class IsolatedFmu(Component):
                 host.release()
 
     def metadata(self) -> dict:
-        return self._desc.metadata() | {"isolation": "process"}
+        return super().metadata() | {"isolation": "process"}
 
     def __del__(self):
         try:  # built but never run (or never terminated): its block goes back, unused

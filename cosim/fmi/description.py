@@ -84,25 +84,33 @@ def _refuse_interface(md, path: Path, interface: str, where: str) -> None:
     )
 
 
-@functools.lru_cache(maxsize=64)
 def _read_description(filename: str, mtime_ns: int, size: int, where: str):
+    md, problem = _parse(filename, mtime_ns, size)
+    if problem is not None:
+        raise ScenarioError(problem, where=where)
+    return md
+
+
+@functools.lru_cache(maxsize=64)
+def _parse(filename: str, mtime_ns: int, size: int) -> tuple[Any, str | None]:
+    """The one cached reader: (model description, None), or (None, why it cannot be read).
+    Keyed by file version only, so that every caller (checks, ports, SSP / OSP readers,
+    ``inspect``, the three adapters) shares one parse of each file."""
     path = Path(filename)
     if not path.exists():
-        raise ScenarioError(f"FMU file not found: {path}", where=where)
+        return None, f"FMU file not found: {path}"
     if not zipfile.is_zipfile(path):
-        raise ScenarioError(f"{path} is not an FMU (not a zip archive)", where=where)
+        return None, f"{path} is not an FMU (not a zip archive)"
     version = _declared_version(path)
     if version is not None and version not in ("2.0", "3.0"):
-        raise ScenarioError(f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0", where=where)
+        return None, f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0"
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
-        raise ScenarioError(f"cannot read the model description of {path}: {exc}", where=where) from None
+        return None, f"cannot read the model description of {path}: {exc}"
     if md.fmiVersion not in ("2.0", "3.0"):
-        raise ScenarioError(
-            f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0", where=where
-        )
-    return md
+        return None, f"{path} is an FMI {md.fmiVersion} FMU; cosim supports FMI 2.0 and 3.0"
+    return md, None
 
 
 def _declared_version(path: Path) -> str | None:
@@ -256,98 +264,117 @@ def _not_carried_reason(var) -> str | None:
     return None
 
 
+def _left_out(var) -> str | None:
+    """Why an interface variable is not a port (None: it is one, or not interface at all)."""
+    if var.causality == "structuralParameter":
+        return (
+            f"structural parameter: cosim uses its start value "
+            f"{var.start} (it sizes arrays) and cannot change it"
+        )
+    if var.causality == "calculatedParameter":
+        return "calculated parameters are not ports (cosim carries inputs, outputs and parameters)"
+    if var.causality not in ("input", "output", "parameter"):
+        return None
+    reason = _not_carried_reason(var)
+    if reason is None and var.dimensions:
+        shape = tuple(getattr(var, "shape", None) or ())
+        if len(shape) != len(var.dimensions) or any(d is None for d in shape):
+            reason = "array dimensions could not be resolved"
+        elif math.prod(shape) == 0:
+            reason = f"array of size 0 (dimensions {shape})"
+    return reason
+
+
+@dataclass
+class _Sorted:
+    """The carried variables of a description, by how they become ports."""
+
+    scalars: dict[str, Any] = field(default_factory=dict)  # fmpy ScalarVariable objects
+    arrays: dict[str, Any] = field(default_factory=dict)  # FMI 3 arrays (<Dimension>)
+    groups: dict[str, dict[int, Any]] = field(default_factory=dict)  # x[1]..x[n] scalars
+    not_carried: list[NotCarried] = field(default_factory=list)
+    structural: dict[str, object] = field(default_factory=dict)
+
+
+def _sort_variables(md) -> _Sorted:
+    """Step 1: interface variables -> scalars, arrays, element groups, or not carried."""
+    out = _Sorted()
+    for var in md.modelVariables:
+        if var.causality == "structuralParameter":
+            out.structural[var.name] = var.start
+        reason = _left_out(var)
+        if reason is not None:
+            out.not_carried.append(NotCarried(var.name, var.type, var.causality, reason))
+        elif var.causality not in ("input", "output", "parameter"):
+            continue
+        elif var.dimensions:
+            out.arrays[var.name] = var
+        else:
+            base, index = split_element(var.name)
+            if index is None:
+                out.scalars[var.name] = var
+            else:
+                out.groups.setdefault(base, {})[index] = var
+    return out
+
+
+def _with_start(port: Port, var, where: str) -> Port:
+    """The port with its typed start values (one per element) from ``var``'s start."""
+    try:
+        port.start = (
+            parse_start(var.type, var.start, port.size) if var.start is not None else [None] * port.size
+        )
+    except ValueError as exc:
+        raise ScenarioError(
+            f"start value of {var.name} ({var.type}) {var.start!r} cannot be read: {exc}", where=where
+        ) from None
+    return port
+
+
+def _group_ports(base: str, elements: dict[int, Any], ports: dict[str, Port], where: str) -> list[Port]:
+    """Step 3: scalars ``x[1]..x[n]`` -> one array port ``x`` when they are regular (1..n, one
+    type and causality, no port ``x`` already), else one scalar port each."""
+    indices = sorted(elements)
+    first = elements[indices[0]]
+    uniform = (
+        indices == list(range(1, len(indices) + 1))
+        and base not in ports
+        and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+    )
+    if not uniform:  # irregular: keep each element as a scalar port under its own name
+        return [
+            _with_start(_port_of(v, v.name, 1, [v.valueReference], [], False), v, where)
+            for v in (elements[i] for i in indices)
+        ]
+    vs = [elements[i] for i in indices]
+    port = _port_of(first, base, len(vs), [v.valueReference for v in vs], [], True)
+    starts = []
+    for v in vs:
+        starts.extend(parse_start(v.type, v.start, 1))
+    port.start = starts
+    return [port]
+
+
 def fmu_interface(md) -> FmuInterface:
     """Inputs, outputs and parameters as ports; ``x[1]..x[n]`` scalars become array port ``x``,
     an FMI 3 array variable (``<Dimension>``) one port of size prod(dims) with one value
     reference (dimensions from structural parameters use their start values)."""
-    groups: dict[str, dict[int, Any]] = {}  # fmpy ScalarVariable objects
-    scalars: dict[str, Any] = {}
-    arrays: dict[str, Any] = {}
-    not_carried: list[NotCarried] = []
-    structural: dict[str, object] = {}
-    for var in md.modelVariables:
-        if var.causality == "structuralParameter":
-            structural[var.name] = var.start
-            not_carried.append(
-                NotCarried(
-                    var.name,
-                    var.type,
-                    var.causality,
-                    f"structural parameter: cosim uses its start value "
-                    f"{var.start} (it sizes arrays) and cannot change it",
-                )
-            )
-            continue
-        if var.causality == "calculatedParameter":
-            not_carried.append(
-                NotCarried(
-                    var.name,
-                    var.type,
-                    var.causality,
-                    "calculated parameters are not ports (cosim carries inputs, outputs and parameters)",
-                )
-            )
-            continue
-        if var.causality not in ("input", "output", "parameter"):
-            continue
-        reason = _not_carried_reason(var)
-        if reason is None and var.dimensions:
-            shape = tuple(getattr(var, "shape", None) or ())
-            if len(shape) != len(var.dimensions) or any(d is None for d in shape):
-                reason = "array dimensions could not be resolved"
-            elif math.prod(shape) == 0:
-                reason = f"array of size 0 (dimensions {shape})"
-        if reason is not None:
-            not_carried.append(NotCarried(var.name, var.type, var.causality, reason))
-            continue
-        if var.dimensions:
-            arrays[var.name] = var
-            continue
-        base, index = split_element(var.name)
-        if index is None:
-            scalars[var.name] = var
-        else:
-            groups.setdefault(base, {})[index] = var
+    where = str(md.modelName)
+    found = _sort_variables(md)
     ports: dict[str, Port] = {}
-
-    def add(port: Port, var) -> None:
-        try:
-            port.start = (
-                parse_start(var.type, var.start, port.size) if var.start is not None else [None] * port.size
-            )
-        except ValueError as exc:
-            raise ScenarioError(
-                f"start value of {var.name} ({var.type}) {var.start!r} cannot be read: {exc}",
-                where=str(md.modelName),
-            ) from None
-        ports[port.name] = port
-
-    for name, var in scalars.items():
-        add(_port_of(var, name, 1, [var.valueReference], [], False), var)
-    for name, var in arrays.items():
+    # step 2: scalars and FMI 3 arrays, one port each
+    for name, var in found.scalars.items():
+        ports[name] = _with_start(_port_of(var, name, 1, [var.valueReference], [], False), var, where)
+    for name, var in found.arrays.items():
         shape = tuple(int(d) for d in var.shape)
         size = math.prod(shape)
-        add(_port_of(var, name, size, [var.valueReference], [], True, [size], shape), var)
-    for base, elements in groups.items():
-        indices = sorted(elements)
-        first = elements[indices[0]]
-        uniform = (
-            indices == list(range(1, len(indices) + 1))
-            and base not in ports
-            and all(v.type == first.type and v.causality == first.causality for v in elements.values())
+        ports[name] = _with_start(
+            _port_of(var, name, size, [var.valueReference], [], True, [size], shape), var, where
         )
-        if uniform:
-            vs = [elements[i] for i in indices]
-            port = _port_of(first, base, len(vs), [v.valueReference for v in vs], [], True)
-            starts = []
-            for v in vs:
-                starts.extend(parse_start(v.type, v.start, 1))
-            port.start = starts
-            ports[base] = port
-        else:  # irregular: keep each element as a scalar port under its own name
-            for i in indices:
-                v = elements[i]
-                add(_port_of(v, v.name, 1, [v.valueReference], [], False), v)
+    for base, elements in found.groups.items():
+        for port in _group_ports(base, elements, ports, where):
+            ports[port.name] = port
+    # step 4: by causality
     inputs = {n: p for n, p in ports.items() if p.causality == "input"}
     outputs = {n: p for n, p in ports.items() if p.causality == "output"}
     params = {n: p for n, p in ports.items() if p.causality == "parameter"}
@@ -356,7 +383,7 @@ def fmu_interface(md) -> FmuInterface:
         for n, p in ports.items()
         if p.causality in ("input", "parameter") and p.variability != "constant"
     }
-    return FmuInterface(inputs, outputs, params, settable, not_carried, structural)
+    return FmuInterface(inputs, outputs, params, settable, found.not_carried, found.structural)
 
 
 def fmu_ports(md) -> tuple[dict[str, Port], dict[str, Port], dict[str, Port], dict]:
@@ -496,17 +523,39 @@ def describe_fmu(path: Path) -> str:
     return "\n".join(lines)
 
 
-@functools.lru_cache(maxsize=64)
-def _peek(filename: str, mtime_ns: int, size: int):
-    return read_model_description(filename, validate=False)
-
-
 def peek_description(path: Path):
-    """The model description of ``path``, or None if it cannot be read (the CS adapter reports why)."""
+    """The model description of ``path`` (from the one cached reader), or None if it cannot
+    be read (the co-simulation adapter's :func:`read_description` then says why)."""
     try:
         if not path.exists() or not zipfile.is_zipfile(path):
             return None
         st = path.stat()
-        return _peek(str(path.resolve()), st.st_mtime_ns, st.st_size)
-    except Exception:  # noqa: BLE001 -- malformed FMUs are reported by the CS adapter
+        return _parse(str(path.resolve()), st.st_mtime_ns, st.st_size)[0]
+    except OSError:  # unreadable: reported by read_description
         return None
+
+
+def describe_me_fmu(path: Path) -> str:
+    """``cosim inspect`` for an FMU without a Co-Simulation interface."""
+    md = peek_description(Path(path))
+    if md is None:
+        raise ScenarioError(f"cannot read the model description of {path}", where=str(path))
+    inputs, outputs, params, _ = fmu_ports(md)
+    me = md.modelExchange
+    lines = [
+        f"{path}",
+        f"  model:        {md.modelName}",
+        f"  FMI version:  {md.fmiVersion}",
+        f"  GUID/token:   {md.guid}",
+        f"  generator:    {md.generationTool or '-'}",
+        f"  model exchange: {md.numberOfContinuousStates} states, {md.numberOfEventIndicators} event "
+        f"indicators, needsCompletedIntegratorStep={me.needsCompletedIntegratorStep} "
+        "(cosim integrates it: solver cvode | rk4 | euler)",
+    ]
+    for title, group in (("inputs", inputs), ("outputs", outputs), ("parameters", params)):
+        lines.append(f"  {title} ({len(group)}):")
+        for p in group.values():
+            size = f"[{p.size}]" if p.is_array else ""
+            unit = f" [{p.unit}]" if p.unit else ""
+            lines.append(f"    {p.name}{size}: {p.fmi_type}{unit}")
+    return "\n".join(lines)
