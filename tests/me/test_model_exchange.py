@@ -165,3 +165,32 @@ def test_coupled_input_held_over_the_step(tmp_path, me_fmus, fmi):
         x = sol.y[:, -1]
         xs.append(x)
     np.testing.assert_allclose(run.results["m.x0"], np.array(xs)[:, 0], atol=1e-6)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_parameters_and_parameter_events(tmp_path, me_fmus, fmi):
+    """``parameters:`` and a parameter event reach a Model Exchange FMU, checked and set the
+    way the co-simulation adapter does (the shared FMU model); an unknown name is refused."""
+    fmu = me_fmus[("ball", fmi)]
+    data = {
+        "name": "me",
+        "time": {"start": 0, "stop": 2.0, "step": STEP},
+        "components": {"m": {"fmu": str(fmu), "interface": "model-exchange", "parameters": {"g": 20.0}}},
+        "events": [{"at": 1.0, "set": {"m.e": 0.5}}],
+    }
+    [run] = cosim.run_scenario(
+        write_scenario(tmp_path, data), out=tmp_path / "out", progress=False, report=False
+    )
+    assert run.ok, run.outcome.stop_reason
+    ref = fmpy.simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        stop_time=0.2,
+        output_interval=STEP,
+        start_values={"g": 20.0},
+        record_events=False,
+    )
+    np.testing.assert_allclose(run.results["m.h"][:21], ref["h"], rtol=1e-3, atol=1e-4)
+    data["components"]["m"]["parameters"] = {"gg": 1.0}
+    with pytest.raises(ScenarioError, match="has no parameter or input 'gg'; did you mean 'g'"):
+        build_system(load_scenario(write_scenario(tmp_path / "bad", data)))
