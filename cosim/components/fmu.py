@@ -18,10 +18,9 @@ import numpy as np
 
 from cosim.components.embedded_python import forget_imports_from
 from cosim.components.fmu_base import CoSimulationAdapter, show_event_value
-from cosim.errors import ComponentError, FmuRefused
+from cosim.errors import FmuRefused
 from cosim.fmi.calls import ENDED
 from cosim.fmi.model import FmuModel
-from cosim.fmi.status import FATAL, FmuLog
 from cosim.fmi.transfer import ObjectTransfer, Transfer, build_transfers
 from cosim.ports import FLOAT_BUS, WIDE_BUS, Port
 from cosim.runtime import breadcrumb as _bc
@@ -50,9 +49,6 @@ class FmuComponent(CoSimulationAdapter):
         super().__init__(name, every)
         self._use_model(model or FmuModel.co_simulation(Path(path), where, interface), where)
         self._params = self.fmu_ports.check_parameters(parameters)
-        self._flog = FmuLog(name, f"component {name!r} ({self.path.name})")
-        self.log = self._flog.log
-        self._t = 0.0
         self.fmu: Any = None  # FMU2Slave | FMU3Slave once instantiated
         self._keep_alive: Any = None  # the instance's callbacks
         self._crumb_index = _bc.register(name, self.path.name)  # names the FMI call in progress
@@ -64,29 +60,7 @@ class FmuComponent(CoSimulationAdapter):
             self._crumb_event,
             self._crumb_term,
         ) = (_bc.code(self._crumb_index, c) for c in _bc.fmu_calls(self.fmi3))
-        self._state = "none"  # none | instantiated | initialization | step | stopped | failed | fatal
         self.stop_request: str | None = None  # set when the FMU ends the simulation itself
-
-    @property
-    def _last_message(self) -> str:
-        return self._flog.last_message
-
-    # -- status handling ------------------------------------------------------------------
-    def _check(self, status: int, call: str):
-        """A non-OK status of a raw call: Warning logged, anything worse raised."""
-        error = self._flog.returned(status, call, self._t)
-        if error is not None:
-            self._state = "fatal" if status == FATAL else "failed"
-            raise error
-
-    def _guard(self, call: str, fn, *args):
-        """Run an fmpy high-level call, turning its exceptions into ComponentError."""
-        try:
-            return fn(*args)
-        except ComponentError:
-            raise
-        except Exception as exc:
-            raise self._flog.failed(call, exc, self._t) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:

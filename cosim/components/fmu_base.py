@@ -14,7 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from cosim.components.base import TYPE_ORDER, Component
+from cosim.errors import ComponentError
 from cosim.fmi.model import FmuModel, FmuPorts
+from cosim.fmi.status import FATAL, FmuLog
 from cosim.ports import Port
 
 
@@ -40,6 +42,31 @@ class FmuAdapter(Component):
         fp = self.fmu_ports
         self.inputs, self.outputs, self.parameters = fp.inputs, fp.outputs, fp.parameters
         self._settable = fp.settable  # read (and extended) by port aliases
+        self._flog = FmuLog(self.name, f"component {self.name!r} ({self.path.name})")
+        self.log = self._flog.log
+        self._t = 0.0  # the time of the call in progress, for messages
+        self._state = "none"  # none | instantiated | initialization | step | stopped | failed | fatal
+
+    # -- status handling (cosim.fmi.status) -------------------------------------------------
+    @property
+    def _last_message(self) -> str:
+        return self._flog.last_message
+
+    def _check(self, status: int, call: str) -> None:
+        """The status of a raw call: OK passes, Warning is logged, anything worse raised."""
+        error = self._flog.returned(status, call, self._t)
+        if error is not None:
+            self._state = "fatal" if status == FATAL else "failed"
+            raise error
+
+    def _guard(self, call: str, fn, *args):
+        """Run an fmpy high-level call, turning its exceptions into ComponentError."""
+        try:
+            return fn(*args)
+        except ComponentError:
+            raise
+        except Exception as exc:  # fmpy raises on status Error or worse
+            raise self._flog.failed(call, exc, self._t) from None
 
     def output_layout(self) -> list[Port]:
         # contiguous per FMI type so each type is one batched get call

@@ -31,7 +31,6 @@ from cosim.components.solvers import SOLVERS, OdeCalls, SolverError, make_solver
 from cosim.errors import ComponentError, ScenarioError
 from cosim.fmi.description import describe_me_fmu, peek_description
 from cosim.fmi.model import FmuModel
-from cosim.fmi.status import FATAL, FmuLog
 from cosim.fmi.transfer import Transfer, build_transfers
 from cosim.ports import REAL
 
@@ -87,13 +86,9 @@ class FmuMEComponent(FmuAdapter):
         self._params = self.fmu_ports.check_parameters(parameters)
         self.nx = self.md.numberOfContinuousStates
         self.nz = self.md.numberOfEventIndicators
-        self._flog = FmuLog(name, f"component {name!r} ({self.path.name})")
-        self.log = self._flog.log
-        self._t = 0.0
         self.fmu: Any = None  # fmpy FMU2Model / FMU3Model (their methods differ by version)
         self.solver: Any = None  # a solvers.make_solver result (only CVode has stop_at_targets)
         self._keep_alive: Any = None  # the instance's callbacks
-        self._state = "none"  # none | instantiated | step | fatal
         self.n_events = 0
         self.event_times: list[float] = []  # time, state and step events during the run
 
@@ -113,27 +108,8 @@ class FmuMEComponent(FmuAdapter):
         self.solver_step = solver_step
 
     # -- status and logging ---------------------------------------------------------------
-    @property
-    def _last_message(self) -> str:
-        return self._flog.last_message
-
     def _error(self, msg: str, t: float | None = None) -> ComponentError:
         return self._flog.error(msg, self._t if t is None else t)
-
-    def _check(self, status: int, call: str):
-        error = self._flog.returned(status, call, self._t)
-        if error is not None:
-            if status == FATAL:
-                self._state = "fatal"
-            raise error
-
-    def _guard(self, call: str, fn, *args):
-        try:
-            return fn(*args)
-        except ComponentError:
-            raise
-        except Exception as exc:  # fmpy raises on status >= Error
-            raise self._flog.failed(call, exc, self._t) from None
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
