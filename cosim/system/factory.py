@@ -13,6 +13,7 @@ from cosim.components.fmu_me import FmuMEComponent, wants_model_exchange
 from cosim.components.isolated import IsolatedFmu
 from cosim.components.python import PythonComponent
 from cosim.errors import ScenarioError
+from cosim.fmi.model import FmuModel
 from cosim.scenario.schema import ComponentSpec, LoadedScenario
 
 ISOLATION_MODES = ("none", "auto", "process")
@@ -70,21 +71,22 @@ def build_component(name: str, spec: ComponentSpec, loaded: LoadedScenario) -> C
                 solver_step=spec.solver_step,
             )
         else:
-            fmu = FmuComponent(name, path, parameters, spec.every, where, interface=spec.interface)
-            comp = fmu
+            model = FmuModel.co_simulation(path, where, spec.interface)
             # auto: FMUs that embed Python (pythonfmu) run in a host process -- their crashes are
             # segfaults, their library cannot be unloaded and leaks per instance
-            if isolation == "process" or (isolation == "auto" and not fmu._may_unload()):
+            if isolation == "process" or (isolation == "auto" and not model.may_unload):
                 comp = IsolatedFmu(
                     name,
-                    fmu.path,
+                    model.path,
                     parameters,
                     spec.every,
                     where,
                     timeout=spec.timeout,
-                    desc=fmu,
                     ports=spec.ports,
+                    model=model,
                 )
+            else:
+                comp = FmuComponent(name, path, parameters, spec.every, where, model=model)
     else:
         assert spec.python is not None  # the schema demands exactly one of fmu / python
         comp = PythonComponent(name, spec.python, loaded.folder, parameters, spec.every, where)
