@@ -19,7 +19,6 @@ import numpy as np
 from cosim.components.embedded_python import forget_imports_from
 from cosim.components.fmu_base import CoSimulationAdapter, show_event_value
 from cosim.errors import FmuRefused
-from cosim.fmi.calls import ENDED
 from cosim.fmi.model import FmuModel
 from cosim.fmi.transfer import ObjectTransfer, Transfer, build_transfers
 from cosim.ports import FLOAT_BUS, WIDE_BUS, Port
@@ -210,7 +209,8 @@ class FmuComponent(CoSimulationAdapter):
             t.target is self.wide_in or (self.wide_in is not None and t.target.base is self.wide_in)
             for t in self._pushes
         ) or bool(self._obj_pushes)
-        self._step = self.calls.step(funcs, inst)
+        step = self._step = self.calls.step(funcs, inst)
+        self._step_fn, self._step_tail, self._step_flag = step.fn, step.tail, step.flag
         self._inst = inst
         self._bind_hot_path()
 
@@ -243,11 +243,13 @@ class FmuComponent(CoSimulationAdapter):
     def do_step(self, t: float, dt: float) -> None:
         _CRUMB[0] = self._crumb_step
         self._t = t
-        status = self._step(t, dt)
-        if status:
-            if status == ENDED:  # the FMU ended the simulation with this step
-                return self._stopped_by_fmu(t, dt, self._step.end_time(t + dt))
-            self._check(status, self._step.name)
+        status = self._step_fn(self._inst, t, dt, *self._step_tail)
+        if status or self._step_flag.value:
+            step = self._step
+            if step.ended(status):  # the FMU ended the simulation with this step
+                return self._stopped_by_fmu(t, dt, step.end_time(t + dt))
+            if status:
+                self._check(status, step.name)
 
     def _stopped_by_fmu(self, t: float, dt: float, t_end: float) -> None:
         """Keep the outputs of the step the FMU completed; the master ends the run after it."""

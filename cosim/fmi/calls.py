@@ -5,9 +5,10 @@ instead of branching on the version: the FMI type table (C type, numpy dtype, th
 getter and setter), the raw function names, the argument tuples of the batched get/set calls,
 how to instantiate, initialize, update discrete states, step and free an instance.
 
-Everything here runs at build or initialization time, except the per-version step objects
-(:class:`Fmi2Step`, :class:`Fmi3Step`): one raw ``doStep`` call per step with its arguments
-bound, plus the version's way of saying "the FMU ended the simulation".
+Everything here runs at build or initialization time. The per-version step objects
+(:class:`Fmi2Step`, :class:`Fmi3Step`) hold the raw ``doStep`` function and its fixed
+arguments, which the adapter calls itself on the hot path, and the version's way of saying
+"the FMU ended the simulation".
 
 Layer: imports only the base layer (ports), ``cosim.fmi.status`` and fmpy.
 """
@@ -52,9 +53,6 @@ FMI3_TYPES: TypeTable = {
     "String": (ctypes.c_char_p, object, "String"),
     "Binary": (POINTER(ctypes.c_uint8), object, "Binary"),
 }
-
-#: what a step object returns when the FMU ended the simulation itself (never an FMI status)
-ENDED = -1
 
 
 class FmiCalls:
@@ -133,32 +131,33 @@ class FmiCalls:
 
 class Fmi2Step:
     """``fmi2DoStep(t, dt, newStep=true)``; the FMU ended the simulation when it returns
-    Discard and ``fmi2GetBooleanStatus(fmi2Terminated)`` is true (FMI 2.0 sec. 4.2.3)."""
+    Discard and ``fmi2GetBooleanStatus(fmi2Terminated)`` is true (FMI 2.0 sec. 4.2.3).
 
-    __slots__ = ("fn", "functions", "instance", "name")
+    The adapter makes the call itself, on the hot path: ``fn(instance, t, dt, *tail)``;
+    when the status is not OK or ``flag`` is set it asks :meth:`ended` (a method call per
+    step would cost more than the rest of ``do_step``).
+    """
 
     def __init__(self, functions: dict, instance):
         self.fn, self.functions, self.instance = functions["fmi2DoStep"], functions, instance
         self.name = "fmi2DoStep"
+        self.tail: tuple = (1,)
+        self.flag = ctypes.c_int(0)  # never set: FMI 2 says it with the status
 
-    def __call__(self, t: float, dt: float) -> int:
-        """The step's status, or ENDED when the FMU ended the simulation with it."""
-        status = self.fn(self.instance, t, dt, 1)
-        if status == DISCARD and self._terminated():
-            return ENDED
-        return status
-
-    def _terminated(self) -> bool:
+    def ended(self, status: int) -> bool:
+        """Did the FMU end the simulation with this step?"""
+        if status != DISCARD:
+            return False
         value = ctypes.c_int(0)
         fn = self.functions.get("fmi2GetBooleanStatus")
         try:
-            status = fn(self.instance, 3, byref(value)) if fn else 3  # fmi2Terminated
+            result = fn(self.instance, 3, byref(value)) if fn else 3  # fmi2Terminated
         except Exception:  # an FMU that does not implement it: no stop
             return False
-        return status == 0 and bool(value.value)
+        return result == 0 and bool(value.value)
 
     def end_time(self, default: float) -> float:
-        """After ENDED: ``fmi2GetRealStatus(fmi2LastSuccessfulTime)``, else ``default``."""
+        """After :meth:`ended`: ``fmi2GetRealStatus(fmi2LastSuccessfulTime)``, else ``default``."""
         value = ctypes.c_double(default)
         fn = self.functions.get("fmi2GetRealStatus")
         try:
@@ -171,27 +170,23 @@ class Fmi2Step:
 
 class Fmi3Step:
     """``fmi3DoStep``; the FMU ended the simulation when ``terminateSimulation`` comes back
-    true with OK, Warning or Discard (FMI 3.0 sec. 4.2.1)."""
-
-    __slots__ = ("fn", "instance", "flags", "refs", "status", "name")
+    true with OK, Warning or Discard (FMI 3.0 sec. 4.2.1). Called as :class:`Fmi2Step`."""
 
     def __init__(self, functions: dict, instance):
         self.fn, self.instance = functions["fmi3DoStep"], instance
         self.name = "fmi3DoStep"
         # eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime
         self.flags = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
-        self.refs = tuple(byref(f) for f in self.flags)
+        self.tail = (True, *(byref(f) for f in self.flags))
+        self.flag = self.flags[1]
         self.status = 0
 
-    def __call__(self, t: float, dt: float) -> int:
-        status = self.fn(self.instance, t, dt, True, *self.refs)
-        if self.flags[1].value and status <= DISCARD:
-            self.status = status
-            return ENDED
-        return status
+    def ended(self, status: int) -> bool:
+        self.status = status
+        return bool(self.flags[1].value) and status <= DISCARD
 
     def end_time(self, default: float) -> float:
-        """After ENDED: ``lastSuccessfulTime`` when the step was discarded, else ``default``."""
+        """After :meth:`ended`: ``lastSuccessfulTime`` when the step was discarded, else ``default``."""
         return self.flags[3].value if self.status == DISCARD else default
 
 
