@@ -50,50 +50,70 @@ def alias_parameters(ports: dict[str, str], parameters: dict) -> dict:
 
 
 def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
-    """Rename ``comp``'s ports in place (FMU components: CS and ME)."""
+    """Rename ``comp``'s ports in place (co-simulation FMU components, in process or isolated)."""
     where = f"{where}.ports"
     if comp.kind != "fmu":
         raise ScenarioError(
             "ports: aliases apply to FMU components (a Python block names its own ports)", where=where
         )
-    groups = {"input": comp.inputs, "output": comp.outputs, "parameter": comp.parameters}
-    settable = getattr(comp, "_settable", {})
+    aliases = _Aliases(comp, where)
+    aliases.check_each_port_once(ports)
+    whole, elements = _split_map(ports)
+    renames = [aliases.whole(alias, own) for alias, own in whole.items()]
+    for base, els in elements.items():
+        if base in whole:
+            raise ScenarioError(f"{base!r} is aliased both as a whole port and element-wise", where=where)
+        renames.append(aliases.elements(base, els))
+    aliases.install(renames)
 
-    def find(own: str):
-        for kind, group in groups.items():
+
+class _Aliases:
+    """The renames of one component's ports: each a (group, own names, new Port)."""
+
+    def __init__(self, comp, where: str):
+        self.comp, self.where = comp, where
+        self.groups = {"input": comp.inputs, "output": comp.outputs, "parameter": comp.parameters}
+        self.settable = comp._settable  # the FMU adapter's name -> settable variable table
+
+    def find(self, own: str):
+        for kind, group in self.groups.items():
             if own in group:
                 return kind, group[own]
+        comp = self.comp
         valid = sorted(set(comp.inputs) | set(comp.outputs) | set(comp.parameters))
-
         raise ScenarioError(
             f"alias target {own!r} is not a port of {comp.name}{closest(own, valid)}; "
             f"ports: {', '.join(valid)}",
-            where=where,
+            where=self.where,
         )
 
-    seen: dict[str, str] = {}
-    for alias, own in ports.items():
-        if own in seen:
-            raise ScenarioError(
-                f"{own!r} is aliased twice ({seen[own]!r} and {alias!r}); one name per port", where=where
-            )
-        seen[own] = alias
-    whole, elements = _split_map(ports)
-    renames = []  # (kind, own name(s), new Port)
-    for alias, own in whole.items():
-        kind, port = find(own)
+    def check_each_port_once(self, ports: dict[str, str]) -> None:
+        seen: dict[str, str] = {}
+        for alias, own in ports.items():
+            if own in seen:
+                raise ScenarioError(
+                    f"{own!r} is aliased twice ({seen[own]!r} and {alias!r}); one name per port",
+                    where=self.where,
+                )
+            seen[own] = alias
+
+    def whole(self, alias: str, own: str):
+        """``alias`` renames the whole port ``own`` (an array keeps its elements)."""
+        kind, port = self.find(own)
         new = copy.copy(port)
         new.name = alias
-        renames.append((kind, [own], new))
+        settable = self.settable
         if port.is_array:
             for i in range(1, port.size + 1):
                 if f"{own}[{i}]" in settable:
                     settable[f"{alias}[{i}]"] = settable[f"{own}[{i}]"]
         elif own in settable:
             settable[alias] = settable[own]
-    for base, els in elements.items():
-        if base in whole:
-            raise ScenarioError(f"{base!r} is aliased both as a whole port and element-wise", where=where)
+        return kind, [own], new
+
+    def elements(self, base: str, els: dict[int, str]):
+        """Scalars ``els`` (index -> own name) assembled into the array port ``base``."""
+        where = self.where
         indices = sorted(els)
         if indices != list(range(1, len(indices) + 1)):
             raise ScenarioError(
@@ -101,7 +121,7 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
                 f"without gaps, got {indices}",
                 where=where,
             )
-        found = [find(els[i]) for i in indices]
+        found = [self.find(els[i]) for i in indices]
         kinds = {k for k, _ in found}
         types = {p.fmi_type or p.dtype for _, p in found}
         if len(kinds) > 1 or len(types) > 1:
@@ -117,21 +137,26 @@ def apply_aliases(comp, ports: dict[str, str], where: str) -> None:
                     "alias names one scalar",
                     where=where,
                 )
-        first = found[0][1]
-        new = copy.copy(first)
+        new = copy.copy(found[0][1])
         new.name, new.size, new.is_array = base, len(indices), True
         new.refs = [r for _, p in found for r in p.refs]
         new.start = [(p.start or [None])[0] for _, p in found]
-        renames.append((found[0][0], [els[i] for i in indices], new))
         for i in indices:
-            if els[i] in settable:
-                settable[f"{base}[{i}]"] = settable[els[i]]
-    taken = set()
-    for kind, owns, _new in renames:
-        for own in owns:
-            groups[kind].pop(own, None)
-    for kind, _owns, new in renames:
-        if new.name in taken or any(new.name in g for g in groups.values()):
-            raise ScenarioError(f"alias {new.name!r} clashes with another port of {comp.name}", where=where)
-        taken.add(new.name)
-        groups[kind][new.name] = new
+            if els[i] in self.settable:
+                self.settable[f"{base}[{i}]"] = self.settable[els[i]]
+        return found[0][0], [els[i] for i in indices], new
+
+    def install(self, renames) -> None:
+        """Every own name out first, then every alias in (a clash with any port is refused)."""
+        groups = self.groups
+        taken = set()
+        for kind, owns, _new in renames:
+            for own in owns:
+                groups[kind].pop(own, None)
+        for kind, _owns, new in renames:
+            if new.name in taken or any(new.name in g for g in groups.values()):
+                raise ScenarioError(
+                    f"alias {new.name!r} clashes with another port of {self.comp.name}", where=self.where
+                )
+            taken.add(new.name)
+            groups[kind][new.name] = new
