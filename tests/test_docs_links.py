@@ -1,6 +1,7 @@
 """The README and docs/ hold together: relative links and #anchors resolve, the door study's
 table markers are where cosim.door.tables writes, and the README's scenario example is valid."""
 
+import importlib
 import re
 import shutil
 from pathlib import Path
@@ -86,3 +87,40 @@ def test_readme_scenario_example_is_valid(msd2_fmu, tmp_path, capsys):
     shutil.copy(msd2_fmu, tmp_path / "fmus" / "MassSpringDamper.fmu")
     (tmp_path / "example.yaml").write_text(block.group(1))
     assert main(["validate", str(tmp_path / "example.yaml")]) == 0, capsys.readouterr().err
+
+
+DOTTED = re.compile(r"(?<![\w/.-])cosim(?:\.[A-Za-z_]\w*)+(?::[A-Za-z_]\w*)?")
+#: dotted names in the docs that are not Python paths (entry-point group, logger names)
+NOT_PYTHON = {"cosim.fmu_builders", "cosim.fmu"}
+
+
+def _resolves(ref: str) -> bool:
+    """``cosim.a.b`` or ``cosim.a:b``: the longest importable module, then attributes."""
+    dotted, _, attr = ref.partition(":")
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for name in parts[i:] + ([attr] if attr else []):
+            if not hasattr(obj, name):
+                return False
+            obj = getattr(obj, name)
+        return True
+    return False
+
+
+def test_every_python_path_named_in_the_docs_resolves():
+    """Module paths in the README, docs/, examples/ and scenarios/ (``cosim.run_scenario``,
+    ``cosim.blocks:Gain``, ``python -m cosim.door.tables``) import: a move keeps them true."""
+    files = [*PAGES, *sorted((ROOT / "examples").rglob("*.*")), *sorted((ROOT / "scenarios").glob("*.yaml"))]
+    refs = {
+        (m.group(0), f.relative_to(ROOT).as_posix())
+        for f in files
+        if f.suffix in (".md", ".yaml", ".yml", ".ipynb", ".py")
+        for m in DOTTED.finditer(f.read_text(encoding="utf-8"))
+        if m.group(0) not in NOT_PYTHON
+    }
+    assert len(refs) > 50  # the pattern finds them
+    assert sorted(r for r in refs if not _resolves(r[0])) == []
