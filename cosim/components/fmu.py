@@ -63,8 +63,8 @@ class FmuComponent(CoSimulationAdapter):
 
     # -- runtime ----------------------------------------------------------------------------
     def initialize(self, t0: float, t_stop: float) -> None:
-        """Instantiate, apply parameters, enter initialization mode; outputs (init-mode values)
-        go into the bus. ``start`` sets the inputs, leaves initialization mode, reads outputs."""
+        """Instantiate, set up the experiment (FMI 2), apply parameters, enter initialization
+        mode; outputs (init-mode values) go into the bus. ``start`` sets the inputs, leaves initialization mode, reads outputs."""
         self._t = t0
         self.stop_request = None
         global embedded_python_loaded
@@ -74,8 +74,10 @@ class FmuComponent(CoSimulationAdapter):
         if not self.model.may_unload:
             embedded_python_loaded = True
         self._instantiate()
-        self._apply_parameters()
+        # as fmpy and libcosim: the values after fmi2SetupExperiment (some exporters, 20-sim,
+        # reset their parameters there), before initialization mode; FMI 3 has no setup call
         self.calls.setup_experiment(self.fmu, self._guard, None, t0, t_stop)
+        self._apply_parameters()
         self.calls.enter_initialization(self.fmu, self._guard, None, t0, t_stop)
         self._state = "initialization"
         self._prepare_transfers()

@@ -23,6 +23,7 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean, fmi3Float64
 
+from cosim.fmi import calllog
 from cosim.fmi.status import DISCARD, FmuLog, fmi2_callbacks
 from cosim.ports import Port, coerce_value
 
@@ -200,10 +201,10 @@ class Fmi2Calls(FmiCalls):
         return (instance, vr, nvr, values)
 
     def slave(self, **kwargs) -> Any:
-        return FMU2Slave(**kwargs)
+        return calllog.attach(FMU2Slave(**kwargs), kwargs.get("instanceName") or "")
 
     def model(self, **kwargs) -> Any:
-        return FMU2Model(**kwargs)
+        return calllog.attach(FMU2Model(**kwargs), kwargs.get("instanceName") or "")
 
     def instantiate(self, fmu, log: FmuLog, logging_on: bool) -> Any:
         callbacks = fmi2_callbacks(log)  # the process-wide logger: see cosim.fmi.status
@@ -233,10 +234,10 @@ class Fmi3Calls(FmiCalls):
         return (instance, vr, nvr, values, n)
 
     def slave(self, **kwargs) -> Any:
-        return FMU3Slave(**kwargs)
+        return calllog.attach(FMU3Slave(**kwargs), kwargs.get("instanceName") or "")
 
     def model(self, **kwargs) -> Any:
-        return FMU3Model(**kwargs)
+        return calllog.attach(FMU3Model(**kwargs), kwargs.get("instanceName") or "")
 
     def instantiate(self, fmu, log: FmuLog, logging_on: bool) -> Any:
         logger = log.fmi3_logger()

@@ -5,6 +5,8 @@
   declared in ModelStructure), ``integral`` of ``u`` (not feedthrough), and ``stop_at``:
   the step reaching it completes and the FMU ends the simulation itself (FMI 2: Discard +
   ``fmi2Terminated``; FMI 3: ``terminateSimulation``).
+* :func:`build_setup_reset_fmu` -- ``SetupReset`` (FMI 2.0): FeedThrough whose
+  ``fmi2SetupExperiment`` resets ``k`` and ``b`` to their defaults, as 20-sim exports do.
 * :func:`build_refused_fmu` -- archives cosim must refuse with a clear message: Scheduled
   Execution only, Model Exchange only, no interface, binaries for other platforms only,
   C sources only, a binary not named after the modelIdentifier.
@@ -56,6 +58,7 @@ FT_VARIABLES: tuple[Var, ...] = (
 )
 
 FT_TOKENS = {2: "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c21}", 3: "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c31}"}
+SR_TOKEN = "{8d2c6a51-3f0e-4b7a-9c1d-5e2f7a9b0c41}"
 PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 
 
@@ -105,12 +108,24 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version must be 2 or 3, not {fmi_version!r}")
     name = "FeedThrough" if fmi_version == 2 else "FeedThrough3"
+    return _build_ft(fmi_version, name, f"ft{fmi_version}.c", FT_TOKENS[fmi_version], out_dir)
+
+
+def build_setup_reset_fmu(out_dir) -> Path:
+    """Compile and pack ``SetupReset.fmu`` (FMI 2.0): FeedThrough whose ``fmi2SetupExperiment``
+    puts ``k`` and ``b`` back to their defaults, as 20-sim exports do; a parameter set before
+    ``fmi2SetupExperiment`` is lost (``y`` = 2 u instead of k u + b)."""
+    return _build_ft(2, "SetupReset", "sr2.c", SR_TOKEN, out_dir, headers=("sr_model.h",))
+
+
+def _build_ft(fmi_version: int, name: str, source_name: str, token: str, out_dir, headers=()) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / f"{name}.fmu"
-    source = CONF_DIR / f"ft{fmi_version}.c"
-    wrapper = CONF_DIR.parent / "msd" / f"msd{fmi_version}.c"  # ft*.c include it
-    if _is_fresh(fmu, [source, wrapper, CONF_DIR / "ft_model.h", STUBS[fmi_version], Path(__file__)]):
+    source = CONF_DIR / source_name
+    wrapper = CONF_DIR.parent / "msd" / f"msd{fmi_version}.c"  # ft*.c, sr2.c include it
+    deps = [source, wrapper, CONF_DIR / "ft_model.h", *(CONF_DIR / h for h in headers)]
+    if _is_fresh(fmu, [*deps, STUBS[fmi_version], Path(__file__)]):
         return fmu
     define = "MSD_TOKEN" if fmi_version == 3 else "MSD_GUID"
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
@@ -120,13 +135,13 @@ def build_feedthrough_fmu(fmi_version: int, out_dir) -> Path:
             lib,
             ("-O2", "-Wall", "-fvisibility=hidden"),
             includes=[CONF_DIR],
-            defines={define: FT_TOKENS[fmi_version]},
+            defines={define: token},
         )
         return pack_fmu(
             fmu,
             Path(tmp),
             {
-                "modelDescription.xml": model_description(fmi_version, name, FT_TOKENS[fmi_version]),
+                "modelDescription.xml": model_description(fmi_version, name, token),
                 f"binaries/{PLATFORMS[fmi_version]}/{lib.name}": lib,
             },
         )

@@ -19,6 +19,12 @@
 #endif
 #include MODEL_HEADER
 
+/* A model header may act in fmi2SetupExperiment (../conf/sr_model.h resets its parameters
+ * there, as 20-sim exports do). */
+#ifndef MSD_ON_SETUP
+#define MSD_ON_SETUP(s) ((void)(s))
+#endif
+
 #ifndef MSD_GUID
 #error "compile with -DMSD_GUID=\"{...}\""
 #endif
@@ -118,6 +124,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 {
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     ((Instance *)c)->s.time = startTime;
+    MSD_ON_SETUP(&((Instance *)c)->s);
     return fmi2OK;
 }
 
