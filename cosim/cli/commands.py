@@ -26,7 +26,7 @@ from cosim.report import write_index, write_report
 from cosim.report.status import BAD, OK, classify_results
 from cosim.results.outdir import write_error_message
 from cosim.runtime import signals, watchdog
-from cosim.scenario.loader import load_scenario
+from cosim.scenario.loader import load_scenario, load_ssp_scenario
 from cosim.scenario.schema import deep_merge, parse_assignment
 from cosim.sweep.cli import run_sweep_command
 from cosim.system import factory
@@ -44,6 +44,15 @@ EPILOG = """examples:
   cosim report results/door_opening                    regenerate the HTML report of a results folder
   cosim sweep examples/sweeps/NAME.yaml --workers 2     a parameter sweep / Monte Carlo study
 """
+
+
+def _chosen_ssd(args):
+    """The scenario to run: with ``--ssd NAME``, that system structure of the SSP archive."""
+    if not getattr(args, "ssd", None):
+        return args.scenario
+    if Path(args.scenario).suffix.lower() != ".ssp":
+        raise CosimError("--ssd chooses within an .ssp archive; in a scenario, use the key ssd:")
+    return load_ssp_scenario(args.scenario, ssd=args.ssd)
 
 
 def _cmd_run(args) -> int:
@@ -72,7 +81,7 @@ def _cmd_run(args) -> int:
             if value is not None:
                 overrides = deep_merge(overrides, {"time": {key: value}})
         runs = api.run_scenario(
-            args.scenario,
+            _chosen_ssd(args),
             variant=args.variant,
             out=args.out,
             progress=not args.no_progress,
@@ -231,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         metavar="H",
         help="communication step (same as --set time.step=H; for an SSP default: the FMUs' smallest default step)",
+    )
+    r.add_argument(
+        "--ssd", metavar="NAME", help="an SSP archive's system structure NAME.ssd (default SystemStructure)"
     )
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
     r.add_argument("--out", help="results folder (default: results/<scenario name>/)")

@@ -53,20 +53,27 @@ def load_scenario(path: str | Path | dict, folder: str | Path = ".") -> LoadedSc
     return LoadedScenario(source, base, variants)
 
 
-def read_ssp(path) -> dict:
-    """The SSP's system as a partial scenario dict (see cosim/scenario/ssp.py).
+def read_ssp(path, ssd: str | None = None, parameter_set: str | None = None) -> dict:
+    """The SSP's system as a partial scenario dict (see cosim/scenario/ssp.py): the archive's
+    ``ssd`` (by name; default SystemStructure.ssd), with only the parameter sets named
+    ``parameter_set`` if given.
 
     An OSP system structure file (``OspSystemStructure.xml``) is read by cosim/scenario/osp.py.
     """
     if is_osp(Path(path)):
+        if ssd or parameter_set:
+            raise ScenarioError(
+                "ssd: and parameter_set: choose within an SSP archive; an OSP system structure has neither",
+                where=str(path),
+            )
         return read_osp(path)
-    return SspReader(Path(path)).read()
+    return SspReader(Path(path), ssd=ssd, parameter_set=parameter_set).read()
 
 
 def merge_into_scenario(data: dict, folder: Path) -> dict:
     """A scenario dict with ``ssp:`` -> the SSP's system with the YAML merged on top."""
     ref = Path(data["ssp"]).expanduser()
-    ssp = read_ssp(ref if ref.is_absolute() else folder / ref)
+    ssp = read_ssp(ref if ref.is_absolute() else folder / ref, data.get("ssd"), data.get("parameter_set"))
     merged = dict(data)
     merged["components"] = deep_merge(ssp["components"], data.get("components") or {})
     merged["connections"] = list(ssp["connections"]) + list(data.get("connections") or [])
@@ -77,14 +84,18 @@ def merge_into_scenario(data: dict, folder: Path) -> dict:
     return merged
 
 
-def load_ssp_scenario(path, step: float | None = None):
+def load_ssp_scenario(
+    path, step: float | None = None, ssd: str | None = None, parameter_set: str | None = None
+):
     """``cosim run system.ssp``: a LoadedScenario running the SSP alone on its default experiment."""
     path = Path(path)
-    ssp = read_ssp(path)
+    ssp = read_ssp(path, ssd, parameter_set)
     data = {
         "name": ssp["name"],
         "description": ssp["description"],
         "ssp": str(path.resolve()),
+        **({"ssd": ssd} if ssd else {}),
+        **({"parameter_set": parameter_set} if parameter_set else {}),
         "time": dict(ssp["time"]),
     }
     if step is not None:

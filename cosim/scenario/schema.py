@@ -218,6 +218,12 @@ class Scenario(BaseModel):
     components: dict[str, ComponentSpec]
     connections: list[str | dict[str, Any]] = Field(default_factory=list)
     ssp: str | None = Field(None, description="an SSP file (.ssp or .ssd) whose system this scenario imports")
+    ssd: str | None = Field(
+        None, description="which .ssd of the SSP archive (default SystemStructure.ssd), by name"
+    )
+    parameter_set: str | None = Field(
+        None, description="apply only the SSP parameter sets (ssv:ParameterSet) of this name"
+    )
     record: list[str] | None = None
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)

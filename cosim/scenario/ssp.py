@@ -26,6 +26,7 @@ variants can be added, naming ports ``component.connector`` as usual.
 from __future__ import annotations
 
 import hashlib
+import logging
 import math
 import re
 import shutil
@@ -36,13 +37,21 @@ from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from cosim.fmi.description import peek_description
-from cosim.scenario.xml import NS, SspError, _float, _parse, _where
+from cosim.scenario.xml import NS, SspError, _float, _parse, _where, osp_decimation
 from cosim.units import DIMS, Unit, parse_unit, unit_of
 
 if TYPE_CHECKING:
     pass
 
 _TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+#: the ssc:Annotation type of the OSP annotations (libcosim's ssp_parser)
+OSP_ANNOTATION = "com.opensimulationplatform"
+log = logging.getLogger("cosim.scenario.ssp")
+
+
+def _local(el, tag: str) -> list:
+    """Children of ``el`` named ``tag`` in any namespace (the OSP annotations' namespace varies)."""
+    return [c for c in el if isinstance(c.tag, str) and c.tag.split("}")[-1] == tag]
 
 
 class _Archive:
@@ -132,10 +141,16 @@ def _typed_value(p, file, ns: str):
 
 
 class SspReader:
-    def __init__(self, path: Path):
+    """One .ssd of an SSP (``ssd``: its name in the archive, default SystemStructure.ssd), with
+    only the parameter sets named ``parameter_set`` applied when it is given."""
+
+    def __init__(self, path: Path, ssd: str | None = None, parameter_set: str | None = None):
         self.archive = _Archive(Path(path))
-        self.file = self.archive.label(self.archive.ssd)
-        self.root = _parse(self.archive.ssd.read_bytes(), self.file)
+        self.ssd = self._choose_ssd(ssd) if ssd else self.archive.ssd
+        self.parameter_set = parameter_set
+        self.set_names: set[str] = set()  # the names of the parameter sets met
+        self.file = self.archive.label(self.ssd)
+        self.root = _parse(self.ssd.read_bytes(), self.file)
         tag = self.root.tag
         if tag != f"{{{NS['ssd']}}}SystemStructureDescription":
             raise SspError(
@@ -148,6 +163,19 @@ class SspReader:
         self.connections: list = []
         self._path_to_name: dict[str, str] = {}  # element path (sub.comp) -> component name
         self._connectors: dict[str, dict] = {}  # element path -> {connector: (kind, unit)}
+        self.step_hints: dict[str, float] = {}  # component -> osp:StepSizeHint value
+
+    def _choose_ssd(self, name: str) -> Path:
+        """The .ssd named ``name`` (with or without the suffix), as libcosim's ``ssd_file_name``."""
+        folder = self.archive.ssd.parent
+        file = name if name.lower().endswith(".ssd") else f"{name}.ssd"
+        found = sorted(p.name for p in folder.glob("*.ssd"))
+        if "/" in file or "\\" in file or file not in found:
+            raise SspError(
+                f"no {file} in the SSP; its system structures: {', '.join(found) or '(none)'}",
+                where=str(self.archive.path),
+            )
+        return self.archive.resolve(file, str(self.archive.path), folder)
 
     # -- the whole file ----------------------------------------------------------------------
     def read(self) -> dict:
@@ -157,6 +185,12 @@ class SspReader:
         edges: list[tuple] = []
         self._system(system, "", edges, [])
         self._resolve_connections(edges)
+        if self.parameter_set is not None and self.parameter_set not in self.set_names:
+            raise SspError(
+                f"no parameter set named {self.parameter_set!r}; the parameter sets: "
+                f"{', '.join(repr(n) for n in sorted(self.set_names)) or '(none)'}",
+                where=self.file,
+            )
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", self.root.get("name") or system.get("name") or "ssp")
         out = {
             "name": name,
@@ -164,14 +198,18 @@ class SspReader:
             "components": self.components,
             "connections": self.connections,
         }
+        out["time"] = self._time()
+        return out
+
+    def _time(self) -> dict:
+        """``ssd:DefaultExperiment`` start and stop; the step: the OSP annotation's
+        ``osp:FixedStepAlgorithm baseStepSize`` (as libcosim; the stop then rounded up to a whole
+        number of base steps, as libcosim's fixed steps overshoot it), else the FMUs' smallest
+        default step when at least 10 fit into the experiment, else (stop - start) / 1000;
+        each component's ``osp:StepSizeHint`` becomes ``every:`` (floored, as libcosim)."""
         de = self.root.find("ssd:DefaultExperiment", NS)
         start = _float(de, "startTime", self.file, 0.0) if de is not None else 0.0
         stop = _float(de, "stopTime", self.file) if de is not None else None
-        steps = [
-            m.defaultExperiment.stepSize
-            for m, _ in self.meta.values()
-            if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize
-        ]
         if stop is None:
             stops = [
                 m.defaultExperiment.stopTime
@@ -181,12 +219,56 @@ class SspReader:
             stop = max(float(x) for x in stops) if stops else start + 1.0
             if stop <= start:
                 stop = start + 1.0
+        if stop <= start:
+            raise SspError(f"stopTime {stop} is not after startTime {start}", where=_where(self.file, de))
         span = stop - start
-        step = min(float(s) for s in steps) if steps else span / 1000
-        if span > 0:
-            step = span / math.ceil(span / step - 1e-9)  # a whole number of steps
-        out["time"] = {"start": start, "stop": stop, "step": step}
-        return out
+        base = self._base_step(de)
+        if base is not None:
+            n = max(1, math.ceil(span / base - 1e-9))
+            for name, hint in self.step_hints.items():
+                every = osp_decimation(name, base, hint)
+                if every > 1:
+                    self.components[name]["every"] = every
+            return {"start": start, "stop": start + n * base, "step": base}
+        steps = [
+            float(m.defaultExperiment.stepSize)
+            for m, _ in self.meta.values()
+            if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize
+        ]
+        step = min(steps) if steps and min(steps) <= span / 10 else span / 1000
+        if self.step_hints:
+            log.warning(
+                "%s: osp:StepSizeHint without osp:FixedStepAlgorithm: every component steps at %g s",
+                self.file,
+                step,
+            )
+        step = span / math.ceil(span / step - 1e-9)  # a whole number of steps
+        return {"start": start, "stop": stop, "step": step}
+
+    def _base_step(self, de) -> float | None:
+        """``osp:FixedStepAlgorithm baseStepSize`` of the DefaultExperiment's OSP annotation."""
+        if de is None:
+            return None
+        for ann in de.findall("ssd:Annotations/ssc:Annotation", NS):
+            if ann.get("type") != OSP_ANNOTATION:
+                continue
+            for algo in _local(ann, "Algorithm"):
+                for a in algo:
+                    if not isinstance(a.tag, str):
+                        continue
+                    kind = a.tag.split("}")[-1]
+                    if kind != "FixedStepAlgorithm":
+                        raise SspError(
+                            f"OSP algorithm {kind} is not supported (osp:FixedStepAlgorithm is)",
+                            where=_where(self.file, a),
+                        )
+                    base = _float(a, "baseStepSize", self.file)
+                    if base is None or not base > 0:
+                        raise SspError(
+                            "osp:FixedStepAlgorithm needs baseStepSize > 0", where=_where(self.file, a)
+                        )
+                    return base
+        return None
 
     def _system(self, system, prefix: str, edges: list, inherited: list) -> None:
         """Components of ``system`` (flattened under ``prefix``) and its connections as edges.
@@ -285,6 +367,9 @@ class SspReader:
 
         md = peek_description(fmu)
         self.meta[name] = (md, w)
+        hint = self._step_hint(el)
+        if hint is not None:
+            self.step_hints[name] = hint
         params = {}
         for pname, value, unit, pw in [*system_params, *self._bindings(el).get("", [])]:
             params[pname] = self._param_value(md, pname, value, unit, pw)
@@ -296,6 +381,17 @@ class SspReader:
             c.get("name"): (c.get("kind"), self._connector_unit(c))
             for c in el.findall("ssd:Connectors/ssd:Connector", NS)
         }
+
+    def _step_hint(self, el) -> float | None:
+        """A component's OSP annotation ``osp:StepSizeHint value=`` (its own step, in seconds)."""
+        for ann in el.findall("ssd:Annotations/ssc:Annotation", NS):
+            if ann.get("type") == OSP_ANNOTATION:
+                for hint in _local(ann, "StepSizeHint"):
+                    value = _float(hint, "value", self.file)
+                    if value is None or not value > 0:
+                        raise SspError("osp:StepSizeHint needs value > 0", where=_where(self.file, hint))
+                    return value
+        return None
 
     def _connector_unit(self, c):
         real = c.find("ssc:Real", NS)
@@ -348,6 +444,9 @@ class SspReader:
                 sets.append((root, label))
             for s in b.findall("ssd:ParameterValues/ssv:ParameterSet", NS):
                 sets.append((s, self.file))
+            self.set_names.update(s.get("name") for s, _ in sets if s.get("name"))
+            if self.parameter_set is not None:  # a named set chosen: the others do not apply
+                sets = [(s, label) for s, label in sets if s.get("name") == self.parameter_set]
             mapping = self._mapping(b)
             for s, label in sets:
                 for p in s.findall("ssv:Parameters/ssv:Parameter", NS):

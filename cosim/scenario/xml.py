@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import logging
+
 from cosim.errors import ScenarioError
+
+log = logging.getLogger("cosim.scenario")
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -41,3 +45,21 @@ def _float(el, attr, file, default=None):
         return float(text)
     except ValueError:
         raise SspError(f"attribute {attr}={text!r} is not a number", where=_where(file, el)) from None
+
+
+def osp_decimation(name: str, base: float, step: float) -> int:
+    """A component's step as a whole number of base steps, as libcosim: floored (in its integer
+    nanoseconds), at least 1, with a warning when that is not the step asked for."""
+    ns_base, ns_step = round(base * 1e9), round(step * 1e9)
+    factor = max(1, ns_step // ns_base) if ns_base > 0 else 1
+    if ns_step % ns_base or ns_step < ns_base:
+        log.warning(
+            "%s: step size %g s is not a whole multiple of the base step %g s; it steps every %d "
+            "base steps (%g s), as libcosim does",
+            name,
+            step,
+            base,
+            factor,
+            factor * base,
+        )
+    return factor

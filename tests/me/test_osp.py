@@ -86,6 +86,19 @@ def test_osp_errors(tmp_path, msd2_fmu):
     osp.write_text(OSP.replace('simulator="m3"', 'simulator="m9"'))
     with pytest.raises(ScenarioError, match=r"bad.xml:\d+ <Variable name='F'>.*'m9'"):
         read_ssp(osp)
-    osp.write_text(OSP.replace('stepSize="0.02"', 'stepSize="0.015"'))
-    with pytest.raises(ScenarioError, match="not a whole multiple"):
-        read_ssp(osp)
+
+
+def test_step_size_not_a_multiple_is_floored_with_a_warning(tmp_path, msd2_fmu, caplog):
+    """As libcosim: 0.035 s on a 0.01 s base steps every 3 base steps (0.03 s), and says so."""
+    shutil.copy(msd2_fmu, tmp_path / "MassSpringDamper.fmu")
+    osp = tmp_path / "OspSystemStructure.xml"
+    osp.write_text(
+        OSP.replace('stepSize="0.02"', 'stepSize="0.035"').replace('stepSize="0.01"', 'stepSize="0.005"')
+    )
+    with caplog.at_level("WARNING", logger="cosim.scenario"):
+        d = read_ssp(osp)
+    assert d["components"]["m2"]["every"] == 3
+    assert "every" not in d["components"]["m1"]  # below the base step: every base step
+    text = caplog.text
+    assert "m2: step size 0.035 s is not a whole multiple of the base step 0.01 s" in text
+    assert "m1: step size 0.005 s" in text
