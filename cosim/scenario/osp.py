@@ -1,17 +1,24 @@
 """OSP system structure import (``OspSystemStructure.xml``, libcosim's format) -> the scenario dict.
 
-The mapping onto a scenario is direct:
+Read as libcosim's ``osp_config_parser`` reads it:
 
+* ``StartTime``, ``BaseStepSize`` (default 0.1 s, as libcosim) -> ``time``; ``EndTime`` -> the
+  stop (else the FMUs' largest default stop time, else start + 1 s), rounded up to a whole
+  number of base steps. ``Algorithm`` ``ecco`` (adaptive) is not available: cosim runs fixed
+  steps at ``BaseStepSize`` and says so in the log;
 * ``Simulators/Simulator`` (name, source FMU relative to the file, stepSize) -> a component;
-  ``stepSize`` a multiple of ``BaseStepSize`` -> ``every:``; ``InitialValues`` -> ``parameters:``;
-* ``Connections/VariableConnection`` -> a connection; the direction follows the variables'
-  ``causality`` attributes, else the FMUs' model descriptions. Values pass as they are
+  ``stepSize`` -> ``every:`` base steps, floored with a warning when it is not a whole multiple
+  of ``BaseStepSize`` (as libcosim); ``InitialValues`` (Real, Integer, Enumeration, Boolean,
+  String) -> ``parameters:``;
+* ``Connections/VariableConnection`` -> a connection, its direction from the FMUs' model
+  descriptions as libcosim (the file's ``causality`` attributes only when no description is
+  readable: in power bonds they describe the bond's ports). Values pass as they are
   (``unit_conversion: false``), as libcosim passes them;
+* ``VariableGroupConnection`` -> one connection per pair of variables of the two groups (nested
+  groups pairwise), the groups read from ``<modelName>_OspModelDescription.xml`` beside the FMU
+  or beside the system structure (as libcosim);
 * ``Functions/LinearTransformation`` fed and read by ``SignalConnection`` s -> a connection with
-  ``factor``/``offset`` (``Sum`` and ``VectorSum`` functions, and group connections, are refused);
-* ``StartTime``, ``BaseStepSize`` -> ``time`` (the stop: the FMUs' largest default stop time,
-  else start + 1 s). ``Algorithm`` ``ecco`` (adaptive) is not available: cosim runs fixed steps at
-  ``BaseStepSize`` and says so in the log.
+  ``factor``/``offset`` (``Sum`` and ``VectorSum`` functions are refused).
 
 Errors name the file, the line and the element.
 """
@@ -25,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.fmi.description import peek_description
-from cosim.scenario.xml import SspError, _parse, _where
+from cosim.scenario.xml import SspError, _parse, _where, osp_decimation
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 log = logging.getLogger("cosim.scenario.osp")
@@ -56,22 +63,32 @@ def _text_float(el, file, default=None):
         raise SspError(f"{el.text.strip()!r} is not a number", where=_where(file, el)) from None
 
 
+_BOOLEANS = {"true": True, "false": False, "1": True, "0": False}
+
+
 def _value(iv, file):
-    for tag, conv in (("Real", float), ("Integer", int), ("Boolean", None), ("String", str)):
-        e = _child(iv, tag)
-        if e is not None:
-            raw = e.get("value")
-            if raw is None:
-                raise SspError("value missing", where=_where(file, e))
-            if conv is None:
-                if raw not in ("true", "false", "1", "0"):
-                    raise SspError(f"Boolean value {raw!r} must be true or false", where=_where(file, e))
-                return raw in ("true", "1")
-            try:
-                return conv(raw)
-            except ValueError:
-                raise SspError(f"{tag} value {raw!r} is not valid", where=_where(file, e)) from None
-    raise SspError("an initial value needs a Real, Integer, Boolean or String child", where=_where(file, iv))
+    """An InitialValue's typed value: Real, Integer, Enumeration (an integer, as libcosim),
+    Boolean (true / false / 1 / 0) or String."""
+    e = next((c for c in iv if isinstance(c.tag, str)), None)
+    tag = e.tag.split("}")[-1] if e is not None else None
+    if e is None or tag not in ("Real", "Integer", "Enumeration", "Boolean", "String"):
+        raise SspError(
+            "an initial value needs a Real, Integer, Enumeration, Boolean or String child",
+            where=_where(file, iv),
+        )
+    raw = e.get("value")
+    if raw is None:
+        raise SspError("value missing", where=_where(file, e))
+    if tag == "String":
+        return raw
+    if tag == "Boolean":
+        if raw.strip() not in _BOOLEANS:
+            raise SspError(f"Boolean value {raw!r} must be true, false, 1 or 0", where=_where(file, e))
+        return _BOOLEANS[raw.strip()]
+    try:
+        return float(raw) if tag == "Real" else int(raw)
+    except ValueError:
+        raise SspError(f"{tag} value {raw!r} is not valid", where=_where(file, e)) from None
 
 
 def read_osp(path) -> dict:
@@ -82,8 +99,14 @@ def read_osp(path) -> dict:
     components, mds, steps = _simulators(root, path, file)
     base = _base_step(base, steps, mds)
     _apply_steps(components, steps, base, file)
-    connections = _connections(root, file, components, mds)
-    stop = _stop_time(mds, start)
+    groups = _group_files(components, mds, path)
+    connections = _connections(root, file, components, mds, groups)
+    end = _text_float(_child(root, "EndTime"), file)
+    if end is not None and not end > start:
+        raise SspError(
+            f"EndTime {end} is not after StartTime {start}", where=_where(file, _child(root, "EndTime"))
+        )
+    stop = end if end is not None else _stop_time(mds, start)
     n = max(1, math.ceil((stop - start) / base - 1e-9))
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", path.stem)
     return {
@@ -155,31 +178,21 @@ def _simulator(s, path: Path, file: str) -> tuple[str, dict, Any, float | None]:
 
 
 def _base_step(base: float | None, steps: dict, mds: dict) -> float:
-    """BaseStepSize, else the smallest simulator stepSize, else the smallest FMU default step,
-    else 0.01."""
+    """BaseStepSize, else 0.1 s (libcosim's default); it must be > 0."""
     if base is None:
-        base = min(steps.values()) if steps else None
-    if base is None:
-        fmu_steps = [
-            m.defaultExperiment.stepSize
-            for m in mds.values()
-            if m is not None and m.defaultExperiment is not None and m.defaultExperiment.stepSize
-        ]
-        base = min(float(x) for x in fmu_steps) if fmu_steps else 0.01
+        return 0.1
+    if not base > 0:
+        raise SspError(f"BaseStepSize {base} must be > 0", where="BaseStepSize")
     return base
 
 
 def _apply_steps(components: dict, steps: dict, base: float, file: str) -> None:
-    """Each simulator's stepSize as ``every`` base steps (a whole multiple of the base step)."""
+    """Each simulator's stepSize as ``every`` base steps: floored to a whole multiple of the
+    base step (at least 1) with a warning when it is not one, as libcosim."""
     for name, step in steps.items():
-        every = step / base
-        if abs(every - round(every)) > 1e-9 * max(1.0, every) or round(every) < 1:
-            raise SspError(
-                f"simulator {name}: stepSize {step} is not a whole multiple of BaseStepSize {base}",
-                where=file,
-            )
-        if round(every) > 1:
-            components[name]["every"] = int(round(every))
+        every = osp_decimation(f"{file}: simulator {name}", base, step)
+        if every > 1:
+            components[name]["every"] = every
 
 
 def _stop_time(mds: dict, start: float) -> float:
@@ -203,7 +216,7 @@ def _causality(mds, sim, var):
     return v.causality if v is not None else None
 
 
-def _connections(root, file, components, mds) -> list:
+def _connections(root, file, components, mds, groups=None) -> list:
     conns = _child(root, "Connections")
     if conns is None:
         return []
@@ -218,6 +231,8 @@ def _connections(root, file, components, mds) -> list:
         w = _where(file, c)
         if tag == "VariableConnection":
             out.append(_variable_connection(c, w, file, components, mds))
+        elif tag == "VariableGroupConnection":
+            out.extend(_group_connection(c, w, file, components, mds, groups or {}))
         elif tag == "SignalConnection":
             fn, end, is_input = _signal_end(c, w, file, components, mds, functions)
             (fin if is_input else fout).setdefault(fn, []).append(end)
@@ -254,7 +269,11 @@ def _functions(root, file) -> dict:
 
 
 def _variable_connection(c, w, file, components, mds) -> dict:
-    """A VariableConnection as a connection, from the output end to the input end."""
+    """A VariableConnection as a connection, from the output end to the input end: the
+    direction from the model descriptions, as libcosim (the first variable feeds the second
+    when it is an output or calculated parameter, else the second feeds the first); the
+    ``causality`` attributes of the file only when an FMU's description is not readable (in
+    power bonds they describe the bond's ports, not the FMU variables)."""
     vs = _children(c, "Variable")
     if len(vs) != 2:
         raise SspError("a VariableConnection needs two Variable elements", where=w)
@@ -266,11 +285,113 @@ def _variable_connection(c, w, file, components, mds) -> dict:
                 f"unknown simulator {sim!r}; simulators: {', '.join(components)}",
                 where=_where(file, v),
             )
-        ends.append((sim, var, v.get("causality") or _causality(mds, sim, var)))
-    a, b = ends
-    if a[2] == "input" or b[2] == "output":
-        a, b = b, a
-    return {"from": f"{a[0]}.{a[1]}", "to": f"{b[0]}.{b[1]}", "unit_conversion": False}
+        ends.append((sim, var, v.get("causality")))
+    return _directed(ends[0], ends[1], mds, w)
+
+
+def _directed(a: tuple, b: tuple, mds: dict, where: str) -> dict:
+    """The connection between (simulator, variable, file causality) ends ``a`` and ``b``."""
+    ca, cb = _causality(mds, a[0], a[1]), _causality(mds, b[0], b[1])
+    if ca is None and cb is None:  # no model description to ask: the file's attributes
+        ca, cb = a[2], b[2]
+    if ca in ("output", "calculatedParameter"):
+        src, dst = a, b
+    elif ca is not None or cb in ("output", "calculatedParameter"):
+        src, dst = b, a
+    else:
+        src, dst = a, b
+    return {"from": f"{src[0]}.{src[1]}", "to": f"{dst[0]}.{dst[1]}", "unit_conversion": False}
+
+
+def _group_files(components: dict, mds: dict, path: Path) -> dict[str, dict]:
+    """Each simulator's variable groups from ``<modelName>_OspModelDescription.xml`` beside its
+    FMU, else beside the system structure (as libcosim); simulators without one are absent."""
+    out: dict[str, dict] = {}
+    for name, spec in components.items():
+        md = mds.get(name)
+        if md is None:
+            continue
+        fname = f"{md.modelName}_OspModelDescription.xml"
+        for folder in (Path(spec["fmu"]).parent, path.parent):
+            f = folder / fname
+            if f.exists():
+                label = str(f)
+                root = _parse(f.read_bytes(), label)
+                vg = _child(root, "VariableGroups")
+                out[name] = {g.get("name"): _group(g) for g in (_elements(vg) if vg is not None else [])}
+                break
+    return out
+
+
+def _elements(el) -> list:
+    return [c for c in el if isinstance(c.tag, str)]
+
+
+def _group(el) -> tuple[list[str], list[tuple]]:
+    """A variable group: (its variables' names in order, its nested groups as (name, group))."""
+    variables, nested = [], []
+    for c in _elements(el):
+        if c.tag.split("}")[-1] == "Variable":
+            variables.append(c.get("ref"))
+        else:
+            nested.append((c.get("name"), _group(c)))
+    return variables, nested
+
+
+def _find_group(groups: dict, name: str):
+    """A group by name, at the top or nested at any depth (libcosim searches the nested ones)."""
+    if name in groups:
+        return groups[name]
+    for _, nested in groups.values():
+        found = _find_group(dict(nested), name)
+        if found is not None:
+            return found
+    return None
+
+
+def _group_connection(c, w, file, components, mds, groups) -> list[dict]:
+    """A VariableGroupConnection: the groups' variables connected pairwise in order, nested groups
+    pairwise in order (same sizes), each direction from the model descriptions."""
+    vgs = _children(c, "VariableGroup")
+    if len(vgs) != 2:
+        raise SspError("a VariableGroupConnection needs two VariableGroup elements", where=w)
+    found = []
+    for v in vgs:
+        sim, name = v.get("simulator"), v.get("name")
+        if sim not in components:
+            raise SspError(
+                f"unknown simulator {sim!r}; simulators: {', '.join(components)}", where=_where(file, v)
+            )
+        if sim not in groups:
+            raise SspError(
+                f"simulator {sim!r} has no <modelName>_OspModelDescription.xml beside its FMU or this "
+                "file: its variable groups are unknown",
+                where=_where(file, v),
+            )
+        g = _find_group(groups[sim], name)
+        if g is None:
+            raise SspError(
+                f"simulator {sim!r} has no variable group {name!r}; its groups: {', '.join(groups[sim])}",
+                where=_where(file, v),
+            )
+        found.append((sim, name, g))
+    return _pair_groups(found[0], found[1], mds, w)
+
+
+def _pair_groups(a: tuple, b: tuple, mds: dict, where: str) -> list[dict]:
+    (sa, na, (va, ga)), (sb, nb, (vb, gb)) = a, b
+    if len(ga) != len(gb) or len(va) != len(vb):
+        raise SspError(
+            f"variable groups {sa}:{na} ({len(va)} variables, {len(ga)} groups) and {sb}:{nb} "
+            f"({len(vb)} variables, {len(gb)} groups) differ in size",
+            where=where,
+        )
+    out = []
+    for (xa, ya), (xb, yb) in zip(ga, gb):
+        out.extend(_pair_groups((sa, xa, ya), (sb, xb, yb), mds, where))
+    for x, y in zip(va, vb):
+        out.append(_directed((sa, x, None), (sb, y, None), mds, where))
+    return out
 
 
 def _signal_end(c, w, file, components, mds, functions) -> tuple[str, str, bool]:
