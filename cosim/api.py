@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import importlib
 import logging
+import shutil
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from cosim import report as reports  # called as reports.write_report: one seam to patch
 from cosim.checks import check_system_memory
@@ -14,11 +16,12 @@ from cosim.errors import ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
 from cosim.fmi.description import read_description
-from cosim.results.outdir import REPORT_BYTES, check_output_folder, results_bytes
+from cosim.results.outdir import REPORT_BYTES, OutputError, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
 from cosim.scenario.loader import load_scenario
-from cosim.scenario.schema import LoadedScenario
+from cosim.scenario.schema import LoadedScenario, Scenario, deep_merge
+from cosim.scenario.yamlsource import load_yaml
 from cosim.system.build import System, build_system
 from cosim.system.factory import isolation_default
 
@@ -66,6 +69,121 @@ def default_out(loaded: LoadedScenario) -> Path:
     return Path("results") / loaded.name
 
 
+# -- fmpy-style options: start values, output variables, output interval ------------------------
+
+
+def fmpy_style_overrides(
+    loaded: LoadedScenario,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
+) -> dict:
+    """The overrides of fmpy's ``start_values``, ``output`` and ``output_interval`` for a scenario.
+
+    A start value's name is ``component.variable``; a bare ``variable`` (or one whose first part
+    is no component) belongs to the scenario's only component, or its only FMU. Text values are
+    read as YAML. Output variables are ``record:`` patterns (``m1.x``, ``plant.*``)."""
+    out: dict[str, Any] = {}
+    for name, value in (start_values or {}).items():
+        comp, variable = _start_value_target(loaded.base, name)
+        out = deep_merge(out, {"components": {comp: {"parameters": {variable: _yaml_value(value)}}}})
+    if output_variables:
+        out["record"] = list(output_variables)
+    if output_interval is not None:
+        out["record_interval"] = output_interval
+    return out
+
+
+def _start_value_target(sc: Scenario, name: str) -> tuple[str, str]:
+    comps = sc.components
+    head, dot, rest = name.partition(".")
+    if dot and head in comps and rest:
+        return head, rest
+    fmus = [c for c, spec in comps.items() if spec.fmu is not None]
+    if len(comps) == 1 or len(fmus) == 1:
+        return (next(iter(comps)) if len(comps) == 1 else fmus[0]), name
+    raise ScenarioError(
+        f"start value {name!r}: name its component, as component.variable "
+        f"(the scenario has {len(comps)} components: {', '.join(comps)})"
+    )
+
+
+def record_every(sc: Scenario) -> int:
+    """Every how many communication steps a row is recorded (``record_interval:``)."""
+    if sc.record_interval is None:
+        return 1
+    return max(1, round(sc.record_interval / sc.time.step))
+
+
+def _record_interval_warning(sc: Scenario) -> str | None:
+    """What a ``record_interval`` that is not a whole number of steps becomes."""
+    if sc.record_interval is None:
+        return None
+    every = record_every(sc)
+    if abs(every * sc.time.step - sc.record_interval) <= 1e-9 * max(1.0, sc.record_interval):
+        return None
+    return (
+        f"record_interval {sc.record_interval:g} s is not a whole number of steps of "
+        f"{sc.time.step:g} s: recording every {every} step{'s' if every > 1 else ''} "
+        f"({every * sc.time.step:g} s)"
+    )
+
+
+# -- the results folder: cosim's own is replaced, anything else needs force ------------------
+
+#: the files cosim writes at the top of a results folder (variant folders hold run.json)
+RESULT_FILES = ("metrics.json", "metrics_meta.json", "report.html", "scenario.yaml")
+
+
+def _foreign_entries(out: Path) -> list[str]:
+    """The entries of ``out`` that cosim did not write (a variant folder holds run.json)."""
+    foreign = []
+    for entry in sorted(out.iterdir()):
+        if entry.name in RESULT_FILES or entry.name.startswith(".cosim-"):
+            continue
+        if entry.is_dir() and ((entry / "run.json").is_file() or (entry / "signals.csv").is_file()):
+            continue
+        foreign.append(entry.name + ("/" if entry.is_dir() else ""))
+    return foreign
+
+
+def claim_output_folder(out: Path, force: bool = False) -> None:
+    """Refuse a non-empty ``out`` that cosim did not write (OutputError, exit code 2), unless ``force``."""
+    if force or not out.is_dir():
+        return
+    foreign = _foreign_entries(out)
+    if foreign:
+        shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+        raise OutputError(
+            f"{out} is not empty and was not written by cosim (it holds {shown}); give an empty "
+            "or new folder, or --force (force=True) to write into it anyway (nothing in it is removed)",
+            where="--out",
+        )
+
+
+def replace_previous_results(out: Path, variants: list[str], every_variant: bool) -> None:
+    """Remove the results cosim wrote before in ``out``: of ``variants``, or all of them (and the
+    metrics and report) when ``every_variant`` runs; say so. A folder holding anything else is
+    left as it is (written into with ``force``)."""
+    if not out.is_dir() or _foreign_entries(out):
+        return
+    old = [p for p in out.iterdir() if p.is_dir() and (every_variant or p.name in variants)]
+    if not old:
+        return
+    if every_variant:
+        old += [out / n for n in RESULT_FILES[:3] if (out / n).exists()]
+    log.warning(
+        "replacing the results cosim wrote before in %s (%s)",
+        out,
+        ", ".join(sorted(p.name for p in old if p.is_dir())),
+    )
+    for p in old:
+        if p.is_dir():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+
+
 def _load_metrics_function(spec: str, loaded: LoadedScenario):
     module_name, _, func_name = spec.partition(":")
     try:
@@ -95,6 +213,7 @@ def run_variant(
     if system is None:
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
+    master.recorder.step_every = record_every(sc)  # record_interval: fewer rows, same steps
     files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely)
     master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
@@ -143,6 +262,10 @@ def run_scenario(
     overrides: dict | None = None,
     observers: Iterable[Observer] = (),
     isolation: str | None = None,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
+    force: bool = False,
 ) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
@@ -155,19 +278,33 @@ def run_scenario(
     elsewhere than the working directory). ``isolation`` ("none", "auto", "process") applies to
     the FMUs whose entry has no ``isolation:`` (like ``cosim run --isolate`` for "process"): in
     this interpreter there is no supervisor, so a native FMU that crashes in process ends it.
+
+    ``start_values`` (``component.variable`` -> value; a bare ``variable`` when the scenario has
+    one FMU), ``output_variables`` (``record:`` patterns) and ``output_interval`` (``record_interval:``,
+    seconds between recorded rows) are overrides like fmpy's arguments of the same names.
+    ``out`` may be missing, empty or a folder cosim wrote (its previous results of the variants
+    run -- all of them when every variant runs -- are replaced, with a logged notice); any other
+    non-empty folder is refused (:class:`~cosim.results.outdir.OutputError`) unless ``force``.
     """
-    if isinstance(path, LoadedScenario):
-        loaded = path
-    elif isinstance(path, dict):
-        loaded = load_scenario(path)  # relative paths in it: against the working directory
-    elif is_fmu_file(path):
+    if not isinstance(path, (LoadedScenario, dict)) and is_fmu_file(path):
         return run_fmu(
-            path, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+            path,
+            out=out,
+            progress=progress,
+            report=report,
+            overrides=overrides,
+            isolation=isolation,
+            start_values=start_values,
+            output_variables=output_variables,
+            output_interval=output_interval,
+            force=force,
         )
-    else:
-        loaded = load_scenario(path)
-    if overrides:
-        loaded = loaded.with_overrides(overrides)
+    # a dict: relative paths in it resolve against the working directory
+    loaded = path if isinstance(path, LoadedScenario) else load_scenario(path)
+    extra = fmpy_style_overrides(loaded, start_values, output_variables, output_interval)
+    for more in (overrides, extra):
+        if more:
+            loaded = loaded.with_overrides(more)
     out = Path(out) if out is not None else default_out(loaded)
     names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
 
@@ -176,9 +313,14 @@ def run_scenario(
     check_output_folder(
         out,
         [v or "base" for v in names],
-        need_bytes=sum(results_bytes(s.n_steps, len(s.record_names)) for s in systems.values())
+        need_bytes=sum(
+            results_bytes(s.n_steps // record_every(s.scenario), len(s.record_names))
+            for s in systems.values()
+        )
         + (REPORT_BYTES if report else 0),
     )
+    claim_output_folder(out, force)
+    replace_previous_results(out, [v or "base" for v in names], every_variant=variant is None)
     runs = []
     for v in names:
         runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v], observers=observers))
@@ -193,12 +335,17 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
     """Build (without running) each variant's system -- wiring, types, ports, events, records --
     and load its metrics hook, so every input error shows before anything runs."""
     systems = {}
+    warned: set[str] = set()
     for v in variants:
         sc = loaded.get(v)
         if sc.metrics:
             _load_metrics_function(sc.metrics, loaded)
         systems[v] = build_system(loaded, v)
         check_system_memory(systems[v], where=str(loaded.path))
+        rounded = _record_interval_warning(sc)
+        if rounded and rounded not in warned:
+            warned.add(rounded)
+            log.warning("%s", rounded)
     return systems
 
 
@@ -288,8 +435,25 @@ def fmu_experiment(
         raise ScenarioError(f"step {h:g} must be positive")
     n = max(1, math.ceil((t1 - t0) / h - 1e-9))
     if abs(n * h - (t1 - t0)) > 1e-9 * max(1.0, t1 - t0):
+        source = "step" if step is not None else "the FMU's default step"
+        log.warning(
+            "%s %g does not divide stop - start = %g s into whole steps: using %.6g s (%d steps)",
+            source,
+            h,
+            t1 - t0,
+            (t1 - t0) / n,
+            n,
+        )
         h = (t1 - t0) / n
     return {"start": t0, "stop": t1, "step": h}
+
+
+def fmu_name(md) -> str:
+    """The scenario (and default results folder) name of an FMU run on its own: the model name,
+    with ``_fmi3`` for an FMI 3 build (so that the FMI 2 and FMI 3 builds of a model do not share
+    ``results/<name>/``)."""
+    name = _identifier(md.modelName)
+    return f"{name}_fmi3" if str(md.fmiVersion).startswith("3") else name
 
 
 def fmu_scenario(
@@ -298,21 +462,35 @@ def fmu_scenario(
     start: float | None = None,
     stop: float | None = None,
     step: float | None = None,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
 ) -> Path:
     """Write ``folder/scenario.yaml`` running one FMU on its default experiment, recording
-    every output; return its path (it reruns with ``cosim run``)."""
+    every output (or ``output_variables``, globs of the FMU's variable names, every
+    ``output_interval`` seconds), with ``start_values`` (FMU variable name -> value); return
+    its path (it reruns with ``cosim run``)."""
     import yaml
 
     path = Path(fmu).resolve()
     md = read_description(path, where=str(fmu))
-    name = _identifier(md.modelName)
-    data = {
-        "name": name,
+    component = _identifier(md.modelName)
+    entry: dict[str, Any] = {"fmu": str(path)}
+    if start_values:
+        entry["parameters"] = {name: _yaml_value(v) for name, v in start_values.items()}
+    data: dict[str, Any] = {
+        "name": fmu_name(md),
         "description": f"{md.modelName} ({path.name}) on its own, as 'cosim run {path.name}'",
         "time": fmu_experiment(md, start, stop, step),
         "algorithm": "jacobi",
-        "components": {name: {"fmu": str(path)}},
+        "components": {component: entry},
     }
+    if output_variables:
+        data["record"] = [
+            v if v.startswith(f"{component}.") else f"{component}.{v}" for v in output_variables
+        ]
+    if output_interval is not None:
+        data["record_interval"] = output_interval
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / "scenario.yaml"
@@ -330,14 +508,40 @@ def run_fmu(
     report: bool = True,
     overrides: dict | None = None,
     isolation: str | None = None,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
+    force: bool = False,
 ) -> list[RunResult]:
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
-    ``scenario.yaml`` and the report go to ``out`` (default ``results/<model name>/``)."""
+    ``scenario.yaml`` and the report go to ``out`` (default ``results/<model name>/``, with
+    ``_fmi3`` for an FMI 3 FMU). ``start_values`` maps the FMU's variable names to values
+    (fmpy's ``start_values``; a text value is read as YAML), ``output_variables`` are globs of
+    its variable names, ``output_interval`` the seconds between recorded rows; all three are
+    written into ``scenario.yaml``. ``force``: see :func:`run_scenario`."""
 
     md = read_description(Path(fmu).resolve(), where=str(fmu))
-    out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)
-    scenario = fmu_scenario(fmu, out, start, stop, step)
+    out = Path(out) if out is not None else Path("results") / fmu_name(md)
+    claim_output_folder(out, force)  # before scenario.yaml is written into it
+    scenario = fmu_scenario(fmu, out, start, stop, step, start_values, output_variables, output_interval)
     return run_scenario(
-        scenario, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+        scenario,
+        out=out,
+        progress=progress,
+        report=report,
+        overrides=overrides,
+        isolation=isolation,
+        force=True,
     )
+
+
+def _yaml_value(value: Any) -> Any:
+    """A command-line value (text) read as YAML, like ``--set``: ``2`` -> 2, ``[1, 2]`` -> a list."""
+    if not isinstance(value, str):
+        return value
+    try:
+        parsed, _ = load_yaml(value, "a start value")
+    except ScenarioError:
+        return value
+    return value if parsed is None else parsed

@@ -46,6 +46,16 @@ EPILOG = """examples:
 """
 
 
+def _start_values(args) -> dict[str, str]:
+    words = list(args.start_values or [])
+    if len(words) % 2:
+        raise CosimError(
+            f"--start-values takes NAME VALUE pairs, got an odd number of words: "
+            f"{' '.join(words[:6])}{' ...' if len(words) > 6 else ''}"
+        )
+    return dict(zip(words[::2], words[1::2]))
+
+
 def _cmd_run(args) -> int:
 
     overrides: dict = {}
@@ -55,68 +65,46 @@ def _cmd_run(args) -> int:
         overrides = deep_merge(overrides, {"timeout": args.timeout})
     if getattr(args, "isolate", False):
         factory.DEFAULT_ISOLATION = "process"
+    progress = not (args.no_progress or args.quiet)
+    fmpy_style = {
+        "start_values": _start_values(args) or None,
+        "output_variables": args.output_variables or None,
+        "output_interval": args.output_interval,
+        "force": args.force,
+    }
     if api.is_fmu_file(args.scenario):
         if args.variant:
             raise CosimError("--variant needs a scenario file; an FMU runs on its own as 'base'")
         runs = api.run_fmu(
             args.scenario,
             out=args.out,
-            stop=getattr(args, "stop", None),
-            step=getattr(args, "step", None),
-            progress=not args.no_progress,
+            stop=args.stop,
+            step=args.step,
+            progress=progress,
             report=not args.no_report,
             overrides=overrides or None,
+            **fmpy_style,
         )
     else:
-        for key, value in (("stop", getattr(args, "stop", None)), ("step", getattr(args, "step", None))):
+        for key, value in (("stop", args.stop), ("step", args.step)):
             if value is not None:
                 overrides = deep_merge(overrides, {"time": {key: value}})
         runs = api.run_scenario(
             args.scenario,
             variant=args.variant,
             out=args.out,
-            progress=not args.no_progress,
+            progress=progress,
             report=not args.no_report,
             overrides=overrides or None,
+            **fmpy_style,
         )
-
     code = 0
     for r in runs:
-        o = r.outcome
-        sim = o.stopped_at
-        rtf = (
-            f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time"
-            if o.wall_time_s > 0
-            else ""
-        )
-        verdict = classify_results(r.results, r.metrics)  # the report's banner says the same
-        if verdict.level != BAD:
-            stream = sys.stdout if verdict.level == OK else sys.stderr
-            label = verdict.label if verdict.label == "completed" else f"{verdict.label.upper()}:"
-            print(
-                f"{r.variant}: {label} {o.steps} steps to t={sim:g} s in "
-                f"{o.wall_time_s:.2f} s ({rtf}) -> {r.folder}",
-                file=stream,
-            )
-            for reason in verdict.reasons:
-                print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
-        else:
-            code = signals.exit_code() if o.status == "interrupted" else 2 if o.refused else max(code, 1)
-            if o.refused:  # the FMU cannot run here: bad input, nothing was simulated
-                print(
-                    f"{r.variant}: cannot run: {o.stop_reason}\n  (recorded in {r.folder})", file=sys.stderr
-                )
-                continue
-            print(
-                f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
-                f"  results up to the failure written to {r.folder}",
-                file=sys.stderr,
-            )
-        for w in r.results.meta.get("warnings") or []:
-            print(f"  warning: {w}", file=sys.stderr)
+        code = _say_how_it_ended(r, code, args.quiet)
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
-        print(f"report: {out / 'report.html'}")
+        if not args.quiet:
+            print(f"report: {out / 'report.html'}")
     elif out is not None and not args.no_report:
         print(
             f"error: {out / 'report.html'} could not be written (see above); the results are "
@@ -124,6 +112,42 @@ def _cmd_run(args) -> int:
             file=sys.stderr,
         )
         code = code or 1
+    return code
+
+
+def _say_how_it_ended(r: api.RunResult, code: int, quiet: bool) -> int:
+    """One run's summary line (a success only without -q); returns the exit code so far."""
+    o = r.outcome
+    sim = o.stopped_at
+    rtf = (
+        f"{(sim - r.results.meta['time']['start']) / o.wall_time_s:.1f}x real time"
+        if o.wall_time_s > 0
+        else ""
+    )
+    verdict = classify_results(r.results, r.metrics)  # the report's banner says the same
+    if verdict.level != BAD:
+        if verdict.level == OK and quiet:
+            return code
+        stream = sys.stdout if verdict.level == OK else sys.stderr
+        label = verdict.label if verdict.label == "completed" else f"{verdict.label.upper()}:"
+        print(
+            f"{r.variant}: {label} {o.steps} steps to t={sim:g} s in {o.wall_time_s:.2f} s ({rtf}) -> {r.folder}",
+            file=stream,
+        )
+        for reason in verdict.reasons:
+            print(f"  {'note' if verdict.level == OK else 'warning'}: {reason}", file=stream)
+    else:
+        code = signals.exit_code() if o.status == "interrupted" else 2 if o.refused else max(code, 1)
+        if o.refused:  # the FMU cannot run here: bad input, nothing was simulated
+            print(f"{r.variant}: cannot run: {o.stop_reason}\n  (recorded in {r.folder})", file=sys.stderr)
+            return code
+        print(
+            f"{r.variant}: {o.status.upper()} at t={sim:g} s after {o.steps} steps: {o.stop_reason}\n"
+            f"  results up to the failure written to {r.folder}",
+            file=sys.stderr,
+        )
+    for w in r.results.meta.get("warnings") or []:
+        print(f"  warning: {w}", file=sys.stderr)
     return code
 
 
@@ -199,22 +223,70 @@ def _cmd_sweep(args) -> int:
     return run_sweep_command(args)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="cosim",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=EPILOG,
-        description="Co-simulation of FMUs and Python components at fixed communication steps.",
-    )
+class _Parser(argparse.ArgumentParser):
+    """A usage error is one line on stderr and exit code 2 (no usage block)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        ns, extra = self.parse_known_args(args, namespace)
+        if extra:  # name the subcommand whose options these are not
+            prog = f"{self.prog} {ns.command}" if getattr(ns, "command", None) else self.prog
+            self.exit(2, f"{prog}: error: unrecognized arguments: {' '.join(extra)} (see '{prog} --help')\n")
+        return ns
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    def of(package: str) -> str:
+        try:
+            return version(package)
+        except PackageNotFoundError:
+            return "not installed"
+
+    return f"cosim {of('cosim')} (fmpy {of('fmpy')}, Python {sys.version.split()[0]})"
+
+
+def _add_verbosity(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    """``-v``/``-q`` on the top-level parser and on every subcommand (counted together)."""
     p.add_argument(
         "-v",
         "--verbose",
         action="count",
         default=0,
-        help="more log output (-v: FMU info messages, -vv: debug)",
+        dest=f"{prefix}verbose",
+        help="more log output (-v: FMU info messages, -vv: debug and tracebacks)",
     )
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="count",
+        default=0,
+        dest=f"{prefix}quiet",
+        help="only errors and failures: no progress bar, no warnings, no summary of a run that succeeded",
+    )
 
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="cosim",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG,
+        description="Co-simulation of FMUs and Python components at fixed communication steps.",
+    )
+    _add_verbosity(p)
+    p.add_argument("--version", action="version", version=_version())
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    _subcommands(sub)
+    for sp in sub.choices.values():
+        _add_verbosity(sp, "sub_")
+    return p
+
+
+def _subcommands(sub) -> None:
+    """The subcommands and their options."""
     r = sub.add_parser(
         "run",
         help="run a scenario (every variant, or one), an SSP system, or one FMU on its own; "
@@ -233,7 +305,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="communication step (same as --set time.step=H; for an SSP default: the FMUs' smallest default step)",
     )
     r.add_argument("--variant", help="run only this variant (default: all, one after another)")
-    r.add_argument("--out", help="results folder (default: results/<scenario name>/)")
+    r.add_argument(
+        "--out",
+        help="results folder (default: results/<scenario name>/, results/<model>/ for an FMU, "
+        "results/<model>_fmi3/ for an FMI 3 one); results cosim wrote there before are replaced",
+    )
     r.add_argument(
         "--set",
         action="append",
@@ -241,6 +317,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a scenario value for every variant, e.g. "
         "--set components.controller.parameters.model_error=0.0 "
         "or --set time.stop=5 (repeatable)",
+    )
+    r.add_argument(
+        "--start-values",
+        nargs="+",
+        action="extend",
+        metavar="NAME VALUE",
+        help="start values, like fmpy's: --start-values mu 2 x0 1.5 (an FMU's variable names; in a "
+        "scenario component.variable, or a bare variable of its only FMU; values read as YAML)",
+    )
+    r.add_argument(
+        "--output-variables",
+        nargs="+",
+        action="extend",
+        metavar="GLOB",
+        help="record only these signals (the same as record: [...]): an FMU's variable names, or in a "
+        "scenario component.port patterns, e.g. --output-variables 'plant.*' ctrl.u",
+    )
+    r.add_argument(
+        "--output-interval",
+        type=float,
+        metavar="T",
+        help="seconds between recorded rows (as record_interval: T; a whole number of steps); "
+        "the components still step at the communication step",
+    )
+    r.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a non-empty --out folder that cosim did not write (a folder cosim wrote "
+        "is replaced without it)",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
@@ -301,13 +406,31 @@ def build_parser() -> argparse.ArgumentParser:
         help="also rerun runs recorded as failed (finished runs are skipped otherwise)",
     )
     s.set_defaults(func=_cmd_sweep)
-    return p
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """The parsed command line, ``-v``/``-q`` counted wherever they were given (a usage error
+    exits 2 with one line)."""
+    args = parser.parse_args(argv)
+    args.verbose += getattr(args, "sub_verbose", 0)
+    args.quiet += getattr(args, "sub_quiet", 0)
+    if args.verbose and args.quiet:
+        parser.error("give -v or -q, not both")
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    level = logging.WARNING if args.verbose == 0 else logging.INFO if args.verbose == 1 else logging.DEBUG
+    args = parse_args(parser, argv)
+    level = (
+        logging.ERROR
+        if args.quiet
+        else logging.WARNING
+        if args.verbose == 0
+        else logging.INFO
+        if args.verbose == 1
+        else logging.DEBUG
+    )
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     for handler in logging.getLogger().handlers:
         handler.setLevel(level)
@@ -394,6 +517,7 @@ def entry_point() -> None:
 
     argv = sys.argv[1:]
     if supervise.wanted(argv):
+        parse_args(build_parser(), argv)  # a usage error: one line, exit 2, no child started
         sys.exit(supervise.run_supervised(argv))
     child = os.environ.get(supervise.CHILD_ENV) == "child"
     if child:

@@ -219,6 +219,11 @@ class Scenario(BaseModel):
     connections: list[str | dict[str, Any]] = Field(default_factory=list)
     ssp: str | None = Field(None, description="an SSP file (.ssp or .ssd) whose system this scenario imports")
     record: list[str] | None = None
+    record_interval: Seconds | None = Field(
+        None,
+        description="seconds between recorded rows (a whole number of steps; default: every step); "
+        "the components still step at time.step",
+    )
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)
     metrics: str | None = Field(None, description="'module:function' computing metrics from the results")
@@ -232,6 +237,13 @@ class Scenario(BaseModel):
         problem = safe_name_problem(v, "scenario name")
         if problem:
             raise ValueError(problem)
+        return v
+
+    @field_validator("record_interval")
+    @classmethod
+    def _positive_interval(cls, v):
+        if v is not None and not v > 0:
+            raise ValueError(f"record_interval must be a positive number of seconds, got {v}")
         return v
 
     @field_validator("metrics")

@@ -28,7 +28,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         out=args.out,
         workers=args.workers,
         scheduler=args.scheduler,
-        progress=not args.no_progress,
+        progress=not (args.no_progress or getattr(args, "quiet", 0)),
         report=not getattr(args, "no_report", False),
         retry_failed=getattr(args, "retry_failed", False),
     )
