@@ -456,22 +456,18 @@ def fmu_name(md) -> str:
     return f"{name}_fmi3" if str(md.fmiVersion).startswith("3") else name
 
 
-def fmu_scenario(
+def fmu_scenario_data(
     fmu: str | Path,
-    folder: str | Path,
     start: float | None = None,
     stop: float | None = None,
     step: float | None = None,
     start_values: dict[str, Any] | None = None,
     output_variables: list[str] | None = None,
     output_interval: float | None = None,
-) -> Path:
-    """Write ``folder/scenario.yaml`` running one FMU on its default experiment, recording
-    every output (or ``output_variables``, globs of the FMU's variable names, every
-    ``output_interval`` seconds), with ``start_values`` (FMU variable name -> value); return
-    its path (it reruns with ``cosim run``)."""
-    import yaml
-
+) -> dict:
+    """The scenario running one FMU on its default experiment, recording every output (or
+    ``output_variables``, globs of the FMU's variable names, every ``output_interval`` seconds),
+    with ``start_values`` (FMU variable name -> value)."""
     path = Path(fmu).resolve()
     md = read_description(path, where=str(fmu))
     component = _identifier(md.modelName)
@@ -491,11 +487,40 @@ def fmu_scenario(
         ]
     if output_interval is not None:
         data["record_interval"] = output_interval
+    return data
+
+
+def fmu_scenario(
+    fmu: str | Path,
+    folder: str | Path,
+    start: float | None = None,
+    stop: float | None = None,
+    step: float | None = None,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
+) -> Path:
+    """Write ``folder/scenario.yaml`` of :func:`fmu_scenario_data`; return its path (it reruns
+    with ``cosim run``)."""
+    import yaml
+
+    data = fmu_scenario_data(fmu, start, stop, step, start_values, output_variables, output_interval)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / "scenario.yaml"
     out.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return out
+
+
+def load_any(scenario: str | Path | dict | LoadedScenario) -> LoadedScenario:
+    """What :func:`run_scenario` accepts, loaded: a scenario file, an SSP (``.ssp``, ``.ssd``), an
+    ``OspSystemStructure.xml``, a dict, an already loaded scenario, or an ``.fmu`` (on its own,
+    as ``cosim run model.fmu``; nothing is written)."""
+    if isinstance(scenario, LoadedScenario):
+        return scenario
+    if not isinstance(scenario, dict) and is_fmu_file(scenario):
+        return load_scenario(fmu_scenario_data(scenario))
+    return load_scenario(scenario)
 
 
 def run_fmu(

@@ -19,15 +19,16 @@ from typing import Any
 
 import numpy as np
 
+from cosim.api import fmpy_style_overrides, load_any, record_every
 from cosim.errors import ComponentError, CosimError, ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Outcome
 from cosim.ports import split_element
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results
-from cosim.scenario.loader import load_scenario
 from cosim.scenario.schema import LoadedScenario
 from cosim.system.build import System, build_system
+from cosim.system.factory import isolation_default
 
 
 class Simulation:
@@ -35,8 +36,10 @@ class Simulation:
 
     def __init__(self, loaded: LoadedScenario, variant: str | None = None, out: str | Path | None = None):
         self.loaded = loaded
+        self.variant = variant or "base"
         self.system: System = build_system(loaded, variant)
         self.master = Master(self.system, progress=False)
+        self.master.recorder.step_every = record_every(self.system.scenario)  # record_interval:
         self.files = None
         if out is not None:
             self.files = RunFiles(Path(out) / (variant or "base"), loaded, variant, self.master.recorder)
@@ -82,16 +85,28 @@ class Simulation:
         return float(values[0]) if scalar else values.copy()
 
     def set(self, name: str, value: Any) -> None:
-        """Change a parameter or an unconnected input before the next step (like an event)."""
+        """Change a parameter or an unconnected input before the next step, as an event of the
+        scenario does: refused (ScenarioError) with the message ``events:`` gives -- a fixed
+        parameter, a connected input, a value of the wrong type or size."""
         self._check_open()
         comp_name, _, port = name.partition(".")
         comp = self._component(comp_name)
+        where = f"Simulation.set({name!r})"
         if port in comp.inputs:
-            slots = self._slots(name)
-            if any(s < self._outputs for s in slots):
-                raise ScenarioError(f"{name} is a connected input; the connection overwrites it")
-            self.system.bus[slots] = np.broadcast_to(np.asarray(value, dtype=float), len(slots))
+            if any(c.dst.component is comp and c.dst.port.name == port for c in self.system.connections):
+                raise ScenarioError(
+                    f"event target {name!r} is a connected input; the connection "
+                    "would overwrite it. Set a parameter or an unconnected input",
+                    where=where,
+                )
+            comp.check_value(port, value, where)
+            if comp.sets_event_inputs:  # the component sets it (and shows it on the bus)
+                self._guard(comp.set_value, port, value)
+            else:
+                slots = self._slots(name)
+                self.system.bus[slots] = np.broadcast_to(np.asarray(value, dtype=float), len(slots))
         elif port in comp.parameters:
+            comp.check_value(port, value, where)
             self._guard(comp.set_value, port, value)
         else:
             raise ScenarioError(
@@ -105,7 +120,9 @@ class Simulation:
         """Every row recorded so far (the scenario's ``record:`` selection)."""
         tm = self.system.scenario.time
         ticks, data = self.master.recorder.filled()
-        return Results(tm.start + ticks * tm.step, self.system.record_names, data.copy())
+        status = self.master.outcome.status if self.master.outcome else "running"
+        names = self.system.record_names
+        return Results(tm.start + ticks * tm.step, names, data.copy(), {"status": status}, name=self.variant)
 
     # -- ending ----------------------------------------------------------------------------
     def close(self) -> Outcome:
@@ -176,8 +193,24 @@ class Simulation:
 
 
 def open_system(
-    scenario: str | Path | dict | LoadedScenario, variant: str | None = None, out: str | Path | None = None
+    scenario: str | Path | dict | LoadedScenario,
+    variant: str | None = None,
+    out: str | Path | None = None,
+    overrides: dict | None = None,
+    isolation: str | None = None,
+    start_values: dict[str, Any] | None = None,
+    output_variables: list[str] | None = None,
+    output_interval: float | None = None,
 ) -> Simulation:
-    """An initialized :class:`Simulation` of one variant; ``out`` also writes its run files."""
-    loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
-    return Simulation(loaded, variant, out)
+    """An initialized :class:`Simulation` of one variant; ``out`` also writes its run files.
+
+    ``scenario`` is anything :func:`cosim.run_scenario` accepts: a scenario file or dict, an SSP
+    (``.ssp``, ``.ssd``), an ``OspSystemStructure.xml`` or an ``.fmu`` (on its own); the other
+    arguments are those of ``run_scenario``."""
+    loaded = load_any(scenario)
+    extra = fmpy_style_overrides(loaded, start_values, output_variables, output_interval)
+    for more in (overrides, extra):
+        if more:
+            loaded = loaded.with_overrides(more)
+    with isolation_default(isolation):
+        return Simulation(loaded, variant, out)

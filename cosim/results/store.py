@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import CosimError
-from cosim.ports import split_element
 from cosim.execution.recorder import column_dtype
+from cosim.ports import split_element
+from cosim.results.display import FolderDisplay, RunDisplay  # repr, _repr_html_
 
 
 def _typed(col: np.ndarray) -> np.ndarray:
@@ -35,7 +36,7 @@ def _typed(col: np.ndarray) -> np.ndarray:
     return np.asarray(col.tolist())
 
 
-class Results:
+class Results(RunDisplay):
     """Recorded signals of one run, indexable by name: ``res['plant.q[1]']``, ``res.port('plant.q')``.
 
     Columns are typed: float64 for reals and Booleans (0/1), int64 for integers (uint64 for
@@ -164,8 +165,8 @@ class Results:
         return unit
 
 
-@dataclass
-class ResultsFolder:
+@dataclass(repr=False)  # FolderDisplay's repr
+class ResultsFolder(FolderDisplay):
     """Every variant of one run folder, plus the metrics computed on the full-resolution signals."""
 
     path: Path
@@ -249,7 +250,6 @@ def read_columns(path: Path, types: dict[str, str] | None = None) -> tuple[np.nd
     beyond 2^53 stay int64) and text as str."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
-
 
     types = types or {}
     column_types = {}
