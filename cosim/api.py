@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import logging
 import shutil
 from collections.abc import Iterable
@@ -19,6 +18,7 @@ from cosim.fmi.description import read_description
 from cosim.results.outdir import REPORT_BYTES, OutputError, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
+from cosim.scenario.hooks import check_hooks, load_hook
 from cosim.scenario.loader import load_scenario
 from cosim.scenario.schema import LoadedScenario, Scenario, deep_merge
 from cosim.scenario.yamlsource import load_yaml
@@ -185,12 +185,7 @@ def replace_previous_results(out: Path, variants: list[str], every_variant: bool
 
 
 def _load_metrics_function(spec: str, loaded: LoadedScenario):
-    module_name, _, func_name = spec.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-        return getattr(module, func_name)
-    except (ImportError, AttributeError) as exc:
-        raise ScenarioError(f"metrics: cannot load {spec!r}: {exc}", where=str(loaded.path)) from None
+    return load_hook(spec, loaded.folder, "metrics", where=str(loaded.path))
 
 
 def run_variant(
@@ -338,8 +333,7 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
     warned: set[str] = set()
     for v in variants:
         sc = loaded.get(v)
-        if sc.metrics:
-            _load_metrics_function(sc.metrics, loaded)
+        check_hooks(sc, loaded.folder, where=str(loaded.path))  # metrics:, report: figures:
         systems[v] = build_system(loaded, v)
         check_system_memory(systems[v], where=str(loaded.path))
         rounded = _record_interval_warning(sc)

@@ -16,7 +16,6 @@ A hook that cannot be loaded or fails is named in the report's notes; the rest i
 
 from __future__ import annotations
 
-import importlib
 import logging
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from cosim.report.metrics_table import metric_rows
 from cosim.report.payload import plotly_payload
 from cosim.report.status import STATUS_WORD, folder_verdicts, overall
 from cosim.results.store import ResultsFolder, load_results
+from cosim.scenario.hooks import load_hook
 
 __all__ = ["write_report", "write_index", "build_report", "load_results", "hook_figures"]
 
@@ -87,8 +87,9 @@ def hook_figures(results: ResultsFolder, colours: dict[str, str]) -> tuple[str, 
     if not spec:
         return "", []
     try:
-        module_name, _, func_name = str(spec).partition(":")
-        hook = getattr(importlib.import_module(module_name), func_name)
+        scenario_file = (results.first_run.get("scenario") or {}).get("file")
+        folder = Path(scenario_file).parent if scenario_file else Path.cwd()  # file.py: beside it
+        hook = load_hook(str(spec), folder, "report figures")
         blocks = list(hook(results, colours))
 
         wrong = [type(b).__name__ for b in blocks if not isinstance(b, FigureBlock)]

@@ -30,6 +30,7 @@ from pydantic import (
 
 from cosim.checks import MAX_STEPS, real, safe_name_problem
 from cosim.errors import ScenarioError
+from cosim.scenario.hooks import hook_spec_problem
 from cosim.scenario.yamlsource import YamlSource, load_yaml
 
 _STRICT = ConfigDict(extra="forbid")
@@ -197,13 +198,16 @@ class PlotSpec(BaseModel):
 class ReportSpec(BaseModel):
     model_config = _STRICT
     plots: list[PlotSpec] = Field(default_factory=list)
-    figures: str | None = Field(None, description="'module:function' adding figures to the report")
+    figures: str | None = Field(
+        None, description="'module:function' or 'file.py:function' adding figures to the report"
+    )
 
     @field_validator("figures")
     @classmethod
     def _hook(cls, v):
-        if v is not None and not re.fullmatch(r"[\w.]+:[\w.]+", v):
-            raise ValueError(f"{v!r} must look like 'package.module:function'")
+        problem = v is not None and hook_spec_problem(v, "figures")
+        if problem:
+            raise ValueError(problem)
         return v
 
 
@@ -226,7 +230,9 @@ class Scenario(BaseModel):
     )
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)
-    metrics: str | None = Field(None, description="'module:function' computing metrics from the results")
+    metrics: str | None = Field(
+        None, description="'module:function' or 'file.py:function' computing metrics from the results"
+    )
     report: ReportSpec = Field(default_factory=ReportSpec)
     timeout: float | None = Field(None, gt=0, description="wall-clock limit of one run, in seconds")
     variants: dict[str, dict[str, Any]] = Field(default_factory=dict)
@@ -249,8 +255,9 @@ class Scenario(BaseModel):
     @field_validator("metrics")
     @classmethod
     def _hook(cls, v):
-        if v is not None and not re.match(r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$", v):
-            raise ValueError(f"metrics: {v[:60]!r} must look like 'package.module:function'")
+        problem = v is not None and hook_spec_problem(v, "metrics")
+        if problem:
+            raise ValueError(problem)
         return v
 
     @field_validator("components")

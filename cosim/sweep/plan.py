@@ -23,6 +23,7 @@ import numpy as np
 
 from cosim.checks import MAX_SWEEP_RUNS, check_recording_memory
 from cosim.errors import ScenarioError
+from cosim.scenario.hooks import check_hooks
 from cosim.scenario.loader import load_scenario
 from cosim.scenario.schema import LoadedScenario, scenario_fingerprint
 from cosim.sweep.spec import SCALED, Distribution, LoadedSweep, split_path
@@ -242,7 +243,9 @@ def check_plan(plan: Plan) -> None:
             continue
         seen.add(run.variant)
         try:
-            system = build_system(plan.scenario.with_overrides(run.overrides), run.variant)
+            loaded = plan.scenario.with_overrides(run.overrides)
+            check_hooks(loaded.get(run.variant), loaded.folder, str(loaded.path))  # before any run
+            system = build_system(loaded, run.variant)
             # the recording of the variant's longest run must fit in memory
             steps = max(system.n_steps, plan.longest.get(run.variant, 0))
             check_recording_memory(steps, len(system.record_names), len(system.bus))

@@ -1,4 +1,4 @@
-# expect: metrics: cannot load 'cosim.nosuch:compute'
+# expect: metrics: cannot import module 'cosim.nosuch'
 name: c
 time: {start: 0.0, stop: 1.0, step: 0.01}
 components:
