@@ -11,7 +11,7 @@ from typing import Any
 
 from cosim import report as reports  # called as reports.write_report: one seam to patch
 from cosim.checks import check_system_memory
-from cosim.errors import ScenarioError
+from cosim.errors import CosimError, ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
 from cosim.fmi.description import read_description
@@ -543,16 +543,27 @@ def run_fmu(
     md = read_description(Path(fmu).resolve(), where=str(fmu))
     out = Path(out) if out is not None else Path("results") / fmu_name(md)
     claim_output_folder(out, force)  # before scenario.yaml is written into it
+    made, path = not out.exists(), out / "scenario.yaml"
+    before = path.read_bytes() if path.is_file() else None
     scenario = fmu_scenario(fmu, out, start, stop, step, start_values, output_variables, output_interval)
-    return run_scenario(
-        scenario,
-        out=out,
-        progress=progress,
-        report=report,
-        overrides=overrides,
-        isolation=isolation,
-        force=True,
-    )
+    try:
+        return run_scenario(
+            scenario,
+            out=out,
+            progress=progress,
+            report=report,
+            overrides=overrides,
+            isolation=isolation,
+            force=force,
+        )
+    except CosimError:  # bad input, refused before anything ran: leave the folder as it was
+        if before is not None:
+            path.write_bytes(before)
+        else:
+            path.unlink(missing_ok=True)
+            if made and not any(out.iterdir()):
+                out.rmdir()
+        raise
 
 
 def _yaml_value(value: Any) -> Any:

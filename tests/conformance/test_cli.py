@@ -282,3 +282,14 @@ def test_fmi2_and_fmi3_builds_of_one_model_get_distinct_default_folders(ft, tmp_
         load_run(tmp_path / "results" / "FeedThrough_fmi3" / "base").meta["components"][0]["fmi_version"]
         == "3.0"
     )
+
+
+def test_a_bad_flag_on_an_fmu_leaves_nothing_behind(ft, tmp_path):
+    for args, says in [
+        (["--start-values", "nope", "1"], "has no parameter or input 'nope'"),
+        (["--output-variables", "nope"], "record pattern 'FeedThrough.nope' matches no signal"),
+    ]:
+        proc = cosim("run", ft, *args, "--out", tmp_path / "x")
+        assert proc.returncode == 2, proc.stderr
+        assert says in proc.stderr
+        assert not (tmp_path / "x").exists()
