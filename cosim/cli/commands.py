@@ -12,6 +12,7 @@ import logging
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from cosim import api
 from cosim.builders import build_fmus, builders
@@ -47,7 +48,7 @@ EPILOG = """examples:
 
 
 def _start_values(args) -> dict[str, str]:
-    words = list(args.start_values or [])
+    words = list(getattr(args, "start_values", None) or [])
     if len(words) % 2:
         raise CosimError(
             f"--start-values takes NAME VALUE pairs, got an odd number of words: "
@@ -65,28 +66,30 @@ def _cmd_run(args) -> int:
         overrides = deep_merge(overrides, {"timeout": args.timeout})
     if getattr(args, "isolate", False):
         factory.DEFAULT_ISOLATION = "process"
-    progress = not (args.no_progress or args.quiet)
-    fmpy_style = {
+    quiet = bool(getattr(args, "quiet", 0))
+    progress = not (args.no_progress or quiet)
+    fmpy_style: dict[str, Any] = {  # getattr: main() may get a namespace built in code (tests)
         "start_values": _start_values(args) or None,
-        "output_variables": args.output_variables or None,
-        "output_interval": args.output_interval,
-        "force": args.force,
+        "output_variables": getattr(args, "output_variables", None) or None,
+        "output_interval": getattr(args, "output_interval", None),
+        "force": getattr(args, "force", False),
     }
+    stop, step = getattr(args, "stop", None), getattr(args, "step", None)
     if api.is_fmu_file(args.scenario):
         if args.variant:
             raise CosimError("--variant needs a scenario file; an FMU runs on its own as 'base'")
         runs = api.run_fmu(
             args.scenario,
             out=args.out,
-            stop=args.stop,
-            step=args.step,
+            stop=stop,
+            step=step,
             progress=progress,
             report=not args.no_report,
             overrides=overrides or None,
             **fmpy_style,
         )
     else:
-        for key, value in (("stop", args.stop), ("step", args.step)):
+        for key, value in (("stop", stop), ("step", step)):
             if value is not None:
                 overrides = deep_merge(overrides, {"time": {key: value}})
         runs = api.run_scenario(
@@ -100,10 +103,10 @@ def _cmd_run(args) -> int:
         )
     code = 0
     for r in runs:
-        code = _say_how_it_ended(r, code, args.quiet)
+        code = _say_how_it_ended(r, code, quiet)
     out = runs[0].folder.parent if runs else None
     if out is not None and (out / "report.html").exists():
-        if not args.quiet:
+        if not quiet:
             print(f"report: {out / 'report.html'}")
     elif out is not None and not args.no_report:
         print(

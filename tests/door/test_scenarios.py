@@ -157,9 +157,9 @@ def test_realistic_mobile_scenario_runs_through_the_grasp(door_fmus, tmp_path):
     force loop engages on contact, friction sticks and slips at located events. (The full runs of
     paper_realistic / paper_mobile are in docs/study.md; they take minutes.)"""
     p = short_copy(tmp_path, "paper_mobile", 5.8)
-    m = run(p, "robust_adaptive", tmp_path)
+    m = run(p, "robust_adaptive", tmp_path / "out")  # tmp_path holds the scenario: not a results folder
     assert m["completed"] and m["grasp_held"] and m["hybrid_events"] > 10
-    t, names, data = read_signals(tmp_path / "robust_adaptive" / "signals.csv")
+    t, names, data = read_signals(tmp_path / "out" / "robust_adaptive" / "signals.csv")
     col = {n: data[:, i] for i, n in enumerate(names)}
     assert col["plant.grasp_contact"][-1] == 1.0 and col["controller.n_constraints"][-1] == 2.0
     assert col["plant.grip_force"].max() == 0.0  # not clenched yet
