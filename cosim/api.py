@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
+import stat
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -245,6 +247,8 @@ def is_fmu_file(path: str | Path) -> bool:
     if p.suffix.lower() == ".fmu":
         return True
     try:
+        if not stat.S_ISREG(os.stat(p).st_mode):  # a FIFO would block the open
+            return False
         with open(p, "rb") as fh:
             if fh.read(4) != b"PK\x03\x04":
                 return False

@@ -172,6 +172,36 @@ def recording_bytes(n_steps: int, n_signals: int) -> int:
     return (n_steps + 1) * (n_signals + 1) * 8
 
 
+def memory_budget() -> tuple[int | None, str]:
+    """(bytes one allocation may take, how to name that budget): ``COSIM_MEMORY_LIMIT`` when
+    set, else half the available memory; (None, '') when neither is known."""
+    limit = _limit_from_env()
+    if limit is not None:
+        return limit, f"the COSIM_MEMORY_LIMIT of {size_text(limit)}"
+    avail = available_memory()
+    if avail is None:
+        return None, ""
+    return avail // 2, f"half of the {size_text(avail)} of memory available"
+
+
+def check_array_memory(name: str, shape: tuple[int, ...], where: str | None = None) -> int:
+    """The element count of an FMI 3 array variable of ``shape``, refused (naming the variable)
+    when its values (16 bytes per element: the bus and the start values) would not fit in
+    :func:`memory_budget`; checked before anything is allocated."""
+    size = 1
+    for d in shape:
+        size *= d
+    limit, budget = memory_budget()
+    if limit is not None and size * 16 > limit:
+        dims = " x ".join(str(d) for d in shape)
+        raise ScenarioError(
+            f"array variable {name!r} has dimensions {dims} = {size:,} elements, which need "
+            f"{size_text(size * 16)} of memory, more than {budget} (COSIM_MEMORY_LIMIT)",
+            where=where,
+        )
+    return size
+
+
 def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0, where: str | None = None) -> None:
     """Refuse a run whose recording (plus a copy to write it out) would not fit in memory.
 
@@ -180,16 +210,8 @@ def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0, wher
     again.
     """
     need = recording_bytes(n_steps, n_signals) + bus_size * 8
-    limit = _limit_from_env()
-    if limit is None:
-        avail = available_memory()
-        if avail is None:
-            return
-        limit = avail // 2
-        budget = f"half of the {size_text(avail)} of memory available"
-    else:
-        budget = f"the COSIM_MEMORY_LIMIT of {size_text(limit)}"
-    if need > limit:
+    limit, budget = memory_budget()
+    if limit is not None and need > limit:
         raise ScenarioError(
             f"recording {n_signals} signal(s) at {n_steps + 1:,} communication points needs "
             f"{size_text(need)} of memory (8 bytes per value), more than {budget}; record fewer "

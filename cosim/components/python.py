@@ -17,6 +17,7 @@ from cosim.checks import describe, value_problem
 from cosim.components.base import Component
 from cosim.errors import ComponentError, ScenarioError
 from cosim.fmi.description import closest
+from cosim.fmi.inputs import check_regular
 from cosim.ports import Port
 
 
@@ -27,8 +28,7 @@ def load_class(spec: str, folder: Path, where: str) -> type[Block]:
         if module_name.endswith(".py"):
             path = Path(module_name)
             path = path if path.is_absolute() else folder / path
-            if not path.exists():
-                raise ScenarioError(f"Python file not found: {path}", where=where)
+            check_regular(path, "Python file", where)  # a FIFO would block the import
             mod_spec = importlib.util.spec_from_file_location(f"cosim_user_{path.stem}", path)
             if mod_spec is None or mod_spec.loader is None:
                 raise ScenarioError(f"cannot import {path} as a Python module", where=where)

@@ -14,6 +14,9 @@ The folders live under ``<tmp>/cosim-fmus-<pid>/`` and are removed at exit; fold
 processes that died without cleaning up (SIGKILL, a crash) are removed by the next process
 that uses the cache. ``cosim run``'s supervisor also gives its child a private ``TMPDIR`` and
 removes it whatever happens to the child.
+
+Extraction is :func:`cosim.fmi.inputs.safe_extract` (member by member, names, kinds and sizes
+checked, into a private ``mkdtemp`` folder), not fmpy's ``extract``.
 """
 
 from __future__ import annotations
@@ -22,10 +25,13 @@ import atexit
 import hashlib
 import os
 import shutil
+import stat
 import tempfile
 import threading
 import weakref
 from pathlib import Path
+
+from cosim.fmi.inputs import check_regular, safe_extract
 
 _LOCK = threading.Lock()
 # key (path, size, mtime) -> list of [folder, weakref to owner or None]
@@ -64,11 +70,25 @@ def root() -> Path:
     global _ROOT, _ROOT_PID
     if _ROOT is None or _ROOT_PID != os.getpid():  # a forked child gets its own
         clean_stale()
-        _ROOT = Path(tempfile.gettempdir()) / f"cosim-fmus-{os.getpid()}"
-        _ROOT.mkdir(parents=True, exist_ok=True)
+        _ROOT = _private_root(Path(tempfile.gettempdir()), os.getpid())
         _ROOT_PID = os.getpid()
         _SLOTS.clear()
     return _ROOT
+
+
+def _private_root(tmp: Path, pid: int) -> Path:
+    """``<tmp>/cosim-fmus-<pid>``, created 0700; if that name is taken by something that is
+    not our own folder (a symlink planted in a shared /tmp, another user's folder), a fresh
+    ``mkdtemp`` folder instead."""
+    folder = tmp / f"cosim-fmus-{pid}"
+    try:
+        folder.mkdir(mode=0o700)
+        return folder
+    except FileExistsError:
+        st = os.lstat(folder)
+        if stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid():
+            return folder
+    return Path(tempfile.mkdtemp(prefix="cosim-fmus-x", suffix=f"-{pid}", dir=tmp))
 
 
 def cleanup() -> None:
@@ -95,10 +115,8 @@ def extract(path: str | Path, owner=None) -> str:
     ``owner`` (the FMU adapter) holds the folder while ``owner.fmu`` is not None, i.e. from
     its instantiation to its ``terminate``.
     """
-    from fmpy import extract as fmpy_extract
-
     path = Path(path).resolve()
-    st = path.stat()
+    st = check_regular(path, "FMU")
     key = (str(path), st.st_size, st.st_mtime_ns)
     with _LOCK:
         base = root()
@@ -112,7 +130,11 @@ def extract(path: str | Path, owner=None) -> str:
         if folder.exists():
             shutil.rmtree(folder, ignore_errors=True)
         part = Path(tempfile.mkdtemp(prefix=".part-", dir=base))
-        fmpy_extract(str(path), unzipdir=str(part))
+        try:
+            safe_extract(path, part, "FMU")
+        except BaseException:
+            shutil.rmtree(part, ignore_errors=True)
+            raise
         os.replace(part, folder)
         slots.append([str(folder), weakref.ref(owner) if owner is not None else None])
         return str(folder)

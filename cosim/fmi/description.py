@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import difflib
 import functools
+import io
 import math
+import os
 import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -15,7 +17,9 @@ from typing import Any
 from fmpy import read_model_description
 
 from cosim.builders import built_file_names
+from cosim.checks import check_array_memory
 from cosim.errors import ScenarioError
+from cosim.fmi.inputs import check_members, kind_of, limit, open_zip, read_member
 from cosim.ports import TYPES, Port, parse_start, split_element
 
 #: every variable type cosim carries (see cosim.ports.TYPES for the bus each one travels on)
@@ -38,12 +42,15 @@ def read_description(
     file version: validating and then running a scenario, or running several variants,
     reuse the same parsed description.
     """
-    if not path.exists():
+    try:
+        stat = os.stat(path)
+    except FileNotFoundError:
         hint = " (build it with 'cosim build-fmus')" if path.name in built_file_names() else ""
-        raise ScenarioError(f"FMU file not found: {path}{hint}", where=where)
-    stat = path.stat()
+        raise ScenarioError(f"FMU file not found: {path}{hint}", where=where) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read the FMU {path}: {exc.strerror}", where=where) from None
     if not S_ISREG(stat.st_mode):
-        raise ScenarioError(f"{path} is not an FMU file (a folder, device or pipe)", where=where)
+        raise ScenarioError(f"{path} is not an FMU file ({kind_of(stat.st_mode)})", where=where)
     md = _read_description(str(path.resolve()), stat.st_mtime_ns, stat.st_size, where)
     if not (runnable and binary):
         return md
@@ -95,17 +102,35 @@ def _read_description(filename: str, mtime_ns: int, size: int, where: str):
 def _parse(filename: str, mtime_ns: int, size: int) -> tuple[Any, str | None]:
     """The one cached reader: (model description, None), or (None, why it cannot be read).
     Keyed by file version only, so that every caller (checks, ports, SSP / OSP readers,
-    ``inspect``, the three adapters) shares one parse of each file."""
+    ``inspect``, the three adapters) shares one parse of each file.
+
+    Before fmpy parses anything: the file is a regular file, its archive passes
+    :func:`cosim.fmi.inputs.check_members` (no duplicate modelDescription.xml, no hostile
+    names, sizes within the limits), modelDescription.xml is at most ``COSIM_XML_MAX_BYTES``
+    and declares at most ``COSIM_MAX_VARIABLES`` variables (counted in one linear scan)."""
     path = Path(filename)
-    if not path.exists():
-        return None, f"FMU file not found: {path}"
-    if not zipfile.is_zipfile(path):
-        return None, f"{path} is not an FMU (not a zip archive)"
-    version = _declared_version(path)
+    try:
+        with open_zip(path, "FMU") as zf:
+            check_members(zf, str(path))
+            data = read_member(zf, "modelDescription.xml", str(path))
+    except ScenarioError as exc:
+        text = str(exc)
+        if "not a zip archive" in text:
+            return None, f"{path} is not an FMU (not a zip archive)"
+        return None, text
+    if data is None:
+        return None, f"cannot read the model description of {path}: the archive has no modelDescription.xml"
+    version = _declared_version(data)
     if version is not None and version not in ("2.0", "3.0"):
         return None, f"{path} is an FMI {version} FMU; cosim supports FMI 2.0 and 3.0"
+    declared, cap = data.count(b"valueReference="), limit("COSIM_MAX_VARIABLES")
+    if declared > cap:
+        return None, (
+            f"{path} declares about {declared:,} model variables; cosim reads at most {cap:,} "
+            "(COSIM_MAX_VARIABLES; parsing takes about 50 us and 3 kB per variable)"
+        )
     try:
-        md = read_model_description(str(path), validate=False)
+        md = read_model_description(_xml_zip(data), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for malformed XML
         return None, f"cannot read the model description of {path}: {exc}"
     if md.fmiVersion not in ("2.0", "3.0"):
@@ -113,15 +138,39 @@ def _parse(filename: str, mtime_ns: int, size: int) -> tuple[Any, str | None]:
     return md, None
 
 
-def _declared_version(path: Path) -> str | None:
-    """``fmiVersion`` of modelDescription.xml, read before fmpy parses the rest (an FMI 1.0
-    description can fail fmpy's parser with an unrelated message)."""
-    from xml.etree import ElementTree as ET
+def _xml_zip(data: bytes) -> io.BytesIO:
+    """An in-memory archive holding only ``data`` as modelDescription.xml (stored, not
+    compressed): fmpy parses exactly the bytes that were checked, without reading the FMU again."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as zf:
+        zf.writestr("modelDescription.xml", data)
+    buf.seek(0)
+    return buf
 
+
+class _Found(Exception):
+    pass
+
+
+def _declared_version(data: bytes) -> str | None:
+    """``fmiVersion`` of the root element, read before fmpy parses the rest (an FMI 1.0
+    description can fail fmpy's parser with an unrelated message). The whole text is handed
+    to expat at once and parsing stops at the first start tag: linear in the size (feeding it
+    in chunks made expat rescan a huge attribute at every chunk: quadratic)."""
+    from xml.parsers import expat
+
+    found: list[str | None] = []
+
+    def start(name, attrs):
+        found.append(attrs.get("fmiVersion"))
+        raise _Found
+
+    parser = expat.ParserCreate()
+    parser.StartElementHandler = start
     try:
-        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
-            for _, elem in ET.iterparse(fh, events=("start",)):
-                return elem.get("fmiVersion")
+        parser.Parse(data, True)
+    except _Found:
+        return found[0]
     except Exception:  # fmpy reports a missing or malformed description
         return None
     return None
@@ -169,7 +218,7 @@ def _check_binary(md, path: Path, where: str) -> None:
     ident = md.coSimulation.modelIdentifier
     platform = binary_platform(md.fmiVersion)
     wanted = f"binaries/{platform}/{ident}{fmpy.sharedLibraryExtension}"
-    with zipfile.ZipFile(path) as zf:
+    with open_zip(path, "FMU", where) as zf:
         names = zf.namelist()
     if wanted in names:
         return
@@ -280,6 +329,8 @@ def _left_out(var) -> str | None:
         shape = tuple(getattr(var, "shape", None) or ())
         if len(shape) != len(var.dimensions) or any(d is None for d in shape):
             reason = "array dimensions could not be resolved"
+        elif any(d < 0 for d in shape):
+            reason = f"negative array dimension (dimensions {shape})"
         elif math.prod(shape) == 0:
             reason = f"array of size 0 (dimensions {shape})"
     return reason
@@ -367,7 +418,7 @@ def fmu_interface(md) -> FmuInterface:
         ports[name] = _with_start(_port_of(var, name, 1, [var.valueReference], [], False), var, where)
     for name, var in found.arrays.items():
         shape = tuple(int(d) for d in var.shape)
-        size = math.prod(shape)
+        size = check_array_memory(name, shape, where)
         ports[name] = _with_start(
             _port_of(var, name, size, [var.valueReference], [], True, [size], shape), var, where
         )
@@ -527,9 +578,9 @@ def peek_description(path: Path):
     """The model description of ``path`` (from the one cached reader), or None if it cannot
     be read (the co-simulation adapter's :func:`read_description` then says why)."""
     try:
-        if not path.exists() or not zipfile.is_zipfile(path):
+        st = os.stat(path)
+        if not S_ISREG(st.st_mode):  # a FIFO or device is never opened
             return None
-        st = path.stat()
         return _parse(str(path.resolve()), st.st_mtime_ns, st.st_size)[0]
     except OSError:  # unreadable: reported by read_description
         return None

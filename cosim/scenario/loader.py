@@ -14,6 +14,7 @@ import yaml
 from pydantic import ValidationError
 
 from cosim.errors import ScenarioError
+from cosim.fmi.inputs import open_regular
 from cosim.scenario.osp import is_osp, read_osp
 from cosim.scenario.schema import DataSource, LoadedScenario, Scenario, _format_errors, deep_merge
 from cosim.scenario.ssp import SspReader
@@ -53,20 +54,21 @@ def load_scenario(path: str | Path | dict, folder: str | Path = ".") -> LoadedSc
     return LoadedScenario(source, base, variants)
 
 
-def read_ssp(path) -> dict:
+def read_ssp(path, allow_external: bool = False) -> dict:
     """The SSP's system as a partial scenario dict (see cosim/scenario/ssp.py).
 
     An OSP system structure file (``OspSystemStructure.xml``) is read by cosim/scenario/osp.py.
+    ``allow_external``: an SSP's references may leave the archive (OSP sources always may).
     """
     if is_osp(Path(path)):
         return read_osp(path)
-    return SspReader(Path(path)).read()
+    return SspReader(Path(path), allow_external).read()
 
 
 def merge_into_scenario(data: dict, folder: Path) -> dict:
     """A scenario dict with ``ssp:`` -> the SSP's system with the YAML merged on top."""
     ref = Path(data["ssp"]).expanduser()
-    ssp = read_ssp(ref if ref.is_absolute() else folder / ref)
+    ssp = read_ssp(ref if ref.is_absolute() else folder / ref, data.get("allow_external") is True)
     merged = dict(data)
     merged["components"] = deep_merge(ssp["components"], data.get("components") or {})
     merged["connections"] = list(ssp["connections"]) + list(data.get("connections") or [])
@@ -105,10 +107,11 @@ class _SspSource:
 
     def __init__(self, path: Path, data: dict):
         self.path = Path(path)
-        self.text = (
-            yaml.safe_dump(data, sort_keys=False)
-            + f"# {hashlib.sha256(self.path.read_bytes()).hexdigest()}\n"
-        )
+        digest = hashlib.sha256()
+        with open_regular(self.path, "SSP file") as fh:
+            for block in iter(lambda: fh.read(2**20), b""):
+                digest.update(block)
+        self.text = yaml.safe_dump(data, sort_keys=False) + f"# {digest.hexdigest()}\n"
         self.data = data
 
     def line(self, path):

@@ -24,7 +24,9 @@ import re
 from pathlib import Path
 from typing import Any
 
+from cosim.errors import ScenarioError
 from cosim.fmi.description import peek_description
+from cosim.fmi.inputs import check_regular, open_regular, read_bounded
 from cosim.scenario.xml import SspError, _parse, _where
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -32,9 +34,15 @@ log = logging.getLogger("cosim.scenario.osp")
 
 
 def is_osp(path: Path) -> bool:
-    if Path(path).suffix.lower() != ".xml" or not Path(path).exists():
+    """An .xml file naming OspSystemStructure in its first 2000 bytes (a FIFO or device is not
+    opened: it is no OSP file, and the YAML reader refuses it)."""
+    if Path(path).suffix.lower() != ".xml":
         return False
-    head = Path(path).read_bytes()[:2000]
+    try:
+        with open_regular(path, "OSP file") as fh:
+            head = fh.read(2000)
+    except ScenarioError:
+        return False
     return b"OspSystemStructure" in head
 
 
@@ -77,7 +85,7 @@ def _value(iv, file):
 def read_osp(path) -> dict:
     path = Path(path).resolve()
     file = str(path)
-    root = _parse(path.read_bytes(), file)
+    root = _parse(read_bounded(path, "OSP system structure file"), file)
     start, base = _header(root, file)
     components, mds, steps = _simulators(root, path, file)
     base = _base_step(base, steps, mds)
@@ -139,6 +147,7 @@ def _simulator(s, path: Path, file: str) -> tuple[str, dict, Any, float | None]:
     fmu = (path.parent / source.removeprefix("file:")).resolve()
     if not fmu.exists():
         raise SspError(f"FMU {source!r} not found next to the system structure", where=w)
+    check_regular(fmu, "FMU", where=w)  # never open a FIFO or /dev/zero
     spec: dict = {"fmu": str(fmu), "description": f"OSP simulator {name}"}
     md = peek_description(fmu)
     step = s.get("stepSize")

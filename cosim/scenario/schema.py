@@ -218,6 +218,9 @@ class Scenario(BaseModel):
     components: dict[str, ComponentSpec]
     connections: list[str | dict[str, Any]] = Field(default_factory=list)
     ssp: str | None = Field(None, description="an SSP file (.ssp or .ssd) whose system this scenario imports")
+    allow_external: StrictBool = Field(
+        False, description="the SSP's references may name files outside its archive (or .ssd folder)"
+    )
     record: list[str] | None = None
     events: list[EventSpec] = Field(default_factory=list)
     phases: list[PhaseSpec] = Field(default_factory=list)

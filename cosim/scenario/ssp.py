@@ -30,12 +30,14 @@ import math
 import re
 import shutil
 import tempfile
-import zipfile
 from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
+from cosim.errors import ScenarioError
+from cosim.fmi import cache as fmu_cache
 from cosim.fmi.description import peek_description
+from cosim.fmi.inputs import check_regular, read_bounded, safe_extract
 from cosim.scenario.xml import NS, SspError, _float, _parse, _where
 from cosim.units import DIMS, Unit, parse_unit, unit_of
 
@@ -45,38 +47,44 @@ if TYPE_CHECKING:
 _TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
 
-class _Archive:
-    """The files of an SSP: a zip (extracted once into a cache folder) or a folder with an .ssd."""
+#: set by ``--allow-external``: SSP references may leave the archive (or the .ssd's folder)
+ALLOW_EXTERNAL = False
 
-    def __init__(self, path: Path):
+
+class _Archive:
+    """The files of an SSP: a zip (extracted once per process, checked member by member, into
+    cosim's private temporary folder) or a folder with an .ssd.
+
+    References (component sources, .ssv, .ssm) resolve inside the archive, or for a bare
+    ``.ssd`` inside its folder; anything else (``../x.fmu``, an absolute path, ``file:///...``,
+    a symlink leading out) is refused unless ``allow_external`` (``--allow-external``, or the
+    scenario key ``allow_external: true``)."""
+
+    def __init__(self, path: Path, allow_external: bool = False):
         self.path = path.resolve()
-        if not self.path.exists():
-            raise SspError("SSP file not found", where=str(self.path))
+        self.allow_external = allow_external or ALLOW_EXTERNAL
+        st = check_regular(self.path, "SSP file")
         if self.path.suffix.lower() == ".ssd":
             self.root, self.ssd = self.path.parent, self.path
             return
-        if not zipfile.is_zipfile(self.path):
-            raise SspError("not an SSP archive (not a zip file)", where=str(self.path))
-        st = self.path.stat()
         key = hashlib.sha256(f"{self.path}:{st.st_mtime_ns}:{st.st_size}".encode()).hexdigest()[:16]
-        self.root = Path(tempfile.gettempdir()) / f"cosim-ssp-{key}"
-        if not (self.root / ".complete").exists():
-            part = Path(tempfile.mkdtemp(prefix="cosim-ssp-part-"))
-            with zipfile.ZipFile(self.path) as zf:
-                for name in zf.namelist():
-                    target = (part / name).resolve()
-                    if not str(target).startswith(str(part.resolve())):
-                        raise SspError(
-                            f"archive member {name!r} points outside the archive", where=str(self.path)
-                        )
-                zf.extractall(part)
-            (part / ".complete").write_text("")
+        base = fmu_cache.root()
+        self.root = (base / f"ssp-{key}").resolve()
+        if not self.root.is_dir():
+            part = Path(tempfile.mkdtemp(prefix=".ssp-part-", dir=base))
+            try:
+                safe_extract(self.path, part, "SSP archive")
+            except BaseException as exc:
+                shutil.rmtree(part, ignore_errors=True)
+                if isinstance(exc, ScenarioError) and "not a zip archive" in str(exc):
+                    raise SspError("not an SSP archive (not a zip file)", where=str(self.path)) from None
+                raise
             try:
                 part.rename(self.root)
-            except OSError:  # extracted concurrently by another process
+            except OSError:  # extracted concurrently (another thread)
                 shutil.rmtree(part, ignore_errors=True)
         self.ssd = self.root / "SystemStructure.ssd"
-        if not self.ssd.exists():
+        if not self.ssd.is_file():
             raise SspError("the archive has no SystemStructure.ssd", where=str(self.path))
 
     def label(self, file: Path) -> str:
@@ -85,13 +93,26 @@ class _Archive:
             return str(file)
         return f"{self.path}!{file.relative_to(self.root).as_posix()}"
 
+    def read(self, file: Path) -> bytes:
+        """The bytes of an XML file of the SSP (a regular file, at most COSIM_XML_MAX_BYTES)."""
+        return read_bounded(file, "SSP XML file", where=self.label(file))
+
     def resolve(self, uri: str, where: str, base: Path | None = None) -> Path:
         if re.match(r"^[a-z][a-z0-9+.-]*:", uri) and not uri.startswith("file:"):
             raise SspError(f"only relative references are supported, not {uri!r}", where=where)
-        uri = uri.removeprefix("file:").removeprefix("./")
-        p = ((base or self.root) / uri).resolve()
+        rel = uri.removeprefix("file:")
+        if rel.startswith("//"):  # file://host/path or file:///path: absolute
+            rel = "/" + rel[2:].partition("/")[2]
+        allow = "; allow references outside with --allow-external (or 'allow_external: true')"
+        if Path(rel).is_absolute() and not self.allow_external:
+            raise SspError(f"reference {uri!r} is an absolute path, outside the SSP{allow}", where=where)
+        p = ((base or self.root) / rel.removeprefix("./")).resolve()
+        if not p.is_relative_to(self.root) and not self.allow_external:
+            where_to = "archive" if self.path.suffix.lower() != ".ssd" else "folder of the .ssd"
+            raise SspError(f"reference {uri!r} leads outside the SSP's {where_to} ({p}){allow}", where=where)
         if not p.exists():
             raise SspError(f"referenced file {uri!r} is not in the SSP", where=where)
+        check_regular(p, "file referenced by the SSP", where)
         return p
 
 
@@ -132,10 +153,10 @@ def _typed_value(p, file, ns: str):
 
 
 class SspReader:
-    def __init__(self, path: Path):
-        self.archive = _Archive(Path(path))
+    def __init__(self, path: Path, allow_external: bool = False):
+        self.archive = _Archive(Path(path), allow_external)
         self.file = self.archive.label(self.archive.ssd)
-        self.root = _parse(self.archive.ssd.read_bytes(), self.file)
+        self.root = _parse(self.archive.read(self.archive.ssd), self.file)
         tag = self.root.tag
         if tag != f"{{{NS['ssd']}}}SystemStructureDescription":
             raise SspError(
@@ -342,7 +363,7 @@ class SspReader:
             if b.get("source"):
                 f = self.archive.resolve(b.get("source"), w, self.archive.ssd.parent)
                 label = self.archive.label(f)
-                root = _parse(f.read_bytes(), label)
+                root = _parse(self.archive.read(f), label)
                 if root.tag != f"{{{NS['ssv']}}}ParameterSet":
                     raise SspError("an .ssv file's root must be ssv:ParameterSet", where=_where(label, root))
                 sets.append((root, label))
@@ -377,7 +398,7 @@ class SspReader:
             if m.get("source"):
                 f = self.archive.resolve(m.get("source"), w, self.archive.ssd.parent)
                 label = self.archive.label(f)
-                root = _parse(f.read_bytes(), label)
+                root = _parse(self.archive.read(f), label)
             else:
                 root, label = m.find("ssm:ParameterMapping", NS), self.file
                 if root is None:
