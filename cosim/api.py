@@ -15,12 +15,14 @@ from cosim.checks import check_system_memory
 from cosim.errors import ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
-from cosim.fmi.description import read_description
+from cosim.fmi.description import fmu_interface, read_description
+from cosim.fmi.inputs import check_regular
+from cosim.ports import split_element
 from cosim.results.outdir import REPORT_BYTES, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
 from cosim.scenario.loader import load_scenario
-from cosim.scenario.schema import LoadedScenario
+from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario
 from cosim.system.build import System, build_system
 from cosim.system.factory import isolation_default
 
@@ -217,6 +219,73 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
             + "".join(f"\n    warning: {w}" for w in system.warnings)
         )
     return summaries
+
+
+def check_without_import(loaded: LoadedScenario, variants: list | None = None) -> list[str]:
+    """``cosim validate --no-import``: what can be checked without running any of the
+    scenario's Python. Loading already checked the schema of the base and every variant; here
+    every FMU's model description is read (its binary is never loaded), every connection end
+    must name a component and, on an FMU without port aliases, one of its ports. Python
+    components and hooks (``metrics:``, ``report: figures:``) are named, not imported: their
+    ports and the system's order are not checked."""
+    names: list[str | None] = variants if variants is not None else (list(loaded.variants) or [None])
+    lines = []
+    for v in names:
+        sc = loaded.get(v)
+        ports, python = _fmu_ports_static(loaded, sc)
+        for i, item in enumerate(sc.connections):
+            text = item if isinstance(item, str) else ConnectionSpec.model_validate(item).text()
+            m = CONNECTION.match(text)
+            where = loaded.source.where(("connections", i))
+            if not m:
+                raise ScenarioError(
+                    f"connection {text!r} must look like 'comp.output -> comp.input'", where=where
+                )
+            for end in (m["src"], m["dst"]):
+                _check_end_static(end, sc, ports, where)
+        hooks = [h for h in (sc.metrics, sc.report.figures) if h]
+        lines.append(
+            f"{v or 'base'}: {len(sc.components)} components ({len(ports)} FMUs read), "
+            f"{len(sc.connections)} connections; not imported (unchecked): "
+            + (", ".join(python + hooks) or "nothing")
+        )
+    return lines
+
+
+def _fmu_ports_static(loaded: LoadedScenario, sc) -> tuple[dict[str, set | None], list[str]]:
+    """{FMU component: its port names (None: it has aliases)}, ['name (module:Class)', ...]."""
+    ports: dict[str, set | None] = {}
+    python = []
+    for name, spec in sc.components.items():
+        where = loaded.source.where(("components", name))
+        if spec.fmu is None:
+            python.append(f"{name} ({spec.python})")
+            module = str(spec.python).rpartition(":")[0]
+            if module.endswith(".py"):
+                check_regular(loaded.resolve(module), "Python file", where)
+            continue
+        me = spec.interface == "model-exchange"
+        md = read_description(loaded.resolve(spec.fmu), where, spec.interface, runnable=not me)
+        if me and md.modelExchange is None:
+            raise ScenarioError(f"{spec.fmu} has no Model Exchange interface", where=where)
+        iface = fmu_interface(md)
+        ports[name] = None if spec.ports else {*iface.inputs, *iface.outputs, *iface.parameters}
+    return ports, python
+
+
+def _check_end_static(end: str, sc, ports: dict[str, set | None], where: str) -> None:
+    comp, dot, port = end.partition(".")
+    if not dot or not port:
+        raise ScenarioError(f"{end!r} must be 'component.port'", where=where)
+    if comp not in sc.components:
+        raise ScenarioError(
+            f"unknown component {comp!r}; components: {', '.join(sc.components)}", where=where
+        )
+    known = ports.get(comp)
+    if known is not None and port not in known and split_element(port)[0] not in known:
+        raise ScenarioError(
+            f"{comp} has no port {port!r}; its ports: {', '.join(sorted(known))}", where=where
+        )
 
 
 def write_report_safely(out: Path) -> Path | None:

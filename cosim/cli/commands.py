@@ -26,6 +26,7 @@ from cosim.report import write_index, write_report
 from cosim.report.status import BAD, OK, classify_results
 from cosim.results.outdir import write_error_message
 from cosim.runtime import signals, watchdog
+from cosim.scenario import ssp
 from cosim.scenario.loader import load_scenario
 from cosim.scenario.schema import deep_merge, parse_assignment
 from cosim.sweep.cli import run_sweep_command
@@ -139,7 +140,8 @@ def _cmd_validate(args) -> int:
         return 0
     loaded = load_scenario(args.scenario)
     variants = [args.variant] if args.variant else None
-    for line in api.check_scenario(loaded, variants):
+    check = api.check_without_import if args.no_import else api.check_scenario
+    for line in check(loaded, variants):
         print(f"ok  {line}")
     print(f"{args.scenario}: valid")
     return 0
@@ -256,11 +258,19 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="wall-clock limit of each run (a clean failure, samples kept)",
     )
+    _allow_external(r)
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario file (or an FMU) and its wiring without running it")
     v.add_argument("scenario", help="scenario YAML file, or an .fmu")
     v.add_argument("--variant", help="check only this variant")
+    v.add_argument(
+        "--no-import",
+        action="store_true",
+        help="do not import the scenario's Python (python: components, metrics and report hooks run "
+        "code from its folder): check the file, the FMUs and the connection ends only",
+    )
+    _allow_external(v)
     v.set_defaults(func=_cmd_validate)
 
     i = sub.add_parser("inspect", help="show the ports and parameters of an FMU or a Python block")
@@ -304,6 +314,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _allow_external(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--allow-external",
+        action="store_true",
+        help="let an SSP's references (component sources, .ssv, .ssm) name files outside its "
+        "archive or .ssd folder (refused by default)",
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -321,6 +340,7 @@ def main(argv: list[str] | None = None) -> int:
     signals.reset()
     signals.install()  # SIGTERM / SIGHUP end a run like Ctrl-C
     watchdog.HARD_STOP = True  # a call hung past its timeout ends the process (results written)
+    ssp.ALLOW_EXTERNAL = getattr(args, "allow_external", False)
     try:
         return args.func(args)
     except CosimError as exc:
@@ -349,6 +369,7 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     finally:  # main() may be called in-process (tests, notebooks)
         watchdog.HARD_STOP = False
+        ssp.ALLOW_EXTERNAL = False
         for sig, previous in saved.items():
             try:
                 _signal.signal(sig, previous)

@@ -7,6 +7,7 @@ import functools
 import io
 import math
 import os
+import re
 import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -126,8 +127,8 @@ def _parse(filename: str, mtime_ns: int, size: int) -> tuple[Any, str | None]:
     declared, cap = data.count(b"valueReference="), limit("COSIM_MAX_VARIABLES")
     if declared > cap:
         return None, (
-            f"{path} declares about {declared:,} model variables; cosim reads at most {cap:,} "
-            "(COSIM_MAX_VARIABLES; parsing takes about 50 us and 3 kB per variable)"
+            f"{path} declares about {declared:,} model variables, more than {cap:,} "
+            "(COSIM_MAX_VARIABLES; reading takes about 50 us and 3 kB per variable)"
         )
     try:
         md = read_model_description(_xml_zip(data), validate=False)
@@ -148,31 +149,42 @@ def _xml_zip(data: bytes) -> io.BytesIO:
     return buf
 
 
-class _Found(Exception):
-    pass
+_TAG = re.compile(rb"<([^\s/>!?]+)")
+_ATTR = re.compile(rb"""\s*([^\s=/>]+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
 
 
 def _declared_version(data: bytes) -> str | None:
     """``fmiVersion`` of the root element, read before fmpy parses the rest (an FMI 1.0
-    description can fail fmpy's parser with an unrelated message). The whole text is handed
-    to expat at once and parsing stops at the first start tag: linear in the size (feeding it
-    in chunks made expat rescan a huge attribute at every chunk: quadratic)."""
-    from xml.parsers import expat
+    description can fail fmpy's parser with an unrelated message).
 
-    found: list[str | None] = []
-
-    def start(name, attrs):
-        found.append(attrs.get("fmiVersion"))
-        raise _Found
-
-    parser = expat.ParserCreate()
-    parser.StartElementHandler = start
-    try:
-        parser.Parse(data, True)
-    except _Found:
-        return found[0]
-    except Exception:  # fmpy reports a missing or malformed description
+    A scan of the root's start tag with ``find`` and anchored regular expressions: linear in
+    the size whatever the input. (Feeding the text to expat, in chunks or at once, took over a
+    minute on a root with a 100 MiB attribute.) None when it cannot tell: fmpy then says why."""
+    pos = 0
+    while True:  # skip the XML declaration, processing instructions, comments, DOCTYPE
+        lt = data.find(b"<", pos)
+        if lt < 0:
+            return None
+        if data.startswith(b"<?", lt):
+            end = data.find(b"?>", lt)
+        elif data.startswith(b"<!--", lt):
+            end = data.find(b"-->", lt)
+        elif data.startswith(b"<!", lt):
+            end = data.find(b">", lt)
+        else:
+            break
+        if end < 0:
+            return None
+        pos = end + 1
+    tag = _TAG.match(data, lt)
+    if tag is None:
         return None
+    pos = tag.end()
+    while (attr := _ATTR.match(data, pos)) is not None:
+        if attr[1] == b"fmiVersion":
+            value = attr[2] if attr[2] is not None else attr[3]
+            return value.decode("utf-8", "replace")
+        pos = attr.end()
     return None
 
 

@@ -86,9 +86,7 @@ def check_regular(path: str | Path, what: str = "file", where: str | None = None
     except OSError as exc:
         raise ScenarioError(f"cannot read {what} {path}: {exc.strerror}", where=where) from None
     if not stat.S_ISREG(st.st_mode):
-        raise ScenarioError(
-            f"{path} is {kind_of(st.st_mode)}, not a regular file; give a {what}", where=where
-        )
+        raise ScenarioError(f"{what} {path} is {kind_of(st.st_mode)}, not a regular file", where=where)
     return st
 
 
@@ -227,7 +225,22 @@ def check_members(zf: zipfile.ZipFile, label: str, where: str | None = None) -> 
                 where=where,
             )
         members.append(member)
+    _check_file_folder_clash(members, label, where)
     return members
+
+
+def _check_file_folder_clash(members: list[Member], label: str, where: str | None) -> None:
+    """A file member whose name is also a folder of another member (``a`` and ``a/b``)."""
+    files = {m.parts: m for m in members if not m.is_dir}
+    for m in members:
+        for i in range(1, len(m.parts)):
+            clash = files.get(m.parts[:i])
+            if clash is not None:
+                raise ArchiveError(
+                    f"{label} is ambiguous: member {m.info.filename!r} is inside "
+                    f"{clash.info.filename!r}, which is a file",
+                    where=where,
+                )
 
 
 def _check_member(info: zipfile.ZipInfo, label: str, where: str | None, max_ratio: int) -> Member:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import re
 import shutil
 import tempfile
@@ -61,9 +62,9 @@ class _Archive:
     scenario key ``allow_external: true``)."""
 
     def __init__(self, path: Path, allow_external: bool = False):
+        st = check_regular(path, "SSP file")
         self.path = path.resolve()
         self.allow_external = allow_external or ALLOW_EXTERNAL
-        st = check_regular(self.path, "SSP file")
         if self.path.suffix.lower() == ".ssd":
             self.root, self.ssd = self.path.parent, self.path
             return
@@ -103,13 +104,16 @@ class _Archive:
         rel = uri.removeprefix("file:")
         if rel.startswith("//"):  # file://host/path or file:///path: absolute
             rel = "/" + rel[2:].partition("/")[2]
-        allow = "; allow references outside with --allow-external (or 'allow_external: true')"
+        allow = " (--allow-external permits it)"
         if Path(rel).is_absolute() and not self.allow_external:
             raise SspError(f"reference {uri!r} is an absolute path, outside the SSP{allow}", where=where)
         p = ((base or self.root) / rel.removeprefix("./")).resolve()
-        if not p.is_relative_to(self.root) and not self.allow_external:
+        if not p.is_relative_to(self.root):
             where_to = "archive" if self.path.suffix.lower() != ".ssd" else "folder of the .ssd"
-            raise SspError(f"reference {uri!r} leads outside the SSP's {where_to} ({p}){allow}", where=where)
+            if not self.allow_external:
+                raise SspError(f"reference {uri!r} leads outside the SSP's {where_to}{allow}", where=where)
+            if where_to == "archive" and not Path(rel).is_absolute():  # relative to the .ssp's place
+                p = Path(os.path.normpath(self.path / os.path.relpath(p, self.root))).resolve()
         if not p.exists():
             raise SspError(f"referenced file {uri!r} is not in the SSP", where=where)
         check_regular(p, "file referenced by the SSP", where)

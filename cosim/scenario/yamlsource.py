@@ -33,6 +33,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from yaml.resolver import Resolver
 
 from cosim.errors import ScenarioError
+from cosim.fmi.inputs import kind_of
 
 MAX_FILE_BYTES = 2 * 1024 * 1024  # a scenario or sweep file is a few kB
 MAX_DEPTH = 50  # scenarios nest about 7 deep
@@ -371,7 +372,7 @@ class YamlSource:
                 raise ScenarioError("is a folder, not a YAML file", where=name)
             if not stat.S_ISREG(st.st_mode):
                 raise ScenarioError(
-                    "is not a regular file (a device, pipe or socket); give a YAML file", where=name
+                    f"is {kind_of(st.st_mode)}, not a regular file; give a YAML file", where=name
                 )
             if st.st_size > MAX_FILE_BYTES:
                 raise ScenarioError(
