@@ -128,7 +128,7 @@ def _parse(filename: str, mtime_ns: int, size: int) -> tuple[Any, str | None]:
     if declared > cap:
         return None, (
             f"{path} declares about {declared:,} model variables, more than {cap:,} "
-            "(COSIM_MAX_VARIABLES; reading takes about 50 us and 3 kB per variable)"
+            "(COSIM_MAX_VARIABLES; reading takes about 100 us and 4 kB per variable)"
         )
     try:
         md = read_model_description(_xml_zip(data), validate=False)

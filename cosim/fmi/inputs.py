@@ -33,7 +33,7 @@ DEFAULTS: dict[str, tuple[int, str]] = {
     "COSIM_ARCHIVE_MAX_MEMBERS": (100_000, "members of an FMU or SSP archive"),
     "COSIM_ARCHIVE_MAX_RATIO": (200, "compression ratio of one archive member above 16 MiB"),
     "COSIM_XML_MAX_BYTES": (128 * MIB, "size of one XML file (modelDescription.xml, SSD, SSV, SSM, OSP)"),
-    "COSIM_MAX_VARIABLES": (200_000, "model variables of one FMU"),
+    "COSIM_MAX_VARIABLES": (100_000, "model variables of one FMU"),
 }
 #: members smaller than this are not held to the compression ratio (XML compresses 20-50x)
 RATIO_FLOOR = 16 * MIB

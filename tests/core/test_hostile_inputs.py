@@ -434,7 +434,7 @@ def test_a_million_variables(case):
     refused(
         case.cosim("validate", str(path), name="10^6 variables"),
         "million.fmu declares about 1,000,000 model variables",
-        "more than 200,000 (COSIM_MAX_VARIABLES",
+        "more than 100,000 (COSIM_MAX_VARIABLES",
     )
 
 
