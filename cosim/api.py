@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import logging
+import os
 import shutil
+import stat
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,13 +16,15 @@ from cosim.checks import check_system_memory
 from cosim.errors import CosimError, ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
-from cosim.fmi.description import read_description
+from cosim.fmi.description import fmu_interface, read_description
+from cosim.fmi.inputs import check_regular
+from cosim.ports import split_element
 from cosim.results.outdir import REPORT_BYTES, OutputError, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
 from cosim.scenario.hooks import check_hooks, load_hook
 from cosim.scenario.loader import load_scenario
-from cosim.scenario.schema import LoadedScenario, Scenario, deep_merge
+from cosim.scenario.schema import CONNECTION, ConnectionSpec, LoadedScenario, Scenario, deep_merge
 from cosim.scenario.yamlsource import load_yaml
 from cosim.system.build import System, build_system
 from cosim.system.factory import isolation_default
@@ -358,6 +362,73 @@ def check_scenario(loaded: LoadedScenario, variants: list | None = None) -> list
     return summaries
 
 
+def check_without_import(loaded: LoadedScenario, variants: list | None = None) -> list[str]:
+    """``cosim validate --no-import``: what can be checked without running any of the
+    scenario's Python. Loading already checked the schema of the base and every variant; here
+    every FMU's model description is read (its binary is never loaded), every connection end
+    must name a component and, on an FMU without port aliases, one of its ports. Python
+    components and hooks (``metrics:``, ``report: figures:``) are named, not imported: their
+    ports and the system's order are not checked."""
+    names: list[str | None] = variants if variants is not None else (list(loaded.variants) or [None])
+    lines = []
+    for v in names:
+        sc = loaded.get(v)
+        ports, python = _fmu_ports_static(loaded, sc)
+        for i, item in enumerate(sc.connections):
+            text = item if isinstance(item, str) else ConnectionSpec.model_validate(item).text()
+            m = CONNECTION.match(text)
+            where = loaded.source.where(("connections", i))
+            if not m:
+                raise ScenarioError(
+                    f"connection {text!r} must look like 'comp.output -> comp.input'", where=where
+                )
+            for end in (m["src"], m["dst"]):
+                _check_end_static(end, sc, ports, where)
+        hooks = [h for h in (sc.metrics, sc.report.figures) if h]
+        lines.append(
+            f"{v or 'base'}: {len(sc.components)} components ({len(ports)} FMUs read), "
+            f"{len(sc.connections)} connections; not imported (unchecked): "
+            + (", ".join(python + hooks) or "nothing")
+        )
+    return lines
+
+
+def _fmu_ports_static(loaded: LoadedScenario, sc) -> tuple[dict[str, set | None], list[str]]:
+    """{FMU component: its port names (None: it has aliases)}, ['name (module:Class)', ...]."""
+    ports: dict[str, set | None] = {}
+    python = []
+    for name, spec in sc.components.items():
+        where = loaded.source.where(("components", name))
+        if spec.fmu is None:
+            python.append(f"{name} ({spec.python})")
+            module = str(spec.python).rpartition(":")[0]
+            if module.endswith(".py"):
+                check_regular(loaded.resolve(module), "Python file", where)
+            continue
+        me = spec.interface == "model-exchange"
+        md = read_description(loaded.resolve(spec.fmu), where, spec.interface, runnable=not me)
+        if me and md.modelExchange is None:
+            raise ScenarioError(f"{spec.fmu} has no Model Exchange interface", where=where)
+        iface = fmu_interface(md)
+        ports[name] = None if spec.ports else {*iface.inputs, *iface.outputs, *iface.parameters}
+    return ports, python
+
+
+def _check_end_static(end: str, sc, ports: dict[str, set | None], where: str) -> None:
+    comp, dot, port = end.partition(".")
+    if not dot or not port:
+        raise ScenarioError(f"{end!r} must be 'component.port'", where=where)
+    if comp not in sc.components:
+        raise ScenarioError(
+            f"unknown component {comp!r}; components: {', '.join(sc.components)}", where=where
+        )
+    known = ports.get(comp)
+    if known is not None and port not in known and split_element(port)[0] not in known:
+        raise ScenarioError(
+            f"{comp} has no port {port!r}; its ports: {', '.join(sorted(known))}", where=where
+        )
+
+
 def write_report_safely(out: Path) -> Path | None:
     """Write ``out/report.html``; a report problem is logged, never hides the results."""
     try:
@@ -386,6 +457,8 @@ def is_fmu_file(path: str | Path) -> bool:
     if p.suffix.lower() == ".fmu":
         return True
     try:
+        if not stat.S_ISREG(os.stat(p).st_mode):  # a FIFO would block the open
+            return False
         with open(p, "rb") as fh:
             if fh.read(4) != b"PK\x03\x04":
                 return False

@@ -228,6 +228,9 @@ class Scenario(BaseModel):
     parameter_set: str | None = Field(
         None, description="apply only the SSP parameter sets (ssv:ParameterSet) of this name"
     )
+    allow_external: StrictBool = Field(
+        False, description="the SSP's references may name files outside its archive (or .ssd folder)"
+    )
     record: list[str] | None = None
     record_interval: Seconds | None = Field(
         None,
