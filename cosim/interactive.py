@@ -169,7 +169,7 @@ class Simulation:
             first = comp.out_offsets[base]
             slots = list(range(first, first + port.size))
         else:
-            gather = next(idx for c, idx in self.system.gathers if c is comp)
+            gather = self.system.gather_of(comp.name).slots
             first = comp.in_offsets[base]
             slots = [int(i) for i in gather[first : first + port.size]]
         return slots if index is None else [slots[index - 1]]

@@ -5,6 +5,10 @@ and observers; an algorithm only knows, for the step ``t -> t + h`` of tick ``k`
 component reads its inputs when, and when each one steps. Every name was resolved by
 ``system.build_system``; per step an algorithm only moves numbers.
 
+Each due component's inputs are gathered once per step, right before its ``push_inputs``:
+one ``take`` of its bus slots into its input buffer, then its connection transforms
+(factor/offset, unit conversion: :class:`cosim.system.wiring.Gather`), if it has any.
+
 A new rule subclasses :class:`Algorithm` and registers itself with :func:`register`::
 
     @register("my-rule")
@@ -22,6 +26,7 @@ import numpy as np
 if TYPE_CHECKING:
     from cosim.components.base import Component
     from cosim.system.build import System
+    from cosim.system.transforms import InputTransform
 
 _NO_GATHER = np.zeros(0, dtype=np.intp)  # a component that reads nothing from the bus per step
 
@@ -49,11 +54,15 @@ class Algorithm:
         self.system = system
         self.n = system.n_steps
         self.h = system.scenario.time.step
-        gather = {c.name: idx for c, idx in system.gathers}
-        self.plan: list[tuple[Component, np.ndarray, np.ndarray | None, int]] = [
-            (c, gather[c.name] if getattr(c, "gathers_inputs", True) else _NO_GATHER, c.in_buf, c.every)
-            for c in self.stepping_order()
-        ]
+        gather = {g.component.name: g for g in system.gathers}
+        #: per component, in stepping order: (component, bus slots of its gather, its input
+        #: buffer, its input transform or None, every); the gather is inlined in ``step``
+        self.plan: list[tuple[Component, np.ndarray, np.ndarray, InputTransform | None, int]] = []
+        for c in self.stepping_order():
+            g = gather[c.name]
+            slots = g.slots if getattr(c, "gathers_inputs", True) else _NO_GATHER
+            # a component that gathers nothing has no connected float input to transform
+            self.plan.append((c, slots, g.buf, g.transform if len(slots) else None, c.every))
 
     def stepping_order(self) -> list[Component]:
         """The order in which components are visited within a step."""
@@ -82,10 +91,12 @@ class Jacobi(Algorithm):
     def step(self, k: int, t: float) -> None:
         take = self.system.bus.take
         active = []
-        for c, idx, buf, every in self.plan:
+        for c, idx, buf, tr, every in self.plan:
             if every == 1 or k % every == 0:
                 if len(idx):
                     take(idx, out=buf)
+                    if tr is not None:
+                        tr.apply(buf)
                 c.push_inputs()
                 active.append((c, every))
         for c, every in active:
@@ -104,10 +115,12 @@ class GaussSeidel(Algorithm):
 
     def step(self, k: int, t: float) -> None:
         take = self.system.bus.take
-        for c, idx, buf, every in self.plan:
+        for c, idx, buf, tr, every in self.plan:
             if every == 1 or k % every == 0:
                 if len(idx):
                     take(idx, out=buf)
+                    if tr is not None:
+                        tr.apply(buf)
                 c.push_inputs()
                 c.do_step(t, self.dt(k, every))
                 c.pull_outputs()

@@ -106,18 +106,18 @@ class Master:
     def _initialize(self) -> None:
         """Every component enters initialization (FMUs: instantiated, parameters set,
         initialization mode), t0 events apply, then one after the other in dependency order
-        each gets its inputs at t0 and starts (FMUs leave initialization mode), so a
-        direct-feedthrough output at t0 reflects its connected input."""
+        each gets its inputs at t0 (one gather, transforms included) and starts (FMUs leave
+        initialization mode), so a direct-feedthrough output at t0 reflects its connected input."""
         sysm = self.system
         tm = sysm.scenario.time
-        gather = {c.name: idx for c, idx in sysm.gathers}
+        gather = {g.component.name: g for g in sysm.gathers}
         for c in sysm.order:
             c.initialize(tm.start, tm.stop)
         for ev in sysm.events:
             if ev.tick == 0:
                 self._apply(ev)
         for c in sysm.order:  # initial outputs, sources before their targets
-            np.take(sysm.bus, gather[c.name], out=c.in_buf)
+            gather[c.name].fill(sysm.bus)  # the t0 gather, its transforms applied once
             c.start(tm.start)
         self._after_step(0, tm.start)
 

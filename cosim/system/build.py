@@ -12,7 +12,8 @@ The master then only moves numbers. The stages, in order:
 6. event plan -- events as typed actions at ticks (``events``);
 7. order -- the dependency order, algebraic loops refused (``order``);
 8. warnings -- what the run will say but not refuse;
-9. transforms -- unit conversion and factor/offset on the inputs (``transforms``).
+9. transforms -- unit conversion and factor/offset on the inputs, part of each component's
+   gather (``transforms``).
 """
 
 from __future__ import annotations
@@ -29,13 +30,14 @@ from cosim.system.factory import build_component
 from cosim.system.layout import lay_out_bus
 from cosim.system.order import dependency_order
 from cosim.system.records import Records, choose_records, list_signals, mark_read_outputs
-from cosim.system.transforms import install as install_transforms
-from cosim.system.wiring import bind_components
+from cosim.system.transforms import input_transforms
+from cosim.system.wiring import Gather, bind_components
 
 __all__ = [
     "Connection",
     "Endpoint",
     "Event",
+    "Gather",
     "PortNotFound",
     "SetValue",
     "System",
@@ -51,7 +53,7 @@ class System:
     order: list[Component]
     connections: list[Connection]
     bus: np.ndarray
-    gathers: list[tuple[Component, np.ndarray]]
+    gathers: list[Gather]  # per component, in ``components`` order
     record_names: list[str]
     record_index: np.ndarray
     record_units: dict[str, str]
@@ -69,6 +71,10 @@ class System:
 
     def component(self, name: str) -> Component:
         return next(c for c in self.components if c.name == name)
+
+    def gather_of(self, name: str) -> Gather:
+        """The gather (bus slots, transform) filling component ``name``'s input buffer."""
+        return next(g for g in self.gathers if g.component.name == name)
 
     def slot_name(self, slot: int) -> str:
         """The signal (component.port[i]) living in a bus slot, for error messages."""
@@ -118,7 +124,9 @@ def build_system(loaded: LoadedScenario, variant: str | None = None) -> System:
         not_carried=not_carried,
         warnings=build_warnings(records, not_carried),
     )
-    install_transforms(connections)
+    transforms = input_transforms(connections)
+    for g in gathers:
+        g.transform = transforms.get(g.component.name)
     return system
 
 

@@ -5,16 +5,18 @@ A connection ``{from: a.x, to: b.u, factor: 2.0, offset: 1.0}`` delivers
 ends declare units that differ (``unit_conversion: false`` turns that off; the conversion
 itself is :func:`cosim.units.unit_conversion`).
 
-Nothing changes on the common path: a connection without a transform stays a plain
-``np.take`` into the input buffer. For a component with transformed inputs, index, factor
-and offset arrays are precomputed at build time and applied to its input buffer after the
-take (``push_inputs`` and ``start`` are wrapped once, per component).
+A transform belongs to the gather that fills a component's input buffer from the bus
+(:class:`cosim.system.wiring.Gather`): whoever gathers (the master at t0, the algorithm
+every step) applies it exactly once, right after the take. Nothing changes on the common
+path: a connection without a transform stays a plain ``np.take`` into the input buffer; for
+a component with transformed inputs, index, factor and offset arrays are precomputed at
+build time and applied in one numpy expression. Components are not modified.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,10 +38,28 @@ def connection_transform(conn: Connection) -> tuple[float, float]:
     return F * f, F * o + O
 
 
-def install(connections: list[Connection]) -> None:
-    """Apply every non-identity transform to its target's input buffer after each gather
-    (the target then lists them in ``input_transforms``: (position, factor, offset))."""
-    per: dict[str, tuple[Any, list[tuple[int, float, float]]]] = {}
+@dataclass(frozen=True)
+class InputTransform:
+    """The transformed elements of one component's input buffer: ``buf[positions] =
+    buf[positions] * factor + offset`` after every gather."""
+
+    positions: np.ndarray  # intp, positions in the input buffer
+    factor: np.ndarray
+    offset: np.ndarray
+
+    def apply(self, buf: np.ndarray) -> None:
+        idx = self.positions
+        buf[idx] = buf[idx] * self.factor + self.offset
+
+    def items(self) -> list[tuple[int, float, float]]:
+        """(position, factor, offset) per transformed element, for messages and tests."""
+        return list(zip(self.positions.tolist(), self.factor.tolist(), self.offset.tolist()))
+
+
+def input_transforms(connections: list[Connection]) -> dict[str, InputTransform]:
+    """Component name -> the transform of its input buffer, for every component with a
+    non-identity transform on one of its connected inputs (ScenarioError on a non-Real target)."""
+    per: dict[str, list[tuple[int, float, float]]] = {}
     for conn in connections:
         f, o = connection_transform(conn)
         if f == 1.0 and o == 0.0:
@@ -53,27 +73,12 @@ def install(connections: list[Connection]) -> None:
         comp = conn.dst.component
         base = comp.in_offsets[conn.dst.port.name]
         for pos in conn.dst.offsets(base):
-            per.setdefault(comp.name, (comp, []))[1].append((pos, f, o))
-    for target, items in per.values():  # ``Any``: the component's methods are wrapped
-        idx = np.array([p for p, _, _ in items], dtype=np.intp)
-        fac = np.array([f for _, f, _ in items])
-        off = np.array([o for _, _, o in items])
-        _wrap(target, idx, fac, off)
-        target.input_transforms = list(zip(idx.tolist(), fac.tolist(), off.tolist()))
-
-
-def _wrap(comp: Any, idx: np.ndarray, fac: np.ndarray, off: np.ndarray) -> None:
-    """``push_inputs`` and ``start`` of ``comp`` wrapped: the transforms first."""
-    buf = comp.in_buf
-    push, start = comp.push_inputs, comp.start
-
-    def push_inputs():
-        buf[idx] = buf[idx] * fac + off
-        push()
-
-    def start_(t0):
-        buf[idx] = buf[idx] * fac + off
-        start(t0)
-
-    comp.push_inputs = push_inputs
-    comp.start = start_
+            per.setdefault(comp.name, []).append((pos, f, o))
+    return {
+        name: InputTransform(
+            np.array([p for p, _, _ in items], dtype=np.intp),
+            np.array([f for _, f, _ in items], dtype=np.float64),
+            np.array([o for _, _, o in items], dtype=np.float64),
+        )
+        for name, items in per.items()
+    }

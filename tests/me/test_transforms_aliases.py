@@ -61,7 +61,7 @@ def test_plain_connection_has_no_transform(tmp_path):
         ["src.y -> g.u"],
     )
     system = build_system(load_scenario(sc))
-    assert not hasattr(system.component("g"), "input_transforms")
+    assert system.gather_of("g").transform is None  # a plain take
     assert "push_inputs" not in vars(system.component("g"))
 
 
