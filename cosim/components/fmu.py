@@ -14,14 +14,12 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from cosim.components.embedded_python import forget_imports_from
 from cosim.components.fmu_base import CoSimulationAdapter, show_event_value
 from cosim.errors import FmuRefused
 from cosim.fmi.model import FmuModel
 from cosim.fmi.transfer import ObjectTransfer, Transfer, build_transfers
-from cosim.ports import FLOAT_BUS, WIDE_BUS, Port
+from cosim.ports import Port
 from cosim.runtime import breadcrumb as _bc
 from cosim.runtime.breadcrumb import CRUMB as _CRUMB
 
@@ -161,19 +159,6 @@ class FmuComponent(CoSimulationAdapter):
         port, values = self.fmu_ports.assign(name, value, self.where)
         self._set_port(port, values)
         show_event_value(self._const_slots, port.name, values)
-
-    def _target(self, port: Port, output: bool) -> np.ndarray:
-        """The buffer a port's elements live in: bus (outputs) or input buffer, of its bus."""
-        if port.bus == FLOAT_BUS:
-            buf = self.bus if output else self.in_buf
-        elif port.bus == WIDE_BUS:
-            buf = self.wide_bus if output else self.wide_in
-            if port.fmi_type == "UInt64" and buf is not None:
-                buf = buf.view(np.uint64)
-        else:
-            buf = self.object_bus if output else self.object_in
-        assert buf is not None  # bound before initialize
-        return buf
 
     def _prepare_transfers(self):
         """Batched transfers for what the scenario uses: connected inputs (``driven_inputs``) and

@@ -3,10 +3,11 @@
 ``FmuAdapter`` (every FMU adapter: co-simulation, Model Exchange, isolated) holds the model,
 the component's :class:`cosim.fmi.model.FmuPorts` (the same dicts as ``inputs``, ``outputs``,
 ``parameters``, so that port aliases renaming them in place rename both) and lays the ports
-out by FMI type. ``CoSimulationAdapter`` adds what the system builder asks of a
-co-simulation FMU, in process or isolated: the declared feedthrough, event value checks, the
-inputs' values before the run, the variables it does not carry and the bus slots that show
-an event's new input value.
+out by FMI type, finds the buffer of each port (float, wide or object bus), gives the
+inputs' values before the run and keeps the bus slots that show an event's new input value
+(every FMU sets an unconnected input once, when an event fires). ``CoSimulationAdapter`` adds
+what the system builder asks of a co-simulation FMU, in process or isolated: the declared
+feedthrough, event value checks and the variables it does not carry.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from cosim.components.base import TYPE_ORDER, Component
 from cosim.errors import ComponentError, ScenarioError
 from cosim.fmi.model import FmuModel, FmuPorts
 from cosim.fmi.status import FATAL, FmuLog
-from cosim.ports import Port
+from cosim.ports import FLOAT_BUS, WIDE_BUS, Port
 
 
 def show_event_value(const_slots: dict, port_name: str, values: list) -> None:
@@ -33,6 +34,7 @@ class FmuAdapter(Component):
 
     model: FmuModel
     fmu_ports: FmuPorts
+    sets_event_inputs = True  # an event sets an unconnected input once (never every step)
 
     def _use_model(self, model: FmuModel, where: str, ports: FmuPorts | None = None) -> None:
         """Take the model (and the ports another adapter already checked, if given)."""
@@ -46,6 +48,8 @@ class FmuAdapter(Component):
         self.log = self._flog.log
         self._t = 0.0  # the time of the call in progress, for messages
         self._state = "none"  # none | instantiated | initialization | step | stopped | failed | fatal
+        #: unconnected input -> (bus, slots) recording it; filled by the system builder
+        self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
 
     # -- status handling (cosim.fmi.status) -------------------------------------------------
     @property
@@ -78,12 +82,32 @@ class FmuAdapter(Component):
     def metadata(self) -> dict:
         return self.model.metadata(self.name)
 
+    def _target(self, port: Port, output: bool) -> np.ndarray:
+        """The buffer a port's elements live in: bus (outputs) or input buffer, of its bus."""
+        if port.bus == FLOAT_BUS:
+            buf = self.bus if output else self.in_buf
+        elif port.bus == WIDE_BUS:
+            buf = self.wide_bus if output else self.wide_in
+            if port.fmi_type == "UInt64" and buf is not None:
+                buf = buf.view(np.uint64)
+        else:
+            buf = self.object_bus if output else self.object_in
+        assert buf is not None  # bound before initialize
+        return buf
+
+    def initial_value(self, name: str) -> list:
+        """The value an input holds before the run: its ``parameters:`` value, else its start."""
+        return self.fmu_ports.initial_value(name)
+
+    def show_event_inputs(self, port: Port, target: np.ndarray, slots: list[int]) -> None:
+        """An event that sets unconnected input ``port`` also writes ``slots`` of ``target``."""
+        self._const_slots[port.name] = (target, slots)
+
 
 class CoSimulationAdapter(FmuAdapter):
     """A co-simulation FMU as the system builder sees it (in process or isolated)."""
 
     kind = "fmu"
-    sets_event_inputs = True  # an event sets an unconnected input once (never every step)
 
     def _use_model(self, model: FmuModel, where: str, ports: FmuPorts | None = None) -> None:
         super()._use_model(model, where, ports)
@@ -91,8 +115,6 @@ class CoSimulationAdapter(FmuAdapter):
         self.not_carried = fp.not_carried
         self.not_carried_by_name = fp.not_carried_by_name
         self.direct_feedthrough = any(deps for deps, _ in fp.dependencies.values())
-        #: unconnected input -> (bus, slots) recording it; filled by the system builder
-        self._const_slots: dict[str, tuple[np.ndarray, list[int]]] = {}
 
     def feedthrough(self) -> dict[str, tuple[set[str], bool]]:
         """From the model description's ModelStructure (an output it omits may depend on all)."""
@@ -109,11 +131,3 @@ class CoSimulationAdapter(FmuAdapter):
         port = self._settable.get(name)
         kind = f" ({port.dtype})" if port is not None else ""
         self.fmu_ports.resolve(name, value, where, label=f"event target '{self.name}.{name}'{kind}")
-
-    def initial_value(self, name: str) -> list:
-        """The value an input holds before the run: its ``parameters:`` value, else its start."""
-        return self.fmu_ports.initial_value(name)
-
-    def show_event_inputs(self, port: Port, target: np.ndarray, slots: list[int]) -> None:
-        """An event that sets unconnected input ``port`` also writes ``slots`` of ``target``."""
-        self._const_slots[port.name] = (target, slots)

@@ -1,14 +1,17 @@
 """Model Exchange FMU component (FMI 2.0 and 3.0): the master integrates the FMU itself.
 
 Same Component interface as :class:`cosim.components.fmu.FmuComponent` (ports from the
-model description, batched raw get/set calls on preallocated buffers), plus its own ODE
-solver (:mod:`cosim.components.solvers`: CVode by default, RK4 or Euler for deterministic runs).
+model description, batched raw get/set calls on preallocated buffers, every variable type on
+its bus: Real/Integer/Boolean on the float bus, Int64/UInt64 on the wide bus, String/Binary on
+the object bus; the connected inputs are set, an unconnected one only by its start or
+``parameters:`` value and by events, as for co-simulation), plus its own ODE solver
+(:mod:`cosim.components.solvers`: CVode by default, RK4 or Euler for deterministic runs).
 
 Inside ``do_step(t, dt)``, as FMI 2.0 (sec. 3.1) and 3.0 (sec. 3.1) specify for an importer:
 
 * the inputs, held over the step, were set by ``push_inputs``; when they changed the solver
-  restarts at ``t`` (the right-hand side jumped). Changed Integer/Boolean inputs are set in
-  event mode, followed by event iteration;
+  restarts at ``t`` (the right-hand side jumped). Changed inputs other than Real (Integer,
+  Boolean, String, ...) are set in event mode, followed by event iteration;
 * the solver integrates towards ``min(t + dt, nextEventTime)``, stopping early at a state
   event (an event indicator changing sign; CVode root finding or bisection);
 * after every solver return: ``completedIntegratorStep`` (when the FMU needs it), and on a
@@ -26,13 +29,13 @@ from pathlib import Path
 from typing import Any
 
 from cosim.components.base import Component
-from cosim.components.fmu_base import FmuAdapter
+from cosim.components.fmu_base import FmuAdapter, show_event_value
 from cosim.components.solvers import SOLVERS, OdeCalls, SolverError, make_solver
 from cosim.errors import ComponentError, ScenarioError
 from cosim.fmi.description import describe_me_fmu, peek_description
 from cosim.fmi.model import FmuModel
-from cosim.fmi.transfer import Transfer, build_transfers
-from cosim.ports import REAL
+from cosim.fmi.transfer import ObjectTransfer, Transfer, build_transfers
+from cosim.ports import FLOAT_BUS, REAL
 
 __all__ = ["FmuMEComponent", "describe_me_fmu", "wants_model_exchange"]
 
@@ -63,7 +66,7 @@ def wants_model_exchange(path: Path, interface: str | None, where: str) -> bool:
 class FmuMEComponent(FmuAdapter):
     """A Model Exchange FMU instance, integrated by its own solver within each step."""
 
-    kind = "fmu-me"  # not "fmu": inputs set by events travel on the bus, as for blocks
+    kind = "fmu-me"
     #: as for a Python block without ``direct_feedthrough``: no output is taken to depend on
     #: an input within a step (the inputs are held over the step the solver integrates)
     feedthrough = Component.feedthrough
@@ -154,26 +157,28 @@ class FmuMEComponent(FmuAdapter):
 
     def _prepare(self, t0: float) -> None:
         """Raw function pointers, transfers, the solver."""
-        bus, in_buf = self.bus, self.in_buf
-        assert bus is not None and in_buf is not None  # bound before start
+        assert self.bus is not None and self.in_buf is not None  # bound before start
         calls, f = self.calls, self.fmu._functions
         inst = self._inst = self.fmu.component
-        self._pulls = [
-            t
-            for t in build_transfers(
-                calls, f, inst, "Get", self.output_layout(), self.out_offsets, lambda p: bus
-            )
-            if isinstance(t, Transfer)
-        ]
-        self._pushes = [
-            t
-            for t in build_transfers(
-                calls, f, inst, "Set", self.input_layout(), self.in_offsets, lambda p: in_buf
-            )
-            if isinstance(t, Transfer)
-        ]
-        self._last_in: bytes | None = None
-        self._discrete_inputs = any(q.dtype != REAL for q in self.inputs.values())
+        driven = self.driven_inputs
+        self._pulls: list[Transfer | ObjectTransfer] = build_transfers(
+            calls, f, inst, "Get", self.output_layout(), self.out_offsets, lambda p: self._target(p, True)
+        )
+        self._pushes: list[Transfer | ObjectTransfer] = build_transfers(
+            calls,
+            f,
+            inst,
+            "Set",
+            self.input_layout(),
+            self.in_offsets,
+            lambda p: self._target(p, False),
+            lambda p, els: driven is None or any(e in driven.get(p.name, ()) for e in els),
+        )
+        pushed = {p.name for p in self.inputs.values() if driven is None or p.name in driven}
+        # wide / object inputs are gathered from their buses only when one of them is set
+        self._side_in = any(self.inputs[n].bus != FLOAT_BUS for n in pushed)
+        self._last_in: object = None
+        self._discrete_inputs = any(self.inputs[n].dtype != REAL for n in pushed)
         self._inputs_changed = False
         p = calls.prefix
         self._completed = (
@@ -199,11 +204,21 @@ class FmuMEComponent(FmuAdapter):
             raise self._error(f"solver setup failed: {exc}", t0) from None
         self._input_sets = 0
 
+    def _input_snapshot(self) -> object:
+        """The values of every input buffer, to compare with the last set (cheaper than
+        array_equal for a few values); the side buffers only when a side input is set."""
+        assert self.in_buf is not None  # bound before start
+        if not self._side_in:
+            return self.in_buf.tobytes()
+        self.gather_side_inputs()
+        wide = self.wide_in.tobytes() if self.wide_in is not None else b""
+        objects = tuple(self.object_in) if self.object_in is not None else ()
+        return self.in_buf.tobytes(), wide, objects
+
     def push_inputs(self) -> None:
         if not self._pushes:
             return
-        assert self.in_buf is not None  # bound before start
-        snapshot = self.in_buf.tobytes()  # cheaper than array_equal for a few values
+        snapshot = self._input_snapshot()
         if snapshot == self._last_in:
             return
         self._last_in = snapshot
@@ -290,6 +305,7 @@ class FmuMEComponent(FmuAdapter):
         self._event_iteration(self._t)
         self._guard("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
         self.solver.reset(self.solver.t)
+        show_event_value(self._const_slots, port.name, values)  # an unconnected input: recorded
 
     def terminate(self) -> None:
         """Terminate and free the instance as far as its state allows: never call an FMU that

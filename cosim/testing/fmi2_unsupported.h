@@ -2,6 +2,7 @@
  * do not provide: each logs "<function> is not supported by this FMU" and returns fmi2Error.
  * Included once by each FMU's source, after it defines
  *     static fmi2Status unsupported(fmi2Component c, const char *fn);
+ * and, if it implements Model Exchange itself, FMU_HAS_MODEL_EXCHANGE.
  */
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
@@ -12,6 +13,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     return unsupported(c, "fmi2GetDirectionalDerivative");
 }
 
+#ifndef FMU_HAS_MODEL_EXCHANGE /* an FMU with Model Exchange defines these itself */
 fmi2Status fmi2EnterEventMode(fmi2Component c) { return unsupported(c, "fmi2EnterEventMode"); }
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e) { (void)e; return unsupported(c, "fmi2NewDiscreteStates"); }
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return unsupported(c, "fmi2EnterContinuousTimeMode"); }
@@ -26,6 +28,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real d[], size_t nx) { (void)
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real e[], size_t ni) { (void)e; (void)ni; return unsupported(c, "fmi2GetEventIndicators"); }
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) { (void)x; (void)nx; return unsupported(c, "fmi2GetContinuousStates"); }
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) { (void)x; (void)nx; return unsupported(c, "fmi2GetNominalsOfContinuousStates"); }
+#endif
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])

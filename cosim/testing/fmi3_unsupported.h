@@ -2,9 +2,12 @@
  * do not provide: each logs "<function> is not supported by this FMU" and returns fmi3Error.
  * Included once by each FMU's source, after it defines
  *     static fmi3Status unsupported(fmi3Instance instance, const char *fn);
+ * and, if it implements Model Exchange itself, FMU_HAS_MODEL_EXCHANGE.
  */
 
+#ifndef FMU_HAS_MODEL_EXCHANGE
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { return unsupported(instance, "fmi3EnterEventMode"); }
+#endif
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference, size_t *nDependencies)
 {
     (void)valueReference; (void)nDependencies;
@@ -94,6 +97,7 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { return unsupported(instance, "fmi3EvaluateDiscreteStates"); }
 
+#ifndef FMU_HAS_MODEL_EXCHANGE /* an FMU with Model Exchange defines these itself */
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminateSimulation,
                                     fmi3Boolean *nominalsOfContinuousStatesChanged, fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime)
@@ -128,6 +132,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n)
 { (void)n; return unsupported(instance, "fmi3GetNumberOfEventIndicators"); }
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n)
 { (void)n; return unsupported(instance, "fmi3GetNumberOfContinuousStates"); }
+#endif
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                                     const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues)

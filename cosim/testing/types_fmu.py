@@ -1,5 +1,8 @@
 """Build the C "all types" test FMUs (FMI 2.0 ``AllTypes`` and FMI 3.0 ``AllTypes3``) at test time.
 
+Both offer Co-Simulation and Model Exchange (no continuous state, no event indicator: under
+Model Exchange k stays 0 and every output echoes its source as it reads now).
+
 A reference-style feedthrough: every input type is echoed to an output, computed when read
 from the current input and the number k of completed ``doStep`` calls (see
 ``cosim/testing/types/types_core.h``): numbers ``in + k`` (wrapping like the C type),
@@ -20,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .cfmu import compile_library, pack_fmu
+from .cfmu import STUBS, compile_library, pack_fmu
 
 TYPES_DIR = Path(__file__).parent / "types"
 
@@ -221,6 +224,7 @@ def _model_description(fmi_version: int) -> bytes:
             "variableNamingConvention": "structured",
         },
     )
+    ET.SubElement(root, "ModelExchange", {"modelIdentifier": spec.model_identifier})
     ET.SubElement(
         root,
         "CoSimulation",
@@ -321,7 +325,7 @@ def build_types_fmu(fmi_version: int, out_dir) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / f"{spec.model_identifier}.fmu"
-    sources = [TYPES_DIR / spec.source, TYPES_DIR / "types_core.h", Path(__file__)]
+    sources = [TYPES_DIR / spec.source, TYPES_DIR / "types_core.h", STUBS[fmi_version], Path(__file__)]
     if fmu.exists() and fmu.stat().st_mtime > max(s.stat().st_mtime for s in sources):
         return fmu
     define = "TYPES_TOKEN" if fmi_version == 3 else "TYPES_GUID"

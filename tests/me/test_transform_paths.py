@@ -182,3 +182,27 @@ def test_transform_is_part_of_the_gather(tmp_path, types2):
     tr = system.gather_of("f").transform
     assert tr is not None and tr.items() == [(f.in_offsets["Real_in"], 10.0, 1.0)]
     assert system.gather_of("c").transform is None
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_factor_offset_into_a_model_exchange_fmu(tmp_path, types2, algorithm):
+    """The same FMU through Model Exchange (it never steps: Real_out = the input it holds). The
+    t0 gather's transformed value is what it integrates over the first step, and so on; its row
+    at t0 is its initialization output (start values: Model Exchange leaves initialization
+    before the inputs are gathered)."""
+    (tmp_path / "ramp.py").write_text(RAMP_BLOCK)
+    res = _run(
+        tmp_path,
+        {
+            "algorithm": algorithm,
+            "components": {
+                "r": {"python": "ramp.py:Ramp"},
+                "f": {"fmu": str(types2), "interface": "model-exchange"},
+            },
+            "connections": [{"from": "r.y", "to": "f.Real_in", "factor": 10.0, "offset": 1.0}],
+            "record": ["f.Real_out"],
+        },
+    )
+    given = 10 * RAMP + 1
+    assert res["f.Real_out"][0] == 1.5
+    np.testing.assert_allclose(res["f.Real_out"][1:], given[:-1] if algorithm == "jacobi" else given[1:])

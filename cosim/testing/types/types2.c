@@ -1,7 +1,9 @@
 /*
- * FMI 2.0 Co-Simulation wrapper around types_core.h ("AllTypes"): Real, Integer, Boolean,
- * String and Enumeration inputs echoed to outputs, array-style scalars x[1]..x[3], a guarded
- * input (any fmi2SetReal on it returns fmi2Fatal). TYPES_GUID comes from the build script.
+ * FMI 2.0 Co-Simulation and Model Exchange wrapper around types_core.h ("AllTypes"): Real,
+ * Integer, Boolean, String and Enumeration inputs echoed to outputs, array-style scalars
+ * x[1]..x[3], a guarded input (any fmi2SetReal on it returns fmi2Fatal). Model Exchange: no
+ * continuous state, no event indicator, no doStep (k stays 0: the outputs echo the inputs).
+ * TYPES_GUID comes from the build script.
  */
 #include <stdarg.h>
 #include <stdio.h>
@@ -45,6 +47,7 @@ static fmi2Status unsupported(fmi2Component c, const char *fn)
     return fmi2Error;
 }
 
+#define FMU_HAS_MODEL_EXCHANGE
 #include "fmi2_unsupported.h"
 
 static int type_ok(int have, int want) { return have == want || (want == T_I32 && have == T_ENUM); }
@@ -143,7 +146,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 {
     Instance *inst;
     (void)fmuResourceLocation; (void)visible;
-    if (fmuType != fmi2CoSimulation) return NULL;
+    if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) return NULL;
     if (!fmuGUID || strcmp(fmuGUID, TYPES_GUID) != 0) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
@@ -221,3 +224,27 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 { (void)c; (void)s; (void)value; return fmi2Discard; }
+
+/* ---- Model Exchange (no states, no event indicators) -------------------- */
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e)
+{
+    (void)c;
+    memset(e, 0, sizeof *e);
+    return fmi2OK;
+}
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet, fmi2Boolean *enterEventMode, fmi2Boolean *terminate)
+{
+    (void)c; (void)noSet;
+    *enterEventMode = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Instance *)c)->m.time = t; return fmi2OK; }
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) { (void)c; (void)x; (void)nx; return fmi2OK; }
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real d[], size_t nx) { (void)c; (void)d; (void)nx; return fmi2OK; }
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real e[], size_t ni) { (void)c; (void)e; (void)ni; return fmi2OK; }
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) { (void)c; (void)x; (void)nx; return fmi2OK; }
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) { (void)c; (void)x; (void)nx; return fmi2OK; }

@@ -1,6 +1,7 @@
 /*
- * FMI 3.0 Co-Simulation wrapper around types_core.h ("AllTypes3"): every FMI 3 variable type,
- * arrays with fixed dimensions and one sized by a structural parameter, a guarded input.
+ * FMI 3.0 Co-Simulation and Model Exchange wrapper around types_core.h ("AllTypes3"): every
+ * FMI 3 variable type, arrays with fixed dimensions and one sized by a structural parameter, a
+ * guarded input. Model Exchange: no continuous state, no event indicator (k stays 0).
  * Every function declared in fmi3Functions.h is exported; unsupported ones log and return
  * fmi3Error. TYPES_TOKEN comes from the build script.
  */
@@ -46,6 +47,7 @@ static fmi3Status unsupported(fmi3Instance instance, const char *fn)
     return fmi3Error;
 }
 
+#define FMU_HAS_MODEL_EXCHANGE
 #include "fmi3_unsupported.h"
 
 static int type_ok(int have, int want)
@@ -235,30 +237,12 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
-fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-                                          fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
-                                          fmi3LogMessageCallback logMessage)
-{
-    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
-    if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", "only Co-Simulation is supported");
-    return NULL;
-}
-
-fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-                                         fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
-                                         fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
-                                         size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
-                                         fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
+static Instance *new_instance(fmi3String instantiationToken, fmi3Boolean loggingOn,
+                              fmi3InstanceEnvironment instanceEnvironment, fmi3LogMessageCallback logMessage)
 {
     Instance *inst;
-    (void)instanceName; (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
-    (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
     if (!instantiationToken || strcmp(instantiationToken, TYPES_TOKEN) != 0) {
         if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", "instantiationToken mismatch: expected " TYPES_TOKEN);
-        return NULL;
-    }
-    if (eventModeUsed) {
-        if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", "event mode is not supported (hasEventMode=false)");
         return NULL;
     }
     inst = calloc(1, sizeof *inst);
@@ -268,6 +252,29 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     inst->logging_on = loggingOn ? 1 : 0;
     model_reset(&inst->m);
     return inst;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+                                          fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage)
+{
+    (void)instanceName; (void)resourcePath; (void)visible;
+    return new_instance(instantiationToken, loggingOn, instanceEnvironment, logMessage);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+                                         fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+                                         fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    (void)instanceName; (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
+    if (eventModeUsed) {
+        if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", "event mode is not supported (hasEventMode=false)");
+        return NULL;
+    }
+    return new_instance(instantiationToken, loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
@@ -329,3 +336,47 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     return fmi3OK;
 }
 
+
+/* ---- Model Exchange (no states, no event indicators) -------------------- */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { (void)instance; return fmi3OK; }
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsOfContinuousStatesChanged, fmi3Boolean *valuesOfContinuousStatesChanged,
+                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime)
+{
+    (void)instance;
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = fmi3False;
+    *nextEventTime = 0.0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { (void)instance; return fmi3OK; }
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
+{
+    (void)instance; (void)noSetFMUStatePriorToCurrentPoint;
+    *enterEventMode = fmi3False;
+    *terminateSimulation = fmi3False;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) { ((Instance *)instance)->m.time = time; return fmi3OK; }
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n)
+{ (void)instance; (void)x; (void)n; return fmi3OK; }
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 d[], size_t n)
+{ (void)instance; (void)d; (void)n; return fmi3OK; }
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 e[], size_t n)
+{ (void)instance; (void)e; (void)n; return fmi3OK; }
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n)
+{ (void)instance; (void)x; (void)n; return fmi3OK; }
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n)
+{ (void)instance; (void)x; (void)n; return fmi3OK; }
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { (void)instance; *n = 0; return fmi3OK; }
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) { (void)instance; *n = 0; return fmi3OK; }
