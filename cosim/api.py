@@ -14,7 +14,8 @@ from cosim.errors import ScenarioError
 from cosim.execution.master import Master
 from cosim.execution.observers import Observer, Outcome
 from cosim.fmi.description import read_description
-from cosim.results.outdir import REPORT_BYTES, check_output_folder, results_bytes
+from cosim.results.export import parse_formats
+from cosim.results.outdir import REPORT_BYTES, check_not_special, check_output_folder, results_bytes
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
 from cosim.scenario.loader import load_scenario
@@ -82,12 +83,15 @@ def run_variant(
     progress: bool = True,
     system: System | None = None,
     observers: Iterable[Observer] = (),
+    formats: list[str] | None = None,
 ) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
     it to check the scenario; otherwise it is built here. ``observers`` are called by the
     master besides the recorder, the progress bar and the run's files (see ``cosim.execution.observers``).
+    ``formats`` (``csv``, ``parquet``, ``mat``) are written besides the results store
+    (``signals.rows``); None: ``signals.csv`` when it would be under 100 MB.
     """
     name = variant or "base"
     sc = loaded.get(variant)
@@ -95,7 +99,7 @@ def run_variant(
     if system is None:
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
-    files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely)
+    files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely, formats)
     master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
     results = files.results
@@ -143,6 +147,7 @@ def run_scenario(
     overrides: dict | None = None,
     observers: Iterable[Observer] = (),
     isolation: str | None = None,
+    formats: str | list[str] | None = None,
 ) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
@@ -155,6 +160,8 @@ def run_scenario(
     elsewhere than the working directory). ``isolation`` ("none", "auto", "process") applies to
     the FMUs whose entry has no ``isolation:`` (like ``cosim run --isolate`` for "process"): in
     this interpreter there is no supervisor, so a native FMU that crashes in process ends it.
+    ``formats`` (``"csv,parquet,mat"`` or a list; ``"none"``: the store only) are the files
+    written besides the results store; default: ``signals.csv`` when under 100 MB.
     """
     if isinstance(path, LoadedScenario):
         loaded = path
@@ -162,26 +169,41 @@ def run_scenario(
         loaded = load_scenario(path)  # relative paths in it: against the working directory
     elif is_fmu_file(path):
         return run_fmu(
-            path, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+            path,
+            out=out,
+            progress=progress,
+            report=report,
+            overrides=overrides,
+            isolation=isolation,
+            formats=formats,
         )
     else:
         loaded = load_scenario(path)
     if overrides:
         loaded = loaded.with_overrides(overrides)
     out = Path(out) if out is not None else default_out(loaded)
+    chosen = parse_formats(formats)
     names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
 
+    check_not_special(out)  # before the disk space of --out is asked
     with isolation_default(isolation):
-        systems = build_systems(loaded, names)  # fail on bad input before anything runs
+        systems = build_systems(loaded, names, out)  # fail on bad input before anything runs
     check_output_folder(
         out,
         [v or "base" for v in names],
-        need_bytes=sum(results_bytes(s.n_steps, len(s.record_names)) for s in systems.values())
+        need_bytes=sum(
+            results_bytes(s.n_steps, len(s.record_names), None if chosen is None else "csv" in chosen)
+            for s in systems.values()
+        )
         + (REPORT_BYTES if report else 0),
     )
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v], observers=observers))
+        runs.append(
+            run_variant(
+                loaded, v, out, progress=progress, system=systems[v], observers=observers, formats=chosen
+            )
+        )
         if runs[-1].outcome.status == "interrupted":
             break
     if report:
@@ -189,7 +211,7 @@ def run_scenario(
     return runs
 
 
-def build_systems(loaded: LoadedScenario, variants: list) -> dict:
+def build_systems(loaded: LoadedScenario, variants: list, out: Path | None = None) -> dict:
     """Build (without running) each variant's system -- wiring, types, ports, events, records --
     and load its metrics hook, so every input error shows before anything runs."""
     systems = {}
@@ -198,7 +220,7 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
         if sc.metrics:
             _load_metrics_function(sc.metrics, loaded)
         systems[v] = build_system(loaded, v)
-        check_system_memory(systems[v], where=str(loaded.path))
+        check_system_memory(systems[v], where=str(loaded.path), folder=out)
     return systems
 
 
@@ -330,6 +352,7 @@ def run_fmu(
     report: bool = True,
     overrides: dict | None = None,
     isolation: str | None = None,
+    formats: str | list[str] | None = None,
 ) -> list[RunResult]:
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
@@ -339,5 +362,11 @@ def run_fmu(
     out = Path(out) if out is not None else Path("results") / _identifier(md.modelName)
     scenario = fmu_scenario(fmu, out, start, stop, step)
     return run_scenario(
-        scenario, out=out, progress=progress, report=report, overrides=overrides, isolation=isolation
+        scenario,
+        out=out,
+        progress=progress,
+        report=report,
+        overrides=overrides,
+        isolation=isolation,
+        formats=formats,
     )

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import os
 import re
+import shutil
+from pathlib import Path
 
 import numpy as np
 
@@ -167,19 +169,45 @@ def size_text(n: float) -> str:
     return f"{int(n)} bytes"
 
 
+#: the recorder keeps one segment of rows in memory; the run's rows go to the store's file
+#: (``cosim.results.rows``), checked against the free disk space instead
+RECORDING_WINDOW_BYTES = 4 * 2**20
+
+
 def recording_bytes(n_steps: int, n_signals: int) -> int:
-    """The recorder's preallocated rows: (steps + 1) x (signals x 8 bytes + an 8-byte tick)."""
+    """The recorded rows: (steps + 1) x (signals x 8 bytes + an 8-byte time)."""
     return (n_steps + 1) * (n_signals + 1) * 8
 
 
-def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0, where: str | None = None) -> None:
-    """Refuse a run whose recording (plus a copy to write it out) would not fit in memory.
+def _free_disk(folder) -> tuple[int, str] | None:
+    p = Path(os.path.abspath(folder or "."))
+    while not p.exists() and p.parent != p:
+        p = p.parent
+    try:
+        return shutil.disk_usage(p).free, str(p)
+    except OSError:
+        return None
 
-    The budget is half the available memory (``COSIM_MEMORY_LIMIT``, e.g. ``8G``, replaces it):
-    the recorder's array is allocated up front and writing ``signals.csv`` needs about as much
-    again.
+
+def check_recording_memory(
+    n_steps: int, n_signals: int, bus_size: int = 0, where: str | None = None, folder=None
+) -> None:
+    """Refuse a run whose recording cannot be kept: its rows (8 bytes per value) larger than the
+    free disk space where they go (``folder``, default the working folder), or its recording
+    window and bus larger than the memory budget: half the available memory
+    (``COSIM_MEMORY_LIMIT``, e.g. ``8G``, replaces it). Memory does not grow with the run's
+    length: rows are gathered into one segment at a time (about 4 MB) of the results store.
     """
-    need = recording_bytes(n_steps, n_signals) + bus_size * 8
+    rows = recording_bytes(n_steps, n_signals)
+    disk = _free_disk(folder)
+    if disk is not None and rows > disk[0]:
+        raise ScenarioError(
+            f"recording {n_signals} signal(s) at {n_steps + 1:,} communication points needs "
+            f"{size_text(rows)}; record fewer signals with 'record: [...]', use a larger 'step' "
+            f"or a shorter run: only {size_text(disk[0])} is free on the disk of {disk[1]}",
+            where=where,
+        )
+    need = min(rows, RECORDING_WINDOW_BYTES) + bus_size * 8
     limit = _limit_from_env()
     if limit is None:
         avail = available_memory()
@@ -191,15 +219,15 @@ def check_recording_memory(n_steps: int, n_signals: int, bus_size: int = 0, wher
         budget = f"the COSIM_MEMORY_LIMIT of {size_text(limit)}"
     if need > limit:
         raise ScenarioError(
-            f"recording {n_signals} signal(s) at {n_steps + 1:,} communication points needs "
-            f"{size_text(need)} of memory (8 bytes per value), more than {budget}; record fewer "
-            "signals with 'record: [...]', use a larger 'step', or a shorter run",
+            f"recording {n_signals} signal(s) needs {size_text(need)} of memory (a window of "
+            f"rows and the bus), more than {budget}; record fewer signals with 'record: [...]'",
             where=where,
         )
 
 
-def check_system_memory(system, where: str | None = None) -> None:
-    """``check_recording_memory`` for a built system (before its Master allocates the recorder)."""
+def check_system_memory(system, where: str | None = None, folder=None) -> None:
+    """``check_recording_memory`` for a built system (before it runs); ``folder``: where its
+    results go."""
     check_recording_memory(
-        int(system.n_steps), len(system.record_names), int(np.size(system.bus)), where=where
+        int(system.n_steps), len(system.record_names), int(np.size(system.bus)), where=where, folder=folder
     )

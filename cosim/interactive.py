@@ -103,9 +103,8 @@ class Simulation:
     @property
     def results(self) -> Results:
         """Every row recorded so far (the scenario's ``record:`` selection)."""
-        tm = self.system.scenario.time
-        ticks, data = self.master.recorder.filled()
-        return Results(tm.start + ticks * tm.step, self.system.record_names, data.copy())
+        times, data = self.master.recorder.filled()
+        return Results(times, self.system.record_names, data)
 
     # -- ending ----------------------------------------------------------------------------
     def close(self) -> Outcome:

@@ -24,6 +24,7 @@ from cosim.fmi import cache as fmu_cache
 from cosim.fmi.description import describe_fmu, peek_description
 from cosim.report import write_index, write_report
 from cosim.report.status import BAD, OK, classify_results
+from cosim.results.export import export_results
 from cosim.results.outdir import write_error_message
 from cosim.runtime import signals, watchdog
 from cosim.scenario.loader import load_scenario
@@ -42,6 +43,7 @@ EPILOG = """examples:
   cosim build-fmus                                     (re)build the registered FMUs into fmus/
   cosim build-fmus --list                              which builders there are, what each writes
   cosim report results/door_opening                    regenerate the HTML report of a results folder
+  cosim export results/door_opening --to mat           every variant's signals as signals.mat
   cosim sweep examples/sweeps/NAME.yaml --workers 2     a parameter sweep / Monte Carlo study
 """
 
@@ -66,6 +68,7 @@ def _cmd_run(args) -> int:
             progress=not args.no_progress,
             report=not args.no_report,
             overrides=overrides or None,
+            formats=getattr(args, "format", None),
         )
     else:
         for key, value in (("stop", getattr(args, "stop", None)), ("step", getattr(args, "step", None))):
@@ -78,6 +81,7 @@ def _cmd_run(args) -> int:
             progress=not args.no_progress,
             report=not args.no_report,
             overrides=overrides or None,
+            formats=getattr(args, "format", None),
         )
 
     code = 0
@@ -194,6 +198,34 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    """``cosim export RESULTS --to FORMAT``: a run's store as CSV, Parquet or MAT."""
+    written = export_results(Path(args.results), args.to, out=args.out, signals=args.signals)
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _add_export_parser(sub) -> None:
+    e = sub.add_parser(
+        "export",
+        help="write a run's results (a variant folder, or every variant of a results folder) as "
+        "CSV, Parquet or MAT",
+    )
+    e.add_argument(
+        "results", help="a variant folder (<out>/<variant>/) or a results folder written by 'cosim run'"
+    )
+    e.add_argument("--to", required=True, choices=["csv", "parquet", "mat"], help="the format to write")
+    e.add_argument("--out", help="folder to write into (default: beside the store, in each variant folder)")
+    e.add_argument(
+        "--signals",
+        action="append",
+        metavar="GLOB",
+        help="only the signals matching this glob, e.g. 'plant.*' (repeatable, or comma-separated)",
+    )
+    e.set_defaults(func=_cmd_export)
+
+
 def _cmd_sweep(args) -> int:
 
     return run_sweep_command(args)
@@ -256,6 +288,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="wall-clock limit of each run (a clean failure, samples kept)",
     )
+    r.add_argument(
+        "--format",
+        metavar="LIST",
+        help="files written besides the results store (signals.rows): csv, parquet, mat, comma-"
+        "separated, or none (default: signals.csv when it would be under 100 MB)",
+    )
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario file (or an FMU) and its wiring without running it")
@@ -287,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("results", help="results folder written by 'cosim run'")
     rp.add_argument("--index", metavar="DIR", help="also rewrite DIR/index.html (e.g. reports)")
     rp.set_defaults(func=_cmd_report)
+
+    _add_export_parser(sub)
 
     s = sub.add_parser("sweep", help="parameter sweep / Monte Carlo study, local or on Dask")
     s.add_argument("sweep", help="sweep YAML file")

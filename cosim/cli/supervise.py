@@ -9,8 +9,9 @@ arguments, and waits for it:
   file-backed shared-memory block (``cosim.runtime.breadcrumb``) and streams its results to disk
   (``cosim.results.run_files``). When the child dies without saying it finished normally, the parent
   reads the breadcrumb, marks the variant's ``run.json`` as failed with a message naming the
-  component, the FMI call, the time and the signal or exit code, writes the report from what
-  was flushed, runs the variants that were still to come (each in a fresh child) and exits 1.
+  component, the FMI call, the time and the signal or exit code, completes ``signals.csv``
+  (and any ``--format``) from the results store, which holds every row up to the crash,
+  writes the report, runs the variants that were still to come (each in a fresh child) and exits 1.
 * SIGINT, SIGTERM and SIGHUP are forwarded to the child once (it ends the run as
   ``interrupted``, keeping the samples). If the child has not ended ``GRACE_S`` seconds later
   (hung in native code: a Python handler cannot run), it is killed and the run is recorded as
@@ -36,6 +37,9 @@ import time
 from pathlib import Path
 
 from cosim.api import write_report_safely
+from cosim.errors import CosimError
+from cosim.results.export import complete_exports
+from cosim.results.rows import last_row_time
 from cosim.results.store import write_json
 from cosim.runtime import breadcrumb
 from cosim.scenario.loader import load_scenario
@@ -113,7 +117,9 @@ def _mark(folder: Path, status: str, reason: str, where: str | None) -> dict | N
         meta = {"variant": folder.name}
     if meta.get("status") not in (None, "running"):
         return None
-    stopped = _last_time(folder / "signals.csv")
+    stopped = last_row_time(folder)
+    if stopped is None:
+        stopped = _last_time(folder / "signals.csv")
     tm = meta.get("time") or {}
     meta.update(
         status=status,
@@ -128,10 +134,17 @@ def _mark(folder: Path, status: str, reason: str, where: str | None) -> dict | N
         tmp = folder / ".run.json.tmp"
         write_json(tmp, meta)
         os.replace(tmp, path)
-        with (folder / "run.log").open("a", encoding="utf-8") as log:
+        fd = os.open(
+            folder / "run.log", os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+        )
+        with os.fdopen(fd, "a", encoding="utf-8") as log:
             log.write(f"ERROR cosim: {reason}\n")
     except OSError:
         pass
+    try:  # signals.csv (and any --format) complete from the store: every row up to the crash
+        complete_exports(folder)
+    except (OSError, CosimError) as exc:
+        print(f"warning: could not complete the exports of {folder}: {exc}", file=sys.stderr)
     return meta
 
 
@@ -192,9 +205,9 @@ def run_supervised(argv: list[str]) -> int:
             how = breadcrumb.signal_name(rc)
             what = f"the run's process ended abruptly ({how})"
             if where:
-                detail = f"{where}: crashed in {call} at t={t:g} ({how}); results up to the last flush kept"
+                detail = f"{where}: crashed in {call} at t={t:g} ({how}); every row up to the crash kept"
             else:
-                detail = f"{what} before any FMI call; results up to the last flush kept"
+                detail = f"{what} before any FMI call; every row up to the crash kept"
             if folder:
                 meta = _mark(Path(folder), "failed", detail, where)
                 stopped = (meta or {}).get("stopped_at")
@@ -261,7 +274,7 @@ def _run_child(argv: list[str], tmp: Path, forward: _Forward) -> tuple[int, dict
             _mark(Path(folder), "interrupted", reason, where)
             print(
                 f"{info.get('variant', '?')}: INTERRUPTED: {reason}\n  results up to the last "
-                f"flush written to {folder}",
+                f"step written to {folder}",
                 file=sys.stderr,
             )
     return rc, info

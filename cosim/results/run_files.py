@@ -1,23 +1,31 @@
-"""The files of one variant's run, written by an observer: ``run.log``, ``run.json``, ``signals.csv``.
+"""The files of one variant's run, written by an observer: ``run.log``, ``run.json``, the store
+(``signals.rows`` + ``signals.heap``) and ``signals.csv``.
 
 The files reach the disk *during* the run, so a run that is killed (SIGKILL, a segfault,
-``exit()`` in native code) leaves everything up to its last flush readable by ``cosim report``
-and ``cosim.load_run``:
+``abort()`` or ``exit()`` in native code, the OOM killer) leaves every row up to its last
+finished communication step readable by ``cosim report`` and ``cosim.load_run``:
 
 * ``run.json`` exists from the start with ``status: running`` (plus the writer's pid and
   host), and is rewritten at the end with how the run ended. A folder whose ``run.json``
   still says ``running`` while its writer is gone is read as ``incomplete`` ("stopped
   unexpectedly", see :func:`cosim.results.store.effective_status`).
-* ``signals.csv`` gets its header at the start and the new recorded rows appended at least
-  every ``FLUSH_S`` seconds of wall time, and at the end: whole rows, one ``write`` per chunk
-  (truncated back if the disk fills mid-write). The clock is read only every few steps,
-  chosen from the measured step rate, so the common path pays one counter comparison.
+* The recorder gathers every row straight into ``signals.rows``, a memory-mapped file whose
+  row counter is stored after each row (``cosim.results.rows``): the kernel keeps the pages
+  when the process dies. Space is reserved a segment ahead (``posix_fallocate``), so a full
+  disk fails the run cleanly with every whole row kept.
+* ``signals.csv`` (by default when it would be under 100 MB; ``--format`` chooses) gets its
+  header at the start and the new rows, read back from the store, appended at least every
+  ``FLUSH_S`` seconds of wall time on a background thread, and at the end: whole rows, one
+  ``write`` per chunk (truncated back if the disk fills mid-write). After a crash the
+  supervisor completes it from the store. Parquet / MAT (``--format``) are written at the end.
 * The breadcrumb's simulation time (``cosim.runtime.breadcrumb``) is set at every communication point,
   and the run-level wall-clock limit and per-component ``timeout:`` are enforced here with
   the watchdog thread (``cosim.runtime.watchdog``).
 
-A disk that fills or a folder that cannot be written stops the run with a clear message
-(``resource_error`` on the outcome), never a traceback.
+Every file is opened inside the variant folder with ``O_NOFOLLOW`` (``cosim.results.outdir``):
+a symbolic link planted in the output folder is refused, never written through. A disk that
+fills or a folder that cannot be written stops the run with a clear message (``resource_error``
+on the outcome), never a traceback.
 """
 
 from __future__ import annotations
@@ -34,10 +42,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cosim.checks import size_text
 from cosim.runtime import breadcrumb, signals
-from cosim.errors import ComponentError
+from cosim.errors import ComponentError, CosimError
 from cosim.execution.observers import Observer
-from cosim.results.store import Results, write_json, write_signals
+from cosim.execution.recorder import decode_block
+from cosim.results.export import csv_chunk, export_store
+from cosim.results.outdir import CSV_AUTO_LIMIT, OutputError, csv_bytes_estimate, open_folder, open_in, write_in
+from cosim.results.rows import ROWS_FILE, RowFile, StoreReader
+from cosim.results.store import Results, json_bytes
 from cosim.scenario.schema import scenario_fingerprint
 from cosim.runtime.watchdog import Watchdog
 from cosim.runtime import watchdog
@@ -53,6 +66,8 @@ log = logging.getLogger("cosim")
 
 #: seconds of wall time between two flushes of signals.csv (at most)
 FLUSH_S = 0.5
+#: rows formatted at a time when signals.csv is appended
+CSV_CHUNK_ROWS = 65536
 #: aim for this many clock checks per second
 _CHECKS_PER_S = 20
 #: warn once when the process's RSS grew by more than this during one run (a leaking FMU)
@@ -97,6 +112,18 @@ def rss_mb(pid: int | str = "self") -> float:
         return 0.0
 
 
+class _SafeLog(logging.FileHandler):
+    """run.log, opened inside the variant folder without following a link."""
+
+    def __init__(self, dir_fd: int, folder: Path):
+        self._dir_fd, self._folder = dir_fd, folder
+        super().__init__(folder / "run.log", mode="w", encoding="utf-8", delay=True)
+        self.stream = self._open()
+
+    def _open(self):
+        return os.fdopen(open_in(self._dir_fd, "run.log", "w", self._folder), "w", encoding="utf-8")
+
+
 class RunFiles(Observer):
     """Writes one variant's folder; ``results`` holds the recorded signals after ``finish``."""
 
@@ -107,19 +134,25 @@ class RunFiles(Observer):
         variant: str | None,
         recorder: Recorder,
         write_report: Callable[[Path], object] | None = None,
+        formats: list[str] | None = None,
     ):
         """``write_report(out)`` is called when the watchdog ends a hung run (the report comes from
-        a layer above this one, so the caller hands it in)."""
+        a layer above this one, so the caller hands it in). ``formats`` (``csv``, ``parquet``,
+        ``mat``) are written besides the store; None: CSV when it would be under 100 MB."""
         self.folder = Path(folder)
         self._write_report = write_report
         self.loaded, self.variant, self.recorder = loaded, variant, recorder
+        self.formats = formats
         self.name = variant or "base"
         self.handler: logging.Handler | None = None
         self.system: System | None = None
         self.meta: dict = {}
         self.results: Results | None = None
         self.resource_error: str | None = None
-        self._written = 0  # recorder rows already in signals.csv
+        self.store: RowFile | None = None
+        self._dir_fd: int | None = None
+        self._csv_fd: int | None = None
+        self._written = 0  # store rows already in signals.csv
         self._writer: threading.Thread | None = None  # the chunk being written, if any
         self._writer_error: BaseException | None = None
         self._next = 1  # next tick at which the clock is read
@@ -137,13 +170,18 @@ class RunFiles(Observer):
     def start(self, system: System) -> None:
         self.system = system
         try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            self.handler = logging.FileHandler(self.folder / "run.log", mode="w", encoding="utf-8")
+            self._dir_fd = open_folder(self.folder)
+            self.handler = _SafeLog(self._dir_fd, self.folder)
             self.handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
             logging.getLogger("cosim").addHandler(self.handler)
+            self._choose_formats(system)
             self.meta = self._static_meta(system)
             self._write_json({**self.meta, "status": "running"})
+            self._start_store(system)
             self._start_csv()
+        except OutputError as exc:  # a link planted in the output folder after the checks
+            self.resource_error = str(exc)
+            raise ComponentError(self.resource_error, where=f"results folder {self.folder}") from None
         except OSError as exc:
             if not is_resource_error(exc) and not isinstance(exc, (FileNotFoundError, NotADirectoryError)):
                 raise
@@ -162,10 +200,39 @@ class RunFiles(Observer):
         self._rss_warned = False
         self._start_watchdog(system)
 
+    def _choose_formats(self, system: System) -> None:
+        if self.formats is None:
+            size = csv_bytes_estimate(system.n_steps, len(system.record_names))
+            self.formats = ["csv"] if size < CSV_AUTO_LIMIT else []
+            if not self.formats:
+                log.info(
+                    "signals.csv is not written (about %s): the rows are in %s; "
+                    "'cosim export %s --to csv' (or parquet, mat) writes it",
+                    size_text(size),
+                    ROWS_FILE,
+                    self.folder,
+                )
+
+    def _start_store(self, system: System) -> None:
+        rec = self.recorder
+        self.store = RowFile(
+            self.folder,
+            rec.names,
+            rec.cells,
+            (rec.n_float, rec.n_wide, rec.n_object),
+            units=dict(system.record_units),
+            n_rows_hint=system.n_steps + 1,
+            dir_fd=self._dir_fd,
+        )
+        rec.attach(self.store)
+
     def _start_csv(self) -> None:
-        assert self.system is not None, "set by start"
-        n = len(self.system.record_names)
-        write_signals(self._csv, np.empty(0), self.system.record_names, np.empty((0, n)))
+        assert self.system is not None and self._dir_fd is not None, "set by start"
+        if "csv" not in (self.formats or []):
+            return
+        names = self.system.record_names
+        self._csv_fd = open_in(self._dir_fd, "signals.csv", "x", self.folder)
+        self._append(csv_chunk(np.empty(0), names, [np.empty(0)] * len(names), header=True))
         self._written = 0
 
     def _start_watchdog(self, system: System) -> None:
@@ -215,7 +282,7 @@ class RunFiles(Observer):
             t = float(breadcrumb.CRUMB[1])
             log.warning(
                 "memory grew by %.0f MB during this run (now %.0f MB at t=%g): a component "
-                "may leak (the results are on disk up to the last flush, if the process "
+                "may leak (the results are on disk up to the last step, if the process "
                 "is killed for it)",
                 grown,
                 self._rss0 + grown,
@@ -243,6 +310,8 @@ class RunFiles(Observer):
         reason += ", so the process was ended" if watchdog.HARD_STOP else ""
         where = getattr(self, "_hang_where", "watchdog")
         reason = f"{where}: {reason}"
+        if self.store is not None and self.store.rows:
+            self.meta["last_step_t"] = float(self.store.block(self.store.rows - 1, self.store.rows)[0, 0])
         self.meta.update(
             self._end_meta("failed", reason, where, float(breadcrumb.CRUMB[1]), _time.monotonic() - self._t0)
         )
@@ -253,7 +322,7 @@ class RunFiles(Observer):
         log.error("%s", reason)
         if watchdog.HARD_STOP:
             print(
-                f"{self.name}: FAILED: {reason}\n  results up to the last flush written to {self.folder}",
+                f"{self.name}: FAILED: {reason}\n  results up to the last step written to {self.folder}",
                 file=__import__("sys").stderr,
             )
             if self._write_report is not None:
@@ -264,32 +333,22 @@ class RunFiles(Observer):
             breadcrumb.set_info(normal_exit=True, exit_code=1)  # run.json is written: not a crash
             watchdog.hard_stop(1)
 
-    def _times(self, ticks: np.ndarray) -> np.ndarray:
-        sysm = self.system
-        assert sysm is not None, "set by start"
-        tm = sysm.scenario.time
-        times = tm.start + ticks * tm.step
-        if len(times) and ticks[-1] == sysm.n_steps:
-            times[-1] = tm.stop
-        return times
-
     def stepping_done(self) -> None:
-        """Every recorded row on disk before the components terminate (a crash in an FMU's
-        fmi2Terminate / fmi2FreeInstance then loses nothing)."""
+        """signals.csv complete before the components terminate (the store is already: a crash
+        in an FMU's fmi2Terminate / fmi2FreeInstance then loses nothing)."""
         self.flush()
 
     def flush(self, wait: bool = True) -> None:
-        """Append the rows recorded since the last flush to signals.csv (whole rows, one write).
+        """Append the rows stored since the last flush to signals.csv (whole rows, one write).
 
-        ``wait=False`` (the periodic flush during the run) formats and writes them on a
+        ``wait=False`` (the periodic flush during the run) reads, formats and writes them on a
         background thread: pyarrow formats without the GIL, so the stepping goes on (on the
         other core, or in the time the master waits for an isolated FMU). One chunk at a time;
         a failure of the previous chunk is raised here, in the run's thread."""
         self._join_writer()
-        rec = self.recorder
-        lo, hi = self._written, rec.rows
+        lo, hi = self._written, self.recorder.rows
         self._last_flush = _time.monotonic()
-        if hi <= lo or self.resource_error:
+        if hi <= lo or self.resource_error or self._csv_fd is None:
             return
         if wait:
             self._write_rows(lo, hi)
@@ -313,46 +372,41 @@ class RunFiles(Observer):
             self._writer_error = exc
 
     def _write_rows(self, lo: int, hi: int) -> None:
-        """Rows lo:hi of the recorder (appended only, never rewritten) to signals.csv."""
-        rec = self.recorder
-        ticks, data = rec.ticks[lo:hi], rec.columns(lo, hi)  # one typed column per signal
-        part = self.folder / ".signals.part"
-        assert self.system is not None, "set by start"
+        """Rows lo:hi of the store (appended only, never rewritten) to signals.csv."""
+        store, sysm = self.store, self.system
+        assert store is not None and sysm is not None, "set by start"
         try:
-            write_signals(part, self._times(ticks), self.system.record_names, data)
-            blob = part.read_bytes()
-            part.unlink()
-            nl = blob.find(b"\n")
-            blob = blob[nl + 1 :]  # the chunk's header line: written once, at the start
-            fd = os.open(self._csv, os.O_WRONLY | os.O_APPEND)
-            try:
-                size = os.fstat(fd).st_size
-                try:
-                    n = os.write(fd, blob)
-                    if n != len(blob):
-                        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self._csv))
-                except OSError:
-                    os.ftruncate(fd, size)  # never leave half a row
-                    raise
-            finally:
-                os.close(fd)
+            for a in range(lo, hi, CSV_CHUNK_ROWS):
+                b = min(hi, a + CSV_CHUNK_ROWS)
+                block = store.block(a, b)
+                cols = decode_block(block, self.recorder.cells, store.get)
+                self._append(csv_chunk(block[:, 0], sysm.record_names, cols, header=False))
+                self._written = b
         except OSError as exc:
-            try:
-                part.unlink()
-            except OSError:
-                pass
             if not is_resource_error(exc):
                 raise
             self.resource_error = describe_os_error(exc, "write the results")
             raise ComponentError(self.resource_error, where=f"results folder {self.folder}") from None
-        self._written = hi
-        self.meta["last_flush_t"] = float(self._times(ticks[-1:])[0])
+
+    def _append(self, blob: bytes) -> None:
+        """One write of whole rows to signals.csv, cut back if the disk fills half-way."""
+        fd = self._csv_fd
+        assert fd is not None
+        size = os.fstat(fd).st_size
+        try:
+            n = os.write(fd, blob)
+            if n != len(blob):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self._csv))
+        except OSError as exc:
+            os.ftruncate(fd, size)  # never leave half a row
+            exc.filename = exc.filename or str(self._csv)
+            raise
 
     def _write_json(self, data: dict) -> None:
         """run.json replaced atomically (temp file + rename): never half written."""
-        tmp = self.folder / ".run.json.tmp"
-        write_json(tmp, data)
-        os.replace(tmp, self.folder / "run.json")
+        if self._dir_fd is None:  # the folder could not be opened: nothing can be written
+            return
+        write_in(self._dir_fd, "run.json", json_bytes(data), self.folder)
 
     # -- end -----------------------------------------------------------------------------
     def finish(self, outcome: Outcome) -> None:
@@ -361,27 +415,16 @@ class RunFiles(Observer):
         breadcrumb.CRUMB[0] = 0.0
         if hasattr(self, "_rss0"):
             self._check_memory()
-        if self.handler is not None:
-            logging.getLogger("cosim").removeHandler(self.handler)
-            self.handler.close()
-            self.handler = None
         sysm = self.system
         assert sysm is not None, "finish before start"
         for c in sysm.components:  # problems while terminating (after the last step)
             self.meta.setdefault("warnings", []).extend(f"{c.name}: {w}" for w in c.warnings)
-        ticks, data = self.recorder.filled()
-        times = self._times(ticks.copy())
         err = self._raised
         if err is not None and outcome.status == "failed":
             outcome.stop_reason, outcome.error_where = str(err), err.where
         if outcome.status == "interrupted" and signals.received is not None:
             outcome.stop_reason = outcome.stop_reason.replace("by the user", f"by {signals.name()}")
-        try:
-            if not self.resource_error:
-                self.flush()
-        except (ComponentError, OSError) as exc:
-            if not self.resource_error:
-                self.resource_error = f"cannot write the results: {exc}"
+        self._close_files()
         if self.resource_error:
             outcome.status = "failed"
             outcome.stop_reason = self.resource_error
@@ -397,19 +440,63 @@ class RunFiles(Observer):
                 outcome.steps,
             )
         )
-        self.results = Results(times, sysm.record_names, data, self.meta)
-        if not self.resource_error:
-            try:
-                self._write_json(self.meta)
-            except OSError as exc:
-                if not is_resource_error(exc):
-                    raise
+        self.results = self._read_back(sysm)
+        if self.results.time.size:
+            self.meta["last_step_t"] = float(self.results.time[-1])
+        self.results.meta = self.meta
+        try:  # also after a resource error: there may be room for run.json still
+            self._write_json(self.meta)
+        except OSError as exc:
+            if not is_resource_error(exc) and not self.resource_error:
+                raise
+            if not self.resource_error:
                 self.resource_error = describe_os_error(exc, "write run.json")
                 outcome.status, outcome.stop_reason = "failed", self.resource_error
                 outcome.resource_error = self.resource_error  # type: ignore[attr-defined]  # ad hoc, read with getattr
                 self.meta.update(status="failed", stop_reason=self.resource_error)
         if self.resource_error:
             log.error("%s", self.resource_error)
+        self._close_folder()
+
+    def _close_files(self) -> None:
+        """The rest of signals.csv, the store closed (cut after its last row), the exports."""
+        try:
+            if not self.resource_error:
+                self.flush()
+        except (ComponentError, OSError) as exc:
+            if not self.resource_error:
+                self.resource_error = f"cannot write the results: {exc}"
+        if self._csv_fd is not None:
+            os.close(self._csv_fd)
+            self._csv_fd = None
+        if self.store is not None:
+            self.store.close()
+        if self.handler is not None:
+            logging.getLogger("cosim").removeHandler(self.handler)
+            self.handler.close()
+            self.handler = None
+        late = [f for f in self.formats or [] if f != "csv"]
+        if late and self.store is not None and not self.resource_error:
+            try:
+                export_store(self.folder, late, dir_fd=self._dir_fd)
+            except OSError as exc:
+                self.resource_error = describe_os_error(exc, f"write the {'/'.join(late)} export")
+            except CosimError as exc:
+                self.meta.setdefault("warnings", []).append(str(exc))
+
+    def _read_back(self, sysm: System) -> Results:
+        """The run's Results, read from the store (views of the mapped file for a huge run)."""
+        if self.store is None:
+            times, data = self.recorder.filled()
+            return Results(times, sysm.record_names, data, self.meta)
+        with StoreReader(self.folder) as reader:
+            time, names, cols = reader.columns()
+        return Results(time, names, cols, self.meta)
+
+    def _close_folder(self) -> None:
+        if self._dir_fd is not None:
+            os.close(self._dir_fd)
+            self._dir_fd = None
 
     def _end_meta(self, status, reason, where, stopped_at, wall, steps=None) -> dict:
         assert self.system is not None, "set by start"
@@ -453,6 +540,8 @@ class RunFiles(Observer):
             "phases": [p.model_dump() for p in sc.phases],
             "events": [e.model_dump() for e in sc.events],
             "report": sc.report.model_dump(),
+            "store": ROWS_FILE,
+            "formats": list(self.formats or []),
             "pid": os.getpid(),
             "host": socket.gethostname(),
         }

@@ -5,8 +5,10 @@
 * :class:`ResultsFolder` -- every variant of one ``cosim run`` (``<out>/<variant>/``) plus the
   metrics computed on the full-resolution signals; what the report reads.
 
-Layout: ``<out>/<variant>/signals.csv`` and ``run.json`` per variant, ``<out>/metrics.json`` and
-``<out>/metrics_meta.json`` (both optional). Nothing here is decimated.
+Layout: ``<out>/<variant>/signals.rows`` (the store, ``cosim.results.rows``; or, for folders
+written otherwise, ``signals.csv``, ``signals.parquet`` or ``signals.mat``) and ``run.json`` per
+variant, ``<out>/metrics.json`` and ``<out>/metrics_meta.json`` (both optional). Nothing here
+is decimated.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from cosim.errors import CosimError
 from cosim.ports import split_element
 from cosim.execution.recorder import column_dtype
+from cosim.results.readers import SIGNAL_FILES, read_mat, read_parquet, read_store
 
 
 def _typed(col: np.ndarray) -> np.ndarray:
@@ -124,6 +127,17 @@ class Results:
         frame = pd.DataFrame(self.as_dict(), index=pd.Index(self.time, name="time"))
         frame.attrs["meta"] = self.meta
         return frame
+
+    def to_polars(self):
+        """A ``polars.DataFrame``: a ``time`` column, then one column per recorded signal."""
+        try:
+            import polars as pl
+        except ImportError:
+            raise ImportError("Results.to_polars needs polars: pip install 'cosim[polars]'") from None
+        data: dict[str, Any] = {"time": np.asarray(self.time)}
+        for name, col in zip(self.names, self._cols):
+            data[name] = list(col) if col.dtype == object else np.asarray(col)
+        return pl.DataFrame(data)
 
     # -- how the run ended (from run.json) --------------------------------------------------
 
@@ -318,8 +332,17 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def json_bytes(data: dict) -> bytes:
+    """``data`` as run.json text (indented, NaN and inf as null)."""
+    return (json.dumps(_jsonable(data), indent=2) + "\n").encode("utf-8")
+
+
 def write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(_jsonable(data), indent=2) + "\n", encoding="utf-8")
+    """Write ``path``, never through a symbolic link in its place (``O_NOFOLLOW``)."""
+    blob = json_bytes(data)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    with os.fdopen(fd, "wb") as f:
+        f.write(blob)
 
 
 def update_metrics(out: Path, variant: str, metrics: dict, meta: dict | None = None) -> None:
@@ -366,14 +389,14 @@ def effective_status(meta: dict) -> dict:
     pid, host = meta.get("pid"), meta.get("host")
     if pid and host == socket.gethostname() and _pid_alive(int(pid)):
         return meta
-    stopped = meta.get("last_flush_t")
+    stopped = meta.get("last_step_t", meta.get("last_flush_t"))
     out = dict(meta)
     out["status"] = "incomplete"
     out.setdefault(
         "stop_reason",
         "stopped unexpectedly: the process ended without recording how "
         "(killed, or a crash in native code); results up to the last "
-        "flush" + (f" (t={stopped:g})" if stopped is not None else ""),
+        "step written" + (f" (t={stopped:g})" if stopped is not None else ""),
     )
     if stopped is not None:
         out.setdefault("stopped_at", stopped)
@@ -394,50 +417,64 @@ _TEXT = ("String", "Binary")
 
 
 def load_run(folder: str | Path, strict: bool = True) -> Results:
-    """Read ``signals.csv`` and ``run.json`` of one variant folder.
+    """Read the signals and ``run.json`` of one variant folder (or one signals file).
 
-    ``strict``: a missing or unreadable ``signals.csv`` raises :class:`CosimError`; otherwise
-    (the report) what cannot be read becomes ``problems`` and the recording is empty."""
+    The signals come from the first of ``signals.rows`` (the store: every row up to the last
+    step written, also of a killed run), ``signals.csv``, ``signals.parquet``, ``signals.mat``
+    that the folder holds. ``strict``: missing or unreadable signals raise :class:`CosimError`;
+    otherwise (the report) what cannot be read becomes ``problems`` and the recording is empty."""
     path = Path(folder)
+    only = None
+    if path.is_file() and path.name in SIGNAL_FILES:
+        path, only = path.parent, path.name
     problems: list[str] = []
     meta = _read_json(path / "run.json", problems)
     if meta is None:
         if not (path / "run.json").is_file():
             problems.append("run.json is missing")
         meta = {}
-
+    found = [n for n in SIGNAL_FILES if (path / n).is_file() and only in (None, n)]
+    time, names, data, last = _read_signals(path, found, meta, problems)
+    if last is not None and meta.get("status") == "running":
+        meta["last_step_t"] = last
     meta = effective_status(meta)  # a killed run's 'running' reads as 'incomplete'
+    if not found:
+        problems.append("signals.csv is missing: nothing was recorded")
+    if strict and not names and problems and "signals" in problems[-1]:
+        raise CosimError(problems[-1], str(path))
+    return Results(time, names, data, meta, name=path.name, path=path, problems=problems)
 
-    signals = path / "signals.csv"
-    time = np.empty(0)
-    data: list = []
-    names: list[str] = []
+
+def _read_signals(path: Path, found: list[str], meta: dict, problems: list[str]):
+    """(time, names, columns, last row's time if from the store) from the first readable file."""
     types = {
         n: s.get("type", "")
         for n, s in (meta.get("signals") or {}).items()
         if isinstance(s, dict) and s.get("type")
     }
-    if signals.is_file():
+    for name in found:
         try:
-            time, names, data = read_columns(signals, types)
+            if name == "signals.rows":
+                return read_store(path)
+            if name == "signals.parquet":
+                return (*read_parquet(path / name), None)
+            if name == "signals.mat":
+                return (*read_mat(path / name), None)
+            time, names, data = read_columns(path / name, types)
             text = [n for n, c in zip(names, data) if c.dtype == object and types.get(n) not in _TEXT]
             if text:  # text where run.json declares no String/Binary signal: a damaged file
-                time, names, data = np.empty(0), [], []
                 raise ValueError(f"column {text[0]!r} holds text, not numbers")
-        except Exception as exc:  # a truncated or malformed file: report it, keep going
-            problems.append(f"signals.csv could not be read: {exc}")
-    else:
-        problems.append("signals.csv is missing: nothing was recorded")
-    if strict and not names and problems and "signals.csv" in problems[-1]:
-        raise CosimError(problems[-1], str(path))
-    return Results(time, names, data, meta, name=path.name, path=path, problems=problems)
+            return time, names, data, None
+        except Exception as exc:  # a truncated or malformed file: report it, try the next one
+            problems.append(f"{name} could not be read: {exc}")
+    return np.empty(0), [], [], None
 
 
 def _variant_dirs(root: Path, metrics: dict | None) -> list[Path]:
     dirs = [
         p
         for p in root.iterdir()
-        if p.is_dir() and ((p / "run.json").is_file() or (p / "signals.csv").is_file())
+        if p.is_dir() and any((p / n).is_file() for n in ("run.json", *SIGNAL_FILES))
     ]
     order = {name: i for i, name in enumerate(metrics or {})}
     return sorted(dirs, key=lambda p: (order.get(p.name, len(order)), p.name))

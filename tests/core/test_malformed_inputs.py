@@ -223,10 +223,10 @@ def test_disk_full_while_writing(good, tmp_path, capsys, monkeypatch):
     """ENOSPC in the middle of writing results: the run fails cleanly (exit 1), saying why."""
     import cosim.results.run_files
 
-    def full(path, *args, **kwargs):
-        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+    def full(time, names, cols, header):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "out" / "base" / "signals.csv"))
 
-    monkeypatch.setattr(cosim.results.run_files, "write_signals", full)
+    monkeypatch.setattr(cosim.results.run_files, "csv_chunk", full)
     code = main(["run", str(good), "--no-progress", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 1, err

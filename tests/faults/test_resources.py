@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
 import yaml
@@ -78,14 +77,14 @@ def test_resource_failure_of_a_run_is_retried_on_resume(tmp_path, faulty_fmu, mo
 
     path = scenario(tmp_path, faulty_fmu, "none", stop=0.1)
 
-    real = run_files.write_signals
+    real = run_files.csv_chunk
 
-    def full(path, *args):  # the header fits, the samples do not
-        if Path(path).name == ".signals.part":
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-        return real(path, *args)
+    def full(time, names, cols, header):  # the header fits, the samples do not
+        if not header:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), "signals.csv")
+        return real(time, names, cols, header)
 
-    monkeypatch.setattr(run_files, "write_signals", full)
+    monkeypatch.setattr(run_files, "csv_chunk", full)
     from cosim.scenario.loader import load_scenario
 
     loaded = load_scenario(path)
@@ -154,16 +153,16 @@ def test_disk_full_in_a_background_flush(tmp_path, faulty_fmu, monkeypatch, caps
     from cosim.results import run_files
 
     monkeypatch.setattr(run_files, "FLUSH_S", 0.05)
-    real, parts = run_files.write_signals, []
+    real, parts = run_files.csv_chunk, []
 
-    def full_at_second_chunk(path, *args):
-        if Path(path).name == ".signals.part":
-            parts.append(path)
+    def full_at_second_chunk(time, names, cols, header):
+        if not header:
+            parts.append(len(time))
             if len(parts) == 2:
-                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-        return real(path, *args)
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), "signals.csv")
+        return real(time, names, cols, header)
 
-    monkeypatch.setattr(run_files, "write_signals", full_at_second_chunk)
+    monkeypatch.setattr(run_files, "csv_chunk", full_at_second_chunk)
     path = scenario(tmp_path, faulty_fmu, "none", sleep=0.002, stop=1.0)
     code = cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress", "--no-report"])
     err = capsys.readouterr().err
@@ -172,3 +171,7 @@ def test_disk_full_in_a_background_flush(tmp_path, faulty_fmu, monkeypatch, caps
     assert 1 < len(lines) < 101, len(lines)  # the first chunk only
     width = len(lines[0].split(","))
     assert all(len(line.split(",")) == width for line in lines)
+    import cosim
+
+    stored = cosim.load_run(tmp_path / "out" / "base")  # the store kept every step until the stop
+    assert len(stored.time) >= len(lines) - 1 and stored.meta["status"] == "failed"
