@@ -157,7 +157,7 @@ def _mat_writer(f: IO[bytes]):
     try:
         from scipy.io.matlab._mio5 import MatFile5Writer
 
-        writer = MatFile5Writer(f, long_field_names=True, oned_as="column")
+        writer = MatFile5Writer(f, unicode_strings=True, long_field_names=True, oned_as="column")
         return lambda mdict, first: writer.put_variables(mdict, write_header=first)
     except ImportError:
         from scipy.io import savemat

@@ -67,6 +67,8 @@ SEGMENT_BYTES = 4 * 2**20
 #: are read as (copy-on-write) views of the mapped file, so that reading a huge run costs no memory
 COPY_LIMIT = 256 * 2**20
 
+#: Linux 5.14's madvise(2) advice (not named by Python's mmap module)
+MADV_POPULATE_WRITE = getattr(mmap, "MADV_POPULATE_WRITE", 23)
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)
 
@@ -154,6 +156,10 @@ class RowFile:
         offset = self.header_bytes + k * length
         self._reserve(offset, length)
         mm = mmap.mmap(self._fd, length, mmap.MAP_SHARED, mmap.PROT_READ | mmap.PROT_WRITE, offset=offset)
+        try:  # the segment's pages made writable in one call, not one page fault per 4 kB
+            mm.madvise(MADV_POPULATE_WRITE)
+        except (OSError, ValueError, AttributeError):  # before Linux 5.14: fault them one by one
+            pass
         self._maps = [mm]  # the old map goes when the recorder's views of it go
         return np.frombuffer(mm, dtype=np.float64).reshape(self.seg_rows, self.n_cells)
 
