@@ -196,6 +196,7 @@ class Recorder(Observer):
         self._i = self._cap = 0  # row in the current segment, rows per segment (0: none yet)
         self._k = -1  # the current segment
         self._counter = np.zeros(1, dtype=np.uint64)
+        self._count = memoryview(self._counter)
         self._last: list[tuple[object, int]] = [(object(), -1)] * self.n_object  # (value, heap ref)
 
     @classmethod
@@ -217,6 +218,7 @@ class Recorder(Observer):
             raise RuntimeError("a row buffer is attached before the first row")
         self.sink = sink
         self._counter = sink.counter
+        self._count = memoryview(sink.counter)
         self._i = self._cap = 0
         self._k = -1
 
@@ -230,6 +232,7 @@ class Recorder(Observer):
         ints = seg.view(np.int64)
         nf, nw = self.n_float, self.n_wide
         self._seg = seg
+        self._times = memoryview(seg.reshape(-1))  # cell 0 of row i: [i * n_cells], stored cheaply
         self._fseg = seg[:, 1 : 1 + nf]
         self._wseg = ints[:, 1 + nf : 1 + nf + nw]
         self._oseg = ints[:, 1 + nf + nw :]
@@ -246,10 +249,10 @@ class Recorder(Observer):
             self.wide_bus.take(self._wide_index, out=self._wseg[i])
         if self._has_object:
             self._put_objects(i)
-        self._seg[i, 0] = t
+        self._times[i * self.n_cells] = t
         self._i = i + 1
         self.rows = n = self.rows + 1
-        self._counter[0] = n  # the row is whole: count it
+        self._count[0] = n  # the row is whole: count it (one aligned 8-byte store)
 
     def _put_objects(self, i: int) -> None:
         assert self.object_bus is not None and self.sink is not None  # given with any object column

@@ -1,6 +1,6 @@
 """Issue #25 (the results store, its exports) and issue #24 item 1 (output-folder safety).
 
-The crash and kill cases are in tests/faults/test_store.py; here: exact round trips of the
+The crash and kill cases are in tests/faults/test_store_crashes.py; here: exact round trips of the
 store and of each export, the layout's counter, bounded recording memory, ``--format`` and
 ``cosim export``, symbolic links planted in ``--out`` and kernel file systems.
 """
