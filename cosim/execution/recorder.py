@@ -15,7 +15,7 @@ into one typed array per recorded name.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -196,7 +196,7 @@ class Recorder(Observer):
         self._i = self._cap = 0  # row in the current segment, rows per segment (0: none yet)
         self._k = -1  # the current segment
         self._counter = np.zeros(1, dtype=np.uint64)
-        self._count = memoryview(self._counter)
+        self._count: Any = self._counter.data
         self._last: list[tuple[object, int]] = [(object(), -1)] * self.n_object  # (value, heap ref)
 
     @classmethod
@@ -218,7 +218,7 @@ class Recorder(Observer):
             raise RuntimeError("a row buffer is attached before the first row")
         self.sink = sink
         self._counter = sink.counter
-        self._count = memoryview(sink.counter)
+        self._count = sink.counter.data
         self._i = self._cap = 0
         self._k = -1
 
@@ -232,7 +232,7 @@ class Recorder(Observer):
         ints = seg.view(np.int64)
         nf, nw = self.n_float, self.n_wide
         self._seg = seg
-        self._times = memoryview(seg.reshape(-1))  # cell 0 of row i: [i * n_cells], stored cheaply
+        self._times: Any = seg.reshape(-1).data  # cell 0 of row i: [i * n_cells], stored cheaply
         self._fseg = seg[:, 1 : 1 + nf]
         self._wseg = ints[:, 1 + nf : 1 + nf + nw]
         self._oseg = ints[:, 1 + nf + nw :]
