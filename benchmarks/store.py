@@ -21,6 +21,7 @@ recorder maps one segment at a time), against the whole-run preallocation the ol
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import tempfile
 import time
@@ -49,8 +50,9 @@ def gather(bus: np.ndarray, index: np.ndarray, n_rows: int) -> tuple[float, np.n
     return time.process_time() - t0, rows
 
 
-def store(bus, index, names, n_rows: int, folder: Path) -> tuple[float, float]:
-    """Seconds for n_rows rows into the store, and the RSS it added (MB) at the end."""
+def store(bus, index, names, n_rows: int, folder: Path) -> tuple[float, float, float]:
+    """CPU seconds for n_rows rows into the store, the RSS it added (MB) at the end, and the
+    kernel's part of the CPU time (reserving, mapping and dirtying the file's pages)."""
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir(parents=True)
     rec = Recorder(names, index, n_rows)
@@ -58,14 +60,14 @@ def store(bus, index, names, n_rows: int, folder: Path) -> tuple[float, float]:
     rec.attach(sink)
     rss0 = rss_mb()
     step = rec.step_complete
-    t0 = time.process_time()
+    t0, k0 = time.process_time(), os.times().system
     for i in range(n_rows):
         bus[0] = i
         step(i, i * 1e-3, bus)
-    dt = time.process_time() - t0
+    dt, kernel = time.process_time() - t0, os.times().system - k0
     grown = rss_mb() - rss0
     sink.close()
-    return dt, grown
+    return dt, grown, kernel
 
 
 def csv(rows: np.ndarray, names: list[str], folder: Path) -> float:
@@ -85,24 +87,29 @@ def main() -> None:
     n = args.rows
     tmp = Path(tempfile.mkdtemp(prefix="cosim-store-bench-"))
     best = {"gather": np.inf, "store": np.inf, "csv": np.inf}
+    kernel = np.inf
     try:
         for _ in range(args.repeat):
             g, rows = gather(bus, index, n)
-            s, _ = store(bus, index, names, n, tmp / "store")
+            s, _, k = store(bus, index, names, n, tmp / "store")
+            if s / n < best["store"]:
+                kernel = k / n
             c = csv(rows[: min(n, 50_000)], names, tmp)
             best["gather"] = min(best["gather"], g / n)
             best["store"] = min(best["store"], s / n)
             best["csv"] = min(best["csv"], c / min(n, 50_000))
             del rows
-        _, grown_1 = store(bus, index, names, n, tmp / "store")
-        _, grown_10 = store(bus, index, names, 10 * n, tmp / "store")
+        _, grown_1, _ = store(bus, index, names, n, tmp / "store")
+        _, grown_10, _ = store(bus, index, names, 10 * n, tmp / "store")
         size = (tmp / "store" / "signals.rows").stat().st_size
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     us = {k: v * 1e6 for k, v in best.items()}
     print(f"{args.signals} float signals a row, {n:,} rows, best of {args.repeat}")
     print(f"  (a) gathering into memory   {us['gather']:6.2f} us/row")
-    print(f"  (b) results store (mmap)    {us['store']:6.2f} us/row")
+    print(
+        f"  (b) results store (mmap)    {us['store']:6.2f} us/row ({kernel * 1e6:.2f} of it in the kernel: the file's pages)"
+    )
     print(f"  (c) CSV writer (pyarrow)    {us['csv']:6.2f} us/row")
     beyond = us["store"] - us["gather"]
     verdict = "met" if beyond <= 1.0 else "NOT met"

@@ -192,12 +192,13 @@ class Recorder(Observer):
         self._has_wide, self._has_object = self.n_wide > 0, self.n_object > 0
         self.n_rows_hint = n_rows
         self.sink: RowSink | None = None
-        self.rows = 0
         self._i = self._cap = 0  # row in the current segment, rows per segment (0: none yet)
         self._k = -1  # the current segment
         self._counter = np.zeros(1, dtype=np.uint64)
         self._count: Any = self._counter.data
         self._last: list[tuple[object, int]] = [(object(), -1)] * self.n_object  # (value, heap ref)
+        if not (self._has_wide or self._has_object):
+            self.step_complete = self._floats_step()  # type: ignore[method-assign]  # the common case
 
     @classmethod
     def for_system(cls, system: System) -> Recorder:
@@ -211,6 +212,11 @@ class Recorder(Observer):
             wide_bus=system.wide_bus,
             object_bus=system.object_bus,
         )
+
+    @property
+    def rows(self) -> int:
+        """Rows written (the buffer's counter)."""
+        return int(self._counter[0])
 
     def attach(self, sink: RowSink) -> None:
         """Write the rows into ``sink`` (before the first row)."""
@@ -232,7 +238,7 @@ class Recorder(Observer):
         ints = seg.view(np.int64)
         nf, nw = self.n_float, self.n_wide
         self._seg = seg
-        self._times: Any = seg.reshape(-1).data  # cell 0 of row i: [i * n_cells], stored cheaply
+        self._times: Any = seg[:, 0].data  # cell 0 of each row (a strided memoryview: a cheap store)
         self._fseg = seg[:, 1 : 1 + nf]
         self._wseg = ints[:, 1 + nf : 1 + nf + nw]
         self._oseg = ints[:, 1 + nf + nw :]
@@ -249,10 +255,31 @@ class Recorder(Observer):
             self.wide_bus.take(self._wide_index, out=self._wseg[i])
         if self._has_object:
             self._put_objects(i)
-        self._times[i * self.n_cells] = t
+        self._times[i] = t
         self._i = i + 1
-        self.rows = n = self.rows + 1
-        self._count[0] = n  # the row is whole: count it (one aligned 8-byte store)
+        self._count[0] += 1  # the row is whole: count it (one aligned 8-byte store)
+
+    def _floats_step(self):
+        """``step_complete`` when every recorded column is on the float bus: a closure over the
+        current segment (this runs every step; cell variables are cheaper than attributes)."""
+        rec, index = self, self.index
+        i = cap = n = 0
+        fseg: Any = None
+        times: Any = None
+        count: Any = None
+
+        def step_complete(k: int, t: float, bus: np.ndarray) -> None:
+            nonlocal i, cap, n, fseg, times, count
+            if i == cap:
+                rec._next_segment()
+                fseg, times, cap, count, i, n = rec._fseg, rec._times, rec._cap, rec._count, 0, rec.rows
+            bus.take(index, out=fseg[i])
+            times[i] = t
+            i += 1
+            n += 1
+            count[0] = n  # the row is whole: count it
+
+        return step_complete
 
     def _put_objects(self, i: int) -> None:
         assert self.object_bus is not None and self.sink is not None  # given with any object column
