@@ -19,7 +19,14 @@ from cosim.execution.observers import Observer, Outcome
 from cosim.fmi.description import fmu_interface, read_description
 from cosim.fmi.inputs import check_regular
 from cosim.ports import split_element
-from cosim.results.outdir import REPORT_BYTES, OutputError, check_output_folder, results_bytes
+from cosim.results.export import parse_formats
+from cosim.results.outdir import (
+    REPORT_BYTES,
+    OutputError,
+    check_not_special,
+    check_output_folder,
+    results_bytes,
+)
 from cosim.results.run_files import RunFiles
 from cosim.results.store import Results, update_metrics, write_json
 from cosim.scenario.hooks import check_hooks, load_hook
@@ -199,12 +206,15 @@ def run_variant(
     progress: bool = True,
     system: System | None = None,
     observers: Iterable[Observer] = (),
+    formats: list[str] | None = None,
 ) -> RunResult:
     """Run and write one variant into ``out/<variant>/``; never loses recorded data.
 
     ``system`` is the variant's built (not yet run) system, when the caller has already built
     it to check the scenario; otherwise it is built here. ``observers`` are called by the
     master besides the recorder, the progress bar and the run's files (see ``cosim.execution.observers``).
+    ``formats`` (``csv``, ``parquet``, ``mat``) are written besides the results store
+    (``signals.rows``); None: ``signals.csv`` when it would be under 100 MB.
     """
     name = variant or "base"
     sc = loaded.get(variant)
@@ -213,7 +223,7 @@ def run_variant(
         system = build_system(loaded, variant)
     master = Master(system, progress=progress, label=f"{loaded.name}/{name}")
     master.recorder.step_every = record_every(sc)  # record_interval: fewer rows, same steps
-    files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely)
+    files = RunFiles(Path(out) / name, loaded, variant, master.recorder, write_report_safely, formats)
     master.observers[1:1] = [files, *observers]  # files right after the recorder
     outcome = master.run()
     results = files.results
@@ -265,6 +275,7 @@ def run_scenario(
     output_variables: list[str] | None = None,
     output_interval: float | None = None,
     force: bool = False,
+    formats: str | list[str] | None = None,
 ) -> list[RunResult]:
     """Run one variant, or every variant in turn (the base when there are none).
 
@@ -284,6 +295,8 @@ def run_scenario(
     ``out`` may be missing, empty or a folder cosim wrote (its previous results of the variants
     run -- all of them when every variant runs -- are replaced, with a logged notice); any other
     non-empty folder is refused (:class:`~cosim.results.outdir.OutputError`) unless ``force``.
+    ``formats`` (``"csv,parquet,mat"`` or a list; ``"none"``: the store only) are the files
+    written besides the results store; default: ``signals.csv`` when under 100 MB.
     """
     if not isinstance(path, (LoadedScenario, dict)) and is_fmu_file(path):
         return run_fmu(
@@ -297,6 +310,7 @@ def run_scenario(
             output_variables=output_variables,
             output_interval=output_interval,
             force=force,
+            formats=formats,
         )
     # a dict: relative paths in it resolve against the working directory
     loaded = path if isinstance(path, LoadedScenario) else load_scenario(path)
@@ -305,15 +319,21 @@ def run_scenario(
         if more:
             loaded = loaded.with_overrides(more)
     out = Path(out) if out is not None else default_out(loaded)
+    chosen = parse_formats(formats)
     names: list[str | None] = [variant] if variant is not None else (list(loaded.variants) or [None])
 
+    check_not_special(out)  # before the disk space of --out is asked
     with isolation_default(isolation):
-        systems = build_systems(loaded, names)  # fail on bad input before anything runs
+        systems = build_systems(loaded, names, out)  # fail on bad input before anything runs
     check_output_folder(
         out,
         [v or "base" for v in names],
         need_bytes=sum(
-            results_bytes(s.n_steps // record_every(s.scenario), len(s.record_names))
+            results_bytes(
+                s.n_steps // record_every(s.scenario),
+                len(s.record_names),
+                None if chosen is None else "csv" in chosen,
+            )
             for s in systems.values()
         )
         + (REPORT_BYTES if report else 0),
@@ -322,7 +342,11 @@ def run_scenario(
     replace_previous_results(out, [v or "base" for v in names], every_variant=variant is None)
     runs = []
     for v in names:
-        runs.append(run_variant(loaded, v, out, progress=progress, system=systems[v], observers=observers))
+        runs.append(
+            run_variant(
+                loaded, v, out, progress=progress, system=systems[v], observers=observers, formats=chosen
+            )
+        )
         if runs[-1].outcome.status == "interrupted":
             break
     if report:
@@ -330,7 +354,7 @@ def run_scenario(
     return runs
 
 
-def build_systems(loaded: LoadedScenario, variants: list) -> dict:
+def build_systems(loaded: LoadedScenario, variants: list, out: Path | None = None) -> dict:
     """Build (without running) each variant's system -- wiring, types, ports, events, records --
     and load its metrics hook, so every input error shows before anything runs."""
     systems = {}
@@ -339,7 +363,7 @@ def build_systems(loaded: LoadedScenario, variants: list) -> dict:
         sc = loaded.get(v)
         check_hooks(sc, loaded.folder, where=str(loaded.path))  # metrics:, report: figures:
         systems[v] = build_system(loaded, v)
-        check_system_memory(systems[v], where=str(loaded.path))
+        check_system_memory(systems[v], where=str(loaded.path), folder=out)
         rounded = _record_interval_warning(sc)
         if rounded and rounded not in warned:
             warned.add(rounded)
@@ -604,6 +628,7 @@ def run_fmu(
     output_variables: list[str] | None = None,
     output_interval: float | None = None,
     force: bool = False,
+    formats: str | list[str] | None = None,
 ) -> list[RunResult]:
     """Simulate one FMU like ``fmpy simulate``: its default experiment (or ``start``, ``stop``,
     ``step``), inputs at their start values, every output recorded. Results, the generated
@@ -628,6 +653,7 @@ def run_fmu(
             overrides=overrides,
             isolation=isolation,
             force=force,
+            formats=formats,
         )
     except CosimError:  # bad input, refused before anything ran: leave the folder as it was
         if before is not None:

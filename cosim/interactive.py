@@ -118,11 +118,10 @@ class Simulation:
     @property
     def results(self) -> Results:
         """Every row recorded so far (the scenario's ``record:`` selection)."""
-        tm = self.system.scenario.time
-        ticks, data = self.master.recorder.filled()
+        times, data = self.master.recorder.filled()
         status = self.master.outcome.status if self.master.outcome else "running"
         names = self.system.record_names
-        return Results(tm.start + ticks * tm.step, names, data.copy(), {"status": status}, name=self.variant)
+        return Results(times, names, data.copy(), {"status": status}, name=self.variant)
 
     # -- ending ----------------------------------------------------------------------------
     def close(self) -> Outcome:
