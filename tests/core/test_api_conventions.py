@@ -83,7 +83,8 @@ def test_results_folder_repr_and_html(folder):
 
 
 def test_a_failed_or_unreadable_run_says_so(folder):
-    (folder / "hard" / "signals.csv").unlink()
+    for signals in (folder / "hard").glob("signals.*"):  # the results store and the CSV beside it
+        signals.unlink()
     rf = load_results(folder)
     hard = next(v for v in rf.variants if v.name == "hard")
     assert "no rows" in repr(hard) and "signals.csv is missing" in repr(hard)
